@@ -16,6 +16,7 @@ from .. import __version__
 # module name -> one-line summary (the modules are imported only when needed)
 _COMMANDS = [
     "hertz_cmd",   # hertz, tables
+    "fmu_cmd",     # build
 ]
 
 

@@ -1,0 +1,333 @@
+"""The pythonfmu slave: a thin FMI 2.0 co-simulation wrapper around :mod:`contact_fmu.law`.
+
+No physics here.  The slave maps FMU variables to a :class:`~contact_fmu.law.ContactLaw`
+(Hui et al. 2015 adhesive contact with substrate surface tension, SI units throughout):
+
+* parameters ``R, mu, nu, sigma, W, control, k_support, jkr_fast_path`` build the law the
+  first time it is needed (exiting initialization mode, or an output read during it);
+* the active input (``delta``, ``F_applied`` or ``z``, chosen by ``control``) is the law's
+  input x;
+* outputs are direct feedthrough: each output getter returns ``law.peek(x)`` for the input
+  currently set (computed on the first read, cached per input, never changing state);
+* ``do_step`` commits the hysteresis state with ``law.step(x)``.
+
+This file is both the module ``contact_fmu.fmu.slave`` (driven directly in tests, using the
+host's ``contact_fmu``) and the template of the slave script inside a built FMU.  The build
+(:mod:`contact_fmu.fmu.build`) rewrites the three marked lines below: it gives the class and
+the module a per-build unique name and sets ``BUILD_TAG``, which makes the slave load the
+law from the package copy bundled under ``resources/`` under a private module name — never
+through ``import contact_fmu``, which in a host process may be another version.  Two builds
+loaded in one process therefore each run their own code.
+
+The file must stay importable as a top-level module: standard library and pythonfmu only,
+no relative imports, and a single Fmi2Slave subclass (pythonfmu's loader picks it by type).
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import importlib
+import importlib.util
+import math
+import sys
+from collections import namedtuple
+from pathlib import Path
+from urllib.parse import unquote
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+# --- lines rewritten by the build (keep each on one line, exactly this form) ---------------
+BUILD_TAG = ""  # empty: running from a source tree (tests); a built FMU has a unique tag
+MODEL_NAME = "ContactFMU"
+# -------------------------------------------------------------------------------------------
+
+#: Folder under the FMU's resources/ that holds the bundled contact_fmu package.  The hyphen
+#: keeps it from ever being importable by name from sys.path (pythonfmu puts resources/ first).
+BUNDLE_DIR = "contact_fmu-bundle"
+
+Var = namedtuple("Var", "name type causality unit start min max description")
+
+#: The FMU interface, in value-reference order.  The build reads this table to write the
+#: units, bounds and ModelStructure into modelDescription.xml.  Start values: a soft gel
+#: (μ = 1 kPa, σ = 0.02 N/m) and a 100 µm sphere with weak adhesion, W/(μR) = 1e-3, so that
+#: ω = σ/[(μR)^{2/3}(9πW/4)^{1/3}] ≈ 1.04 and the contact stays small-strain (a/R <= 0.2)
+#: around zero load (the JKR zero-load radius alone is a/R = (9πW/(8μR))^{1/3} ≈ 0.15).
+PARAMETERS = (
+    Var("R", "Real", "parameter", "m", 1.0e-4, 0.0, None,
+        "Radius of the rigid sphere (> 0)"),
+    Var("mu", "Real", "parameter", "Pa", 1.0e3, 0.0, None,
+        "Shear modulus of the elastic substrate (> 0)"),
+    Var("nu", "Real", "parameter", "1", 0.5, 0.0, 0.5,
+        "Poisson ratio of the substrate; nu < 0.5 uses mu/(2(1-nu)) (paper section 5)"),
+    Var("sigma", "Real", "parameter", "N/m", 0.02, 0.0, None,
+        "Surface tension of the substrate (>= 0; 0 gives JKR)"),
+    Var("W", "Real", "parameter", "J/m2", 1.0e-4, 0.0, None,
+        "Work of adhesion (>= 0; 0 gives the non-adhesive Hertz-like contact)"),
+    Var("control", "String", "parameter", None, "displacement", None, None,
+        "Control mode: displacement (input delta), load (input F_applied) or "
+        "compliant (input z, support of stiffness k_support)"),
+    Var("k_support", "Real", "parameter", "N/m", 0.1, 0.0, None,
+        "Stiffness of the compliant support (> 0; used when control = compliant)"),
+    Var("jkr_fast_path", "Boolean", "parameter", None, True, None, None,
+        "Use the closed-form JKR law when sigma = 0 (switch off to exercise the general path)"),
+)
+INPUTS = (
+    Var("delta", "Real", "input", "m", 0.0, None, None,
+        "Imposed indentation, > 0 into the substrate (control = displacement)"),
+    Var("F_applied", "Real", "input", "N", 0.0, None, None,
+        "Applied load, > 0 pushes the sphere into the substrate (control = load)"),
+    Var("z", "Real", "input", "m", 0.0, None, None,
+        "Displacement of the support, > 0 towards the substrate (control = compliant)"),
+)
+#: Outputs: (variable, LawOutput attribute).
+OUTPUTS = (
+    (Var("F", "Real", "output", "N", None, None, None,
+         "Contact force, > 0 compressive (pushes the sphere into the substrate)"), "force"),
+    (Var("a", "Real", "output", "m", None, None, None, "Contact radius"), "radius"),
+    (Var("depth", "Real", "output", "m", None, None, None,
+         "Indentation, > 0 into the substrate (equals delta in displacement control)"), "depth"),
+    (Var("in_contact", "Boolean", "output", None, None, None, None,
+         "True while the sphere is in adhesive contact"), "in_contact"),
+    (Var("events", "Integer", "output", None, None, None, None,
+         "Number of jump-ins and pull-offs so far"), "events"),
+    (Var("k_contact", "Real", "output", "N/m", None, None, None,
+         "Contact stiffness dF/d(depth) along the current branch (0 out of contact)"), "stiffness"),
+    (Var("W_ext", "Real", "output", "J", None, None, None,
+         "External work on the contact, integral of F d(depth)"), "external_work"),
+    (Var("E_released", "Real", "output", "J", None, None, None,
+         "Energy released (dissipated) at jump-ins and pull-offs so far"), "energy_released"),
+    (Var("omega", "Real", "output", "1", None, None, None,
+         "Elasto-capillary number sigma/[(mu R)^(2/3) (9 pi W/4)^(1/3)], eq. (29a)"), "omega"),
+    (Var("small_strain_ok", "Boolean", "output", None, None, None, None,
+         "True while a/R <= 0.2 (the small-strain theory applies)"), "small_strain_ok"),
+)
+
+#: Which input drives the law in each control mode.
+CONTROL_INPUT = {"displacement": "delta", "load": "F_applied", "compliant": "z"}
+#: Law keyword (as named in its ValueError messages) -> FMU parameter name.
+LAW_NAMES = {
+    "radius": "R", "shear_modulus": "mu", "poisson_ratio": "nu", "surface_tension": "sigma",
+    "work_of_adhesion": "W", "support_stiffness": "k_support", "control": "control",
+}
+# Output values reported when the current input is not finite (no response exists).
+_NAN_OUTPUT = {"Real": math.nan, "Boolean": False, "Integer": 0}
+
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+              "output": Fmi2Causality.output}
+_TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+
+
+def _resources_dir(resources: str) -> Path:
+    """The resources folder as a path (pythonfmu strips file:// but may leave %-escapes)."""
+    path = Path(resources)
+    if not path.exists() and Path(unquote(resources)).exists():
+        path = Path(unquote(resources))
+    return path
+
+
+def _load_bundled_law(resources: str | None):
+    """Return the law module this slave runs on.
+
+    Built FMU: the package copy in ``resources/contact_fmu-bundle`` imported as
+    ``_contact_fmu_<tag>_<dir hash>``; the per-folder suffix keeps instances extracted to
+    different folders independent of each other's lifetime (fmpy deletes a folder when its
+    instance is freed).  Entries whose folder has vanished are dropped first.  Source tree
+    (``BUILD_TAG`` empty): the host's ``contact_fmu.law``.
+    """
+    if not BUILD_TAG:
+        return importlib.import_module("contact_fmu.law")
+    if resources is None:
+        raise RuntimeError("no resources folder: cannot locate the bundled contact_fmu package")
+    bundle = (_resources_dir(resources) / BUNDLE_DIR).resolve()
+    if not (bundle / "__init__.py").is_file():
+        raise RuntimeError(f"bundled contact_fmu package not found in {bundle}")
+    prefix = f"_contact_fmu_{BUILD_TAG}_"
+    name = prefix + hashlib.sha1(str(bundle).encode()).hexdigest()[:10]
+    law = sys.modules.get(name + ".law")
+    if law is not None:
+        return law
+    for key in [k for k in sys.modules if k.startswith(prefix)]:
+        root = sys.modules.get(key.split(".")[0])
+        if root is None or not Path(root.__path__[0]).exists():
+            del sys.modules[key]
+    spec = importlib.util.spec_from_file_location(
+        name, bundle / "__init__.py", submodule_search_locations=[str(bundle)])
+    package = importlib.util.module_from_spec(spec)
+    sys.modules[name] = package
+    try:
+        spec.loader.exec_module(package)
+        return importlib.import_module(name + ".law")
+    except BaseException:
+        for key in [k for k in sys.modules if k == name or k.startswith(name + ".")]:
+            del sys.modules[key]
+        raise
+
+
+class ContactFMUSlave(Fmi2Slave):
+    """FMI 2.0 co-simulation slave exposing the adhesive contact law (see module docstring)."""
+
+    description = ("Rigid sphere on an elastic substrate with surface tension and adhesion "
+                   "(Hui, Liu, Salez, Raphael & Jagota, Proc. R. Soc. A 2015): contact force law "
+                   "with jump-in / pull-off hysteresis")
+    author = "contact_fmu"
+    license = "MIT"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=1.0e-3)
+
+    def __init__(self, **kwargs):
+        # Cheap and side-effect free: pythonfmu's build instantiates the class to write the
+        # model description, and fmi2Reset re-instantiates it.  The law is built lazily.
+        super().__init__(**kwargs)
+        self.modelName = MODEL_NAME
+        self._law = None            # ContactLaw, built from the parameters on first need
+        self._initialized = False   # parameters are fixed once initialization mode is left
+        self._xname = None          # name of the active input
+        self._cx = None             # input of the cached response ...
+        self._co = None             # ... and the response (LawOutput)
+        self._last_x = None         # last committed input
+        for v in PARAMETERS:
+            setattr(self, v.name, v.start)
+            self._register(v, setter=self._parameter_setter(v.name))
+        for v in INPUTS:
+            setattr(self, v.name, v.start)
+            self._register(v, setter=self._input_setter(v.name))
+        for v, attr in OUTPUTS:
+            if attr == "omega":   # depends on the parameters only: no peek needed
+                getter = self._omega
+            else:
+                getter = self._output_getter(attr, _NAN_OUTPUT[v.type])
+            self._register(v, getter=getter)
+
+    # --- variables ---------------------------------------------------------------------------
+    def _register(self, v: Var, getter=None, setter=None) -> None:
+        kwargs = dict(causality=_CAUSALITY[v.causality], description=v.description,
+                      getter=getter, setter=setter)
+        if v.causality == "parameter":
+            kwargs["variability"] = Fmi2Variability.fixed
+        elif v.type in ("Integer", "Boolean"):
+            kwargs["variability"] = Fmi2Variability.discrete
+        if getter is None:
+            kwargs["getter"] = (lambda n=v.name: getattr(self, n))
+        self.register_variable(_TYPES[v.type](v.name, **kwargs))
+
+    def _parameter_setter(self, name: str):
+        def set_parameter(value):
+            if self._initialized:
+                msg = (f"parameter {name} is fixed after initialization "
+                       f"(attempt to set it to {value!r} ignored)")
+                self.log(msg, Fmi2Status.error)
+                raise RuntimeError(msg)
+            setattr(self, name, value)
+            self._law = None    # rebuilt from the new values on next use
+            self._cx = self._co = None
+        return set_parameter
+
+    def _input_setter(self, name: str):
+        def set_input(value):
+            setattr(self, name, value)
+        return set_input
+
+    def _output_getter(self, attr: str, missing):
+        def get():
+            out = self._response()
+            return missing if out is None else getattr(out, attr)
+        return get
+
+    def _omega(self) -> float:
+        return (self._law or self._make_law()).omega
+
+    # --- the law -----------------------------------------------------------------------------
+    def _fail(self, msg: str):
+        self.log(msg, Fmi2Status.error)
+        raise ValueError(msg)
+
+    def _make_law(self):
+        law_module = _load_bundled_law(self.resources)
+        control = self.control
+        if control not in CONTROL_INPUT:
+            self._fail(f"invalid parameter control: must be one of {', '.join(CONTROL_INPUT)} "
+                       f"(got {control!r})")
+        try:
+            params = law_module.ContactParameters(
+                radius=self.R, shear_modulus=self.mu, surface_tension=self.sigma,
+                work_of_adhesion=self.W, poisson_ratio=self.nu)
+            law = law_module.ContactLaw(
+                params, control=control,
+                support_stiffness=self.k_support if control == "compliant" else None,
+                jkr_fast_path=bool(self.jkr_fast_path))
+        except ValueError as exc:
+            text = str(exc)
+            names = [fmu for law_name, fmu in LAW_NAMES.items() if law_name in text]
+            where = f"parameter {names[0]}" if names else "parameters"
+            self._fail(f"invalid {where}: {text}")
+        self._law = law
+        self._xname = CONTROL_INPUT[control]
+        self._cx = self._co = None
+        return law
+
+    def _response(self):
+        """LawOutput for the current input (None if it is not finite); cached per input."""
+        law = self._law or self._make_law()
+        x = getattr(self, self._xname)
+        if x == self._cx:
+            return self._co
+        if not math.isfinite(x):
+            # No response to a non-finite input: discrete outputs keep the committed values.
+            return None if self._last_x is None else law.peek(self._last_x)
+        out = law.peek(x)
+        self._cx, self._co = x, out
+        return out
+
+    # --- FMI calls ---------------------------------------------------------------------------
+    def exit_initialization_mode(self):
+        law = self._law or self._make_law()
+        self._initialized = True
+        package = sys.modules.get(law.__class__.__module__.rpartition(".")[0])
+        self.log(f"{MODEL_NAME}: contact_fmu {getattr(package, '__version__', '?')} loaded as "
+                 f"{getattr(package, '__name__', '?')} from {getattr(package, '__path__', ['?'])[0]}; "
+                 f"control = {self.control}, omega = {law.omega:.6g}", Fmi2Status.ok)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        law = self._law or self._make_law()
+        name = self._xname
+        x = getattr(self, name)
+        if not math.isfinite(x):
+            self.log(f"doStep at t = {current_time:g}: input {name} must be finite (got {x}); "
+                     "state unchanged", Fmi2Status.discard)
+            return False
+        try:
+            out = law.step(x)
+        except ValueError as exc:
+            self.log(f"doStep at t = {current_time:g}: {exc}; state unchanged", Fmi2Status.discard)
+            return False
+        self._cx, self._co, self._last_x = x, out, x
+        return True
+
+    # --- FMU state (fmi2Get/SetFMUstate, serialization) ---------------------------------------
+    def _get_fmu_state(self) -> dict:
+        """Everything needed to resume: parameters, inputs and the law's hidden state."""
+        return {
+            "parameters": {v.name: getattr(self, v.name) for v in PARAMETERS},
+            "inputs": {v.name: getattr(self, v.name) for v in INPUTS},
+            "initialized": self._initialized,
+            "last_input": self._last_x,
+            "law": None if self._law is None else copy.deepcopy(self._law.get_state()),
+        }
+
+    def _set_fmu_state(self, state: dict) -> None:
+        params = state["parameters"]
+        if self._law is None or any(getattr(self, k) != v for k, v in params.items()):
+            for k, v in params.items():
+                setattr(self, k, v)
+            self._law = None
+        for k, v in state["inputs"].items():
+            setattr(self, k, v)
+        if state["law"] is None:
+            self._law = None    # captured before the law was built: rebuild lazily
+        else:
+            law = self._law or self._make_law()
+            law.set_state(copy.deepcopy(state["law"]))
+        self._initialized = state["initialized"]
+        self._last_x = state["last_input"]
+        self._cx = self._co = None
