@@ -1,0 +1,741 @@
+"""Hysteresis-aware adhesive contact law in SI units (Hui et al. 2015, sections 2–3.7, 5).
+
+A rigid sphere (radius R) on an elastic substrate (shear modulus μ, Poisson ratio ν,
+surface tension σ) with work of adhesion W.  In contact the state lies on the adhesive
+equilibrium branch G = W of the ω-theory, (28a) and (33) (see :mod:`contact_fmu.theory`
+for the normalization (27), (29a)); the law adds the control modes and their stability:
+
+* ``"displacement"`` — input δ [m].  Out of contact while δ < 0 on approach; at δ ≥ 0 it
+  jumps in to the stable root of (33); in contact it follows the stable branch
+  dδ̂/dâ > 0 down to δ_c, where it pulls off (P → 0, a → 0).  Out of contact the depth
+  output is the input δ (a gap when negative).
+* ``"load"`` — input P [N].  Out of contact until P ≥ 0 (touch), then it jumps in to the
+  stable root of (28a) (dP̂/dâ > 0, â₀ at P = 0); it pulls off when P < P_off.  A free
+  sphere's position is not fixed by a dead load, so out of contact the law reports
+  force 0 (no contact force; the applied load is ``input``), radius 0 and depth 0, the
+  touch level at which the next approach starts.
+* ``"compliant"`` — input z [m], the displacement of a support of stiffness k:
+  P = k (z − δ).  Out of contact the sphere follows the support (δ = z, P = 0); at z ≥ 0 it
+  jumps in to the stable root of z(â) = δ(â) + P(â)/k; it is stable while dz/dâ > 0 and
+  pulls off where dz/dâ = 0, between the load- and displacement-controlled limits.
+
+σ = 0 is exactly JKR, W = 0 the adhesionless Hertz-like contact (no hysteresis, no jumps,
+contact for positive input), both zero Hertz.  A compressible substrate uses
+μ → μ/(2(1 − ν)) (section 5).
+
+Energies.  ``external_work`` accumulates ∫P dδ (P the contact force, δ the depth) along the
+path: on branch segments by quadrature of the reported force (two-point Hermite rule in δ
+for short steps, Gauss–Legendre in â otherwise); across a compliant jump P = k(z − δ)
+varies at fixed z and the integral is (P₁² − P₂²)/(2k); displacement and load jumps do no
+work.  ``energy_released`` accumulates, at each jump, the drop of the total potential at
+fixed input, computed independently of the work as ∫ (W − G)·2πa da along the jump with
+G from (2a)/(2b) (the last 10⁻⁶ of the radius towards a = 0, where G has a logarithmic
+singularity when σ > 0, is taken from the closed-form potential).  For a load-controlled
+pull-off the dead load would do unbounded work on the free sphere; the release reported
+is that of the contact itself (separation at the pull-off depth), so that over any closed
+cycle external_work = energy_released in every mode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import tables, theory
+
+__all__ = ["ContactParameters", "ContactLaw", "LawOutput", "EVENT_NONE", "EVENT_JUMP_IN",
+           "EVENT_PULL_OFF", "JKR_TOLERANCE", "STATE_VERSION"]
+
+EVENT_NONE = "none"
+EVENT_JUMP_IN = "jump_in"
+EVENT_PULL_OFF = "pull_off"
+_EVENTS = (EVENT_NONE, EVENT_JUMP_IN, EVENT_PULL_OFF)
+
+#: The JKR closed form replaces the tables when every β-factor (and β·d/dβ of it) differs
+#: from its JKR value by at most this on the whole branch (â ≥ 0.25, below every critical
+#: radius of the JKR branch), i.e. when the two differ by less than the law's own accuracy.
+JKR_TOLERANCE = 1e-13
+_JKR_A_MIN = 0.25
+
+#: Newton accepts when the last correction is below this fraction of â; the outputs are
+#: then Taylor-corrected to the new root, leaving an error of order (1e-7)².
+_NEWTON_TOL = 1e-7
+#: Two-point Hermite rule for ∫P dδ is used when the step is below this fraction of the
+#: distance to the branch end (its error is then ~(h/ℓ)⁴/720 ≲ 1e-13 relative).
+_HERMITE_FRAC = 3e-3
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+#: release integrals: radius fraction below which the closed-form potential is used
+_TAIL = 1e-6
+
+STATE_VERSION = 1
+
+
+def _finite(name: str, value: Any, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number (got {value!r})") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite (got {v} {unit})")
+    return v
+
+
+@dataclass(frozen=True)
+class ContactParameters:
+    """Material and geometry parameters (SI), validated on construction.
+
+    Parameters
+    ----------
+    radius : float
+        Sphere radius R [m], > 0.
+    shear_modulus : float
+        Substrate shear modulus μ [Pa], > 0.
+    surface_tension : float
+        Substrate–air surface tension σ [N/m], ≥ 0 (0: JKR).
+    work_of_adhesion : float
+        Work of adhesion W [J/m²], ≥ 0 (0: adhesionless Hertz-like contact).
+    poisson_ratio : float
+        Substrate Poisson ratio ν [1], 0 ≤ ν ≤ 0.5 (default 0.5, incompressible).
+    """
+
+    radius: float
+    shear_modulus: float
+    surface_tension: float = 0.0
+    work_of_adhesion: float = 0.0
+    poisson_ratio: float = 0.5
+
+    def __post_init__(self) -> None:
+        R = _finite("radius", self.radius, "m")
+        mu = _finite("shear_modulus", self.shear_modulus, "Pa")
+        s = _finite("surface_tension", self.surface_tension, "N/m")
+        W = _finite("work_of_adhesion", self.work_of_adhesion, "J/m^2")
+        nu = _finite("poisson_ratio", self.poisson_ratio, "")
+        if R <= 0.0:
+            raise ValueError(f"radius must be > 0 (got {R} m)")
+        if mu <= 0.0:
+            raise ValueError(f"shear_modulus must be > 0 (got {mu} Pa)")
+        if s < 0.0:
+            raise ValueError(f"surface_tension must be >= 0 (got {s} N/m)")
+        if W < 0.0:
+            raise ValueError(f"work_of_adhesion must be >= 0 (got {W} J/m^2)")
+        if not 0.0 <= nu <= 0.5:
+            raise ValueError(f"poisson_ratio must be in [0, 0.5] (got {nu})")
+        for name, v in (("radius", R), ("shear_modulus", mu), ("surface_tension", s),
+                        ("work_of_adhesion", W), ("poisson_ratio", nu)):
+            object.__setattr__(self, name, v)
+
+    @property
+    def effective_shear_modulus(self) -> float:
+        """μ/(2(1 − ν)) [Pa] (section 5); equals μ for ν = 0.5."""
+        return self.shear_modulus / (2.0 * (1.0 - self.poisson_ratio))
+
+    @property
+    def omega(self) -> float:
+        """ω (29a) [1] with the effective modulus; inf if W = 0 < σ, 0 if σ = 0."""
+        if self.surface_tension == 0.0:
+            return 0.0
+        if self.work_of_adhesion == 0.0:
+            return math.inf
+        return theory.omega_from_si(self.radius, self.effective_shear_modulus,
+                                    self.surface_tension, self.work_of_adhesion)
+
+    @property
+    def a_scale(self) -> float:
+        """JKR pull-off radius a_s (10a) [m] (0 if W = 0)."""
+        return theory.length_scale(self.radius, self.effective_shear_modulus,
+                                   self.work_of_adhesion)
+
+    @property
+    def P_scale(self) -> float:
+        """|JKR pull-off load| P_s = 3πRW/2 (10b) [N]."""
+        return theory.load_scale(self.radius, self.work_of_adhesion)
+
+    @property
+    def delta_scale(self) -> float:
+        """Depth scale δ_s = a_s²/(3R) of (33) [m] (|JKR depth at load-controlled pull-off|)."""
+        return theory.depth_scale(self.radius, self.effective_shear_modulus,
+                                  self.work_of_adhesion)
+
+
+class LawOutput:
+    """Response of the law to one input (SI units); see :class:`ContactLaw`."""
+
+    __slots__ = ("force", "radius", "depth", "in_contact", "events", "last_event",
+                 "step_events", "stiffness", "external_work", "energy_released", "omega",
+                 "small_strain_ok", "input")
+
+    def __init__(self, force, radius, depth, in_contact, events, last_event, step_events,
+                 stiffness, external_work, energy_released, omega, small_strain_ok, input):
+        self.force = force                    # [N], > 0 pushes the sphere into the substrate
+        self.radius = radius                  # contact radius a [m]
+        self.depth = depth                    # indentation δ [m], > 0 into the substrate
+        self.in_contact = in_contact          # bool
+        self.events = events                  # jump-ins + pull-offs so far
+        self.last_event = last_event          # "none" | "jump_in" | "pull_off"
+        self.step_events = step_events        # events of this step, in order
+        self.stiffness = stiffness            # dP/dδ along the branch [N/m]
+        self.external_work = external_work    # accumulated ∫P dδ [J]
+        self.energy_released = energy_released  # accumulated at jumps [J]
+        self.omega = omega                    # (29a) [1]
+        self.small_strain_ok = small_strain_ok  # a/R <= 0.2
+        self.input = input                    # the input it responds to
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in self.__slots__}
+
+    def __repr__(self) -> str:
+        return "LawOutput(" + ", ".join(f"{k}={getattr(self, k)!r}" for k in self.__slots__) + ")"
+
+
+class _Kernel:
+    """The branch in internal units (floats, one table call per evaluation).
+
+    P̃ = ã³P̄_H(β) − c_A ã^{3/2}/√Λ,  δ̃ = c_D ã²δ̄_H(β) − c_B φ √(ã/Λ),  β = w/ã.
+    W > 0: the normalization (27), (33): c_A, c_D, c_B = 2, 3, 4, w = ω.
+    W = 0: adhesionless; lengths by σ/(2μ) (w = 1) or, if σ = 0 too, by R (w = 0), loads by
+    16μL³/(3R), depths by L²/R: c_A, c_D, c_B = 0, 1, 0.
+    """
+
+    __slots__ = ("w", "cA", "cD", "cB", "jkr")
+
+    def __init__(self, w: float, adhesive: bool, jkr: bool):
+        self.w = w
+        self.cA, self.cD, self.cB = (2.0, 3.0, 4.0) if adhesive else (0.0, 1.0, 0.0)
+        self.jkr = jkr
+
+    def eval(self, a: float):
+        """(P, dP/dã, δ, dδ/dã) at ã > 0."""
+        cA, cD, cB = self.cA, self.cD, self.cB
+        sa = math.sqrt(a)
+        if self.jkr:
+            return (a * a * a - cA * a * sa, 3.0 * a * a - 1.5 * cA * sa,
+                    cD * a * a - cB * sa, 2.0 * cD * a - 0.5 * cB / sa)
+        b = self.w / a
+        hv = tables.hertz_values(b)
+        Pb, Db, phi, Lam = hv.P_H, hv.delta_H, hv.phi, hv.Lambda
+        if b > 0.0:
+            bP, bD, bphi, gL = b * hv.dP_H, b * hv.ddelta_H, b * hv.dphi, b * hv.dLambda / Lam
+        else:
+            bP = bD = bphi = gL = 0.0
+        iL = 1.0 / math.sqrt(Lam)
+        return (a * a * a * Pb - cA * a * sa * iL,
+                a * a * (3.0 * Pb - bP) - 0.5 * cA * sa * iL * (3.0 + gL),
+                cD * a * a * Db - cB * phi * sa * iL,
+                cD * a * (2.0 * Db - bD) - 0.5 * cB * iL / sa * (phi - 2.0 * bphi + phi * gL))
+
+    def factors(self, a: np.ndarray):
+        """Vectorized (P̄_H, βP̄_H', δ̄_H, βδ̄_H', φ, βφ', Λ, βΛ') at the radii ``a``."""
+        if self.jkr:
+            one, zero = np.ones_like(a), np.zeros_like(a)
+            return one, zero, one, zero, one, zero, one, zero
+        b = self.w / a
+        hv = tables.hertz_values(b)
+        pos = b > 0.0
+
+        def bx(d):
+            return np.where(pos, b * np.where(pos, d, 0.0), 0.0)
+
+        return (hv.P_H, bx(hv.dP_H), hv.delta_H, bx(hv.ddelta_H), hv.phi, bx(hv.dphi),
+                hv.Lambda, bx(hv.dLambda))
+
+    def eval_vec(self, a: np.ndarray):
+        """Vectorized (P, dP, δ, dδ) at the radii ``a``."""
+        Pb, bP, Db, bD, phi, bphi, Lam, bL = self.factors(a)
+        cA, cD, cB = self.cA, self.cD, self.cB
+        sa = np.sqrt(a)
+        iL = 1.0 / np.sqrt(Lam)
+        gL = bL / Lam
+        return (a ** 3 * Pb - cA * a * sa * iL,
+                a * a * (3.0 * Pb - bP) - 0.5 * cA * sa * iL * (3.0 + gL),
+                cD * a * a * Db - cB * phi * sa * iL,
+                cD * a * (2.0 * Db - bD) - 0.5 * cB * iL / sa * (phi - 2.0 * bphi + phi * gL))
+
+
+def _cbrt(x: float) -> float:
+    return math.copysign(abs(x) ** (1.0 / 3.0), x)
+
+
+def _jkr_depth_root(D: float) -> float:
+    """Stable root â of 3â² − 4√â = D (D ≥ −3^{2/3}), Ferrari's solution in s = √â.
+
+    s⁴ + p s + q = 0 with p = −4/3, q = −D/3; resolvent m³ + (D/3) m − 2/9 = 0.
+    """
+    A, B = D / 3.0, 2.0 / 9.0
+    disc = 0.25 * B * B + A * A * A / 27.0
+    if disc >= 0.0:
+        r = math.sqrt(disc)
+        m = _cbrt(0.5 * B + r) + _cbrt(0.5 * B - r)
+    else:
+        t = math.sqrt(-A / 3.0)
+        m = 2.0 * t * math.cos(math.acos(max(-1.0, min(1.0, 0.5 * B / (t * t * t)))) / 3.0)
+    r2 = math.sqrt(2.0 * m)
+    s = 0.5 * (r2 + math.sqrt(max(0.0, -2.0 * m + (4.0 / 3.0) * r2 / m)))
+    # one Newton polish on the quartic (skipped at the double root, where g' = 0)
+    g1 = 12.0 * s * s * s - 4.0
+    if g1 > 1e-3:
+        s -= (3.0 * s ** 4 - 4.0 * s - D) / g1
+    return s * s
+
+
+class ContactLaw:
+    """Stateful adhesive contact law (SI units) with hysteresis; see the module docstring.
+
+    Parameters
+    ----------
+    params : ContactParameters
+        Material and geometry.
+    control : {"displacement", "load", "compliant"}
+        Input x is δ [m], P [N] or the support displacement z [m].
+    support_stiffness : float, optional
+        Support stiffness k [N/m], required (finite, > 0) for ``"compliant"``; ignored
+        otherwise.
+    jkr_fast_path : bool
+        Use the exact JKR closed forms when ω is so small that the tables differ from JKR
+        by less than :data:`JKR_TOLERANCE` (always the case for σ = 0).
+    cache : bool
+        Return cached results for an unchanged input (and commit a peeked step without
+        recomputing it).
+    out_of_contact_fast_path : bool
+        Skip all branch computations while out of contact below the touch point.
+    """
+
+    def __init__(self, params: ContactParameters, control: str = "displacement",
+                 support_stiffness: float | None = None, jkr_fast_path: bool = True,
+                 cache: bool = True, out_of_contact_fast_path: bool = True):
+        if not isinstance(params, ContactParameters):
+            raise ValueError(f"params must be ContactParameters (got {type(params).__name__})")
+        if control not in ("displacement", "load", "compliant"):
+            raise ValueError("control must be 'displacement', 'load' or 'compliant' "
+                             f"(got {control!r})")
+        self.params = params
+        self.control = control
+        self.jkr_fast_path = bool(jkr_fast_path)
+        self.cache = bool(cache)
+        self.out_of_contact_fast_path = bool(out_of_contact_fast_path)
+        k = None
+        if control == "compliant":
+            if support_stiffness is None:
+                raise ValueError("support_stiffness is required for control='compliant'")
+            k = _finite("support_stiffness", support_stiffness, "N/m")
+            if k <= 0.0:
+                raise ValueError(f"support_stiffness must be > 0 (got {k} N/m)")
+        self.support_stiffness = k
+        p = params
+        mu = p.effective_shear_modulus
+        R, s, W = p.radius, p.surface_tension, p.work_of_adhesion
+        self._adhesive = W > 0.0
+        if self._adhesive:
+            self._L, self._F, self._D = p.a_scale, p.P_scale, p.delta_scale
+            self._w = p.omega
+        else:
+            self._L = s / (2.0 * mu) if s > 0.0 else R
+            self._w = 1.0 if s > 0.0 else 0.0
+            self._F = 16.0 * mu * self._L ** 3 / (3.0 * R)
+            self._D = self._L ** 2 / R
+        self._E = self._F * self._D
+        self._S = self._F / self._D
+        self._k = k * self._D / self._F if k is not None else math.inf
+        self._omega = p.omega
+        self._R = R
+        self._kern: _Kernel | None = None   # built lazily (needs the tables)
+        self._crit: dict[str, float] | None = None
+        self.reset()
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def omega(self) -> float:
+        """ω (29a) [1]."""
+        return self._omega
+
+    @property
+    def uses_jkr_closed_form(self) -> bool:
+        """Whether the exact JKR closed form replaces the tables for these parameters."""
+        return self._kernel().jkr
+
+    def reset(self) -> None:
+        """Back to the initial state: out of contact, approaching from far away, no work."""
+        # (in_contact, a, X, P, d, S, Fp, work, released, events, last_event)
+        self._st = (False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE)
+        self._peeked = None
+
+    def peek(self, x: float) -> LawOutput:
+        """Response to input x without committing (cached for a repeated x)."""
+        X = self._normalize(x)
+        pk = self._peeked
+        if self.cache and pk is not None and pk[0] == X:
+            return pk[2]
+        new, ev = self._advance(self._st, X)
+        out = self._output(new, ev, x)
+        self._peeked = (X, new, out)
+        return out
+
+    def step(self, x: float) -> LawOutput:
+        """Advance the hysteresis state to input x (δ [m], P [N] or z [m]) and return it."""
+        X = self._normalize(x)
+        pk = self._peeked
+        if self.cache and pk is not None and pk[0] == X:
+            self._st = pk[1]
+            self._peeked = None
+            return pk[2]
+        new, ev = self._advance(self._st, X)
+        self._st = new
+        self._peeked = None
+        return self._output(new, ev, x)
+
+    def get_state(self) -> dict[str, Any]:
+        """All mutable state as a JSON-serializable dict (exact round trip)."""
+        st = self._st
+        return {"version": STATE_VERSION, "fingerprint": self._fingerprint(),
+                "in_contact": st[0], "a": st[1], "x": st[2], "P": st[3], "d": st[4],
+                "S": st[5], "Fp": st[6], "work": st[7], "released": st[8],
+                "events": st[9], "last_event": st[10]}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a state from :meth:`get_state` (same parameters and control mode)."""
+        try:
+            if state["version"] != STATE_VERSION:
+                raise ValueError(f"state version must be {STATE_VERSION} "
+                                 f"(got {state['version']!r})")
+            if state["fingerprint"] != self._fingerprint():
+                raise ValueError("state belongs to a law with other parameters or control "
+                                 f"(got {state['fingerprint']!r})")
+            x = state["x"]
+            st = (bool(state["in_contact"]), float(state["a"]),
+                  None if x is None else float(x), float(state["P"]), float(state["d"]),
+                  float(state["S"]), float(state["Fp"]), float(state["work"]),
+                  float(state["released"]), int(state["events"]), str(state["last_event"]))
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"state is not a ContactLaw state ({exc!r})") from None
+        if st[10] not in _EVENTS or st[9] < 0 or not all(
+                math.isfinite(v) for v in st[1:2] + st[3:9]):
+            raise ValueError(f"state has invalid values (got {state!r})")
+        self._st = st
+        self._peeked = None
+
+    def critical_inputs(self) -> dict[str, float]:
+        """SI inputs and radii of this law's critical points (touch, jump-in, pull-off)."""
+        c = self._critical()
+        xs = self._D if self.control != "load" else self._F
+        return {"touch": 0.0, "jump_in_radius": c["a_in"] * self._L,
+                "pull_off": c["X_min"] * xs, "pull_off_radius": c["a_lo"] * self._L,
+                "pull_off_force": c["P_lo"] * self._F}
+
+    # ------------------------------------------------------------------ internals
+    def _fingerprint(self) -> list:
+        p = self.params
+        return [self.control, p.radius, p.shear_modulus, p.surface_tension,
+                p.work_of_adhesion, p.poisson_ratio, self.support_stiffness]
+
+    def _normalize(self, x) -> float:
+        try:
+            v = float(x)
+        except (TypeError, ValueError):
+            raise ValueError(f"input must be a real number (got {x!r})") from None
+        if not math.isfinite(v):
+            raise ValueError(f"input must be finite (got {v})")
+        return v / (self._F if self.control == "load" else self._D)
+
+    def _kernel(self) -> _Kernel:
+        if self._kern is None:
+            w = self._w
+            jkr = self.jkr_fast_path and (
+                w == 0.0 or (self._adhesive
+                             and theory.jkr_deviation(w, _JKR_A_MIN) <= JKR_TOLERANCE))
+            self._kern = _Kernel(w, self._adhesive, jkr)
+        return self._kern
+
+    def _F_of(self, P, dP, d, dd):
+        """Control function F(ã) and F'(ã) of the mode from the branch values."""
+        c = self.control
+        if c == "displacement":
+            return d, dd
+        if c == "load":
+            return P, dP
+        k = self._k
+        return d + P / k, dd + dP / k
+
+    def _critical(self) -> dict[str, float]:
+        """Branch end (a_lo, X_min), touch landing (a_in) and jump energies (lazy)."""
+        if self._crit is not None:
+            return self._crit
+        kern = self._kernel()
+        c: dict[str, float] = {}
+        if not self._adhesive:
+            c.update(a_lo=0.0, X_min=0.0, P_lo=0.0, a_in=0.0)
+            self._crit = c
+            return c
+        if kern.jkr:
+            J = theory.JKR_CRITICAL
+            a_c, a_off = J.a_c, J.a_off
+        else:
+            a_c = theory.pull_off_displacement_control(self._w)[0]
+            a_off = theory.pull_off_load_control(self._w)[0]
+
+        def Fp(a):
+            return self._F_of(*kern.eval(a))[1]
+
+        def F(a):
+            return self._F_of(*kern.eval(a))[0]
+
+        if self.control == "displacement":
+            a_lo = a_c
+        elif self.control == "load":
+            a_lo = a_off
+        else:  # dz/dâ = 0 lies between â_c (dδ̂/dâ = 0) and â_off (dP̂/dâ = 0)
+            a_lo = theory._root(Fp, a_c, a_off)
+        if kern.jkr and self.control == "displacement":
+            a_in = theory.JKR_CRITICAL.a_in
+        elif kern.jkr and self.control == "load":
+            a_in = theory.JKR_CRITICAL.a0
+        else:
+            a_in = theory._root(F, *theory._bracket_up(F, a_lo, 1.6 * a_lo))
+        P_lo, dP_lo, d_lo, dd_lo = kern.eval(a_lo)
+        X_min = self._F_of(P_lo, dP_lo, d_lo, dd_lo)[0]
+        if kern.jkr and self.control == "displacement":
+            X_min = theory.JKR_CRITICAL.delta_c
+        elif kern.jkr and self.control == "load":
+            X_min = -1.0
+        P_in, dP_in, d_in, dd_in = kern.eval(a_in)
+        c.update(a_lo=a_lo, X_min=X_min, P_lo=P_lo, d_lo=d_lo, dP_lo=dP_lo, dd_lo=dd_lo,
+                 a_in=a_in, P_in=P_in, d_in=d_in, dP_in=dP_in, dd_in=dd_in)
+        # energies of the two jumps (normalized, E_s units), see the module docstring
+        if self.control == "displacement":
+            c["R_in"] = -self._jump_integral("depth", 0.0, a_in)
+            c["R_off"] = self._jump_integral("depth", d_lo, a_lo)
+            c["W_in"] = c["W_off"] = 0.0
+        elif self.control == "load":
+            c["R_in"] = -self._jump_integral("load", 0.0, a_in)
+            c["R_off"] = self._jump_integral("depth", d_lo, a_lo)
+            c["W_in"] = c["W_off"] = 0.0
+        else:
+            c["R_in"] = -self._jump_integral("support", 0.0, a_in)
+            c["R_off"] = self._jump_integral("support", X_min, a_lo)
+            c["W_in"] = -P_in * P_in / (2.0 * self._k)
+            c["W_off"] = P_lo * P_lo / (2.0 * self._k)
+        self._crit = c
+        return c
+
+    # --- energies ------------------------------------------------------------------
+    def _jump_path(self, kind: str, X: float, a: np.ndarray):
+        """Along a jump at fixed input: G/W, U_E − W·A and the extra potential term."""
+        kern = self._kernel()
+        Pb, bP, Db, bD, phi, bphi, Lam, bL = kern.factors(a)
+        PH = a ** 3 * Pb
+        dH = 3.0 * a * a * Db
+        C = 2.0 * phi / a                      # (18a) normalized
+        if kind == "depth":                    # fixed δ̂ = X
+            e = (X - dH) / C
+            extra = 0.0
+        elif kind == "load":                   # fixed P̂ = X
+            e = X - PH
+            extra = None
+        else:                                  # fixed support ẑ = X, spring k̂
+            k = self._k
+            e = (k * (X - dH) - PH) / (1.0 + k * C)
+            extra = None
+        G = Lam * e * e / (4.0 * a ** 3)       # (2a)
+        dd = dH + C * e
+        if kind == "load":
+            extra = -X * dd
+        elif kind == "support":
+            extra = 0.5 * self._k * (X - dd) ** 2
+        UEpart = PH * C * e + 0.5 * C * e * e  # U_E − U_H
+        return G, UEpart, extra
+
+    def _jump_integral(self, kind: str, X: float, a_end: float) -> float:
+        """Π_X(â_end) − Π_X(0⁺) = ∫₀^â_end (G/W − 1)·4â dâ at fixed input X [E_s]."""
+        a_t = a_end * _TAIL
+        n_p = int(math.ceil(math.log2(a_end / a_t)))
+        edges = a_t * (a_end / a_t) ** (np.arange(n_p + 1) / n_p)
+        lo, hi = edges[:-1, None], edges[1:, None]
+        nodes = (0.5 * (hi - lo) * _GL_X + 0.5 * (hi + lo)).ravel()
+        wts = (0.5 * (hi - lo) * _GL_W).ravel()
+        G, _, _ = self._jump_path(kind, X, nodes)
+        body = float(np.sum(wts * (G - 1.0) * 4.0 * nodes))
+        # tail: closed-form potential at a_t (U_H by quadrature from 0; it is O(a_t⁵))
+        kern = self._kernel()
+        un = 0.5 * a_t * (_GL_X + 1.0)
+        Pb, bP, Db, bD, *_ = kern.factors(un)
+        UH = float(np.sum(0.5 * a_t * _GL_W * un ** 3 * Pb * 3.0 * un * (2.0 * Db - bD)))
+        _, UEp, extra = self._jump_path(kind, X, np.array([a_t]))
+        tail = UH + float(UEp[0]) + float(np.asarray(extra).ravel()[0]
+                                          if np.ndim(extra) else extra) - 2.0 * a_t * a_t
+        return body + tail
+
+    def _branch_work(self, a1, P1, d1, S1, a2, P2, d2, S2) -> float:
+        """∫P dδ along the branch between two states (normalized)."""
+        h = d2 - d1
+        if h == 0.0 and a1 == a2:
+            return 0.0
+        if a1 > 0.0 and a2 > 0.0 and math.isfinite(S1) and math.isfinite(S2):
+            ell = min(d1, d2) - (self._crit_dmin())
+            if abs(h) <= _HERMITE_FRAC * ell:
+                return 0.5 * h * (P1 + P2) + h * h * (S1 - S2) / 12.0
+        return self._gl_work(a1, a2)
+
+    def _crit_dmin(self) -> float:
+        """Depth at the end of the P(δ) curve: δ̂_c (adhesive) or 0 (adhesionless)."""
+        if not self._adhesive:
+            return 0.0
+        c = self._crit
+        dmin = c.get("d_c") if c is not None else None
+        if dmin is None:
+            kern = self._kernel()
+            if kern.jkr:
+                dmin = theory.JKR_CRITICAL.delta_c
+            else:
+                dmin = theory.pull_off_displacement_control(self._w)[1]
+            if c is not None:
+                c["d_c"] = dmin
+        return dmin
+
+    def _gl_work(self, a1: float, a2: float) -> float:
+        """∫ P(ã) dδ/dã dã from a1 to a2 by composite Gauss–Legendre (panels ≤ ×1.25)."""
+        lo_a, hi_a = (a1, a2) if a1 <= a2 else (a2, a1)
+        sign = 1.0 if a1 <= a2 else -1.0
+        if lo_a <= 0.0:
+            lo_a = hi_a * 1e-7     # contribution below is O(1e-28) of the whole
+        n_p = max(1, int(math.ceil(math.log(hi_a / lo_a) / math.log(1.25))))
+        edges = lo_a * (hi_a / lo_a) ** (np.arange(n_p + 1) / n_p)
+        lo, hi = edges[:-1, None], edges[1:, None]
+        nodes = (0.5 * (hi - lo) * _GL_X + 0.5 * (hi + lo)).ravel()
+        wts = (0.5 * (hi - lo) * _GL_W).ravel()
+        P, _, _, dd = self._kernel().eval_vec(nodes)
+        return sign * float(np.sum(wts * P * dd))
+
+    # --- the branch solve ------------------------------------------------------------
+    def _solve(self, X: float, a0: float, Fp0: float, X0, a_lo: float, S0: float = 0.0):
+        """Stable root of F(ã) = X on (a_lo, ∞); returns (a, P, dP, d, dd, S).
+
+        Warm start: the previous state (a0, F'(a0), X0, S0).  The last Newton correction
+        is applied to the outputs to first order; S = dP/dδ is corrected with the secant
+        slope dS/dã between the last two evaluations (or the previous state).
+        """
+        kern = self._kernel()
+        if kern.jkr:
+            a = None
+            if self.control == "displacement":
+                a = _jkr_depth_root(X) if self._adhesive else math.sqrt(X)
+            elif self.control == "load":
+                a = (1.0 + math.sqrt(max(0.0, 1.0 + X))) ** (2.0 / 3.0) if self._adhesive \
+                    else X ** (1.0 / 3.0)
+            if a is not None:
+                P, dP, d, dd = kern.eval(a)
+                return a, P, dP, d, dd, dP / dd
+        # safeguarded Newton in ã, warm-started by the tangent predictor
+        lo, hi = a_lo, math.inf
+        if X0 is not None and a0 > a_lo and Fp0 > 0.0:
+            a = a0 + (X - X0) / Fp0
+            if not a > lo:
+                a = 0.5 * (lo + a0)
+        elif a0 > a_lo:
+            a = a0
+        else:
+            a = 1.5 * a_lo if a_lo > 0.0 else 1.0
+        prev = (a0, S0) if (a0 > a_lo and math.isfinite(S0) and X0 is not None) else None
+        for _ in range(300):
+            P, dP, d, dd = kern.eval(a)
+            F, Fp = self._F_of(P, dP, d, dd)
+            r = F - X
+            if r > 0.0:
+                hi = a
+            elif r < 0.0:
+                lo = a
+            else:
+                return a, P, dP, d, dd, dP / dd
+            if Fp > 0.0:
+                step = -r / Fp
+                an = a + step
+                if lo < an < hi:
+                    if abs(step) <= _NEWTON_TOL * a:
+                        S = dP / dd
+                        if prev is not None and prev[0] != a:   # secant dS/dã
+                            S += (S - prev[1]) / (a - prev[0]) * step
+                        return an, P + dP * step, dP, d + dd * step, dd, S
+                    prev = (a, dP / dd)
+                    a = an
+                    continue
+            prev = (a, dP / dd) if dd != 0.0 else None
+            if hi == math.inf:
+                a = 2.0 * a
+            else:
+                a = 0.5 * (lo + hi)
+                if hi - lo <= 4e-16 * hi:
+                    P, dP, d, dd = kern.eval(a)
+                    return a, P, dP, d, dd, dP / dd
+        P, dP, d, dd = kern.eval(a)   # pragma: no cover - bisection always terminates
+        return a, P, dP, d, dd, dP / dd
+
+    def _advance(self, st, X: float):
+        """New state tuple and this step's events for input X (pure function of st, X)."""
+        inc, a, X0, P, d, S, Fp, work, rel, nev, last = st
+        events: list[str] = []
+        if self.cache and X0 is not None and X == X0:
+            return st, ()
+        adh = self._adhesive
+        if not inc and self.out_of_contact_fast_path and (X < 0.0 if adh else X <= 0.0):
+            d_out = 0.0 if self.control == "load" else X
+            return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), ()
+        if not adh:
+            return self._advance_adhesionless(st, X)
+        c = self._critical()
+        for _ in range(8):
+            if not inc:
+                if X >= 0.0:      # touch: jump in at the input 0
+                    events.append(EVENT_JUMP_IN)
+                    inc, a = True, c["a_in"]
+                    P, d = c["P_in"], c["d_in"]
+                    Fp = self._F_of(P, c["dP_in"], d, c["dd_in"])[1]
+                    S = c["dP_in"] / c["dd_in"]
+                    work += c["W_in"]
+                    rel += c["R_in"]
+                    nev += 1
+                    last = EVENT_JUMP_IN
+                    X0 = 0.0
+                    continue
+                d_out = 0.0 if self.control == "load" else X
+                return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), \
+                    tuple(events)
+            if X >= c["X_min"]:
+                a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, c["a_lo"], S)
+                work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
+                Fp2 = self._F_of(P2, dP2, d2, dd2)[1]
+                return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last), tuple(events)
+            # the step passes the branch end: move there, then pull off
+            a2, P2, d2 = c["a_lo"], c["P_lo"], c["d_lo"]
+            S2 = c["dP_lo"] / c["dd_lo"] if c["dd_lo"] > 0.0 else math.inf
+            work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
+            events.append(EVENT_PULL_OFF)
+            work += c["W_off"]
+            rel += c["R_off"]
+            nev += 1
+            last = EVENT_PULL_OFF
+            inc, a, P, S, Fp = False, 0.0, 0.0, 0.0, 0.0
+            X0 = c["X_min"]
+        raise RuntimeError("event loop did not settle")  # pragma: no cover
+
+    def _advance_adhesionless(self, st, X: float):
+        inc, a, X0, P, d, S, Fp, work, rel, nev, last = st
+        if X <= 0.0:
+            if inc:
+                work += self._branch_work(a, P, d, S, 0.0, 0.0, 0.0, 0.0)
+            d_out = 0.0 if self.control == "load" else X
+            return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), ()
+        a2, P2, dP2, d2, dd2, S2 = self._solve(X, a if inc else 0.0, Fp if inc else 0.0,
+                                               X0 if inc else None, 0.0, S)
+        if inc:
+            work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
+        else:
+            work += self._gl_work(0.0, a2)
+        Fp2 = self._F_of(P2, dP2, d2, dd2)[1]
+        return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last), ()
+
+    def _output(self, st, events, x) -> LawOutput:
+        inc, a, X, P, d, S, Fp, work, rel, nev, last = st
+        radius = a * self._L
+        return LawOutput(P * self._F, radius, d * self._D, inc, nev, last, tuple(events),
+                         S * self._S if inc else 0.0, work * self._E, rel * self._E,
+                         self._omega, radius <= 0.2 * self._R, x)
