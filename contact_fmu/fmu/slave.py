@@ -26,9 +26,11 @@ no relative imports, and a single Fmi2Slave subclass (pythonfmu's loader picks i
 from __future__ import annotations
 
 import copy
+import ctypes
 import hashlib
 import importlib
 import importlib.util
+import json
 import math
 import sys
 from collections import namedtuple
@@ -111,12 +113,28 @@ LAW_NAMES = {
     "radius": "R", "shear_modulus": "mu", "poisson_ratio": "nu", "surface_tension": "sigma",
     "work_of_adhesion": "W", "support_stiffness": "k_support", "control": "control",
 }
-# Output values reported when the current input is not finite (no response exists).
-_NAN_OUTPUT = {"Real": math.nan, "Boolean": False, "Integer": 0}
+# Discrete outputs of the initial state (out of contact, no events).  While the input is not
+# finite there is no response: Real outputs are NaN, discrete ones report the committed state.
+_INITIAL_STATE = {"in_contact": False, "events": 0, "small_strain_ok": True}
 
+_CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+_STATE_FORMAT = "contact_fmu-fmu-state-1"
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
+
+
+def _keep_alive_after_raise(slave) -> None:
+    """Balance pythonfmu 0.7's extra releases when a Python call raises.
+
+    Its C++ wrapper answers a Python exception with fmi2Fatal after releasing its references
+    to the slave instance, its class and its log list — and releases them again in
+    fmi2FreeInstance (and on every further exception), which frees live objects and crashes
+    the host later.  One extra reference per exception makes those releases harmless; if the
+    importer never frees the instance (the standard's rule after fmi2Fatal) it only leaks it.
+    """
+    for obj in (slave, type(slave), slave.log_queue):
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
 
 
 def _resources_dir(resources: str) -> Path:
@@ -166,7 +184,12 @@ def _load_bundled_law(resources: str | None):
 
 
 class ContactFMUSlave(Fmi2Slave):
-    """FMI 2.0 co-simulation slave exposing the adhesive contact law (see module docstring)."""
+    """FMI 2.0 co-simulation slave exposing the adhesive contact law (see module docstring).
+
+    Every method pythonfmu's binary calls is overridden here: the variable accessors use
+    per-type lookup tables (cheaper than the generic ones), and any exception is logged with
+    its message (pythonfmu's own report of it is lost) before it propagates as fmi2Fatal.
+    """
 
     description = ("Rigid sphere on an elastic substrate with surface tension and adhesion "
                    "(Hui, Liu, Salez, Raphael & Jagota, Proc. R. Soc. A 2015): contact force law "
@@ -186,38 +209,46 @@ class ContactFMUSlave(Fmi2Slave):
         self._cx = None             # input of the cached response ...
         self._co = None             # ... and the response (LawOutput)
         self._last_x = None         # last committed input
+        self._get = {t: {} for t in _TYPES}   # type -> value reference -> getter
+        self._set = {t: {} for t in _TYPES}   # type -> value reference -> setter
         for v in PARAMETERS:
             setattr(self, v.name, v.start)
-            self._register(v, setter=self._parameter_setter(v.name))
+            self._register(v, getter=self._attribute_getter(v.name, v.type),
+                           setter=self._parameter_setter(v.name))
         for v in INPUTS:
             setattr(self, v.name, v.start)
-            self._register(v, setter=self._input_setter(v.name))
+            self._register(v, getter=self._attribute_getter(v.name, v.type),
+                           setter=self._input_setter(v.name))
         for v, attr in OUTPUTS:
-            if attr == "omega":   # depends on the parameters only: no peek needed
-                getter = self._omega
-            else:
-                getter = self._output_getter(attr, _NAN_OUTPUT[v.type])
+            getter = self._omega if attr == "omega" else self._output_getter(attr, v.type)
             self._register(v, getter=getter)
 
     # --- variables ---------------------------------------------------------------------------
-    def _register(self, v: Var, getter=None, setter=None) -> None:
+    def _register(self, v: Var, getter, setter=None) -> None:
         kwargs = dict(causality=_CAUSALITY[v.causality], description=v.description,
                       getter=getter, setter=setter)
         if v.causality == "parameter":
             kwargs["variability"] = Fmi2Variability.fixed
         elif v.type in ("Integer", "Boolean"):
             kwargs["variability"] = Fmi2Variability.discrete
-        if getter is None:
-            kwargs["getter"] = (lambda n=v.name: getattr(self, n))
-        self.register_variable(_TYPES[v.type](v.name, **kwargs))
+        var = _TYPES[v.type](v.name, **kwargs)
+        self.register_variable(var)
+        self._get[v.type][var.value_reference] = getter
+        if setter is not None:
+            self._set[v.type][var.value_reference] = setter
+
+    def _attribute_getter(self, name: str, type_name: str):
+        convert = _CONVERT[type_name]
+        return lambda: convert(getattr(self, name))
 
     def _parameter_setter(self, name: str):
         def set_parameter(value):
             if self._initialized:
-                msg = (f"parameter {name} is fixed after initialization "
-                       f"(attempt to set it to {value!r} ignored)")
-                self.log(msg, Fmi2Status.error)
-                raise RuntimeError(msg)
+                if value == getattr(self, name):
+                    return     # re-setting the same value is harmless
+                self._fail(f"parameter {name} is fixed after initialization "
+                           f"(attempt to change it from {getattr(self, name)!r} to {value!r})",
+                           RuntimeError)
             setattr(self, name, value)
             self._law = None    # rebuilt from the new values on next use
             self._cx = self._co = None
@@ -228,20 +259,124 @@ class ContactFMUSlave(Fmi2Slave):
             setattr(self, name, value)
         return set_input
 
-    def _output_getter(self, attr: str, missing):
-        def get():
-            out = self._response()
-            return missing if out is None else getattr(out, attr)
+    def _output_getter(self, attr: str, type_name: str):
+        if type_name == "Real":
+            def get():
+                out = self._response()
+                return math.nan if out is None else getattr(out, attr)
+        else:
+            convert = _CONVERT[type_name]
+
+            def get():
+                out = self._response()
+                if out is None:   # no response to a non-finite input: report the committed state
+                    out = self._committed()
+                    return _INITIAL_STATE[attr] if out is None else getattr(out, attr)
+                return convert(getattr(out, attr))
         return get
 
     def _omega(self) -> float:
         return (self._law or self._make_law()).omega
 
-    # --- the law -----------------------------------------------------------------------------
-    def _fail(self, msg: str):
-        self.log(msg, Fmi2Status.error)
-        raise ValueError(msg)
+    # pythonfmu's binary calls these with lists of value references.  Any exception is
+    # reported by _raised() and propagates (pythonfmu turns it into fmi2Fatal).
+    def get_real(self, vrs):
+        try:
+            get = self._get["Real"]
+            return [get[vr]() for vr in vrs]
+        except BaseException as exc:
+            self._raised(exc, "Real", vrs)
+            raise
 
+    def get_integer(self, vrs):
+        try:
+            get = self._get["Integer"]
+            return [get[vr]() for vr in vrs]
+        except BaseException as exc:
+            self._raised(exc, "Integer", vrs)
+            raise
+
+    def get_boolean(self, vrs):
+        try:
+            get = self._get["Boolean"]
+            return [get[vr]() for vr in vrs]
+        except BaseException as exc:
+            self._raised(exc, "Boolean", vrs)
+            raise
+
+    def get_string(self, vrs):
+        try:
+            get = self._get["String"]
+            return [get[vr]() for vr in vrs]
+        except BaseException as exc:
+            self._raised(exc, "String", vrs)
+            raise
+
+    def set_real(self, vrs, values):
+        try:
+            put = self._set["Real"]
+            for vr, value in zip(vrs, values):
+                put[vr](float(value))
+        except BaseException as exc:
+            self._raised(exc, "Real", vrs, "set")
+            raise
+
+    def set_integer(self, vrs, values):
+        try:
+            put = self._set["Integer"]
+            for vr, value in zip(vrs, values):
+                put[vr](int(value))
+        except BaseException as exc:
+            self._raised(exc, "Integer", vrs, "set")
+            raise
+
+    def set_boolean(self, vrs, values):
+        try:
+            put = self._set["Boolean"]
+            for vr, value in zip(vrs, values):
+                put[vr](bool(value))
+        except BaseException as exc:
+            self._raised(exc, "Boolean", vrs, "set")
+            raise
+
+    def set_string(self, vrs, values):
+        try:
+            put = self._set["String"]
+            for vr, value in zip(vrs, values):
+                put[vr](str(value))
+        except BaseException as exc:
+            self._raised(exc, "String", vrs, "set")
+            raise
+
+    # --- errors ------------------------------------------------------------------------------
+    def _fail(self, msg: str, kind=ValueError):
+        """Log ``msg`` (the importer's only view of it) and raise ``kind(msg)``."""
+        self.log(msg, Fmi2Status.error)
+        exc = kind(msg)
+        exc.fmu_logged = True
+        raise exc
+
+    def _guard(self, call):
+        """Run ``call``; on an exception report it (see _raised) and re-raise."""
+        try:
+            return call()
+        except BaseException as exc:
+            self._raised(exc)
+            raise
+
+    def _raised(self, exc: BaseException, kind: str | None = None, vrs=(), access="get"):
+        """Log an exception about to reach pythonfmu (which loses its text) and keep
+        pythonfmu's references valid (see _keep_alive_after_raise)."""
+        if isinstance(exc, KeyError) and kind is not None:
+            table = self._get[kind] if access == "get" else self._set[kind]
+            bad = [vr for vr in vrs if vr not in table]
+            self.log(f"{access}{kind}: value references {bad} are not {kind} variables"
+                     f"{' that can be set' if access == 'set' else ''}", Fmi2Status.error)
+        elif not getattr(exc, "fmu_logged", False):
+            self.log(f"{MODEL_NAME}: {type(exc).__name__}: {exc}", Fmi2Status.fatal)
+        _keep_alive_after_raise(self)
+
+    # --- the law -----------------------------------------------------------------------------
     def _make_law(self):
         law_module = _load_bundled_law(self.resources)
         control = self.control
@@ -273,14 +408,28 @@ class ContactFMUSlave(Fmi2Slave):
         if x == self._cx:
             return self._co
         if not math.isfinite(x):
-            # No response to a non-finite input: discrete outputs keep the committed values.
-            return None if self._last_x is None else law.peek(self._last_x)
+            return None
         out = law.peek(x)
         self._cx, self._co = x, out
         return out
 
+    def _committed(self):
+        """LawOutput of the committed state (None before the first step)."""
+        if self._last_x is None:
+            return None
+        return (self._law or self._make_law()).peek(self._last_x)
+
     # --- FMI calls ---------------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        pass
+
+    def enter_initialization_mode(self):
+        pass
+
     def exit_initialization_mode(self):
+        self._guard(self._exit_initialization_mode)
+
+    def _exit_initialization_mode(self):
         law = self._law or self._make_law()
         self._initialized = True
         package = sys.modules.get(law.__class__.__module__.rpartition(".")[0])
@@ -289,6 +438,9 @@ class ContactFMUSlave(Fmi2Slave):
                  f"control = {self.control}, omega = {law.omega:.6g}", Fmi2Status.ok)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        return self._guard(lambda: self._do_step(current_time))
+
+    def _do_step(self, current_time: float) -> bool:
         law = self._law or self._make_law()
         name = self._xname
         x = getattr(self, name)
@@ -304,18 +456,27 @@ class ContactFMUSlave(Fmi2Slave):
         self._cx, self._co, self._last_x = x, out, x
         return True
 
+    def terminate(self):
+        pass
+
     # --- FMU state (fmi2Get/SetFMUstate, serialization) ---------------------------------------
     def _get_fmu_state(self) -> dict:
         """Everything needed to resume: parameters, inputs and the law's hidden state."""
-        return {
+        return self._guard(lambda: {
+            "format": _STATE_FORMAT,
             "parameters": {v.name: getattr(self, v.name) for v in PARAMETERS},
             "inputs": {v.name: getattr(self, v.name) for v in INPUTS},
             "initialized": self._initialized,
             "last_input": self._last_x,
             "law": None if self._law is None else copy.deepcopy(self._law.get_state()),
-        }
+        })
 
     def _set_fmu_state(self, state: dict) -> None:
+        self._guard(lambda: self._restore(state))
+
+    def _restore(self, state: dict) -> None:
+        if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT:
+            self._fail(f"not an FMU state of this model: {str(state)[:200]}")
         params = state["parameters"]
         if self._law is None or any(getattr(self, k) != v for k, v in params.items()):
             for k, v in params.items():
@@ -331,3 +492,12 @@ class ContactFMUSlave(Fmi2Slave):
         self._initialized = state["initialized"]
         self._last_x = state["last_input"]
         self._cx = self._co = None
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        # Called on the class (no instance to report to): never raise here; a bad blob
+        # becomes a marker that _set_fmu_state rejects with a message.
+        try:
+            return json.loads(state.decode("utf-8"))
+        except ValueError as exc:
+            return {"format": None, "error": f"cannot deserialize FMU state: {exc}"}

@@ -1,0 +1,104 @@
+"""Tier 3: an independent importer, OSP libcosim (libcosimpy), runs the built FMU.
+
+libcosim loads the FMU with its own FMI library (FMI Library), sets the start values in
+initialization mode, and steps it with its fixed-step algorithm; an override manipulator
+sets the input before each step and a last-value observer reads the outputs after it.
+The outputs must equal fmpy's hand-written FMU2Slave loop for the same cycle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pythonfmu")
+fmpy = pytest.importorskip("fmpy")
+pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim) is not installed")
+
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from libcosimpy.CosimExecution import CosimExecution  # noqa: E402
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E402
+from libcosimpy.CosimManipulator import CosimManipulator  # noqa: E402
+from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
+from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
+
+from contact_fmu.law import ContactParameters  # noqa: E402
+
+REALS = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "omega"]
+BOOLS = ["in_contact", "small_strain_ok"]
+INPUT_OF = {"displacement": "delta", "load": "F_applied"}
+STEP_NS = 1_000_000          # libcosim counts time in nanoseconds: 1 ms
+
+
+def cycle(control, **params):
+    p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=0.02,
+                          work_of_adhesion=params.get("W", 1e-4))
+    if control == "load":
+        return np.r_[np.linspace(0.0, 3.0, 15), np.linspace(3.0, -2.0, 15)] * p.P_scale
+    return np.r_[np.linspace(-2.0, 3.0, 20), np.linspace(3.0, -4.0, 20)] * p.delta_scale
+
+
+def run_libcosim(fmu, xs, control, reals, strings):
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_step_size(step_size=STEP_NS)
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmu), instance_name="contact"))
+    vr = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    manipulator = CosimManipulator.create_override()
+    observer = CosimObserver.create_last_value()
+    execution.add_manipulator(manipulator=manipulator)
+    execution.add_observer(observer=observer)
+    for name, value in reals.items():
+        assert execution.real_initial_value(index, vr[name], value)
+    for name, value in strings.items():
+        assert execution.string_initial_value(index, vr[name], value)
+    rows = []
+    for x in xs:
+        manipulator.slave_real_values(index, [vr[INPUT_OF[control]]], [float(x)])
+        assert execution.step()
+        rows.append(tuple(observer.last_real_values(index, [vr[n] for n in REALS]))
+                    + tuple(bool(b) for b in observer.last_boolean_values(index, [vr[n] for n in BOOLS]))
+                    + tuple(observer.last_integer_values(index, [vr["events"]])))
+    status = execution.status()
+    return rows, status
+
+
+def run_fmpy(fmu, xs, control, reals, strings):
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="fmpy")
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    for name, value in reals.items():
+        f.setReal([vr[name]], [value])
+    for name, value in strings.items():
+        f.setString([vr[name]], [value])
+    f.exitInitializationMode()
+    rows, t = [], 0.0
+    for x in xs:
+        f.setReal([vr[INPUT_OF[control]]], [float(x)])
+        f.doStep(t, STEP_NS * 1e-9)
+        t += STEP_NS * 1e-9
+        rows.append(tuple(f.getReal([vr[n] for n in REALS]))
+                    + tuple(bool(b) for b in f.getBoolean([vr[n] for n in BOOLS]))
+                    + tuple(f.getInteger([vr["events"]])))
+    f.terminate()
+    f.freeInstance()
+    return rows
+
+
+@pytest.mark.parametrize("control,reals", [
+    ("displacement", {"W": 2e-4, "sigma": 0.01}),
+    ("load", {}),
+])
+def test_libcosim_agrees_with_fmpy(built_fmu, control, reals):
+    strings = {"control": control}
+    xs = cycle(control, **reals)
+    cosim, status = run_libcosim(built_fmu, xs, control, reals, strings)
+    assert status.error_code == 0
+    assert status.current_time == len(xs) * STEP_NS
+    assert cosim == run_fmpy(built_fmu, xs, control, reals, strings)
+    events = [row[-1] for row in cosim]
+    assert events[-1] == 2 and max(r[0] for r in cosim) > 0 > min(r[0] for r in cosim)
