@@ -491,6 +491,56 @@ def test_runs_under_another_installed_contact_fmu(built_fmu, tmp_path, scipy):
     assert got["rows"] == expected
 
 
+# The fmpy snippet of the README (kept here verbatim so that it is known to work).
+README_SNIPPET = '''
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+fmu = "ContactFMU.fmu"
+md = read_model_description(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+sphere = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), instanceName="sphere",
+                   modelIdentifier=md.coSimulation.modelIdentifier)
+sphere.instantiate()
+sphere.setupExperiment(startTime=0.0)
+sphere.enterInitializationMode()
+sphere.setReal([vr["R"], vr["mu"], vr["sigma"], vr["W"]], [1e-4, 1e3, 0.02, 1e-4])
+sphere.exitInitializationMode()
+
+# approach, indent, retract: imposed depth delta [m]; F [N] is read right after setReal
+# (direct feedthrough) and committed by doStep (jump-in / pull-off hysteresis)
+delta = 3e-7 * np.r_[np.linspace(-2, 3, 100), np.linspace(3, -4, 140)]
+F = []
+for k, d in enumerate(delta):
+    sphere.setReal([vr["delta"]], [d])
+    sphere.doStep(currentCommunicationPoint=k * 1e-3, communicationStepSize=1e-3)
+    F.append(sphere.getReal([vr["F"]])[0])
+E = sphere.getReal([vr["E_released"]])[0]
+n = sphere.getInteger([vr["events"]])[0]
+print(f"most tensile force {min(F):.3e} N, energy released {E:.3e} J, {n} events")
+sphere.terminate()
+sphere.freeInstance()
+'''
+
+
+def test_readme_snippet_runs_as_written(built_fmu, tmp_path, monkeypatch, capsys):
+    shutil.copy(built_fmu, tmp_path / "ContactFMU.fmu")
+    monkeypatch.chdir(tmp_path)
+    namespace = {}
+    exec(compile(README_SNIPPET, "README snippet", "exec"), namespace)
+    assert "events" in capsys.readouterr().out
+    F, E, n = namespace["F"], namespace["E"], namespace["n"]
+    law = reference_law()
+    outs = [law.step(float(d)) for d in namespace["delta"]]
+    assert F == [o.force for o in outs]
+    assert (E, n) == (outs[-1].energy_released, 2)
+    assert min(F) < 0 < max(F) and E > 0
+    # the most tensile force (load-controlled pull-off point, passed on the stable branch)
+    # lies beyond the displacement-controlled pull-off force and within the JKR value 3πRW/2
+    assert -scales().P_scale < min(F) < law.critical_inputs()["pull_off_force"] < 0
+
+
 def test_cli_build_writes_the_fmu(tmp_path, capsys):
     from contact_fmu.cli import main
 
