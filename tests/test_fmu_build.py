@@ -271,6 +271,11 @@ def test_simulate_fmu_matches_the_law(built_fmu):
     np.testing.assert_array_equal(res["a"], [o.radius for o in expected])
     np.testing.assert_array_equal(res["in_contact"], [o.in_contact for o in expected])
     np.testing.assert_array_equal(res["events"], [o.events for o in expected])
+    # Again in the same process: fmpy has deleted the first extraction folder by now, and the
+    # slave must load its bundled package afresh from the new one.
+    again = simulate_fmu(str(built_fmu), stop_time=t[-1], output_interval=h, input=signal,
+                         start_values={"W": 2e-4}, output=["F", "a", "in_contact", "events"])
+    np.testing.assert_array_equal(again, res)
 
 
 def test_reset_restarts_from_the_initial_state(instance):
