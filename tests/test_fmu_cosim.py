@@ -4,9 +4,20 @@ libcosim loads the FMU with its own FMI library (FMI Library), sets the start va
 initialization mode, and steps it with its fixed-step algorithm; an override manipulator
 sets the input before each step and a last-value observer reads the outputs after it.
 The outputs must equal fmpy's hand-written FMU2Slave loop for the same cycle.
+
+Also a minimal C host (compiled on the fly if a compiler exists): it shows that pythonfmu's
+binary runs outside Python only when libpython is loaded into the process first.
 """
 
 from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -102,3 +113,75 @@ def test_libcosim_agrees_with_fmpy(built_fmu, control, reals):
     assert cosim == run_fmpy(built_fmu, xs, control, reals, strings)
     events = [row[-1] for row in cosim]
     assert events[-1] == 2 and max(r[0] for r in cosim) > 0 > min(r[0] for r in cosim)
+
+
+# --- a host that is not Python ------------------------------------------------------------------
+C_HOST = r"""
+/* Minimal FMI 2.0 co-simulation host in C: dlopen the FMU binary, initialize, step. */
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+typedef void *C;
+typedef struct {
+    void (*logger)(void *, const char *, int, const char *, const char *, ...);
+    void *(*alloc)(size_t, size_t); void (*freeMem)(void *); void *stepFinished; void *env;
+} Callbacks;
+static void logger(void *e, const char *n, int s, const char *c, const char *m, ...) {}
+int main(int argc, char **argv) {
+    void *h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!h) { printf("dlopen: %s\n", dlerror()); return 3; }
+    C (*inst)(const char *, int, const char *, const char *, const Callbacks *, int, int)
+        = dlsym(h, "fmi2Instantiate");
+    int (*setup)(C, int, double, double, int, double) = dlsym(h, "fmi2SetupExperiment");
+    int (*enter)(C) = dlsym(h, "fmi2EnterInitializationMode");
+    int (*leave)(C) = dlsym(h, "fmi2ExitInitializationMode");
+    int (*setReal)(C, const unsigned *, size_t, const double *) = dlsym(h, "fmi2SetReal");
+    int (*getReal)(C, const unsigned *, size_t, double *) = dlsym(h, "fmi2GetReal");
+    int (*doStep)(C, double, double, int) = dlsym(h, "fmi2DoStep");
+    void (*freeInstance)(C) = dlsym(h, "fmi2FreeInstance");
+    Callbacks cb = {logger, calloc, free, NULL, NULL};
+    C c = inst("c", 1, argv[2], argv[3], &cb, 0, 0);
+    if (!c || setup(c, 0, 0.0, 0.0, 0, 0.0) || enter(c) || leave(c)) return 4;
+    unsigned vin = (unsigned)atoi(argv[4]), vout = (unsigned)atoi(argv[5]);
+    for (int k = 6; k < argc; k++) {
+        double x = atof(argv[k]), F;
+        if (setReal(c, &vin, 1, &x) || doStep(c, 0.001 * k, 0.001, 1) || getReal(c, &vout, 1, &F))
+            return 5;
+        printf("%.17g\n", F);
+    }
+    freeInstance(c);
+    return 0;
+}
+"""
+
+
+def test_c_host_runs_the_fmu_only_with_libpython_loaded(built_fmu, tmp_path):
+    """pythonfmu's binary does not link libpython: a non-Python host must load it first."""
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None or not sys.platform.startswith("linux"):
+        pytest.skip("needs a C compiler on Linux")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        pytest.skip("this Python has no shared libpython to load into a C host")
+    libpython = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    (tmp_path / "host.c").write_text(C_HOST)
+    subprocess.run([cc, "-o", str(tmp_path / "host"), str(tmp_path / "host.c"), "-ldl"],
+                   check=True, capture_output=True)
+    unzip = tmp_path / "fmu"
+    with zipfile.ZipFile(built_fmu) as z:
+        z.extractall(unzip)
+    md = read_model_description(str(built_fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    xs = cycle("displacement")
+    args = [str(tmp_path / "host"), str(unzip / "binaries" / "linux64" / "ContactFMU.so"),
+            md.guid, (unzip / "resources").as_uri(), str(vr["delta"]), str(vr["F"])]
+    args += [repr(float(x)) for x in xs]
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "LD_PRELOAD")}
+    plain = subprocess.run(args, capture_output=True, text=True, env=env, timeout=60)
+    assert plain.returncode == 3 and "undefined symbol" in plain.stdout
+    env.update(LD_PRELOAD=str(libpython), PYTHONHOME=sys.base_prefix)
+    loaded = subprocess.run(args, capture_output=True, text=True, env=env, timeout=60)
+    assert loaded.returncode == 0, loaded.stdout + loaded.stderr
+    F = [float(v) for v in loaded.stdout.split()]
+    fmpy_rows = run_fmpy(built_fmu, xs, "displacement", {}, {})
+    assert F == [row[0] for row in fmpy_rows]
