@@ -63,12 +63,18 @@ _JKR_A_MIN = 0.25
 #: Newton accepts when the last correction is below this fraction of â; the outputs are
 #: then Taylor-corrected to the new root, leaving an error of order (1e-7)².
 _NEWTON_TOL = 1e-7
+#: ... and when |correction|·|ã − ã_prev| < this·ã², so that the secant-corrected
+#: stiffness is good to ~1e-11 of its scale.
+_S_TOL = 1e-11
 #: Two-point Hermite rule for ∫P dδ is used when the step is below this fraction of the
 #: distance to the branch end (its error is then ~(h/ℓ)⁴/720 ≲ 1e-13 relative).
 _HERMITE_FRAC = 3e-3
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 #: release integrals: radius fraction below which the closed-form potential is used
 _TAIL = 1e-6
+
+#: inputs beyond this many load/depth scales are rejected (â³ would overflow)
+_X_MAX = 1e90
 
 STATE_VERSION = 1
 
@@ -195,8 +201,8 @@ class _Kernel:
 
     P̃ = ã³P̄_H(β) − c_A ã^{3/2}/√Λ,  δ̃ = c_D ã²δ̄_H(β) − c_B φ √(ã/Λ),  β = w/ã.
     W > 0: the normalization (27), (33): c_A, c_D, c_B = 2, 3, 4, w = ω.
-    W = 0: adhesionless; lengths by σ/(2μ) (w = 1) or, if σ = 0 too, by R (w = 0), loads by
-    16μL³/(3R), depths by L²/R: c_A, c_D, c_B = 0, 1, 0.
+    W = 0: adhesionless; lengths and depths by R, loads by 16μR²/3, w = σ/(2μR):
+    c_A, c_D, c_B = 0, 1, 0.
     """
 
     __slots__ = ("w", "cA", "cD", "cB", "jkr")
@@ -330,13 +336,17 @@ class ContactLaw:
         if self._adhesive:
             self._L, self._F, self._D = p.a_scale, p.P_scale, p.delta_scale
             self._w = p.omega
-        else:
-            self._L = s / (2.0 * mu) if s > 0.0 else R
-            self._w = 1.0 if s > 0.0 else 0.0
-            self._F = 16.0 * mu * self._L ** 3 / (3.0 * R)
-            self._D = self._L ** 2 / R
+        else:   # lengths by R, so β = (σ/2μR)/ã; Hertz scales for load and depth
+            self._L, self._D = R, R
+            self._w = s / (2.0 * mu * R)
+            self._F = 16.0 * mu * R * R / 3.0
         self._E = self._F * self._D
         self._S = self._F / self._D
+        for name, v in (("length", self._L), ("force", self._F), ("depth", self._D),
+                        ("energy", self._E), ("stiffness", self._S), ("omega", self._w)):
+            if not (math.isfinite(v) and (v >= 1e-290 or (name == "omega" and v == 0.0))):
+                raise ValueError(f"parameters out of the representable range: the {name} "
+                                 f"scale is {v!r} for {params!r}")
         self._k = k * self._D / self._F if k is not None else math.inf
         self._omega = p.omega
         self._R = R
@@ -436,7 +446,13 @@ class ContactLaw:
             raise ValueError(f"input must be a real number (got {x!r})") from None
         if not math.isfinite(v):
             raise ValueError(f"input must be finite (got {v})")
-        return v / (self._F if self.control == "load" else self._D)
+        X = v / (self._F if self.control == "load" else self._D)
+        if abs(X) > _X_MAX:
+            unit = "N" if self.control == "load" else "m"
+            raise ValueError(f"input out of range: |x| must be <= {_X_MAX:g} times the "
+                             f"scale {self._F if self.control == 'load' else self._D:.6g} "
+                             f"{unit} (got {v} {unit})")
+        return X
 
     def _kernel(self) -> _Kernel:
         if self._kern is None:
@@ -485,7 +501,13 @@ class ContactLaw:
         elif self.control == "load":
             a_lo = a_off
         else:  # dz/dâ = 0 lies between â_c (dδ̂/dâ = 0) and â_off (dP̂/dâ = 0)
-            a_lo = theory._root(Fp, a_c, a_off)
+            # (at extreme k the end values can lose their sign to round-off: use the limit)
+            if Fp(a_c) >= 0.0:
+                a_lo = a_c
+            elif Fp(a_off) <= 0.0:
+                a_lo = a_off
+            else:
+                a_lo = theory._root(Fp, a_c, a_off)
         if kern.jkr and self.control == "displacement":
             a_in = theory.JKR_CRITICAL.a_in
         elif kern.jkr and self.control == "load":
@@ -650,7 +672,11 @@ class ContactLaw:
                 step = -r / Fp
                 an = a + step
                 if lo < an < hi:
-                    if abs(step) <= _NEWTON_TOL * a:
+                    # accept when the first-order update is accurate: ã, P, δ to O(step²),
+                    # S to O(step·|ã − ã_prev|) through the secant slope dS/dã
+                    if abs(step) <= _NEWTON_TOL * a and (
+                            abs(step) * (abs(a - prev[0]) if prev is not None else a)
+                            <= _S_TOL * a * a):
                         S = dP / dd
                         if prev is not None and prev[0] != a:   # secant dS/dã
                             S += (S - prev[1]) / (a - prev[0]) * step
@@ -701,6 +727,10 @@ class ContactLaw:
                     tuple(events)
             if X >= c["X_min"]:
                 a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, c["a_lo"], S)
+                if self.control == "displacement":
+                    d2 = X          # the controlled variable is reported as given
+                elif self.control == "load":
+                    P2 = X
                 work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
                 Fp2 = self._F_of(P2, dP2, d2, dd2)[1]
                 return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last), tuple(events)
@@ -726,6 +756,10 @@ class ContactLaw:
             return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), ()
         a2, P2, dP2, d2, dd2, S2 = self._solve(X, a if inc else 0.0, Fp if inc else 0.0,
                                                X0 if inc else None, 0.0, S)
+        if self.control == "displacement":
+            d2 = X
+        elif self.control == "load":
+            P2 = X
         if inc:
             work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
         else:

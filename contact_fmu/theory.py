@@ -54,6 +54,7 @@ __all__ = [
     "large_deformation_liquid_load", "large_deformation_liquid_zero_load_radius",
     "CriticalPoints", "critical_points", "zero_load_radius", "pull_off_load_control",
     "pull_off_displacement_control", "jump_in", "JKR_CRITICAL", "jkr_deviation",
+    "radius_at_load", "radius_at_depth",
 ]
 
 
@@ -342,7 +343,10 @@ def large_deformation_liquid_load(a_over_R, W_over_sigma):
 
 
 def large_deformation_liquid_zero_load_radius(W_over_sigma):
-    """Zero-load radius of (34), eq. (35): a₀/R = √(1 − (1 − W/σ)²) [1]."""
+    """Zero-load radius of (34), eq. (35): a₀/R = √(1 − (1 − W/σ)²) [1].
+
+    It is the zero of (34) for W/σ ≤ 1 (peel angle θ_p ≤ π/2); ``W_over_sigma`` W/σ [1].
+    """
     w = float(W_over_sigma)
     return math.sqrt(1.0 - (1.0 - w) ** 2)
 
@@ -522,3 +526,44 @@ def jkr_deviation(omega: float, a_min: float = 0.25) -> float:
     return max(abs(hv.P_H - 1.0), abs(hv.delta_H - 1.0), abs(hv.phi - 1.0),
                abs(hv.Lambda - 1.0), abs(b * hv.dP_H), abs(b * hv.ddelta_H),
                abs(b * hv.dphi), abs(b * hv.dLambda))
+
+
+def _inverse(target: float, w: float, which: str) -> float:
+    """Stable-branch root of P̂(â) = target (which='P') or δ̂(â) = target ('delta')."""
+    if which == "P":
+        a_lo, f_lo = pull_off_load_control(w)
+        f = lambda a: load(a, w) - target  # noqa: E731
+    else:
+        a_lo, f_lo, _ = pull_off_displacement_control(w)
+        f = lambda a: depth(a, w) - target  # noqa: E731
+    if not target >= f_lo:
+        name = "P_hat" if which == "P" else "delta_hat"
+        raise ValueError(f"{name} must be >= the pull-off value {f_lo:.12g} on the stable "
+                         f"branch at omega = {w:g} (got {target!r})")
+    if target == f_lo:
+        return a_lo
+    return _root(f, *_bracket_up(f, a_lo, 1.6 * a_lo))
+
+
+def radius_at_load(P_hat, omega):
+    """Contact radius â on the load-stable branch (dP̂/dâ > 0) of (28a) at load P̂.
+
+    ``P_hat`` P̂ [1] (float or array, ≥ P̂_off), ``omega`` ω [1].  Returns â [1].
+    """
+    w = _check_omega(omega)
+    if np.ndim(P_hat) == 0:
+        return _inverse(float(P_hat), w, "P")
+    return np.array([_inverse(float(p), w, "P") for p in np.ravel(P_hat)]).reshape(
+        np.shape(P_hat))
+
+
+def radius_at_depth(delta_hat, omega):
+    """Contact radius â on the displacement-stable branch (dδ̂/dâ > 0) of (33) at depth δ̂.
+
+    ``delta_hat`` δ̂ [1] (float or array, ≥ δ̂_c), ``omega`` ω [1].  Returns â [1].
+    """
+    w = _check_omega(omega)
+    if np.ndim(delta_hat) == 0:
+        return _inverse(float(delta_hat), w, "delta")
+    return np.array([_inverse(float(d), w, "delta") for d in np.ravel(delta_hat)]).reshape(
+        np.shape(delta_hat))

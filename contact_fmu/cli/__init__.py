@@ -17,6 +17,7 @@ from .. import __version__
 _COMMANDS = [
     "hertz_cmd",   # hertz, tables
     "fmu_cmd",     # build
+    "law_cmd",     # critical, curve
 ]
 
 
