@@ -39,6 +39,7 @@ cycle external_work = energy_released in every mode.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from typing import Any
 
@@ -64,8 +65,8 @@ _JKR_A_MIN = 0.25
 #: then Taylor-corrected to the new root, leaving an error of order (1e-7)².
 _NEWTON_TOL = 1e-7
 #: ... and when |correction|·|ã − ã_prev| < this·ã², so that the secant-corrected
-#: stiffness is good to ~1e-11 of its scale.
-_S_TOL = 1e-11
+#: stiffness is good to ~this fraction of its scale (errors ~ ½ S''·|ã − ã_prev|·|corr|).
+_S_TOL = 1e-9
 #: Two-point Hermite rule for ∫P dδ is used when the step is below this fraction of the
 #: distance to the branch end (its error is then ~(h/ℓ)⁴/720 ≲ 1e-13 relative).
 _HERMITE_FRAC = 3e-3
@@ -166,34 +167,40 @@ class ContactParameters:
                                   self.work_of_adhesion)
 
 
-class LawOutput:
-    """Response of the law to one input (SI units); see :class:`ContactLaw`."""
+_FIELDS = ("force", "radius", "depth", "in_contact", "events", "last_event", "step_events",
+           "stiffness", "external_work", "energy_released", "omega", "small_strain_ok",
+           "input")
 
-    __slots__ = ("force", "radius", "depth", "in_contact", "events", "last_event",
-                 "step_events", "stiffness", "external_work", "energy_released", "omega",
-                 "small_strain_ok", "input")
 
-    def __init__(self, force, radius, depth, in_contact, events, last_event, step_events,
-                 stiffness, external_work, energy_released, omega, small_strain_ok, input):
-        self.force = force                    # [N], > 0 pushes the sphere into the substrate
-        self.radius = radius                  # contact radius a [m]
-        self.depth = depth                    # indentation δ [m], > 0 into the substrate
-        self.in_contact = in_contact          # bool
-        self.events = events                  # jump-ins + pull-offs so far
-        self.last_event = last_event          # "none" | "jump_in" | "pull_off"
-        self.step_events = step_events        # events of this step, in order
-        self.stiffness = stiffness            # dP/dδ along the branch [N/m]
-        self.external_work = external_work    # accumulated ∫P dδ [J]
-        self.energy_released = energy_released  # accumulated at jumps [J]
-        self.omega = omega                    # (29a) [1]
-        self.small_strain_ok = small_strain_ok  # a/R <= 0.2
-        self.input = input                    # the input it responds to
+class LawOutput(tuple):
+    """Response of the law to one input (SI units); immutable, attributes by name.
+
+    force [N] (> 0 pushes the sphere into the substrate), radius [m], depth [m] (δ > 0 into
+    the substrate), in_contact, events (jump-ins + pull-offs so far), last_event,
+    step_events (this step's events, in order), stiffness [N/m] (dP/dδ along the branch),
+    external_work [J] (accumulated ∫P dδ), energy_released [J] (accumulated at jumps),
+    omega [1], small_strain_ok (a/R ≤ 0.2), input (the x it responds to).
+    """
+
+    __slots__ = ()
+    _fields = _FIELDS
+
+    def __new__(cls, *values):
+        if len(values) != len(_FIELDS):
+            raise TypeError(f"LawOutput takes {len(_FIELDS)} values")
+        return tuple.__new__(cls, values)
 
     def as_dict(self) -> dict[str, Any]:
-        return {k: getattr(self, k) for k in self.__slots__}
+        return dict(zip(_FIELDS, self))
 
     def __repr__(self) -> str:
-        return "LawOutput(" + ", ".join(f"{k}={getattr(self, k)!r}" for k in self.__slots__) + ")"
+        return "LawOutput(" + ", ".join(f"{k}={v!r}" for k, v in zip(_FIELDS, self)) + ")"
+
+
+for _i, _name in enumerate(_FIELDS):
+    setattr(LawOutput, _name, property(operator.itemgetter(_i)))
+del _i, _name
+_new_out = tuple.__new__
 
 
 class _Kernel:
@@ -350,8 +357,14 @@ class ContactLaw:
         self._k = k * self._D / self._F if k is not None else math.inf
         self._omega = p.omega
         self._R = R
+        self._R5 = 0.2 * R                   # small-strain limit a/R <= 0.2
         self._kern: _Kernel | None = None   # built lazily (needs the tables)
         self._crit: dict[str, float] | None = None
+        self._mode = ("displacement", "load", "compliant").index(control)
+        self._in_scale = 1.0 / (self._F if control == "load" else self._D)
+        self._ik = 1.0 / self._k             # 0 unless compliant
+        self._X_min = 0.0                    # branch end input (set by _critical)
+        self._d_end = 0.0                    # depth at the end of the P(δ) curve
         self.reset()
 
     # ------------------------------------------------------------------ public API
@@ -367,15 +380,16 @@ class ContactLaw:
 
     def reset(self) -> None:
         """Back to the initial state: out of contact, approaching from far away, no work."""
-        # (in_contact, a, X, P, d, S, Fp, work, released, events, last_event)
-        self._st = (False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE)
+        # (in_contact, a, X, P, d, S, F', work, released, events, last_event, a_1, X_1):
+        # normalized; F' = dX/dã of the control; (a_1, X_1) the state before on the branch
+        self._st = (False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE, 0.0, None)
         self._peeked = None
 
     def peek(self, x: float) -> LawOutput:
         """Response to input x without committing (cached for a repeated x)."""
         X = self._normalize(x)
         pk = self._peeked
-        if self.cache and pk is not None and pk[0] == X:
+        if pk is not None and pk[0] == X and self.cache:
             return pk[2]
         new, ev = self._advance(self._st, X)
         out = self._output(new, ev, x)
@@ -386,22 +400,23 @@ class ContactLaw:
         """Advance the hysteresis state to input x (δ [m], P [N] or z [m]) and return it."""
         X = self._normalize(x)
         pk = self._peeked
-        if self.cache and pk is not None and pk[0] == X:
-            self._st = pk[1]
+        if pk is not None:
             self._peeked = None
-            return pk[2]
+            if pk[0] == X and self.cache:
+                self._st = pk[1]
+                return pk[2]
         new, ev = self._advance(self._st, X)
         self._st = new
-        self._peeked = None
         return self._output(new, ev, x)
+
+    _STATE_KEYS = ("in_contact", "a", "x", "P", "d", "S", "Fp", "work", "released",
+                   "events", "last_event", "a_prev", "x_prev")
 
     def get_state(self) -> dict[str, Any]:
         """All mutable state as a JSON-serializable dict (exact round trip)."""
-        st = self._st
-        return {"version": STATE_VERSION, "fingerprint": self._fingerprint(),
-                "in_contact": st[0], "a": st[1], "x": st[2], "P": st[3], "d": st[4],
-                "S": st[5], "Fp": st[6], "work": st[7], "released": st[8],
-                "events": st[9], "last_event": st[10]}
+        d = {"version": STATE_VERSION, "fingerprint": self._fingerprint()}
+        d.update(zip(self._STATE_KEYS, self._st))
+        return d
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`get_state` (same parameters and control mode)."""
@@ -412,16 +427,19 @@ class ContactLaw:
             if state["fingerprint"] != self._fingerprint():
                 raise ValueError("state belongs to a law with other parameters or control "
                                  f"(got {state['fingerprint']!r})")
-            x = state["x"]
+            x, x1 = state["x"], state["x_prev"]
             st = (bool(state["in_contact"]), float(state["a"]),
                   None if x is None else float(x), float(state["P"]), float(state["d"]),
                   float(state["S"]), float(state["Fp"]), float(state["work"]),
-                  float(state["released"]), int(state["events"]), str(state["last_event"]))
+                  float(state["released"]), int(state["events"]), str(state["last_event"]),
+                  float(state["a_prev"]), None if x1 is None else float(x1))
         except (KeyError, TypeError) as exc:
             raise ValueError(f"state is not a ContactLaw state ({exc!r})") from None
         if st[10] not in _EVENTS or st[9] < 0 or not all(
-                math.isfinite(v) for v in st[1:2] + st[3:9]):
+                math.isfinite(v) for v in st[1:2] + st[3:9] + st[11:12]):
             raise ValueError(f"state has invalid values (got {state!r})")
+        if st[0]:
+            self._critical()      # the in-contact hot path needs the branch end
         self._st = st
         self._peeked = None
 
@@ -440,19 +458,22 @@ class ContactLaw:
                 p.work_of_adhesion, p.poisson_ratio, self.support_stiffness]
 
     def _normalize(self, x) -> float:
-        try:
-            v = float(x)
-        except (TypeError, ValueError):
-            raise ValueError(f"input must be a real number (got {x!r})") from None
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if -_X_MAX <= X <= _X_MAX:       # also false for NaN
+            return X
+        v = float(x)
         if not math.isfinite(v):
             raise ValueError(f"input must be finite (got {v})")
-        X = v / (self._F if self.control == "load" else self._D)
-        if abs(X) > _X_MAX:
-            unit = "N" if self.control == "load" else "m"
-            raise ValueError(f"input out of range: |x| must be <= {_X_MAX:g} times the "
-                             f"scale {self._F if self.control == 'load' else self._D:.6g} "
-                             f"{unit} (got {v} {unit})")
-        return X
+        unit = "N" if self.control == "load" else "m"
+        raise ValueError(f"input out of range: |x| must be <= {_X_MAX:g} times the scale "
+                         f"{1.0 / self._in_scale:.6g} {unit} (got {v} {unit})")
+
+    @staticmethod
+    def _to_float(x) -> float:
+        try:
+            return float(x)
+        except (TypeError, ValueError):
+            raise ValueError(f"input must be a real number (got {x!r})") from None
 
     def _kernel(self) -> _Kernel:
         if self._kern is None:
@@ -463,16 +484,6 @@ class ContactLaw:
             self._kern = _Kernel(w, self._adhesive, jkr)
         return self._kern
 
-    def _F_of(self, P, dP, d, dd):
-        """Control function F(ã) and F'(ã) of the mode from the branch values."""
-        c = self.control
-        if c == "displacement":
-            return d, dd
-        if c == "load":
-            return P, dP
-        k = self._k
-        return d + P / k, dd + dP / k
-
     def _critical(self) -> dict[str, float]:
         """Branch end (a_lo, X_min), touch landing (a_in) and jump energies (lazy)."""
         if self._crit is not None:
@@ -481,6 +492,7 @@ class ContactLaw:
         c: dict[str, float] = {}
         if not self._adhesive:
             c.update(a_lo=0.0, X_min=0.0, P_lo=0.0, a_in=0.0)
+            self._X_min = self._d_end = 0.0
             self._crit = c
             return c
         if kern.jkr:
@@ -491,10 +503,10 @@ class ContactLaw:
             a_off = theory.pull_off_load_control(self._w)[0]
 
         def Fp(a):
-            return self._F_of(*kern.eval(a))[1]
+            return self._FFp(*kern.eval(a))[1]
 
         def F(a):
-            return self._F_of(*kern.eval(a))[0]
+            return self._FFp(*kern.eval(a))[0]
 
         if self.control == "displacement":
             a_lo = a_c
@@ -515,7 +527,7 @@ class ContactLaw:
         else:
             a_in = theory._root(F, *theory._bracket_up(F, a_lo, 1.6 * a_lo))
         P_lo, dP_lo, d_lo, dd_lo = kern.eval(a_lo)
-        X_min = self._F_of(P_lo, dP_lo, d_lo, dd_lo)[0]
+        X_min = self._FFp(P_lo, dP_lo, d_lo, dd_lo)[0]
         if kern.jkr and self.control == "displacement":
             X_min = theory.JKR_CRITICAL.delta_c
         elif kern.jkr and self.control == "load":
@@ -537,6 +549,10 @@ class ContactLaw:
             c["R_off"] = self._jump_integral("support", X_min, a_lo)
             c["W_in"] = -P_in * P_in / (2.0 * self._k)
             c["W_off"] = P_lo * P_lo / (2.0 * self._k)
+        # depth where the P(δ) curve ends (δ̂_c): sets the Hermite rule's length scale
+        self._d_end = theory.JKR_CRITICAL.delta_c if kern.jkr else \
+            theory.pull_off_displacement_control(self._w)[1]
+        self._X_min = X_min
         self._crit = c
         return c
 
@@ -592,27 +608,10 @@ class ContactLaw:
         h = d2 - d1
         if h == 0.0 and a1 == a2:
             return 0.0
-        if a1 > 0.0 and a2 > 0.0 and math.isfinite(S1) and math.isfinite(S2):
-            ell = min(d1, d2) - (self._crit_dmin())
-            if abs(h) <= _HERMITE_FRAC * ell:
-                return 0.5 * h * (P1 + P2) + h * h * (S1 - S2) / 12.0
+        if a1 > 0.0 and a2 > 0.0 and abs(h) <= _HERMITE_FRAC * (min(d1, d2) - self._d_end) \
+                and abs(S1) < math.inf and abs(S2) < math.inf:
+            return 0.5 * h * (P1 + P2) + h * h * (S1 - S2) / 12.0
         return self._gl_work(a1, a2)
-
-    def _crit_dmin(self) -> float:
-        """Depth at the end of the P(δ) curve: δ̂_c (adhesive) or 0 (adhesionless)."""
-        if not self._adhesive:
-            return 0.0
-        c = self._crit
-        dmin = c.get("d_c") if c is not None else None
-        if dmin is None:
-            kern = self._kernel()
-            if kern.jkr:
-                dmin = theory.JKR_CRITICAL.delta_c
-            else:
-                dmin = theory.pull_off_displacement_control(self._w)[1]
-            if c is not None:
-                c["d_c"] = dmin
-        return dmin
 
     def _gl_work(self, a1: float, a2: float) -> float:
         """∫ P(ã) dδ/dã dã from a1 to a2 by composite Gauss–Legendre (panels ≤ ×1.25)."""
@@ -629,38 +628,60 @@ class ContactLaw:
         return sign * float(np.sum(wts * P * dd))
 
     # --- the branch solve ------------------------------------------------------------
-    def _solve(self, X: float, a0: float, Fp0: float, X0, a_lo: float, S0: float = 0.0):
-        """Stable root of F(ã) = X on (a_lo, ∞); returns (a, P, dP, d, dd, S).
+    def _FFp(self, P, dP, d, dd):
+        """Control function X(ã) of the mode and its ã-derivative, from the branch values."""
+        m = self._mode
+        if m == 0:
+            return d, dd
+        if m == 1:
+            return P, dP
+        ik = self._ik
+        return d + P * ik, dd + dP * ik
 
-        Warm start: the previous state (a0, F'(a0), X0, S0).  The last Newton correction
-        is applied to the outputs to first order; S = dP/dδ is corrected with the secant
-        slope dS/dã between the last two evaluations (or the previous state).
+    def _solve(self, X, a0, Fp0, X0, S0, a1, X1, a_lo):
+        """Stable root of X(ã) = X on (a_lo, ∞); returns (a, P, dP, d, dd, S).
+
+        Warm start from the previous state (a0, X'(a0), X0, S0) and the one before it
+        (a1, X1): a quadratic predictor in X, then safeguarded Newton in ã.  The last Newton
+        correction is applied to the outputs to first order; S = dP/dδ is corrected with the
+        secant slope dS/dã between the last two evaluations (or the previous state).
         """
-        kern = self._kernel()
-        if kern.jkr:
-            a = None
-            if self.control == "displacement":
+        kern = self._kern
+        m = self._mode
+        if kern.jkr and m != 2:
+            if m == 0:
                 a = _jkr_depth_root(X) if self._adhesive else math.sqrt(X)
-            elif self.control == "load":
+            else:
                 a = (1.0 + math.sqrt(max(0.0, 1.0 + X))) ** (2.0 / 3.0) if self._adhesive \
                     else X ** (1.0 / 3.0)
-            if a is not None:
-                P, dP, d, dd = kern.eval(a)
-                return a, P, dP, d, dd, dP / dd
-        # safeguarded Newton in ã, warm-started by the tangent predictor
+            P, dP, d, dd = kern.eval(a)
+            return a, P, dP, d, dd, dP / dd
+        ik = self._ik
         lo, hi = a_lo, math.inf
         if X0 is not None and a0 > a_lo and Fp0 > 0.0:
-            a = a0 + (X - X0) / Fp0
+            dx = X - X0
+            a = a0 + dx / Fp0
+            if X1 is not None and a1 > 0.0:
+                dx1 = X1 - X0
+                if dx1 != 0.0 and abs(dx) <= 4.0 * abs(dx1):
+                    corr = (a1 - a0 - dx1 / Fp0) / (dx1 * dx1) * dx * dx
+                    if abs(corr) < 0.5 * abs(a - a0):
+                        a += corr
             if not a > lo:
                 a = 0.5 * (lo + a0)
-        elif a0 > a_lo:
-            a = a0
+            prev = (a0, S0) if abs(S0) < math.inf else None
         else:
-            a = 1.5 * a_lo if a_lo > 0.0 else 1.0
-        prev = (a0, S0) if (a0 > a_lo and math.isfinite(S0) and X0 is not None) else None
+            a = a0 if a0 > a_lo else (1.5 * a_lo if a_lo > 0.0 else 1.0)
+            prev = None
+        ev = kern.eval
         for _ in range(300):
-            P, dP, d, dd = kern.eval(a)
-            F, Fp = self._F_of(P, dP, d, dd)
+            P, dP, d, dd = ev(a)
+            if m == 0:
+                F, Fp = d, dd
+            elif m == 1:
+                F, Fp = P, dP
+            else:
+                F, Fp = d + P * ik, dd + dP * ik
             r = F - X
             if r > 0.0:
                 hi = a
@@ -671,16 +692,17 @@ class ContactLaw:
             if Fp > 0.0:
                 step = -r / Fp
                 an = a + step
+                # accept when the first-order update is accurate: ã, P, δ to O(step²),
+                # S to O(step·|ã − ã_prev|) through the secant slope dS/dã (checked before
+                # the bracket: a correction below one ulp leaves ã unchanged)
+                st = abs(step)
+                if st <= _NEWTON_TOL * a and st * (
+                        abs(a - prev[0]) if prev is not None else a) <= _S_TOL * a * a:
+                    S = dP / dd
+                    if prev is not None and prev[0] != a:   # secant dS/dã
+                        S += (S - prev[1]) / (a - prev[0]) * step
+                    return an, P + dP * step, dP, d + dd * step, dd, S
                 if lo < an < hi:
-                    # accept when the first-order update is accurate: ã, P, δ to O(step²),
-                    # S to O(step·|ã − ã_prev|) through the secant slope dS/dã
-                    if abs(step) <= _NEWTON_TOL * a and (
-                            abs(step) * (abs(a - prev[0]) if prev is not None else a)
-                            <= _S_TOL * a * a):
-                        S = dP / dd
-                        if prev is not None and prev[0] != a:   # secant dS/dã
-                            S += (S - prev[1]) / (a - prev[0]) * step
-                        return an, P + dP * step, dP, d + dd * step, dd, S
                     prev = (a, dP / dd)
                     a = an
                     continue
@@ -690,50 +712,73 @@ class ContactLaw:
             else:
                 a = 0.5 * (lo + hi)
                 if hi - lo <= 4e-16 * hi:
-                    P, dP, d, dd = kern.eval(a)
+                    P, dP, d, dd = ev(a)
                     return a, P, dP, d, dd, dP / dd
-        P, dP, d, dd = kern.eval(a)   # pragma: no cover - bisection always terminates
+        P, dP, d, dd = ev(a)   # pragma: no cover - bisection always terminates
         return a, P, dP, d, dd, dP / dd
 
     def _advance(self, st, X: float):
         """New state tuple and this step's events for input X (pure function of st, X)."""
-        inc, a, X0, P, d, S, Fp, work, rel, nev, last = st
-        events: list[str] = []
-        if self.cache and X0 is not None and X == X0:
+        inc, a, X0, P, d, S, Fp, work, rel, nev, last, a1, X1 = st
+        if inc:
+            if X == X0 and self.cache:
+                return st, ()
+            if X >= self._X_min and self._adhesive:      # hot path: stay on the branch
+                a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, S, a1, X1,
+                                                       self._crit["a_lo"])
+                m = self._mode
+                if m == 0:
+                    d2, Fp2 = X, dd2   # the controlled variable is reported as given
+                elif m == 1:
+                    P2, Fp2 = X, dP2
+                else:
+                    Fp2 = dd2 + dP2 * self._ik
+                h = d2 - d
+                if abs(h) <= _HERMITE_FRAC * (min(d, d2) - self._d_end) \
+                        and abs(S) < math.inf and abs(S2) < math.inf:
+                    work += 0.5 * h * (P + P2) + h * h * (S - S2) / 12.0
+                else:
+                    work += self._gl_work(a, a2)
+                return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last, a, X0), ()
+        elif X == X0 and self.cache:
             return st, ()
         adh = self._adhesive
         if not inc and self.out_of_contact_fast_path and (X < 0.0 if adh else X <= 0.0):
-            d_out = 0.0 if self.control == "load" else X
-            return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), ()
+            d_out = 0.0 if self._mode == 1 else X
+            return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last, 0.0, None), ()
+        if self._kern is None:
+            self._kernel()
         if not adh:
             return self._advance_adhesionless(st, X)
         c = self._critical()
+        events: list[str] = []
         for _ in range(8):
             if not inc:
                 if X >= 0.0:      # touch: jump in at the input 0
                     events.append(EVENT_JUMP_IN)
                     inc, a = True, c["a_in"]
                     P, d = c["P_in"], c["d_in"]
-                    Fp = self._F_of(P, c["dP_in"], d, c["dd_in"])[1]
+                    Fp = self._FFp(P, c["dP_in"], d, c["dd_in"])[1]
                     S = c["dP_in"] / c["dd_in"]
                     work += c["W_in"]
                     rel += c["R_in"]
                     nev += 1
                     last = EVENT_JUMP_IN
-                    X0 = 0.0
+                    X0, a1, X1 = 0.0, 0.0, None
                     continue
-                d_out = 0.0 if self.control == "load" else X
-                return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), \
-                    tuple(events)
+                d_out = 0.0 if self._mode == 1 else X
+                return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last, 0.0,
+                        None), tuple(events)
             if X >= c["X_min"]:
-                a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, c["a_lo"], S)
-                if self.control == "displacement":
-                    d2 = X          # the controlled variable is reported as given
-                elif self.control == "load":
+                a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, S, a1, X1, c["a_lo"])
+                if self._mode == 0:
+                    d2 = X
+                elif self._mode == 1:
                     P2 = X
                 work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
-                Fp2 = self._F_of(P2, dP2, d2, dd2)[1]
-                return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last), tuple(events)
+                Fp2 = self._FFp(P2, dP2, d2, dd2)[1]
+                return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last, a, X0), \
+                    tuple(events)
             # the step passes the branch end: move there, then pull off
             a2, P2, d2 = c["a_lo"], c["P_lo"], c["d_lo"]
             S2 = c["dP_lo"] / c["dd_lo"] if c["dd_lo"] > 0.0 else math.inf
@@ -748,28 +793,38 @@ class ContactLaw:
         raise RuntimeError("event loop did not settle")  # pragma: no cover
 
     def _advance_adhesionless(self, st, X: float):
-        inc, a, X0, P, d, S, Fp, work, rel, nev, last = st
+        inc, a, X0, P, d, S, Fp, work, rel, nev, last, a1, X1 = st
+        self._critical()
         if X <= 0.0:
             if inc:
                 work += self._branch_work(a, P, d, S, 0.0, 0.0, 0.0, 0.0)
-            d_out = 0.0 if self.control == "load" else X
-            return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last), ()
-        a2, P2, dP2, d2, dd2, S2 = self._solve(X, a if inc else 0.0, Fp if inc else 0.0,
-                                               X0 if inc else None, 0.0, S)
-        if self.control == "displacement":
+            d_out = 0.0 if self._mode == 1 else X
+            return (False, 0.0, X, 0.0, d_out, 0.0, 0.0, work, rel, nev, last, 0.0, None), ()
+        if inc:
+            a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, S, a1, X1, 0.0)
+        else:
+            a2, P2, dP2, d2, dd2, S2 = self._solve(X, 0.0, 0.0, None, 0.0, 0.0, None, 0.0)
+        if self._mode == 0:
             d2 = X
-        elif self.control == "load":
+        elif self._mode == 1:
             P2 = X
         if inc:
             work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
         else:
             work += self._gl_work(0.0, a2)
-        Fp2 = self._F_of(P2, dP2, d2, dd2)[1]
-        return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last), ()
+        Fp2 = self._FFp(P2, dP2, d2, dd2)[1]
+        return (True, a2, X, P2, d2, S2, Fp2, work, rel, nev, last,
+                a if inc else 0.0, X0 if inc else None), ()
 
     def _output(self, st, events, x) -> LawOutput:
-        inc, a, X, P, d, S, Fp, work, rel, nev, last = st
-        radius = a * self._L
-        return LawOutput(P * self._F, radius, d * self._D, inc, nev, last, tuple(events),
-                         S * self._S if inc else 0.0, work * self._E, rel * self._E,
-                         self._omega, radius <= 0.2 * self._R, x)
+        radius = st[1] * self._L
+        force, depth = st[3] * self._F, st[4] * self._D
+        m = self._mode
+        if m == 0:                       # the controlled variable exactly as given
+            depth = x if type(x) is float else float(x)
+        elif m == 1 and st[0]:
+            force = x if type(x) is float else float(x)
+        return _new_out(LawOutput, (
+            force, radius, depth, st[0], st[9], st[10], events,
+            st[5] * self._S if st[0] else 0.0, st[7] * self._E, st[8] * self._E,
+            self._omega, radius <= self._R5, x))

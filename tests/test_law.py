@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from contact_fmu import theory
-from contact_fmu.law import (EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, ContactLaw,
+from contact_fmu.law import (_S_TOL, EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, ContactLaw,
                              ContactParameters, LawOutput)
 
 R, MU, W = 1e-3, 1e5, 0.05
@@ -411,8 +411,8 @@ def _assert_same_runs(r1, r2, law, rel):
         for k in a:
             if isinstance(a[k], float):
                 # the stiffness is Taylor-corrected to the root with a secant slope, good
-                # to ~1e-11 of its scale (law._S_TOL); everything else to O(1e-14)
-                floor = 1e-10 if k == "stiffness" else 1e-12
+                # to ~_S_TOL of its scale; everything else to O(1e-14)
+                floor = 10 * _S_TOL if k == "stiffness" else 1e-12
                 assert a[k] == pytest.approx(b[k], rel=rel, abs=floor * sc[k]), k
             else:
                 assert a[k] == b[k], k
