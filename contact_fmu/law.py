@@ -364,6 +364,7 @@ class ContactLaw:
         self._in_scale = 1.0 / (self._F if control == "load" else self._D)
         self._ik = 1.0 / self._k             # 0 unless compliant
         self._X_min = 0.0                    # branch end input (set by _critical)
+        self._a_lo = 0.0                     # branch end radius (set by _critical)
         self._d_end = 0.0                    # depth at the end of the P(δ) curve
         self.reset()
 
@@ -553,6 +554,7 @@ class ContactLaw:
         self._d_end = theory.JKR_CRITICAL.delta_c if kern.jkr else \
             theory.pull_off_displacement_control(self._w)[1]
         self._X_min = X_min
+        self._a_lo = a_lo
         self._crit = c
         return c
 
@@ -724,9 +726,54 @@ class ContactLaw:
             if X == X0 and self.cache:
                 return st, ()
             if X >= self._X_min and self._adhesive:      # hot path: stay on the branch
-                a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, S, a1, X1,
-                                                       self._crit["a_lo"])
                 m = self._mode
+                kern = self._kern
+                a_lo = self._a_lo
+                r2 = None
+                if not kern.jkr and kern.w > 0.0 and Fp > 0.0:   # (β = 0: general path)
+                    # Fused common case (same formulas as _Kernel.eval and _solve, inlined
+                    # for speed): quadratic predictor, one table call, accept the first
+                    # Newton correction if it is small enough; otherwise the general solver.
+                    dx = X - X0
+                    ag = a + dx / Fp
+                    if X1 is not None:
+                        dx1 = X1 - X0
+                        if dx1 != 0.0 and abs(dx) <= 4.0 * abs(dx1):
+                            corr = (a1 - a - dx1 / Fp) / (dx1 * dx1) * dx * dx
+                            if abs(corr) < 0.5 * abs(ag - a):
+                                ag += corr
+                    if ag > a_lo:
+                        b = kern.w / ag
+                        hv = tables.hertz_values(b)
+                        Pb, Db, phi, Lam = hv.P_H, hv.delta_H, hv.phi, hv.Lambda
+                        gL = b * hv.dLambda / Lam
+                        iL = 1.0 / math.sqrt(Lam)
+                        sa = math.sqrt(ag)
+                        a2s = ag * ag
+                        P2 = a2s * ag * Pb - 2.0 * ag * sa * iL
+                        dP2 = a2s * (3.0 * Pb - b * hv.dP_H) - sa * iL * (3.0 + gL)
+                        d2 = 3.0 * a2s * Db - 4.0 * phi * sa * iL
+                        dd2 = 3.0 * ag * (2.0 * Db - b * hv.ddelta_H) - 2.0 * iL / sa * (
+                            phi - 2.0 * b * hv.dphi + phi * gL)
+                        if m == 0:
+                            F, Fp2 = d2, dd2
+                        elif m == 1:
+                            F, Fp2 = P2, dP2
+                        else:
+                            ik = self._ik
+                            F, Fp2 = d2 + P2 * ik, dd2 + dP2 * ik
+                        if Fp2 > 0.0 and dd2 > 0.0:
+                            step = (X - F) / Fp2
+                            sv = abs(step)
+                            if sv <= _NEWTON_TOL * ag and sv * abs(ag - a) <= _S_TOL * a2s \
+                                    and ag != a:
+                                S2 = dP2 / dd2
+                                S2 += (S2 - S) / (ag - a) * step
+                                r2 = (ag + step, P2 + dP2 * step, dP2, d2 + dd2 * step, dd2,
+                                      S2)
+                if r2 is None:
+                    r2 = self._solve(X, a, Fp, X0, S, a1, X1, a_lo)
+                a2, P2, dP2, d2, dd2, S2 = r2
                 if m == 0:
                     d2, Fp2 = X, dd2   # the controlled variable is reported as given
                 elif m == 1:
