@@ -32,8 +32,22 @@ fixed input, computed independently of the work as ∫ (W − G)·2πa da along 
 G from (2a)/(2b) (the last 10⁻⁶ of the radius towards a = 0, where G has a logarithmic
 singularity when σ > 0, is taken from the closed-form potential).  For a load-controlled
 pull-off the dead load would do unbounded work on the free sphere; the release reported
-is that of the contact itself (separation at the pull-off depth), so that over any closed
-cycle external_work = energy_released in every mode.
+is that of the contact itself (separation at the pull-off depth, which can be negative:
+the dead load supplies it), so that over any closed cycle external_work = energy_released
+in every mode.
+
+Numerics.  In contact the stable root is found by safeguarded Newton in â (bracketed by
+the branch end and the evaluated points, bisection or doubling when a step leaves the
+bracket), warm-started by a quadratic predictor through the last two states, so that a
+smooth drive costs one table evaluation per step.  ã, P and δ are accurate to ~1e-14
+relative, the stiffness to ~1e-9 of its scale (:data:`_S_TOL`).  Fast paths, each with a
+constructor switch: out of contact below the touch point nothing is computed; an
+unchanged input (or the input of the last peek) returns the cached result; and when
+every β-factor and β·d/dβ of it differs from its JKR value by at most
+:data:`JKR_TOLERANCE` = 1e-13 at β = ω/0.25 (the factors approach 1 monotonically like
+β ln β, and â ≥ 0.25 on every stable branch) the exact JKR closed forms replace the tables
+(Ferrari's quartic for δ(a), the quadratic in a^{3/2} for P(a)).  With the solver tables
+this happens for ω ≲ 1e-15; σ = 0 always qualifies.
 """
 
 from __future__ import annotations
@@ -585,21 +599,27 @@ class ContactLaw:
         UEpart = PH * C * e + 0.5 * C * e * e  # U_E − U_H
         return G, UEpart, extra
 
-    def _jump_integral(self, kind: str, X: float, a_end: float) -> float:
-        """Π_X(â_end) − Π_X(0⁺) = ∫₀^â_end (G/W − 1)·4â dâ at fixed input X [E_s]."""
-        a_t = a_end * _TAIL
-        n_p = int(math.ceil(math.log2(a_end / a_t)))
+    def _jump_integral(self, kind: str, X: float, a_end: float, tail: float = _TAIL,
+                       order: int = 10, ratio: float = 2.0) -> float:
+        """Π_X(â_end) − Π_X(0⁺) = ∫₀^â_end (G/W − 1)·4â dâ at fixed input X [E_s].
+
+        Composite Gauss–Legendre (``order`` nodes per panel, panels growing by ``ratio``)
+        on [tail·â_end, â_end]; below, the closed-form potential Π_X(â_t) − Π_X(0⁺).
+        """
+        a_t = a_end * tail
+        gx, gw = (_GL_X, _GL_W) if order == 10 else np.polynomial.legendre.leggauss(order)
+        n_p = int(math.ceil(math.log(a_end / a_t) / math.log(ratio)))
         edges = a_t * (a_end / a_t) ** (np.arange(n_p + 1) / n_p)
         lo, hi = edges[:-1, None], edges[1:, None]
-        nodes = (0.5 * (hi - lo) * _GL_X + 0.5 * (hi + lo)).ravel()
-        wts = (0.5 * (hi - lo) * _GL_W).ravel()
+        nodes = (0.5 * (hi - lo) * gx + 0.5 * (hi + lo)).ravel()
+        wts = (0.5 * (hi - lo) * gw).ravel()
         G, _, _ = self._jump_path(kind, X, nodes)
         body = float(np.sum(wts * (G - 1.0) * 4.0 * nodes))
         # tail: closed-form potential at a_t (U_H by quadrature from 0; it is O(a_t⁵))
         kern = self._kernel()
-        un = 0.5 * a_t * (_GL_X + 1.0)
+        un = 0.5 * a_t * (gx + 1.0)
         Pb, bP, Db, bD, *_ = kern.factors(un)
-        UH = float(np.sum(0.5 * a_t * _GL_W * un ** 3 * Pb * 3.0 * un * (2.0 * Db - bD)))
+        UH = float(np.sum(0.5 * a_t * gw * un ** 3 * Pb * 3.0 * un * (2.0 * Db - bD)))
         _, UEp, extra = self._jump_path(kind, X, np.array([a_t]))
         tail = UH + float(UEp[0]) + float(np.asarray(extra).ravel()[0]
                                           if np.ndim(extra) else extra) - 2.0 * a_t * a_t

@@ -200,6 +200,22 @@ def test_energy_released_is_drop_of_potential_at_jump_in():
     assert out.energy_released == pytest.approx(-Pi * E_s, rel=1e-12)
 
 
+@pytest.mark.parametrize("w", [0.0, 0.3, 30.0])
+@pytest.mark.parametrize("control, k_hat", [("displacement", None), ("load", None),
+                                            ("compliant", 0.5)])
+def test_jump_energies_are_converged(w, control, k_hat):
+    # convergence study of the release quadrature: tail cut-off, Gauss order, panel size
+    law = law_for(w, control, k_hat)
+    c = law._critical()
+    kinds = {"displacement": ("depth", "depth"), "load": ("load", "depth"),
+             "compliant": ("support", "support")}[control]
+    X_off = c["d_lo"] if control != "compliant" else c["X_min"]
+    for kind, X, a_end, ref in ((kinds[0], 0.0, c["a_in"], -c["R_in"]),
+                                (kinds[1], X_off, c["a_lo"], c["R_off"])):
+        fine = law._jump_integral(kind, X, a_end, tail=1e-9, order=20, ratio=1.5)
+        assert ref == pytest.approx(fine, rel=1e-11, abs=1e-13)
+
+
 def test_partial_cycle_work_matches_quadrature_of_force():
     law = law_for(0.7)
     p = law.params
