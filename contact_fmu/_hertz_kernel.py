@@ -1,0 +1,232 @@
+"""Kernel of the Abel-reduced Hertz-like equation (private to :mod:`contact_fmu.hertz`).
+
+Hui et al. (2015), eq. (16), after the Abel reduction derived in :mod:`contact_fmu.hertz`:
+the axisymmetric problem becomes a one-dimensional convolution equation on [−1, 1] with the
+kernel
+
+    K_β(x) = (2/(πβ)) g(|x|/β),      ∫_{−∞}^{∞} K_β = 2,      K̂_β(k) = 2/(1 + β|k|),
+
+where f, g are the auxiliary functions of the sine and cosine integrals (Abramowitz &
+Stegun 5.2.6–5.2.7),
+
+    f(z) = Ci(z) sin z − (Si(z) − π/2) cos z = ∫_0^∞ e^{−zt}/(1+t²) dt,
+    g(z) = −Ci(z) cos z − (Si(z) − π/2) sin z = ∫_0^∞ t e^{−zt}/(1+t²) dt,
+
+f' = −g, g' = f − 1/z.  Everything here is dimensionless (lengths in units of the contact
+radius a, β = σ/(2μa)).  The functions return the kernel and its β-derivatives up to the
+third, needed for the exact differentiation of the discrete system.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import special
+
+_HALF_PI = 0.5 * math.pi
+_TWO_OVER_PI = 2.0 / math.pi
+# Beyond this argument the asymptotic series are used (truncation < 1e-16 relative even
+# after the factors Π(a − p) of the derivative combinations, see _combos).
+_Z_ASYMPTOTIC = 60.0
+_N_ASYMPTOTIC = 18
+_K = range(_N_ASYMPTOTIC)
+# f ~ Σ (−1)^k (2k)! / z^{2k+1},  g ~ Σ (−1)^k (2k+1)! / z^{2k+2}
+_CF = np.array([float((-1) ** k * math.factorial(2 * k)) for k in _K])
+_CG = np.array([float((-1) ** k * math.factorial(2 * k + 1)) for k in _K])
+_PF = 2.0 * np.arange(_N_ASYMPTOTIC) + 1.0   # powers of 1/z in the f series
+_PG = 2.0 * np.arange(_N_ASYMPTOTIC) + 2.0   # powers of 1/z in the g series
+
+
+def _asymptotic(z, coef, powers, m):
+    """Σ c_k (−p_k)^m z^{−p_k}: D^m applied termwise to an inverse-power series (D = z d/dz)."""
+    zi = 1.0 / z[..., None]
+    return np.sum(coef * (-powers) ** m * zi ** powers, axis=-1)
+
+
+def aux_fg(z):
+    """Auxiliary functions f(z), g(z) of the sine and cosine integrals, z > 0 (arrays)."""
+    z = np.asarray(z, dtype=float)
+    f = np.empty_like(z)
+    g = np.empty_like(z)
+    small = z < _Z_ASYMPTOTIC
+    zs = z[small]
+    si, ci = special.sici(zs)
+    sm = si - _HALF_PI
+    s, c = np.sin(zs), np.cos(zs)
+    f[small] = ci * s - sm * c
+    g[small] = -ci * c - sm * s
+    zl = z[~small]
+    f[~small] = _asymptotic(zl, _CF, _PF, 0)
+    g[~small] = _asymptotic(zl, _CG, _PG, 0)
+    return f, g
+
+
+# --- cancellation-free combinations -------------------------------------------------------
+# The β-derivatives need G_n = (n+D)…(1+D) g and F_n = (n−1+D)…(1+D) D f (D = z d/dz).
+# Written with f, g and powers of z they cancel badly for z ≳ 2 (the leading z^{−2} of g is
+# annihilated by (2+D)(1+D), and D³g holds z² terms): at z = 40 the direct formula for G_3
+# loses ~z⁶ ≈ 4e9 in relative accuracy.  Below z = 2 the loss is < 64 and the direct
+# formulas are used; on [2, 60) Chebyshev interpolants built at import from the Laplace
+# representations (no cancellation); from 60 on, the asymptotic series termwise.
+#
+# Laplace forms: f = ∫_0^∞ e^{−zt}/(1+t²) dt, g = ∫_0^∞ e^{−zt} t/(1+t²) dt, and
+# (a + D) ∫ e^{−zt} φ dt = ∫ e^{−zt} [(a − 1)φ − t φ'] dt (integration by parts, tφ → 0).
+_ZC = 2.0
+_CHEB_PIECES = ((2.0, 4.0), (4.0, 8.0), (8.0, 16.0), (16.0, 32.0), (32.0, 60.0))
+_CHEB_DEG = 30
+
+
+def _rational_chain():
+    """Numerators N_k (φ = N/(1+t²)^k) of φ for g, G_1..G_3 and f, F_1..F_3."""
+    P = np.polynomial.Polynomial
+    one_t2 = P([1.0, 0.0, 1.0])
+    t = P([0.0, 1.0])
+
+    def step(num, k, a):
+        # φ = N/(1+t²)^k  →  (a − 1)φ − tφ' = [(a−1)N(1+t²) − tN'(1+t²) + 2k t² N]/(1+t²)^{k+1}
+        return (a - 1.0) * num * one_t2 - t * num.deriv() * one_t2 + 2.0 * k * t * t * num, k + 1
+
+    out = []
+    num, k = t, 1
+    out.append((num, k))
+    for a in (1.0, 2.0, 3.0):
+        num, k = step(num, k, a)
+        out.append((num, k))
+    num, k = P([1.0]), 1
+    out.append((num, k))
+    for a in (0.0, 1.0, 2.0):
+        num, k = step(num, k, a)
+        out.append((num, k))
+    return out
+
+
+def _build_tables():
+    chain = _rational_chain()
+    # t-quadrature on [0, 30] (e^{−2·30} is negligible), graded near 0 for large z
+    edges = np.concatenate([[0.0, 1 / 64, 1 / 32, 1 / 16, 1 / 8, 1 / 4, 1 / 2],
+                            np.arange(1.0, 31.0)])
+    tg, wg = np.polynomial.legendre.leggauss(40)
+    a, b = edges[:-1, None], edges[1:, None]
+    tt = (a + (b - a) * 0.5 * (tg + 1.0)).ravel()
+    ww = ((b - a) * 0.5 * wg).ravel()
+    phis = np.stack([num(tt) / (1.0 + tt * tt) ** k for num, k in chain], axis=1)
+    kk = np.arange(_CHEB_DEG + 1)
+    xi = np.cos(np.pi * (kk + 0.5) / (_CHEB_DEG + 1))
+    tables = []
+    for lo, hi in _CHEB_PIECES:
+        z = 0.5 * (lo + hi) + 0.5 * (hi - lo) * xi
+        vals = (np.exp(-np.outer(z, tt)) * ww) @ phis              # (nodes, 8)
+        coef = np.polynomial.chebyshev.chebfit(xi, vals, _CHEB_DEG)  # (deg+1, 8)
+        tables.append((lo, hi, coef))
+    return tables
+
+
+_TABLES = _build_tables()
+
+
+def _asym_factor(powers, shifts):
+    """Π_a (a − p): the eigenvalue of Π (a + D) on z^{−p}."""
+    out = np.ones_like(powers)
+    for a in shifts:
+        out = out * (a - powers)
+    return out
+
+
+_G_SHIFTS = [(), (1,), (1, 2), (1, 2, 3)]
+_F_SHIFTS = [(), (0,), (0, 1), (0, 1, 2)]
+
+
+def _combos(z, order, family):
+    """[G_0..G_order] (family "g") or [F_0..F_order] with F_0 = f (family "f")."""
+    z = np.asarray(z, dtype=float)
+    outs = [np.empty_like(z) for _ in range(order + 1)]
+    small = z < _ZC
+    if np.any(small):
+        zs = z[small]
+        f, g = aux_fg(zs)
+        z2 = zs * zs
+        if family == "g":
+            dg1 = zs * f - 1.0                       # D g
+            dg2 = zs * f - z2 * g                    # D² g
+            dg3 = zs * f - 3.0 * z2 * g - z2 * zs * f + z2
+            direct = [g, g + dg1, 2.0 * g + 3.0 * dg1 + dg2,
+                      6.0 * g + 11.0 * dg1 + 6.0 * dg2 + dg3]
+        else:
+            df1 = -zs * g                            # D f
+            df2 = -zs * g - z2 * f + zs              # D² f
+            df3 = -zs * g - 3.0 * z2 * f + z2 * zs * g + 2.0 * zs
+            direct = [f, df1, df1 + df2, 2.0 * df1 + 3.0 * df2 + df3]
+        for n in range(order + 1):
+            outs[n][small] = direct[n]
+    col0 = 0 if family == "g" else 4
+    for lo, hi, coef in _TABLES:
+        m = (z >= lo) & (z < hi)
+        if np.any(m):
+            xi = (2.0 * z[m] - (lo + hi)) / (hi - lo)
+            vals = np.polynomial.chebyshev.chebval(xi, coef[:, col0:col0 + order + 1])
+            for n in range(order + 1):
+                outs[n][m] = vals[n]
+    big = z >= _Z_ASYMPTOTIC
+    if np.any(big):
+        zi = 1.0 / z[big][:, None]
+        coef, powers = (_CG, _PG) if family == "g" else (_CF, _PF)
+        shifts = _G_SHIFTS if family == "g" else _F_SHIFTS
+        zp = zi ** powers
+        for n in range(order + 1):
+            outs[n][big] = zp @ (coef * _asym_factor(powers, shifts[n]))
+    return outs
+
+
+def kernel(dist, beta: float, order: int = 0):
+    """K_β(x) and its β-derivatives ∂^n K/∂β^n, n = 0..order, at |x| = dist > 0.
+
+    Parameters
+    ----------
+    dist : ndarray
+        |x| > 0, distance between collocation and source point [1] (units of a).
+    beta : float
+        β = σ/(2μa) > 0 [1].
+    order : int
+        Highest β-derivative (0..3).
+
+    Returns
+    -------
+    list of ndarray
+        [K, ∂_β K, …] [1].
+
+    Notes
+    -----
+    With z = |x|/β and ∂_β[β^{−m} G(z)] = −β^{−m−1}(m + D)G:
+    ∂_β^n K = (2/π)(−1)^n β^{−n−1} (n + D)…(1 + D) g.
+    """
+    z = np.asarray(dist, dtype=float) / beta
+    G = _combos(z, order, "g")
+    return [(-1) ** n * _TWO_OVER_PI / beta ** (n + 1) * G[n] for n in range(order + 1)]
+
+
+def kernel_integral(length, beta: float, order: int = 0):
+    """I(Z) = ∫_0^Z K_β(x) dx = 1 − (2/π) f(Z/β) and its β-derivatives, Z = length ≥ 0.
+
+    Parameters
+    ----------
+    length : ndarray
+        Upper limit Z ≥ 0 [1] (units of a); Z = 0 gives 0.
+    beta : float
+        β > 0 [1].
+    order : int
+        Highest β-derivative (0..3).
+
+    Returns
+    -------
+    list of ndarray
+        [I, ∂_β I, …] [1].
+    """
+    Z = np.asarray(length, dtype=float)
+    zero = Z <= 0.0
+    z = np.where(zero, 1.0, Z / beta)
+    F = _combos(z, order, "f")
+    # ∂_β^n f(z) = (−1)^n β^{−n} F_n  (∂_β F(z) = −β^{−1} D F)
+    out = [1.0 - _TWO_OVER_PI * F[0]]
+    out += [-(-1) ** n * _TWO_OVER_PI / beta ** n * F[n] for n in range(1, order + 1)]
+    return [np.where(zero, 0.0, o) for o in out]

@@ -1,0 +1,228 @@
+"""The paper's own numerical scheme for (16): supplementary material S1–S3 of Hui et al. (2015).
+
+Dimensionless throughout (normalisation (14): lengths by a, p = (8μa/πR) p̄, β = σ/(2μa)).
+
+Discretisation, as in the text
+------------------------------
+* [0, 1] is cut into n equal subintervals [t_i, t_{i+1}], Δ = 1/n, with midpoints
+  r̄_j = (2j − 1)Δ/2 (S1); the pressure is constant, p̄_i, on each subinterval.
+* (16) is collocated at the midpoints: Σ_i M_ji p̄_i = δ̄_H − r̄_j²/2 (S2), with
+  M_ji = (2/(πβ)) ∫_{t_i}^{t_{i+1}} t̄ k(t̄, r̄_j, β) dt̄,
+  k = ∫_0^π ψ(√(t̄² + r̄² − 2 r̄ t̄ cos θ)/β) dθ (S3), ψ = H₀ − Y₀.
+  "Standard quadrature rules" is read as Gauss–Legendre rules, graded geometrically towards
+  the logarithmic singularity (t̄ = r̄_j, θ = 0) so that M is accurate to ~1e-12 and the
+  scheme's own discretisation error is what is measured.
+* The shooting on δ̄_H (Steps 1–4): δ̄₁ = 1, δ̄₂ = 2δ̄₁; the "divergence" of the pressure at
+  the contact line is measured by the edge jump dp̄ = p̄_n − p̄_{n−1}; its sign is the sign of
+  the divergence.  While dp̄(δ̄₁) and dp̄(δ̄₂) have the same sign, δ̄₁ ← δ̄₂ and δ̄₂ is doubled
+  (Step 3; if |dp̄| grows instead, the root lies below δ̄₁ = 1 and the bracket is halved —
+  a case the text does not need, since δ̄_H ≥ 1).  Step 4 interpolates
+  δ̄₃ = (|dp̄₂| δ̄₁ + |dp̄₁| δ̄₂)/(|dp̄₁| + |dp̄₂|) and replaces the end with the same sign.
+* "The pressure converges at the edge" is taken to mean |p̄_n − p̄_{n−1}| ≤ 1e-12 ·
+  max_i |p̄_i| (no jump between the last two cells), checked at δ̄₁, δ̄₂ and δ̄₃; at most
+  100 shooting steps.  Because (S2) is linear in δ̄_H, dp̄ is linear in δ̄_H and Step 4 lands on
+  the root at its first pass; the converged δ̄_H is the one that zeroes the edge jump.
+* P̄_H = 3 Σ_i p̄_i (t_{i+1}² − t_i²)/2, i.e. (15b) for the piecewise-constant pressure.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .special import psi
+
+__all__ = ["PaperResult", "matrix", "solve_paper", "edge_jump"]
+
+EDGE_TOL = 1e-12
+MAX_SHOOTING_STEPS = 100
+
+_M_T = 16          # Gauss points per (sub)interval in t̄
+_M_THETA = 12      # Gauss points per (sub)interval in θ
+_RATIO = 0.25      # geometric grading ratio towards the singular point
+
+
+def _gauss(m):
+    t, w = np.polynomial.legendre.leggauss(m)
+    return 0.5 * (t + 1.0), 0.5 * w
+
+
+_TG, _WG = _gauss(_M_T)
+_THG, _THW = _gauss(_M_THETA)
+
+
+def _graded(length, depth, m_nodes, m_weights):
+    """Offsets in (0, length] and weights, graded geometrically towards 0 down to depth."""
+    levels = max(1, int(math.ceil(math.log(depth / length) / math.log(_RATIO))))
+    r, w = [], []
+    hi = length
+    for _ in range(levels):
+        lo = hi * _RATIO
+        r.append(lo + (hi - lo) * m_nodes)
+        w.append((hi - lo) * m_weights)
+        hi = lo
+    r.append(hi * m_nodes)          # innermost interval [0, depth']
+    w.append(hi * m_weights)
+    return np.concatenate(r), np.concatenate(w)
+
+
+def _k(t, r, beta):
+    """k(t̄, r̄, β) = ∫_0^π ψ(l̄/β) dθ (S3) at an array of t̄ ≠ r̄.
+
+    Gauss–Legendre in θ on sub-intervals graded towards θ = 0 down to 0.1 θ*,
+    θ* = |t̄ − r̄|/√(t̄ r̄) (where l̄ is smallest), and to β-scale if β is smaller.
+    """
+    t = np.asarray(t, dtype=float)
+    out = np.empty_like(t)
+    scale = np.abs(t - r) / np.sqrt(np.maximum(t * r, 1e-300))
+    scale = np.minimum(scale, beta / math.sqrt(max(r * r, 1e-300)))
+    depth = np.clip(0.1 * scale, 1e-300, math.pi)
+    levels = np.maximum(0, np.ceil(np.log(depth / math.pi) / math.log(_RATIO))).astype(int)
+    for L in np.unique(levels):
+        sel = levels == L
+        if L == 0:
+            th, w = math.pi * _THG, math.pi * _THW
+        else:
+            th, w = _graded(math.pi, math.pi * _RATIO ** L, _THG, _THW)
+        ts = t[sel][:, None]
+        # 1 − cos θ = 2 sin²(θ/2) keeps full precision for small θ
+        l2 = (ts - r) ** 2 + 4.0 * r * ts * np.sin(0.5 * th)[None, :] ** 2
+        out[sel] = psi(np.sqrt(l2) / beta) @ w
+    return out
+
+
+def matrix(beta: float, n: int) -> np.ndarray:
+    """The n × n matrix M_ji of (S2)–(S3) for β > 0 (dimensionless).
+
+    Parameters
+    ----------
+    beta : float
+        β = σ/(2μa) > 0 [1].
+    n : int
+        Number of equal subintervals of [0, 1].
+    """
+    delta = 1.0 / n
+    edges = np.arange(n + 1) * delta
+    r = (np.arange(n) + 0.5) * delta
+    M = np.empty((n, n))
+    for j in range(n):
+        rj = r[j]
+        for i in range(n):
+            a, b = edges[i], edges[i + 1]
+            if i == j:
+                # split at r̄_j, graded towards it from both sides
+                depth = 1e-10 * min(0.5 * delta, beta)
+                off, w = _graded(rj - a, depth, _TG, _WG)
+                tl, wl = rj - off, w
+                off, w = _graded(b - rj, depth, _TG, _WG)
+                tt = np.concatenate([tl, rj + off])
+                ww = np.concatenate([wl, w])
+            else:
+                tt = a + delta * _TG
+                ww = delta * _WG
+            M[j, i] = np.dot(ww * tt, _k(tt, rj, beta))
+    return M * (2.0 / (math.pi * beta))
+
+
+def edge_jump(p: np.ndarray) -> float:
+    """dp̄ = p̄_n − p̄_{n−1}, the paper's measure of the edge divergence (Step 4)."""
+    return float(p[-1] - p[-2])
+
+
+@dataclass(frozen=True)
+class PaperResult:
+    """Result of the S1–S3 scheme (dimensionless)."""
+
+    beta: float
+    n: int
+    P_H: float
+    delta_H: float
+    p: np.ndarray              # p̄_i, piecewise-constant pressure on the n subintervals
+    steps: int                 # number of linear solves in the shooting
+
+    def pressure(self, r):
+        """Piecewise-constant p̄ at r̄ ∈ [0, 1] (array in, array out)."""
+        r = np.asarray(r, dtype=float)
+        idx = np.clip((r * self.n).astype(int), 0, self.n - 1)
+        return self.p[idx]
+
+
+def solve_paper(beta: float, n: int = 20) -> PaperResult:
+    """P̄_H, δ̄_H by the scheme S1–S3 with the shooting of Steps 1–4 (β > 0, dimensionless).
+
+    Parameters
+    ----------
+    beta : float
+        β = σ/(2μa) > 0 [1].
+    n : int
+        Number of equal subintervals (the paper uses 20).
+
+    Raises
+    ------
+    RuntimeError
+        If the shooting does not converge within ``MAX_SHOOTING_STEPS`` solves.
+    """
+    if not beta > 0.0:
+        raise ValueError(f"solve_paper needs beta > 0, got {beta!r}")
+    M = matrix(beta, n)
+    r = (np.arange(n) + 0.5) / n
+    edges = np.arange(n + 1) / n
+    lu = np.linalg.inv(M)      # n ≤ a few hundred: explicit inverse is cheap and reused
+    steps = 0
+
+    def shoot(d):
+        nonlocal steps
+        steps += 1
+        p = lu @ (d - 0.5 * r * r)
+        return p, edge_jump(p)
+
+    def converged(p, dp):
+        return abs(dp) <= EDGE_TOL * np.max(np.abs(p))
+
+    d1 = 1.0
+    p1, dp1 = shoot(d1)                               # Step 1
+    d2 = 2.0 * d1
+    p2, dp2 = shoot(d2)                               # Step 2
+    result = None
+    for _ in range(MAX_SHOOTING_STEPS):               # Step 3: bracket
+        if converged(p1, dp1):
+            result = (d1, p1)
+            break
+        if converged(p2, dp2):
+            result = (d2, p2)
+            break
+        if math.copysign(1.0, dp1) != math.copysign(1.0, dp2):
+            break
+        if abs(dp2) < abs(dp1):
+            d1, p1, dp1 = d2, p2, dp2
+            d2 = 2.0 * d1
+            p2, dp2 = shoot(d2)
+        else:
+            d2, p2, dp2 = d1, p1, dp1
+            d1 = 0.5 * d2
+            p1, dp1 = shoot(d1)
+    else:
+        raise RuntimeError(f"paper scheme: no sign change of the edge jump (beta={beta})")
+    while result is None and steps < MAX_SHOOTING_STEPS:   # Step 4
+        a1, a2 = abs(dp1), abs(dp2)
+        d3 = (a2 * d1 + a1 * d2) / (a1 + a2)
+        p3, dp3 = shoot(d3)
+        if converged(p3, dp3):
+            result = (d3, p3)
+            break
+        if math.copysign(1.0, dp3) == math.copysign(1.0, dp1):
+            d1, p1, dp1 = d3, p3, dp3
+        else:
+            d2, p2, dp2 = d3, p3, dp3
+        if converged(p1, dp1):
+            result = (d1, p1)
+        elif converged(p2, dp2):
+            result = (d2, p2)
+    if result is None:
+        raise RuntimeError(f"paper scheme: shooting did not converge in "
+                           f"{MAX_SHOOTING_STEPS} solves (beta={beta}, n={n})")
+    d, p = result
+    P = 3.0 * float(np.dot(p, 0.5 * (edges[1:] ** 2 - edges[:-1] ** 2)))
+    return PaperResult(beta, n, P, float(d), p, steps)

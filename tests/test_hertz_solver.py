@@ -1,0 +1,175 @@
+"""Tests of the accurate Hertz-like solver (contact_fmu.hertz, eq. (16) of Hui et al. 2015).
+
+Accuracy is established by resolution doubling, exact limits (β = 0, the large-β Laplace
+limit (21)–(25)), finite differences of the solver itself, and independent quadrature of
+the solver's own pressure — never by the paper's fits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from contact_fmu.hertz import compliance_factors, solve
+
+BETAS = [1e-3, 1.0, 1e3]
+
+
+def test_beta_zero_is_hertz():
+    s = solve(0.0, order=3)
+    assert s.P_H == 1.0 and s.delta_H == 1.0
+    assert s.P_H_derivs[0] == 1.0 and s.delta_H_derivs[0] == 1.0
+    # the β ln β terms make the slopes infinite; the signed limits are documented
+    assert s.P_H_derivs[1:] == (math.inf, -math.inf, math.inf)
+    r = np.linspace(0.0, 1.0, 11)
+    np.testing.assert_array_equal(s.pressure(r), np.sqrt(1.0 - r * r))
+    assert compliance_factors(0.0, s.P_H_derivs, s.delta_H_derivs) == (1.0, -math.inf, 1.0,
+                                                                       -math.inf)
+
+
+@pytest.mark.parametrize("bad", [math.nan, -1e-3, -math.inf, math.inf, "one", None, True])
+def test_invalid_beta_raises(bad):
+    with pytest.raises(ValueError, match="beta"):
+        solve(bad)
+
+
+def test_invalid_options_raise():
+    with pytest.raises(ValueError, match="method"):
+        solve(1.0, method="magic")
+    with pytest.raises(ValueError, match="order"):
+        solve(1.0, order=4)
+    with pytest.raises(ValueError, match="order"):
+        solve(1.0, method="paper", order=1)
+    with pytest.raises(ValueError, match="n must"):
+        solve(1.0, n=2)
+    with pytest.raises(ValueError, match="r must"):
+        solve(1.0).pressure([0.5, 1.5])
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_resolution_doubling(beta):
+    """n = 5, 10, 20 nodes per panel: the error shrinks on doubling and n = 10 is within
+    1e-9 (relative) of n = 20, as is the default resolution."""
+    vals = {n: solve(beta, n=n) for n in (5, 10, 20)}
+    default = solve(beta)
+    for attr in ("P_H", "delta_H"):
+        ref = getattr(vals[20], attr)
+        e5 = abs(getattr(vals[5], attr) / ref - 1.0)
+        e10 = abs(getattr(vals[10], attr) / ref - 1.0)
+        assert e10 <= 1e-9, (attr, e10)
+        assert e10 <= e5 or e5 <= 1e-10, (attr, e5, e10)
+        assert abs(getattr(default, attr) / ref - 1.0) <= 1e-9
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_pressure_integrates_to_load(beta):
+    """3 ∫ p̄ t dt from the evaluated pressure reproduces P̄_H (15b) — an independent check
+    of the Abel inversion used for p̄.  Pointwise p̄ converges more slowly than the
+    functionals P̄_H, δ̄_H (which collocation resolves to ~1e-11): n = 14 and n = 20 differ
+    by ~1e-8 inside the contact, hence 1e-7 here."""
+    s = solve(beta)
+    # Gauss–Legendre in the variable x = 1 − t, graded towards the edge x = 0
+    edges = np.concatenate([[1.0], 0.5 * 0.2 ** np.arange(12), [0.0]])
+    t, w = np.polynomial.legendre.leggauss(24)
+    total = 0.0
+    for hi, lo in zip(edges[:-1], edges[1:]):
+        x = lo + (hi - lo) * 0.5 * (t + 1.0)
+        r = 1.0 - x
+        total += 0.5 * (hi - lo) * np.dot(w, r * s.pressure(r))
+    assert 3.0 * total == pytest.approx(s.P_H, rel=1e-7)
+
+
+def test_pressure_limits():
+    small = solve(1e-4)
+    r = np.array([0.0, 0.3, 0.6, 0.9])
+    # outside the edge layer the pressure is Hertz's to O(β ln β)
+    np.testing.assert_allclose(small.pressure(r), np.sqrt(1.0 - r * r), atol=5e-3)
+    # finite, positive edge pressure ~ √β
+    pe = small.pressure(1.0)
+    assert 0.1 * math.sqrt(1e-4) < pe < 10.0 * math.sqrt(1e-4)
+    big = solve(1e4)
+    # Laplace pressure (21)–(23): p̄ → (π/2) β uniformly
+    np.testing.assert_allclose(big.pressure(np.linspace(0, 1, 21)) / (0.5 * math.pi * 1e4),
+                               1.0, atol=1e-3)
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_derivatives_match_finite_differences(beta):
+    """Exact β-derivatives of the discrete system against Richardson-extrapolated central
+    differences of the solver, R = (4 D(h/2) − D(h))/3 with h = 5e-3 β.
+
+    The stencil error is O(h⁴), ≲ 1e-6 of the natural scale |f^{(k+1)}| + |f^{(k)}|/β
+    (f ~ β ln β at small β, f ~ β at large β); the round-off of the solver (~1e-12 relative
+    in f, ~2e-10 in the second and third derivatives) adds ~1e-10 after division by h.
+    One exception, measured: at β = 1e3 the second derivative of P̄_H (≈ −1e-8) is itself a
+    4e-6 remainder of P̄_H'/β (P̄_H is nearly linear), so differencing it for the third
+    derivative has a floor of ~1e-5; the third derivative gets 3e-5.  A wrong term in the
+    differentiated system would be an O(1) error.
+    """
+    s = solve(beta, order=3)
+    h = 5e-3 * beta
+    pts = {d: solve(beta + d, order=3) for d in (-h, -h / 2, h / 2, h)}
+    for name in ("P_H_derivs", "delta_H_derivs"):
+        f = getattr(s, name)
+        for k in range(3):
+            def D(step):
+                return (getattr(pts[step], name)[k] - getattr(pts[-step], name)[k]) / (2 * step)
+            fd = (4.0 * D(h / 2) - D(h)) / 3.0
+            scale = abs(f[k + 1]) + abs(f[k]) / beta
+            tol = 3e-5 if k == 2 else 1e-6
+            assert abs(fd - f[k + 1]) <= tol * scale, (name, k, fd, f[k + 1])
+
+
+@pytest.mark.parametrize("beta", [1e-3, 1e-2, 1.0, 1e2])
+def test_compliance_factors_converge(beta):
+    """φ, φ', Λ (18b), (28b) from the exact derivatives: n = 10 and n = 20 agree to 1e-8
+    relative for φ and Λ, and the error shrinks from n = 5 to n = 10."""
+    res = {}
+    for n in (5, 10, 20):
+        s = solve(beta, n=n, order=3)
+        res[n] = np.array(compliance_factors(beta, s.P_H_derivs, s.delta_H_derivs))
+    e5 = np.abs(res[5] / res[20] - 1.0)
+    e10 = np.abs(res[10] / res[20] - 1.0)
+    assert e10[0] <= 1e-8 and e10[2] <= 1e-8, e10
+    assert np.all(e10 <= e5)
+    d = solve(beta, order=3)
+    dd = np.array(compliance_factors(beta, d.P_H_derivs, d.delta_H_derivs))
+    assert np.all(np.abs(dd[[0, 2]] / res[20][[0, 2]] - 1.0) <= 1e-9)
+
+
+def test_large_beta_asymptotics():
+    """(22): P̄_H/β → 3π/4; (24): δ̄_H − ln β → const; (25): φ → (2 ln β − 1)/(πβ)."""
+    sols = {b: solve(b, order=3) for b in (1e3, 1e4)}
+    for b, s in sols.items():
+        assert s.P_H / b == pytest.approx(0.75 * math.pi, rel=2e-3)
+        phi, _, lam, _ = compliance_factors(b, s.P_H_derivs, s.delta_H_derivs)
+        assert phi == pytest.approx((2.0 * math.log(b) - 1.0) / (math.pi * b), rel=0.1)
+        assert lam > 0.0
+    c3 = sols[1e3].delta_H - math.log(1e3)
+    c4 = sols[1e4].delta_H - math.log(1e4)
+    assert abs(c3 - c4) < 2e-2
+
+
+def test_small_beta_log_term():
+    """P̄_H − 1 and δ̄_H − 1 contain β ln β (not linear in β): (f − 1)/β grows like ln(1/β)
+    with the slope ratio 3/2 between P̄_H and δ̄_H."""
+    b1, b2 = 1e-4, 1e-3
+    s1, s2 = solve(b1), solve(b2)
+    aP = ((s1.P_H - 1) / b1 - (s2.P_H - 1) / b2) / math.log(b1 / b2)
+    ad = ((s1.delta_H - 1) / b1 - (s2.delta_H - 1) / b2) / math.log(b1 / b2)
+    assert aP < -0.5 and ad < -0.3
+    assert aP / ad == pytest.approx(1.5, rel=0.05)
+
+
+def test_compliance_factors_positive_and_limits():
+    prev = None
+    for b in (1e-4, 1e-2, 1.0, 1e2, 1e4):
+        s = solve(b, order=3)
+        phi, dphi, lam, dlam = compliance_factors(b, s.P_H_derivs, s.delta_H_derivs)
+        assert 0.0 < lam < phi <= 1.0
+        assert dphi < 0.0
+        if prev is not None:
+            assert phi < prev
+        prev = phi
