@@ -18,6 +18,7 @@ _COMMANDS = [
     "hertz_cmd",   # hertz, tables
     "fmu_cmd",     # build
     "law_cmd",     # critical, curve
+    "bench_cmd",   # bench
 ]
 
 

@@ -1,0 +1,95 @@
+"""Timing helpers of the benchmarks: public tools only (``time.perf_counter``, ``timeit``).
+
+Every figure the benchmarks report is a **median over repeats**; a repeat times a batch of
+calls and divides by the batch size, so that the clock's resolution and call overhead
+(~50 ns) do not matter.  The garbage collector is switched off while a batch runs, as
+``timeit`` does, so that a collection triggered by earlier allocations does not land in one
+repeat at random; the allocations a call makes are still paid for.
+"""
+
+from __future__ import annotations
+
+import gc
+import statistics
+import time
+import timeit
+from typing import Callable, Iterable, Sequence
+
+__all__ = ["median_call_time", "median_loop_time", "time_once", "per_item_times", "quantiles"]
+
+
+def median_call_time(fn: Callable[[], object], *, number: int | None = None,
+                     repeat: int = 7, target: float = 0.05) -> float:
+    """Median time of one call ``fn()`` [s] over ``repeat`` batches of ``number`` calls.
+
+    ``number`` defaults to a batch of about ``target`` seconds (estimated by
+    :meth:`timeit.Timer.autorange`-style doubling).
+    """
+    timer = timeit.Timer(fn)
+    if number is None:
+        number = 1
+        while True:
+            t = timer.timeit(number)
+            if t >= 0.2 * target or number >= 1 << 22:
+                number = max(1, int(number * target / max(t, 1e-9)))
+                break
+            number *= 4
+    times = timer.repeat(repeat=repeat, number=number)
+    return statistics.median(times) / number
+
+
+def median_loop_time(make_items: Callable[[], Sequence], step: Callable[[object], object], *,
+                     repeat: int = 7, setup: Callable[[], Callable[[object], object]] | None = None
+                     ) -> tuple[float, list[float]]:
+    """Median per-item time [s] of ``step(item)`` over ``make_items()``, and all repeats.
+
+    If ``setup`` is given it is called before each repeat (untimed) and returns the step
+    callable to use for that repeat (e.g. a fresh law's ``step``).
+    """
+    per_item = []
+    for _ in range(repeat):
+        items = make_items()
+        fn = setup() if setup is not None else step
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            start = time.perf_counter()
+            for x in items:
+                fn(x)
+            elapsed = time.perf_counter() - start
+        finally:
+            if enabled:
+                gc.enable()
+        per_item.append(elapsed / len(items))
+    return statistics.median(per_item), per_item
+
+
+def per_item_times(items: Iterable, step: Callable[[object], object]) -> list[float]:
+    """Time of each ``step(item)`` separately [s] (for percentiles; includes ~0.1 µs of clock)."""
+    clock = time.perf_counter
+    out = []
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for x in items:
+            t0 = clock()
+            step(x)
+            out.append(clock() - t0)
+    finally:
+        if enabled:
+            gc.enable()
+    return out
+
+
+def quantiles(values: Sequence[float], qs=(0.5, 0.9, 0.99)) -> list[float]:
+    """Empirical quantiles (nearest rank) of ``values``."""
+    s = sorted(values)
+    n = len(s)
+    return [s[min(n - 1, max(0, int(round(q * (n - 1)))))] for q in qs]
+
+
+def time_once(fn: Callable[[], object]) -> tuple[float, object]:
+    """Wall time [s] of one call and its result (for one-off costs such as a build)."""
+    start = time.perf_counter()
+    result = fn()
+    return time.perf_counter() - start, result
