@@ -30,6 +30,7 @@ the kernel give the exact β-derivatives of the discrete system.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -39,21 +40,37 @@ from scipy import linalg
 from ._hertz_kernel import kernel, kernel_integral
 
 
+@functools.lru_cache(maxsize=None)
 def _gauss(m: int):
-    """Gauss–Legendre nodes and weights on [0, 1]."""
+    """Gauss–Legendre nodes and weights on [0, 1] (cached; do not modify the arrays)."""
     t, w = np.polynomial.legendre.leggauss(m)
     return 0.5 * (t + 1.0), 0.5 * w
 
 
-def _graded_reference(m: int, ratio: float, levels: int):
-    """Nodes r ∈ (0, 1] and weights of Gauss rules on [ratio^{l+1}, ratio^l], l < levels."""
-    t, w = _gauss(m)
-    r, wr = [], []
+@functools.lru_cache(maxsize=None)
+def _gauss_sym(m: int):
+    """Gauss–Legendre nodes and weights on [−1, 1] (cached)."""
+    return np.polynomial.legendre.leggauss(m)
+
+
+@functools.lru_cache(maxsize=None)
+def _graded_reference(m: int, ratio: float, levels: int, m_inner: int, tier: float):
+    """Nodes r ∈ (0, 1] and weights of Gauss rules on [ratio^{l+1}, ratio^l], l < levels.
+
+    Levels shorter than ``tier`` get m_inner points: there the polynomial factor is nearly
+    linear and only the kernel needs resolving.  Returns (r, w, end) with end[l] the number
+    of nodes in levels 0..l.
+    """
+    r, wr, end = [], [], []
+    n = 0
     for lev in range(levels):
         a, b = ratio ** (lev + 1), ratio ** lev
+        t, w = _gauss(m if b - a > tier else m_inner)
         r.append(a + (b - a) * t)
         wr.append((b - a) * w)
-    return np.concatenate(r), np.concatenate(wr)
+        n += len(t)
+        end.append(n)
+    return np.concatenate(r), np.concatenate(wr), np.array(end)
 
 
 def _bary_weights(nodes: np.ndarray) -> np.ndarray:
@@ -77,6 +94,10 @@ def _lagrange(v: np.ndarray, nodes: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 
 _TAU_KINDS = ("isqrt", "edge")
+# Own-panel rules: graded down to _DEPTH_OWN·min(panel, β) (the subtracted integrand is
+# O(x ln x) there); levels shorter than _INNER_TIER (relative) use the base point count.
+_DEPTH_OWN = 1e-9
+_INNER_TIER = 0.05
 
 
 @dataclass
@@ -154,7 +175,7 @@ def make_discretization(beta: float, p: int, *, ratio: float = 0.2, x0: float = 
     if depth is None:
         depth = 1e-12 * min(beta, 1.0)
     c = 1.0 - x0
-    t2, _ = np.polynomial.legendre.leggauss(2 * p)
+    t2, _ = _gauss_sym(2 * p)
     s_nodes = c * t2[p:]                       # positive nodes, ascending
     panels = [Panel("central", -c, c, s_nodes ** 2)]
     ucol = [s_nodes]
@@ -206,7 +227,8 @@ class _Assembler:
             m = max(m_q, deg // 2 + 1 + m_q // 2)
             self.m_of.append(m)
             if m not in self._rules:
-                self._rules[m] = (_gauss(m), _graded_reference(m, ratio_q, 80))
+                self._rules[m] = (_gauss(m), _graded_reference(m, ratio_q, 80, m_q,
+                                                               _INNER_TIER))
 
     # --- parameter-space description of the singular point for row i, panel j ----------
     def _tstar(self, i, pan):
@@ -227,8 +249,8 @@ class _Assembler:
     def _graded(self, D, depth_t, m):
         levels = max(1, int(math.ceil(math.log(depth_t / D) / math.log(self.ratio_q))))
         levels = min(levels, 80)
-        n = levels * m
-        ref_r, ref_w = self._rules[m][1]
+        ref_r, ref_w, end = self._rules[m][1]
+        n = end[levels - 1]
         return ref_r[:n] * D, ref_w[:n] * D
 
     def special(self, i, j):
@@ -238,7 +260,7 @@ class _Assembler:
         (tq, wq), _ = self._rules[m]
         ts = self._tstar(i, pan)
         lo, hi = pan.lo, pan.hi
-        depth_t = 1e-11 * min(hi - lo, self.d.beta)
+        depth_t = _DEPTH_OWN * min(hi - lo, self.d.beta)
         if lo <= ts <= hi:
             ts_list, ws_list, offs = [], [], []
             for D, sign in ((ts - lo, -1.0), (hi - ts, 1.0)):
@@ -289,14 +311,14 @@ class _Assembler:
 
 
 def assemble(disc: Discretization, order: int = 0, *, m_far: int | None = None,
-             m_q: int = 12, ratio_q: float = 0.25, eta: float = 1.0):
+             m_q: int = 12, ratio_q: float = 0.25, eta: float = 0.5):
     """Collocation matrices A^{(n)} = ∂^n A/∂β^n, n = 0..order, shape (rows, N)."""
     p = disc.p
     beta = disc.beta
     npn = len(disc.panels)
     nr = len(disc.xcol)
     if m_far is None:
-        m_far = p + 6
+        m_far = p + 8
     asm = _Assembler(disc, m_far, m_q, ratio_q, eta)
     special = asm.classify()
     A = [np.zeros((nr, npn, p)) for _ in range(order + 1)]
@@ -305,7 +327,7 @@ def assemble(disc: Discretization, order: int = 0, *, m_far: int | None = None,
     for j, pan in enumerate(disc.panels):
         if pan.kind == "central":
             m = 2 * m_far
-            t2, w2 = np.polynomial.legendre.leggauss(m)
+            t2, w2 = _gauss_sym(m)
             t = disc.c * t2
             w = disc.c * w2
             dist = np.abs(ucol[:, None] - t[None, :])
@@ -326,37 +348,52 @@ def assemble(disc: Discretization, order: int = 0, *, m_far: int | None = None,
             Ks = kernel(mirror, beta, order)
             for n in range(order + 1):
                 A[n][:, j, :] += Ks[n] @ B
-    # special (near and own-panel) rules, gathered and evaluated in one batch
-    rows, cols, dists, Bs, sub_rows, sub_cols, sub_b, sub_len = [], [], [], [], [], [], [], []
-    for i, j in zip(*np.nonzero(special)):
-        pan = disc.panels[j]
-        t, w, dist, own = asm.special(i, j)
+    # special (near and own-panel) rules: nodes gathered panel by panel (one basis
+    # evaluation per panel), one kernel evaluation for all, segment sums per (row, panel)
+    pair_rows, pair_cols, seg_len, dists, Bs = [], [], [], [], []
+    sub_rows, sub_cols, sub_b, sub_len = [], [], [], []
+    for j, pan in enumerate(disc.panels):
+        rows_j = np.nonzero(special[:, j])[0]
+        if len(rows_j) == 0:
+            continue
+        ts, ws, scales = [], [], []
+        for i in rows_j:
+            t, w, dist, own = asm.special(i, j)
+            ts.append(t)
+            ws.append(w)
+            dists.append(dist)
+            seg_len.append(len(t))
+            pair_rows.append(i)
+            pair_cols.append(j)
+            if own:
+                bi = _basis_at_point(pan, disc, i)
+                if np.any(bi != 0.0):
+                    sub_rows.append(i)
+                    sub_cols.append(j)
+                    sub_b.append(bi)
+                    sub_len.append(_own_end_distances(pan, disc, i))
+                    scales.append((len(t), bi))
+                    continue
+            scales.append((len(t), None))
+        t = np.concatenate(ts)
         B = pan.basis(t)
-        if own:
-            bi = _basis_at_point(pan, disc, i)
-            if np.any(bi != 0.0):
-                # physical φ(s) − φ(u_i); on the edge panel the basis carries a factor τ
-                scale = t if pan.kind in _TAU_KINDS else np.ones_like(t)
-                B = B - scale[:, None] * bi[None, :]
-                sub_rows.append(i)
-                sub_cols.append(j)
-                sub_b.append(bi)
-                sub_len.append(_own_end_distances(pan, disc, i))
-        rows.append(np.full(len(t), i))
-        cols.append(np.full(len(t), j))
-        dists.append(dist)
-        Bs.append(B * w[:, None])
-    if rows:
-        rows = np.concatenate(rows)
-        cols = np.concatenate(cols)
+        # physical φ(s) − φ(u_i) on own panels; τ-panels carry a factor τ in the basis
+        start = 0
+        for n_t, bi in scales:
+            if bi is not None:
+                sl = slice(start, start + n_t)
+                sc = t[sl] if pan.kind in _TAU_KINDS else 1.0
+                B[sl] -= (sc * np.ones(n_t))[:, None] * bi[None, :]
+            start += n_t
+        Bs.append(B * np.concatenate(ws)[:, None])
+    if pair_rows:
         dists = np.concatenate(dists)
         Bs = np.concatenate(Bs)
+        starts = np.concatenate([[0], np.cumsum(seg_len)[:-1]])
+        pr, pc = np.array(pair_rows), np.array(pair_cols)
         Ks = kernel(dists, beta, order)
-        flat = rows * npn + cols
         for n in range(order + 1):
-            contrib = Ks[n][:, None] * Bs
-            An = A[n].reshape(nr * npn, p)
-            np.add.at(An, flat, contrib)
+            A[n][pr, pc, :] += np.add.reduceat(Ks[n][:, None] * Bs, starts, axis=0)
     if sub_rows:
         lens = np.array(sub_len)                      # (k, 2)
         Is = kernel_integral(lens.ravel(), beta, order)

@@ -100,26 +100,26 @@ def test_derivatives_match_finite_differences(beta):
     """Exact β-derivatives of the discrete system against Richardson-extrapolated central
     differences of the solver, R = (4 D(h/2) − D(h))/3 with h = 5e-3 β.
 
-    The stencil error is O(h⁴), ≲ 1e-6 of the natural scale |f^{(k+1)}| + |f^{(k)}|/β
-    (f ~ β ln β at small β, f ~ β at large β); the round-off of the solver (~1e-12 relative
-    in f, ~2e-10 in the second and third derivatives) adds ~1e-10 after division by h.
-    One exception, measured: at β = 1e3 the second derivative of P̄_H (≈ −1e-8) is itself a
-    4e-6 remainder of P̄_H'/β (P̄_H is nearly linear), so differencing it for the third
-    derivative has a floor of ~1e-5; the third derivative gets 3e-5.  A wrong term in the
-    differentiated system would be an O(1) error.
+    Errors are measured against the scale on which f^{(k+1)} enters (18b), (28b):
+    S_{k+1} = max_{m ≤ k+1} |F^{(m)}| β^{m−k−1} with F = f − 1 (f(0) = 1 exactly), i.e. the
+    size of f^{(k+1)} that changes β^{k+1} f^{(k+1)} relative to F, β F', ….  The stencil
+    error is O(h⁴) ≲ 1e-7 of it; the round-off of the solver adds ~1e-10 after division by
+    h.  (At β = 1e3 the third derivative of P̄_H is itself only 1e-5 of S_3: P̄_H is nearly
+    linear there, and that is why it cannot matter.)  A wrong term in the differentiated
+    system would be an O(1) error.
     """
     s = solve(beta, order=3)
     h = 5e-3 * beta
     pts = {d: solve(beta + d, order=3) for d in (-h, -h / 2, h / 2, h)}
     for name in ("P_H_derivs", "delta_H_derivs"):
         f = getattr(s, name)
+        F = (f[0] - 1.0,) + tuple(f[1:])
         for k in range(3):
             def D(step):
                 return (getattr(pts[step], name)[k] - getattr(pts[-step], name)[k]) / (2 * step)
             fd = (4.0 * D(h / 2) - D(h)) / 3.0
-            scale = abs(f[k + 1]) + abs(f[k]) / beta
-            tol = 3e-5 if k == 2 else 1e-6
-            assert abs(fd - f[k + 1]) <= tol * scale, (name, k, fd, f[k + 1])
+            scale = max(abs(F[m]) * beta ** (m - k - 1) for m in range(k + 2))
+            assert abs(fd - f[k + 1]) <= 1e-6 * scale, (name, k, fd, f[k + 1])
 
 
 @pytest.mark.parametrize("beta", [1e-3, 1e-2, 1.0, 1e2])
