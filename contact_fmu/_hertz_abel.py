@@ -3,7 +3,7 @@
 Solves, for the even function g on [−1, 1] (see :mod:`contact_fmu.hertz` for the reduction
 of eq. (16) of Hui et al. 2015),
 
-    ∫_{−1}^{1} K_β(u − s) g(s) ds = δ̄_H − u²,   |u| ≤ 1,     g(±1) = 0,
+    ∫_{−1}^{1} K_β(u − s) g(s) ds = δ̄_H − u²,   |u| ≤ 1,     g bounded (g(±1) = 0),
 
 with K_β from :mod:`contact_fmu._hertz_kernel`.  Everything is dimensionless (lengths in
 units of the contact radius a).
@@ -13,19 +13,23 @@ Discretisation
 Near the edge positions are carried as x = 1 − s, so that distances down to 1e-16 keep full
 relative precision.  The half-interval [0, 1] is split into a central panel s ∈ [−c, c]
 (an even polynomial in s, i.e. a polynomial in y = s²) and panels geometrically graded
-towards the edge x = 0 with ratio σ.  On a panel g is either a polynomial in x ("plain"),
-or √(x(2−x)) times a polynomial in x ("sqrt": the √(1−s²) edge behaviour of the bounded
-solution); the last panel [0, X_L] is of the sqrt type and is integrated in τ = √x.
-Unknowns are the nodal values of the polynomials (Lagrange basis at Gauss–Legendre nodes)
-and δ̄_H; the equation is collocated at all nodes plus the edge point u = 1.  Boundedness of
-the pressure is built into the sqrt form (g(1) = 0), which leaves δ̄_H as the extra unknown.
+towards the edge x = 0 with ratio σ, down to a last panel [0, X_L].  On a panel g is
+either a polynomial in x ("plain", panels well outside the edge layer, x ≫ β), or
+poly(x)/√(x(2 − x)) ("isqrt", parametrised by τ = √x so that dx = 2τ dτ removes the
+inverse square root from every quadrature).  The isqrt form admits the 1/√(1 − s)
+component that a wrong δ̄_H produces (the 1-D image of the line force at the contact
+edge); boundedness is imposed by one extra row, poly_edge(0) = 0, with δ̄_H as the extra
+unknown.  (Building boundedness into the basis instead, g = √x·poly, leaves δ̄_H to be
+fixed by rows a panel-width apart and is ill-conditioned on a graded mesh.)
+Unknowns are the nodal values (Lagrange basis at Gauss–Legendre nodes) and δ̄_H; the
+equation is collocated at all nodes.
 
 Integrals are product quadratures of the exact kernel: plain Gauss for well-separated
 panels, Gauss on sub-intervals doubling away from the nearest end for close panels, and,
 for the panel holding the collocation point, Gauss on sub-intervals graded geometrically
 towards the point after subtracting the value at the point (∫ K is known in closed form).
-The mesh and the quadrature do not depend on β within the solve, so the β-derivatives of
-the kernel give the exact β-derivatives of the discrete system.
+The mesh and the quadrature are frozen for one solve, so the β-derivatives of the kernel
+give the exact β-derivatives of the discrete system.
 """
 
 from __future__ import annotations

@@ -37,11 +37,25 @@ with the exact β-derivatives A^{(m)} of the discrete operator on a frozen mesh.
 Method "paper": the supplementary scheme S1–S3 of the paper, see
 :mod:`contact_fmu.paper_scheme`.
 
-Limits: β = 0 returns exactly P̄_H = δ̄_H = 1 and p̄ = √(1 − r̄²).  Near β = 0,
-P̄_H − 1 ≈ a_P β ln β + b_P β and δ̄_H − 1 ≈ a_δ β ln β + b_δ β with a_P, a_δ < 0 (measured:
-a_δ ≈ −2/π, a_P ≈ (3/2) a_δ), so the β-derivatives are infinite at β = 0: ``solve(0, order=k)``
-returns the signed limits (+∞, −∞, +∞) for the first, second and third derivative, and
-:func:`compliance_factors` at β = 0 returns φ = Λ = 1 and dφ/dβ = dΛ/dβ = −∞.
+Limits (all checked by the tests):
+
+* β = 0 returns exactly P̄_H = δ̄_H = 1 and p̄ = √(1 − r̄²).
+* β → 0: the outer Hertz correction g₁ ≈ (1/π) ln(1 − u), cut off by the edge layer at
+  1 − u ~ β, turns g(1) = 0 into δ̄_H − 1 ≈ −(2/π) β ln β + c_δ β and
+  P̄_H − 1 ≈ −(3/π) β ln β + c_P β (solver: c_δ ≈ 0.172, c_P ≈ 1.213).  The β-derivatives
+  are therefore infinite at β = 0: ``solve(0, order=k)`` returns their signed limits
+  (+∞, −∞, +∞) for the first, second and third derivative, and :func:`compliance_factors`
+  at β = 0 returns φ = Λ = 1 and dφ/dβ = dΛ/dβ = −∞ (φ ≈ 1 + (1/π) β ln β,
+  Λ ≈ 1 + (2/π) β ln β).
+* β → ∞ (Laplace limit (21)–(25)): p̄ → πβ/2, P̄_H = 3πβ/4 + 2 + o(1) (the 2 is measured),
+  δ̄_H = ln β + ln 2 + 1/2 − γ + O(ln β/β) (exact constant from (13a) with ψ's small-argument
+  form (S4); note that (15c) misprints the prefactor 2/β of (13a) as 2/(πβ)), hence
+  φ ≈ (2 ln β + 2 ln 2 − 2γ)/(πβ) and Λ ≈ 2/(πβ).
+
+Accuracy (default n = 14 nodes per panel): P̄_H, δ̄_H to ~1e-11 relative and φ, Λ to ~1e-11
+for β ∈ [1e-8, 1e5] (resolution doubling; see :mod:`contact_fmu._hertz_study`); the
+pointwise pressure to ~1e-8 inside the contact and ~1e-5 at r̄ = 1.  Beyond β ≈ 1e6
+round-off grows (3e-10 at 1e6, 7e-9 at 1e8).
 """
 
 from __future__ import annotations

@@ -140,27 +140,35 @@ def test_compliance_factors_converge(beta):
 
 
 def test_large_beta_asymptotics():
-    """(22): P̄_H/β → 3π/4; (24): δ̄_H − ln β → const; (25): φ → (2 ln β − 1)/(πβ)."""
-    sols = {b: solve(b, order=3) for b in (1e3, 1e4)}
-    for b, s in sols.items():
+    """Laplace limit (21)–(25).
+
+    (22) P̄_H/β → 3π/4 (the solver shows P̄_H − 3πβ/4 → 2).  (24) with the prefactor of
+    (13a) (eq. (15c) misprints 2/β as 2/(πβ)) and p̄ = πβ/2, ψ(x) ≈ −(2/π)[ln(x/2) + γ]:
+    δ̄_H − ln β → C = ln 2 + 1/2 − γ exactly; the remainder is ~ ln β/β.  Then (18b) gives
+    φ ≈ (2 ln β + 2C − 1)/(πβ) — (25) without the constant — and Λ ≈ 2/(πβ).
+    """
+    C = math.log(2.0) + 0.5 - np.euler_gamma
+    for b in (1e3, 1e4):
+        s = solve(b, order=3)
         assert s.P_H / b == pytest.approx(0.75 * math.pi, rel=2e-3)
+        assert abs(s.P_H - 0.75 * math.pi * b - 2.0) < 10.0 / b
+        assert abs(s.delta_H - math.log(b) - C) < 1.5 * math.log(b) / b
         phi, _, lam, _ = compliance_factors(b, s.P_H_derivs, s.delta_H_derivs)
-        assert phi == pytest.approx((2.0 * math.log(b) - 1.0) / (math.pi * b), rel=0.1)
-        assert lam > 0.0
-    c3 = sols[1e3].delta_H - math.log(1e3)
-    c4 = sols[1e4].delta_H - math.log(1e4)
-    assert abs(c3 - c4) < 2e-2
+        assert phi == pytest.approx((2.0 * math.log(b) + 2.0 * C - 1.0) / (math.pi * b),
+                                    rel=10.0 / b)
+        assert lam == pytest.approx(2.0 / (math.pi * b), rel=10.0 / b)
 
 
 def test_small_beta_log_term():
-    """P̄_H − 1 and δ̄_H − 1 contain β ln β (not linear in β): (f − 1)/β grows like ln(1/β)
-    with the slope ratio 3/2 between P̄_H and δ̄_H."""
-    b1, b2 = 1e-4, 1e-3
+    """P̄_H − 1 and δ̄_H − 1 contain β ln β: the outer Hertz correction g₁ ≈ (1/π) ln(1 − u)
+    cut off by the edge layer at 1 − u ~ β turns g(1) = 0 into δ̄_H − 1 ≈ −(2/π) β ln β, and
+    P̄_H − 1 ≈ (3/2)(δ̄_H − 1) + O(β).  Slopes of (f − 1)/β against ln β between 1e-6, 1e-5."""
+    b1, b2 = 1e-6, 1e-5
     s1, s2 = solve(b1), solve(b2)
     aP = ((s1.P_H - 1) / b1 - (s2.P_H - 1) / b2) / math.log(b1 / b2)
     ad = ((s1.delta_H - 1) / b1 - (s2.delta_H - 1) / b2) / math.log(b1 / b2)
-    assert aP < -0.5 and ad < -0.3
-    assert aP / ad == pytest.approx(1.5, rel=0.05)
+    assert ad == pytest.approx(-2.0 / math.pi, rel=1e-3)
+    assert aP == pytest.approx(-3.0 / math.pi, rel=1e-3)
 
 
 def test_compliance_factors_positive_and_limits():
@@ -173,3 +181,17 @@ def test_compliance_factors_positive_and_limits():
         if prev is not None:
             assert phi < prev
         prev = phi
+
+
+@pytest.mark.slow
+def test_full_range_convergence_study():
+    """Resolution study over β ∈ [1e-4, 1e4] (one point per decade): n = 10 is within 1e-9
+    and the default n = 14 within 1e-10 of n = 20 for P̄_H, δ̄_H, φ and Λ; n = 5 is worse
+    than n = 10 wherever n = 5 is not already at round-off."""
+    from contact_fmu._hertz_study import accurate_study
+
+    study = accurate_study([10.0 ** k for k in range(-4, 5)], ns=(5, 10, 14, 20))
+    for beta, row in study.items():
+        assert row[10].max() <= 1e-9, (beta, row[10])
+        assert row[14].max() <= 1e-10, (beta, row[14])
+        assert row[10].max() <= row[5].max() or row[5].max() <= 1e-10, beta
