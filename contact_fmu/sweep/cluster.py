@@ -1,0 +1,121 @@
+"""The dask.distributed path of a sweep (imported only when it is used).
+
+The FMU travels to the workers once, as bytes inside a worker plugin (which also serves
+workers that join later); each worker process extracts it once and keeps one FMU instance
+per worker thread (:mod:`contact_fmu.sweep.runner`).  Cases are submitted in a bounded
+window, in batches of ``batch`` cases per task, and collected with ``as_completed``; a
+task that is lost (worker died, …) records its cases as errors.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Callable
+
+from . import runner
+
+__all__ = ["FMUPlugin", "run_on_dask"]
+
+try:  # dask is optional: only the cluster path needs it
+    from distributed.diagnostics.plugin import WorkerPlugin as _WorkerPlugin
+except ImportError:  # pragma: no cover
+    _WorkerPlugin = object
+
+
+class FMUPlugin(_WorkerPlugin):
+    """dask worker plugin: ships the FMU bytes and registers them on every worker."""
+
+    def __init__(self, data: bytes, digest: str):
+        self.data = data
+        self.digest = digest
+        self.name = f"contact-fmu-sweep-{digest[:16]}"
+
+    def setup(self, worker):
+        folder = Path(worker.local_directory) / "contact-fmu-sweep"
+        runner.install_fmu_bytes(self.data, self.digest, folder)
+
+    def teardown(self, worker):
+        runner.release(self.digest)
+
+
+def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
+                write: Callable[[dict], None], bar, spec, *, scheduler: str | None = None,
+                client=None, workers: int = 2, processes: bool = True,
+                batch: int = 1) -> None:
+    """Run ``todo`` cases on dask and pass each result row to ``write`` as it arrives.
+
+    Uses ``client`` if given (left open), else connects to ``scheduler``, else starts a
+    LocalCluster of ``workers`` single-threaded workers (processes unless ``processes``
+    is False), closed afterwards.  ``bar`` is a tqdm bar advanced per row.
+    """
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise RuntimeError("the dask path needs dask.distributed: pip install "
+                           "'contact_fmu[sweep]' (or run with --serial)") from None
+    own_client = own_cluster = None
+    if client is None:
+        if scheduler:
+            client = own_client = Client(scheduler)
+        else:
+            own_cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       processes=processes, dashboard_address=None,
+                                       silence_logs=logging.ERROR)
+            client = own_client = Client(own_cluster)
+    plugin = FMUPlugin(Path(fmu_path).read_bytes(), digest)
+    futures: dict[str, tuple] = {}
+    try:
+        client.register_plugin(plugin, name=plugin.name)
+        batches = iter([todo[i:i + batch] for i in range(0, len(todo), batch)])
+        tag = spec.sha256[:12]
+        threads = max(1, sum(client.nthreads().values()))
+        window = max(64, 8 * threads)      # bounded: memory and Ctrl-C stay cheap
+
+        def submit_next():
+            b = next(batches, None)
+            if b is None:
+                return None
+            # keys unique per spec and batch, so two sweeps can share a scheduler
+            key = f"contact-fmu-sweep-{tag}-{b[0]['case_id']}-{len(b)}"
+            fut = client.submit(runner.run_cases, b, digest, opts, key=key, pure=False)
+            futures[fut.key] = (fut, b)
+            return fut
+
+        ac = as_completed([f for f in (submit_next() for _ in range(window)) if f is not None])
+        for fut in ac:
+            _, b = futures.pop(fut.key)
+            try:
+                rows = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a lost task is a recorded error
+                rows = [_error_row(c, opts, f"dask: {type(exc).__name__}: {exc}") for c in b]
+            fut.release()
+            for row in rows:
+                write(row)
+            bar.update(len(rows))
+            nxt = submit_next()
+            if nxt is not None:
+                ac.add(nxt)
+    except BaseException:
+        # interrupted (Ctrl-C, …): drop queued work so that closing does not wait for it
+        try:
+            client.cancel([f for f, _ in futures.values()], force=True)
+        except Exception:  # noqa: BLE001
+            pass
+        raise
+    finally:
+        if own_cluster is None:
+            try:   # a running cluster: take the FMU off its scheduler and workers again
+                client.unregister_worker_plugin(plugin.name)
+            except Exception:  # noqa: BLE001 - it stays registered; harmless
+                pass
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+
+
+def _error_row(case: dict, opts: dict, message: str) -> dict:
+    row = runner._base_row(case, opts)
+    row.update(status="error", error=message)
+    return row

@@ -1,0 +1,464 @@
+"""Sweep specifications: parse and validate a TOML (or YAML) file, expand it into cases.
+
+A spec names the parameters of the FMU (SI units, as in its model description) and the
+approach–retract cycle each case runs.  Every value is a scalar (fixed), a list (a grid
+axis), or a one-key table::
+
+    R       = { logspace = [3e-6, 30e-6, 12] }   # 12 values, geometric spacing, ends included
+    mu      = { linspace = [1e3, 5e3, 5] }       # 5 values, linear spacing
+    sigma   = [0.0, 0.02]                        # a grid axis (same as { values = [...] })
+    W       = { loguniform = [0.01, 0.1] }       # random, log-uniform on [lo, hi]
+    nu      = { uniform = [0.3, 0.5] }           # random, uniform on [lo, hi]
+    control = { choice = ["load", "displacement"] }   # random pick
+
+The cases are the Cartesian product of the grid axes (in the order of :data:`PARAMETERS`,
+then :data:`CYCLE`), each repeated ``[sweep] samples`` times with fresh random draws
+(numpy ``default_rng(seed)``, one vectorized draw per sampled key in that same order), so
+case ids ``c000000, c000001, …`` and values are deterministic functions of the spec.
+
+Physical validity (μ > 0, …) is *not* checked here: an invalid value becomes a case that
+fails in the FMU and is recorded with its error.  Structure is checked strictly: unknown
+sections or keys, wrong types, empty or inverted ranges and missing fields raise
+:class:`SpecError` naming the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SpecError", "SweepSpec", "Param", "PARAMETERS", "CYCLE", "CONTROL_MODES",
+           "load_spec", "parse_spec", "SPEC_FORMAT"]
+
+#: Bumped when the meaning of a spec (and so of its hash) changes.
+SPEC_FORMAT = "contact_fmu-sweep-spec-1"
+
+CONTROL_MODES = ("displacement", "load", "compliant")
+_REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Param:
+    """One sweepable quantity: its type, unit, CSV column and default."""
+
+    name: str
+    kind: str            # "real" | "int" | "bool" | "control"
+    unit: str            # "" for dimensionless or non-numeric
+    column: str          # CSV column name (unit in the name)
+    default: Any
+    description: str
+
+
+#: FMU parameters, in case-ordering order (names as in the FMU's model description).
+PARAMETERS = (
+    Param("R", "real", "m", "R_m", _REQUIRED, "sphere radius"),
+    Param("mu", "real", "Pa", "mu_Pa", _REQUIRED, "substrate shear modulus"),
+    Param("nu", "real", "1", "nu", 0.5, "substrate Poisson ratio"),
+    Param("sigma", "real", "N/m", "sigma_N_per_m", _REQUIRED, "substrate surface tension"),
+    Param("W", "real", "J/m^2", "W_J_per_m2", _REQUIRED, "work of adhesion"),
+    Param("control", "control", "", "control", "displacement",
+          "control mode: displacement (input delta), load (F_applied) or compliant (z)"),
+    Param("k_support", "real", "N/m", "k_support_N_per_m", None,
+          "support stiffness (compliant control; required if it is used)"),
+    Param("jkr_fast_path", "bool", "", "jkr_fast_path", True,
+          "closed-form JKR law when sigma = 0 (FMU switch)"),
+)
+#: Sweepable cycle quantities (values in the units chosen by ``cycle.units``).
+CYCLE = (
+    Param("start", "real", "cycle", "start", None,
+          "first input of the approach leg (default: retract)"),
+    Param("approach", "real", "cycle", "approach", _REQUIRED,
+          "turning point: deepest depth (displacement), largest load (load) or support "
+          "displacement z (compliant)"),
+    Param("retract", "real", "cycle", "retract", _REQUIRED, "last input of the retract leg"),
+    Param("steps", "int", "", "steps", _REQUIRED, "communication steps per leg (>= 2)"),
+)
+_BY_NAME = {p.name: p for p in PARAMETERS + CYCLE}
+#: ``cycle.units``: "jkr" — depths and z in δ_s = a_s²/(3R), loads in P_s = 3πRW/2 (the
+#: JKR pull-off scales of (10), (33); need W > 0); "si" — metres and newtons.
+CYCLE_UNITS = ("jkr", "si")
+
+_SECTIONS = {
+    "sweep": {"name", "samples", "seed"},
+    "parameters": {p.name for p in PARAMETERS},
+    "cycle": {p.name for p in CYCLE} | {"units", "dt"},
+    "output": {"theory", "plots", "refine"},
+    "fmu": {"path"},
+}
+_GRID_FORMS = ("values", "linspace", "logspace")
+_RANDOM_FORMS = ("uniform", "loguniform", "choice")
+
+
+class SpecError(ValueError):
+    """The sweep spec is malformed; the message names the offending key."""
+
+
+@dataclass
+class SweepSpec:
+    """A validated sweep: grid axes, sampled keys, fixed values and options.
+
+    Attributes
+    ----------
+    name : str
+        Sweep name (default: the spec file's stem).
+    axes : dict
+        Grid axes, key → list of values (ordered as :data:`PARAMETERS` + :data:`CYCLE`).
+    sampled : dict
+        Random keys, key → (form, args).
+    fixed : dict
+        Fixed values, key → value (defaults filled in; None where a key is unused).
+    samples, seed : int
+        Random draws per grid point, and the generator seed.
+    units : str
+        Cycle units, "jkr" or "si".
+    dt : float
+        Communication step size [s] (the law is quasi-static: it only labels time).
+    theory, plots, refine : bool
+        Output options: law-theory cross-check columns, PNG plots, and refinement of the
+        jump-in, zero-load and pull-off points by peeking at the FMU's direct-feedthrough
+        outputs between communication points.
+    fmu_path : Path or None
+        FMU to use (default: build one into the output folder).
+    source : Path or None
+        The file the spec was read from.
+    """
+
+    name: str
+    axes: dict[str, list]
+    sampled: dict[str, tuple[str, list]]
+    fixed: dict[str, Any]
+    samples: int = 1
+    seed: int = 0
+    units: str = "jkr"
+    dt: float = 1e-3
+    theory: bool = True
+    plots: bool = True
+    refine: bool = True
+    fmu_path: Path | None = None
+    source: Path | None = None
+    _cases: list | None = field(default=None, repr=False, compare=False)
+
+    # -------------------------------------------------------------------------------
+    def canonical(self) -> dict:
+        """The part of the spec that determines the result table (JSON-serializable)."""
+        return {
+            "format": SPEC_FORMAT,
+            "axes": {k: v for k, v in self.axes.items()},
+            "sampled": {k: [f, a] for k, (f, a) in self.sampled.items()},
+            "fixed": self.fixed,
+            "samples": self.samples, "seed": self.seed if self.sampled else None,
+            "units": self.units, "dt": self.dt, "theory": self.theory, "refine": self.refine,
+        }
+
+    @property
+    def sha256(self) -> str:
+        """Hash of :meth:`canonical` (guards a resume against a changed spec)."""
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @property
+    def n_cases(self) -> int:
+        return math.prod(len(v) for v in self.axes.values()) * self.samples
+
+    def cases(self) -> list[dict[str, Any]]:
+        """All cases, in id order: dicts with ``case_id`` and every key of PARAMETERS+CYCLE."""
+        if self._cases is None:
+            self._cases = _expand(self)
+        return list(self._cases)
+
+
+# ----------------------------------------------------------------------------------------
+# Reading
+# ----------------------------------------------------------------------------------------
+def load_spec(path: str | os.PathLike) -> SweepSpec:
+    """Read and validate a sweep spec (TOML; YAML if the file ends in .yaml/.yml).
+
+    Raises
+    ------
+    SpecError
+        Malformed spec (the message names the file and key).
+    FileNotFoundError
+        No such file.
+    """
+    path = Path(path)
+    text = path.read_bytes()
+    where = path.name
+    if path.suffix.lower() in (".yaml", ".yml"):
+        try:
+            import yaml
+        except ImportError:
+            raise SpecError(f"{where}: YAML specs need pyyaml (pip install pyyaml); "
+                            "TOML works without it") from None
+        try:
+            data = yaml.load(text, Loader=_yaml_loader(yaml)) or {}
+        except yaml.YAMLError as exc:
+            raise SpecError(f"{where}: not valid YAML: {exc}") from None
+    else:
+        try:
+            data = tomllib.loads(text.decode("utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise SpecError(f"{where}: not valid TOML: {exc}") from None
+    spec = parse_spec(data, where=where, default_name=path.stem)
+    spec.source = path
+    if spec.fmu_path is not None and not spec.fmu_path.is_absolute():
+        spec.fmu_path = (path.parent / spec.fmu_path).resolve()
+    return spec
+
+
+def _yaml_loader(yaml):
+    """A safe loader that reads 1e3 and 3.0e-6 as floats (YAML 1.2; PyYAML follows 1.1,
+    where an exponent needs a sign and a dot, and would silently give strings)."""
+    import re
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X),
+        list("-+0123456789."))
+    return Loader
+
+
+def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep") -> SweepSpec:
+    """Validate a spec given as a dict (the parsed TOML/YAML); see the module docstring."""
+    if not isinstance(data, dict):
+        raise SpecError(f"{where}: the spec must be a table of sections (got {type(data).__name__})")
+    for sec, val in data.items():
+        if sec not in _SECTIONS:
+            raise SpecError(f"{where}: unknown section [{sec}] (allowed: {', '.join(_SECTIONS)})")
+        if not isinstance(val, dict):
+            raise SpecError(f"{where}: [{sec}] must be a table (got {val!r})")
+        for key in val:
+            if key not in _SECTIONS[sec]:
+                raise SpecError(f"{where}: unknown key {sec}.{key} "
+                                f"(allowed: {', '.join(sorted(_SECTIONS[sec]))})")
+    for sec in ("parameters", "cycle"):
+        if sec not in data:
+            raise SpecError(f"{where}: missing section [{sec}]")
+
+    def err(key, msg):
+        return SpecError(f"{where}: {key}: {msg}")
+
+    sweep = data.get("sweep", {})
+    name = sweep.get("name", default_name)
+    if not isinstance(name, str) or not name:
+        raise err("sweep.name", f"must be a non-empty string (got {name!r})")
+    seed = sweep.get("seed", 0)
+    if not _is_int(seed) or seed < 0:
+        raise err("sweep.seed", f"must be an integer >= 0 (got {seed!r})")
+
+    axes: dict[str, list] = {}
+    sampled: dict[str, tuple[str, list]] = {}
+    fixed: dict[str, Any] = {}
+    for sec, params in (("parameters", PARAMETERS), ("cycle", CYCLE)):
+        given = data[sec]
+        for p in params:
+            key = f"{sec}.{p.name}"
+            if p.name not in given:
+                if p.default is _REQUIRED:
+                    raise err(key, "missing (required)")
+                fixed[p.name] = p.default
+                continue
+            form, values = _parse_value(p, given[p.name], lambda m, k=key: err(k, m))
+            if form == "fixed":
+                fixed[p.name] = values
+            elif form in _GRID_FORMS:
+                axes[p.name] = values
+            else:
+                sampled[p.name] = (form, values)
+
+    cyc = data["cycle"]
+    units = cyc.get("units", "jkr")
+    if units not in CYCLE_UNITS:
+        raise err("cycle.units", f"must be one of {', '.join(CYCLE_UNITS)} (got {units!r})")
+    dt = cyc.get("dt", 1e-3)
+    if not _is_real(dt) or not (math.isfinite(dt) and dt > 0.0):
+        raise err("cycle.dt", f"must be a number > 0 [s] (got {dt!r})")
+
+    if "samples" in sweep:
+        samples = sweep["samples"]
+        if not _is_int(samples) or samples < 1:
+            raise err("sweep.samples", f"must be an integer >= 1 (got {samples!r})")
+        if samples > 1 and not sampled:
+            raise err("sweep.samples", f"is {samples} but no parameter is sampled "
+                      "(uniform, loguniform or choice): the cases would repeat")
+    elif sampled:
+        raise err("sweep.samples", "missing: required when parameters are sampled "
+                  f"({', '.join(sampled)})")
+    else:
+        samples = 1
+
+    # control modes used, and what they need
+    modes = set(_all_values("control", fixed, axes, sampled))
+    if "compliant" in modes and fixed.get("k_support", 0) is None and \
+            "k_support" not in axes and "k_support" not in sampled:
+        raise err("parameters.k_support", "missing: required when control includes 'compliant'")
+    if units == "jkr":
+        Ws = [w for w in _all_values("W", fixed, axes, sampled) if _is_real(w)]
+        if any(w == 0.0 for w in Ws):
+            raise err("cycle.units", "'jkr' scales the cycle by the JKR pull-off scales, "
+                      "which vanish for W = 0: use units = 'si' for adhesionless cases")
+    # a cycle must turn at 'approach': check wherever all three are fixed
+    start = fixed.get("start")
+    if all(k in fixed for k in ("approach", "retract")):
+        a, r = fixed["approach"], fixed["retract"]
+        s = r if start is None else start
+        if s is not None and not (a > s and a > r):
+            raise err("cycle.approach", f"must exceed start ({s!r}) and retract ({r!r}) "
+                      f"(got {a!r})")
+
+    out = data.get("output", {})
+    opts = {}
+    for k in ("theory", "plots", "refine"):
+        v = out.get(k, True)
+        if not isinstance(v, bool):
+            raise err(f"output.{k}", f"must be true or false (got {v!r})")
+        opts[k] = v
+    fmu_path = data.get("fmu", {}).get("path")
+    if fmu_path is not None:
+        if not isinstance(fmu_path, str) or not fmu_path:
+            raise err("fmu.path", f"must be a path string (got {fmu_path!r})")
+        fmu_path = Path(fmu_path)
+
+    return SweepSpec(name=name, axes=axes, sampled=sampled, fixed=fixed, samples=samples,
+                     seed=int(seed), units=units, dt=float(dt), fmu_path=fmu_path, **opts)
+
+
+def _all_values(name, fixed, axes, sampled):
+    if name in axes:
+        return list(axes[name])
+    if name in sampled:
+        form, args = sampled[name]
+        return list(args) if form == "choice" else []
+    return [fixed.get(name)]
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_real(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _scalar(p: Param, v, err):
+    """Validate one scalar value of parameter p and return it normalized."""
+    if p.kind == "real":
+        if not _is_real(v):
+            raise err(f"must be a number [{p.unit}] (got {v!r})")
+        return float(v)
+    if p.kind == "int":
+        if not _is_int(v) or v < 2:
+            raise err(f"must be an integer >= 2 (got {v!r})")
+        return int(v)
+    if p.kind == "bool":
+        if not isinstance(v, bool):
+            raise err(f"must be true or false (got {v!r})")
+        return v
+    if p.kind == "control":
+        if v not in CONTROL_MODES:
+            raise err(f"must be one of {', '.join(CONTROL_MODES)} (got {v!r})")
+        return v
+    raise AssertionError(p.kind)  # pragma: no cover
+
+
+def _parse_value(p: Param, raw, err) -> tuple[str, Any]:
+    """(form, value): form "fixed" (value), a grid form (list) or a random form (args)."""
+    if isinstance(raw, list):
+        raw = {"values": raw}
+    if not isinstance(raw, dict):
+        return "fixed", _scalar(p, raw, err)
+    if len(raw) != 1:
+        raise err("a table value must have exactly one of "
+                  f"{', '.join(_GRID_FORMS + _RANDOM_FORMS)} (got {sorted(raw)})")
+    (form, args), = raw.items()
+    if form in ("values", "choice"):
+        if not isinstance(args, list) or not args:
+            raise err(f"{form} must be a non-empty list (got {args!r})")
+        return form, [_scalar(p, v, err) for v in args]
+    if form not in _GRID_FORMS + _RANDOM_FORMS:
+        raise err(f"unknown form {form!r} (allowed: {', '.join(_GRID_FORMS + _RANDOM_FORMS)})")
+    if p.kind != "real":
+        raise err(f"{form} needs a real-valued parameter; give a list of values instead")
+    if form in ("linspace", "logspace"):
+        if not (isinstance(args, list) and len(args) == 3 and _is_real(args[0])
+                and _is_real(args[1]) and _is_int(args[2])):
+            raise err(f"{form} must be [start, stop, n] with n an integer (got {args!r})")
+        lo, hi, n = float(args[0]), float(args[1]), int(args[2])
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise err(f"{form} ends must be finite (got {args!r})")
+        if n < 1:
+            raise err(f"{form} needs n >= 1 (got {n})")
+        if n > 1 and lo == hi:
+            raise err(f"{form} with n = {n} needs start != stop (got {args!r})")
+        if form == "logspace":
+            if lo <= 0.0 or hi <= 0.0:
+                raise err(f"logspace ends must be > 0 (got {args!r})")
+            vals = np.geomspace(lo, hi, n)
+        else:
+            vals = np.linspace(lo, hi, n)
+        vals[0] = lo                   # exact ends, whatever the rounding inside
+        vals[-1] = hi
+        return form, [float(v) for v in vals]
+    # uniform / loguniform
+    if not (isinstance(args, list) and len(args) == 2 and all(_is_real(a) for a in args)):
+        raise err(f"{form} must be [low, high] (got {args!r})")
+    lo, hi = float(args[0]), float(args[1])
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise err(f"{form} needs finite low < high (got {args!r})")
+    if form == "loguniform" and lo <= 0.0:
+        raise err(f"loguniform needs low > 0 (got {args!r})")
+    return form, [lo, hi]
+
+
+# ----------------------------------------------------------------------------------------
+# Expansion
+# ----------------------------------------------------------------------------------------
+def _expand(spec: SweepSpec) -> list[dict[str, Any]]:
+    order = [p.name for p in PARAMETERS + CYCLE]
+    axis_keys = [k for k in order if k in spec.axes]
+    grid = list(itertools.product(*(spec.axes[k] for k in axis_keys)))
+    n = len(grid) * spec.samples
+    rng = np.random.default_rng(spec.seed)
+    draws: dict[str, list] = {}
+    for k in order:                      # one vectorized draw per sampled key, fixed order
+        if k not in spec.sampled:
+            continue
+        form, args = spec.sampled[k]
+        if form == "uniform":
+            draws[k] = [float(v) for v in rng.uniform(args[0], args[1], n)]
+        elif form == "loguniform":
+            draws[k] = [float(v) for v in np.exp(rng.uniform(math.log(args[0]),
+                                                             math.log(args[1]), n))]
+        else:
+            draws[k] = [args[i] for i in rng.integers(0, len(args), n)]
+    cases = []
+    width = max(6, len(str(n - 1)))
+    for i in range(n):
+        point = grid[i // spec.samples]
+        case = {"case_id": f"c{i:0{width}d}"}
+        for k in order:
+            if k in spec.axes:
+                case[k] = point[axis_keys.index(k)]
+            elif k in draws:
+                case[k] = draws[k][i]
+            else:
+                case[k] = spec.fixed.get(k)
+        if case["start"] is None:
+            case["start"] = case["retract"]
+        cases.append(case)
+    return cases

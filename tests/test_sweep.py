@@ -1,0 +1,557 @@
+"""Parameter sweeps (contact_fmu.sweep): spec parsing, the FMU case runner, resumable
+output, and the serial path against a real 2-worker dask LocalCluster.
+
+The FMU is the session's ``built_fmu``.  References are exact limits (JKR closed forms),
+the law's theory (independent root finders for (32) and the critical points), energy
+balance over a closed cycle, and the serial path itself for the cluster runs (same code,
+same FMU: the tables must agree exactly, whatever the order the cases ran in).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pythonfmu")
+pytest.importorskip("fmpy")
+
+from contact_fmu.law import ContactParameters  # noqa: E402
+from contact_fmu.sweep import (SpecError, load_spec, parse_spec, read_table,  # noqa: E402
+                               read_table_rows, run_sweep)
+from contact_fmu.sweep import runner as sweep_runner  # noqa: E402
+from contact_fmu.sweep.output import COLUMN_NAMES, ResumeError  # noqa: E402
+from contact_fmu.sweep.plots import fig10_groups  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+SWEEPS = REPO / "sweeps"
+
+# Three control modes, JKR and a gel, two sizes and moduli; mu = -5 Pa is invalid, so a
+# third of the cases must fail in the FMU and be recorded.  36 cases.
+MIXED = """
+[sweep]
+name = "mixed"
+[parameters]
+R = [3e-6, 30e-6]
+mu = [-5.0, 1e3, 167e3]
+sigma = [0.0, 0.02]
+W = 0.05
+control = ["displacement", "load", "compliant"]
+k_support = 20.0
+[cycle]
+start = -6.0
+approach = 4.0
+retract = -6.0
+steps = 16
+"""
+
+
+def write_spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def spec_of(text: str):
+    import tomllib
+    return parse_spec(tomllib.loads(textwrap.dedent(text)))
+
+
+def by_id(rows):
+    return {r["case_id"]: r for r in rows}
+
+
+def assert_same_table(rows_a, rows_b):
+    """Same cases, same values (exactly: same code and FMU), in any order."""
+    a, b = by_id(rows_a), by_id(rows_b)
+    assert len(a) == len(rows_a) and len(b) == len(rows_b)      # no duplicate ids
+    assert a.keys() == b.keys()
+    for cid in a:
+        for col in COLUMN_NAMES:
+            va, vb = a[cid][col], b[cid][col]
+            if isinstance(va, float) and math.isnan(va):
+                assert isinstance(vb, float) and math.isnan(vb), (cid, col)
+            else:
+                assert va == vb, (cid, col, va, vb)
+
+
+# =============================================================================================
+# Spec
+# =============================================================================================
+def test_example_specs_parse():
+    small = load_spec(SWEEPS / "small.toml")
+    fig10 = load_spec(SWEEPS / "fig10.toml")
+    assert small.n_cases == len(small.cases()) == 16
+    assert fig10.n_cases == 80
+    R = sorted({c["R"] for c in fig10.cases()})
+    assert len(R) == 10 and R[0] == 3e-6 and R[-1] == 30e-6
+    assert np.allclose(np.diff(np.log(R)), math.log(10) / 9, rtol=1e-12)
+    assert {c["sigma"] for c in fig10.cases()} == {0.0, 0.02}
+
+
+def test_grid_expansion_order_ids_and_defaults():
+    s = spec_of("""
+        [parameters]
+        R = { linspace = [1e-5, 3e-5, 3] }
+        mu = [1e3, 2e3]
+        sigma = 0.01
+        W = 1e-3
+        [cycle]
+        approach = 3.0
+        retract = -4.0
+        steps = { values = [10, 20] }
+    """)
+    cases = s.cases()
+    assert len(cases) == s.n_cases == 12
+    assert [c["case_id"] for c in cases] == [f"c{i:06d}" for i in range(12)]
+    # product in PARAMETERS then CYCLE order: R slowest, steps fastest
+    assert [(c["R"], c["mu"], c["steps"]) for c in cases[:4]] == [
+        (1e-5, 1e3, 10), (1e-5, 1e3, 20), (1e-5, 2e3, 10), (1e-5, 2e3, 20)]
+    assert sorted({c["R"] for c in cases}) == list(np.linspace(1e-5, 3e-5, 3))
+    c = cases[0]
+    assert (c["nu"], c["control"], c["jkr_fast_path"], c["k_support"]) == (0.5, "displacement",
+                                                                          True, None)
+    assert c["start"] == c["retract"] == -4.0
+    assert s.cases() == cases                       # deterministic
+
+
+def test_random_samples_are_seeded_and_in_range():
+    text = """
+        [sweep]
+        samples = 50
+        seed = {seed}
+        [parameters]
+        R = {{ loguniform = [1e-6, 1e-4] }}
+        mu = {{ uniform = [1e3, 2e3] }}
+        sigma = [0.0, 0.02]
+        W = 0.05
+        control = {{ choice = ["load", "displacement"] }}
+        [cycle]
+        approach = 3.0
+        retract = -4.0
+        steps = 10
+    """
+    a, b, c = (spec_of(text.format(seed=s)) for s in (7, 7, 8))
+    ca = a.cases()
+    assert len(ca) == 100 and ca == b.cases() and ca != c.cases()
+    assert a.sha256 == b.sha256 != c.sha256
+    R = np.array([x["R"] for x in ca])
+    mu = np.array([x["mu"] for x in ca])
+    assert R.min() >= 1e-6 and R.max() <= 1e-4 and mu.min() >= 1e3 and mu.max() <= 2e3
+    # log-uniform: about half the draws below the geometric mean 1e-5
+    assert 30 <= np.sum(R < 1e-5) <= 70
+    assert {x["control"] for x in ca} == {"load", "displacement"}
+    assert [x["sigma"] for x in ca[:50]] == [0.0] * 50      # grid point outer, samples inner
+
+
+BASE = {"parameters": {"R": 1e-5, "mu": 1e3, "sigma": 0.02, "W": 1e-3},
+        "cycle": {"approach": 3.0, "retract": -4.0, "steps": 10}}
+
+
+def mutate(path, value):
+    import copy
+    d = copy.deepcopy(BASE)
+    *head, last = path.split(".")
+    node = d
+    for k in head:
+        node = node.setdefault(k, {})
+    if value is KeyError:
+        del node[last]
+    else:
+        node[last] = value
+    return d
+
+
+@pytest.mark.parametrize("path, value, message", [
+    ("parameters.radius", 1e-5, "unknown key parameters.radius"),
+    ("cycle.aproach", 1.0, "unknown key cycle.aproach"),
+    ("sweeep.name", "x", "unknown section [sweeep]"),
+    ("parameters.R", KeyError, "parameters.R: missing"),
+    ("cycle.steps", KeyError, "cycle.steps: missing"),
+    ("parameters.mu", "soft", "parameters.mu: must be a number [Pa]"),
+    ("parameters.R", {"logspace": [0.0, 1e-5, 4]}, "parameters.R: logspace ends must be > 0"),
+    ("parameters.R", {"linspace": [1e-6, 1e-5, 0]}, "parameters.R: linspace needs n >= 1"),
+    ("parameters.R", {"linspace": [1e-6, 1e-5]}, "parameters.R: linspace must be [start, stop, n]"),
+    ("parameters.mu", {"uniform": [2e3, 1e3]}, "parameters.mu: uniform needs finite low < high"),
+    ("parameters.W", {"loguniform": [0.0, 1.0]}, "parameters.W: loguniform needs low > 0"),
+    ("parameters.mu", {"between": [1, 2]}, "parameters.mu: unknown form 'between'"),
+    ("parameters.mu", [], "parameters.mu: values must be a non-empty list"),
+    ("parameters.control", "force", "parameters.control: must be one of"),
+    ("parameters.control", {"uniform": [0, 1]}, "parameters.control: uniform needs a real"),
+    ("cycle.steps", 1, "cycle.steps: must be an integer >= 2"),
+    ("cycle.steps", 10.5, "cycle.steps: must be an integer >= 2"),
+    ("cycle.units", "mm", "cycle.units: must be one of jkr, si"),
+    ("cycle.dt", 0.0, "cycle.dt: must be a number > 0"),
+    ("cycle.approach", -5.0, "cycle.approach: must exceed start"),
+    ("parameters.W", [0.0, 1e-3], "cycle.units: 'jkr' scales the cycle"),
+    ("parameters.control", "compliant", "parameters.k_support: missing: required when control"),
+    ("parameters.mu", {"uniform": [1e3, 2e3]}, "sweep.samples: missing: required"),
+    ("sweep.samples", 3, "sweep.samples: is 3 but no parameter is sampled"),
+    ("output.plots", "yes", "output.plots: must be true or false"),
+])
+def test_spec_errors_name_the_key(path, value, message):
+    with pytest.raises(SpecError) as err:
+        parse_spec(mutate(path, value), where="t.toml")
+    assert message in str(err.value)
+    assert str(err.value).startswith("t.toml: ")
+
+
+def test_physically_invalid_values_are_cases_not_spec_errors():
+    s = parse_spec(mutate("parameters.mu", [-1.0, 0.0, 1e3]))
+    assert [c["mu"] for c in s.cases()] == [-1.0, 0.0, 1e3]
+
+
+def test_spec_hash_tracks_the_table_not_the_cosmetics():
+    a = parse_spec(BASE)
+    assert parse_spec(mutate("sweep.name", "other")).sha256 == a.sha256
+    assert parse_spec(mutate("output.plots", False)).sha256 == a.sha256
+    assert parse_spec(mutate("cycle.steps", 11)).sha256 != a.sha256
+    assert parse_spec(mutate("parameters.nu", 0.5)).sha256 == a.sha256     # the default
+    assert parse_spec(mutate("parameters.nu", 0.4)).sha256 != a.sha256
+
+
+def test_yaml_and_toml_give_the_same_spec(tmp_path):
+    pytest.importorskip("yaml")
+    toml = load_spec(SWEEPS / "small.toml")
+    y = write_spec(tmp_path, """
+        sweep: {name: small}
+        parameters:
+          R: {logspace: [3.0e-6, 30.0e-6, 2]}
+          mu: [1.0e3, 167.0e3]
+          nu: 0.5
+          sigma: [0.0, 0.02]
+          W: 0.05
+          control: [displacement, load]
+        cycle: {units: jkr, start: -2.0, approach: 4.0, retract: -4.0, steps: 60}
+    """, "small.yaml")
+    assert load_spec(y).sha256 == toml.sha256
+    assert load_spec(y).cases() == toml.cases()
+
+
+# =============================================================================================
+# One case on the FMU
+# =============================================================================================
+OPTS = {"units": "jkr", "dt": 1e-3, "refine": True, "theory": True}
+
+
+def one_case(**kw):
+    c = {"case_id": "c000000", "R": 3e-6, "mu": 1e3, "nu": 0.5, "sigma": 0.0, "W": 0.05,
+         "control": "displacement", "k_support": None, "jkr_fast_path": True,
+         "start": -4.0, "approach": 4.0, "retract": -4.0, "steps": 40}
+    c.update(kw)
+    return c
+
+
+@pytest.fixture(scope="module")
+def digest(built_fmu):
+    return sweep_runner.register_fmu(built_fmu)
+
+
+def test_jkr_case_hits_the_closed_forms(digest):
+    """σ = 0: a0 = 4^{1/3} a_s, pull-off P = −5/9 P_s at δ = −3^{2/3} δ_s (fixed grips),
+    P = −P_s under a dead load, independently of the step size thanks to the refinement."""
+    p = ContactParameters(radius=3e-6, shear_modulus=1e3, work_of_adhesion=0.05)
+    for steps in (12, 40):
+        d = sweep_runner.run_case(one_case(steps=steps), digest, OPTS)
+        assert d["status"] == "ok", d["error"]
+        assert d["warnings"] == ""
+        assert d["a0_m"] == pytest.approx(4 ** (1 / 3) * p.a_scale, rel=1e-12)
+        assert d["F_pulloff_N"] == pytest.approx(-5 / 9 * p.P_scale, rel=1e-6)
+        assert d["depth_pulloff_m"] == pytest.approx(-(3 ** (2 / 3)) * p.delta_scale, rel=1e-10)
+        assert d["F_jumpin_N"] == pytest.approx(-8 / 9 * p.P_scale, rel=1e-12)
+        assert d["a_jumpin_m"] == pytest.approx((4 / 3) ** (2 / 3) * p.a_scale, rel=1e-12)
+        assert d["events"] == 2 and d["omega"] == 0.0
+        ld = sweep_runner.run_case(one_case(steps=steps, control="load", start=-1.0,
+                                            approach=1.0, retract=-1.5), digest, OPTS)
+        assert ld["F_pulloff_N"] == pytest.approx(-p.P_scale, rel=1e-10)
+        assert ld["a_pulloff_m"] == pytest.approx(p.a_scale, rel=1e-5)   # fold: sqrt-sensitive
+        assert ld["a_jumpin_m"] == pytest.approx(ld["a0_m"], rel=1e-12)  # dead load: lands at a0
+
+
+@pytest.mark.parametrize("control, k", [("displacement", None), ("load", None),
+                                        ("compliant", 20.0)])
+def test_surface_tension_case_agrees_with_the_theory(digest, control, k):
+    """σ > 0: the FMU's branch (a0 by the F = 0 solve, pull-off by bisection) against the
+    law's critical points (Brent roots of (28a), (33)); and the energy balance of a closed
+    cycle, W_ext = E_released (two independent integrals in the law)."""
+    for R, mu in ((3e-6, 1e3), (30e-6, 167e3)):
+        row = sweep_runner.run_case(one_case(R=R, mu=mu, sigma=0.02, control=control,
+                                             k_support=k, start=-6.0, retract=-6.0),
+                                    digest, OPTS)
+        assert row["status"] == "ok", row["error"]
+        assert row["warnings"] == ""
+        assert row["omega"] > 0.0
+        assert row["a0_m"] == pytest.approx(row["a0_theory_m"], rel=1e-9)
+        rel = 1e-9 if control == "load" else 2e-5
+        assert row["F_pulloff_N"] == pytest.approx(row["F_pulloff_theory_N"], rel=rel)
+        assert row["input_pulloff_si"] == pytest.approx(row["input_pulloff_theory_si"], rel=1e-9)
+        assert row["events"] == 2
+        assert row["E_released_J"] > 0.0
+        assert row["W_ext_J"] == pytest.approx(row["E_released_J"], rel=1e-8)
+
+
+def test_zero_load_radius_refined_is_step_independent_unrefined_converges(digest):
+    """refine = true: a0 from the F = 0 solve does not depend on the step count.
+    refine = false: linear interpolation between samples, error bounded by C h^2 (the
+    constant from the coarsest grid; the error itself depends on where F = 0 falls
+    between two samples, so it is not monotone in h)."""
+    steps = (10, 40, 160, 640)
+    refined = [sweep_runner.run_case(one_case(sigma=0.02, steps=n), digest, OPTS)["a0_m"]
+               for n in steps]
+    ref = refined[0]
+    assert max(abs(a - ref) for a in refined) <= 1e-13 * ref
+    errs = [abs(sweep_runner.run_case(one_case(sigma=0.02, steps=n), digest,
+                                      {**OPTS, "refine": False})["a0_m"] - ref) / ref
+            for n in steps]
+    assert errs[0] > 1e-4                                  # the interpolation does err
+    for n, e in zip(steps[1:], errs[1:]):
+        assert e <= 1.5 * errs[0] * (steps[0] / n) ** 2, (n, e, errs)
+    assert errs[-1] < errs[0] / 1000
+
+
+def test_one_instance_per_thread_reused_across_cases(digest, built_fmu):
+    """Cases reuse one instance through reset; results do not depend on what ran before."""
+    a = one_case(sigma=0.02)
+    b = one_case(mu=167e3, control="load", start=-1.0, approach=1.0, retract=-1.5)
+    first = sweep_runner.run_case(a, digest, OPTS)
+    sweep_runner.run_case(b, digest, OPTS)
+    again = sweep_runner.run_case(a, digest, OPTS)
+    assert again == first
+    mine = [k for k in sweep_runner._RUNNERS if k[0] == digest]
+    assert len(mine) == 1                                   # this thread's one instance
+    assert sweep_runner.register_fmu(built_fmu) == digest   # extracted once: same entry
+    assert len([d for d in sweep_runner._FMUS if d == digest]) == 1
+
+
+def test_failed_case_is_recorded_and_the_next_one_runs(digest):
+    bad = sweep_runner.run_case(one_case(mu=-5.0), digest, OPTS)
+    assert bad["status"] == "error"
+    assert "parameter mu" in bad["error"] and "-5.0" in bad["error"]
+    assert bad.get("a0_m") is None
+    assert bad["mu_Pa"] == -5.0 and bad["case_id"] == "c000000"
+    good = sweep_runner.run_case(one_case(), digest, OPTS)
+    assert good["status"] == "ok"
+
+
+def test_unregistered_fmu_is_a_recorded_error():
+    row = sweep_runner.run_case(one_case(), "0" * 64, OPTS)
+    assert row["status"] == "error" and "not registered" in row["error"]
+
+
+# =============================================================================================
+# Sweeps: serial, resume, cluster
+# =============================================================================================
+@pytest.fixture(scope="module")
+def mixed_serial(tmp_path_factory, built_fmu):
+    """The MIXED sweep run serially, uninterrupted: the reference table."""
+    tmp = tmp_path_factory.mktemp("mixed_serial")
+    spec = load_spec(write_spec(tmp, MIXED))
+    res = run_sweep(spec, tmp / "out", serial=True, fmu=built_fmu, progress=False, plots=True)
+    return spec, res
+
+
+def test_serial_sweep_table(mixed_serial):
+    spec, res = mixed_serial
+    assert res.complete and res.n_cases == 36 and res.n_run == 36
+    rows = read_table_rows(res.table)
+    assert [r["case_id"] for r in rows] == [c["case_id"] for c in spec.cases()]   # sorted
+    errors = [r for r in rows if r["status"] == "error"]
+    assert len(errors) == res.n_error == 12
+    assert all(r["mu_Pa"] == -5.0 and "parameter mu" in r["error"] for r in errors)
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert not any(r["warnings"] for r in ok)            # every cycle found its points
+    for r in ok:
+        assert r["a0_m"] == pytest.approx(r["a0_theory_m"], rel=1e-9)
+        assert r["W_ext_J"] == pytest.approx(r["E_released_J"], rel=1e-8)
+        assert r["a0_over_R"] == r["a0_m"] / r["R_m"]
+    meta = json.loads((res.table.parent / "results.csv.meta.json").read_text())
+    assert meta["spec_sha256"] == spec.sha256 and meta["n_cases"] == 36
+    assert [c["name"] for c in meta["columns"]] == list(COLUMN_NAMES)
+    with open(res.table) as fh:
+        assert fh.readline().rstrip("\n").split(",") == list(COLUMN_NAMES)
+
+
+def test_plots_written(mixed_serial):
+    spec, res = mixed_serial
+    names = {p.name for p in res.plots}
+    assert names == {"fig10_a0_vs_R.png", "omega_summary.png"}
+    for p in res.plots:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+    groups = fig10_groups(read_table(res.table))
+    # 2 moduli x 2 tensions; control modes merged (a0 is a property of the branch)
+    assert [(g["sigma"], g["mu"]) for g in groups] == [(0.0, 1e3), (0.0, 167e3),
+                                                      (0.02, 1e3), (0.02, 167e3)]
+    for g in groups:
+        assert list(g["R"]) == [3e-6, 30e-6] and np.all(np.diff(g["a0"]) > 0)
+    jkr, gel = groups[0]["a0"], groups[2]["a0"]
+    assert np.all(gel < jkr)                       # surface tension shrinks the contact
+
+
+def test_resume_after_a_stop_gives_the_same_table(tmp_path, built_fmu, mixed_serial):
+    spec, ref = mixed_serial
+    out = tmp_path / "out"
+    first = run_sweep(spec, out, serial=True, fmu=built_fmu, progress=False, limit=10)
+    assert not first.complete and first.n_run == 10
+    assert len(read_table_rows(out / "results.csv")) == 10
+    with open(out / "results.csv", "a") as fh:      # a kill in the middle of a write
+        fh.write("c000031,ok,,,3e-06,1000")
+    second = run_sweep(spec, out, serial=True, fmu=built_fmu, progress=False, plots=False)
+    assert second.complete and second.n_skipped == 10 and second.n_run == 26
+    assert (out / "results.csv").read_bytes() == ref.table.read_bytes()
+    third = run_sweep(spec, out, serial=True, fmu=built_fmu, progress=False, plots=False)
+    assert third.n_run == 0 and third.n_skipped == 36
+
+
+def test_resume_refuses_another_spec_and_no_resume_restarts(tmp_path, built_fmu):
+    s1 = load_spec(write_spec(tmp_path, MIXED.replace("steps = 24", "steps = 12")
+                              .replace("[-5.0, 1e3, 167e3]", "[1e3]"), "a.toml"))
+    s2 = load_spec(write_spec(tmp_path, MIXED.replace("steps = 24", "steps = 13")
+                              .replace("[-5.0, 1e3, 167e3]", "[1e3]"), "b.toml"))
+    out = tmp_path / "out"
+    run_sweep(s1, out, serial=True, fmu=built_fmu, progress=False, limit=3)
+    with pytest.raises(ResumeError, match="another spec"):
+        run_sweep(s2, out, serial=True, fmu=built_fmu, progress=False)
+    res = run_sweep(s2, out, serial=True, fmu=built_fmu, progress=False, resume=False,
+                    plots=False)
+    assert res.complete and res.n_skipped == 0
+    assert {r["steps"] for r in read_table_rows(res.table)} == {13}
+
+
+KILL_SPEC = """
+[parameters]
+R = { logspace = [3e-6, 30e-6, 40] }
+mu = [1e3, 30e3, 167e3]
+sigma = 0.0
+W = 0.05
+[cycle]
+start = -3.0
+approach = 3.0
+retract = -3.0
+steps = 12
+"""
+
+
+def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path, built_fmu):
+    """SIGKILL a serial CLI run in mid-sweep; the rerun completes the same table."""
+    spec_path = write_spec(tmp_path, KILL_SPEC, "kill.toml")
+    out = tmp_path / "killed"
+    table = out / "results.csv"
+    cmd = [sys.executable, "-c", "import sys; from contact_fmu.cli import main; "
+           "sys.exit(main())", "sweep", str(spec_path), "--out", str(out), "--serial",
+           "--fmu", str(built_fmu), "--no-progress", "--no-plots"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    n = 0
+    while time.monotonic() < deadline and proc.poll() is None:
+        n = table.read_bytes().count(b"\n") - 1 if table.exists() else 0
+        if n >= 5:
+            os.kill(proc.pid, signal.SIGKILL)
+            break
+        time.sleep(0.01)
+    proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
+    killed = len(read_table_rows(table))
+    assert 5 <= killed < 120
+    spec = load_spec(spec_path)
+    res = run_sweep(spec, out, serial=True, fmu=built_fmu, progress=False, plots=False)
+    assert res.complete and res.n_skipped == killed and res.n_run == 120 - killed
+    ref = run_sweep(spec, tmp_path / "ref", serial=True, fmu=built_fmu, progress=False,
+                    plots=False)
+    assert table.read_bytes() == ref.table.read_bytes()
+
+
+def test_fmu_built_into_the_output_folder_once(tmp_path, built_fmu, monkeypatch):
+    import shutil
+    from contact_fmu.fmu import build as fmu_build
+    from contact_fmu.sweep import driver
+
+    calls = []
+
+    def fake_build(path):
+        calls.append(Path(path))
+        shutil.copy(built_fmu, path)
+        return Path(path)
+
+    monkeypatch.setattr(fmu_build, "build_fmu", fake_build)
+    spec = load_spec(write_spec(tmp_path, KILL_SPEC))
+    out = tmp_path / "o"
+    assert driver.prepare_fmu(spec, out) == out / "ContactFMU.fmu"
+    assert driver.prepare_fmu(spec, out) == out / "ContactFMU.fmu"     # reused on resume
+    assert calls == [out / "ContactFMU.fmu"]
+    driver.prepare_fmu(spec, out, rebuild=True)                         # --no-resume
+    assert len(calls) == 2
+    with pytest.raises(FileNotFoundError, match="FMU not found"):
+        driver.prepare_fmu(spec, out, fmu=tmp_path / "none.fmu")
+
+
+# --- the real distributed path -------------------------------------------------------------
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    import logging
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, silence_logs=logging.ERROR) as lc:
+        with distributed.Client(lc) as client:
+            yield lc, client
+
+
+def test_cluster_sweep_equals_serial(cluster, tmp_path, built_fmu, mixed_serial):
+    """2 worker processes, each with its own extracted FMU and reused instance."""
+    lc, client = cluster
+    spec, ref = mixed_serial
+    res = run_sweep(spec, tmp_path / "dask", client=client, fmu=built_fmu, progress=False,
+                    plots=False)
+    assert res.complete and res.n_run == 36
+    assert_same_table(read_table_rows(res.table), read_table_rows(ref.table))
+    assert res.table.read_bytes() == ref.table.read_bytes()
+
+
+def test_cluster_sweep_interrupted_then_resumed_via_scheduler_address(cluster, tmp_path,
+                                                                      built_fmu, mixed_serial):
+    """Stop a sweep on the cluster after 8 rows (as Ctrl-C would); resume it through the
+    scheduler address (the --scheduler path) in batches: nothing lost, nothing twice."""
+    lc, client = cluster
+    spec, ref = mixed_serial
+    out = tmp_path / "dask"
+    seen = []
+
+    def stop(row):
+        seen.append(row["case_id"])
+        if len(seen) == 8:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, out, client=client, fmu=built_fmu, progress=False, on_row=stop)
+    rows = read_table_rows(out / "results.csv")
+    assert [r["case_id"] for r in rows] == seen
+    res = run_sweep(spec, out, scheduler=lc.scheduler_address, fmu=built_fmu, progress=False,
+                    plots=False, batch=5)
+    assert res.complete and res.n_skipped == 8 and res.n_run == 28
+    assert_same_table(read_table_rows(res.table), read_table_rows(ref.table))
+
+
+def test_cli_sweep(cluster, tmp_path, built_fmu, capsys):
+    from contact_fmu.cli import main
+
+    lc, _ = cluster
+    spec = write_spec(tmp_path, MIXED.replace("[-5.0, 1e3, 167e3]", "[-5.0, 1e3]")
+                      .replace('["displacement", "load", "compliant"]', '"load"'))
+    out = tmp_path / "cli"
+    rc = main(["sweep", str(spec), "--out", str(out), "--scheduler", lc.scheduler_address,
+               "--fmu", str(built_fmu), "--no-progress", "--no-plots"])
+    text = capsys.readouterr().out
+    assert rc == 0
+    assert "8/8 cases, 4 ok, 4 error" in text and "error c000000: invalid parameter mu" in text
+    assert "4 of 4 ok cases have a0/R > 0.2" in text
+    bad = write_spec(tmp_path, MIXED.replace("approach", "aproach"), "bad.toml")
+    assert main(["sweep", str(bad), "--serial", "--out", str(out)]) == 2
+    assert "unknown key cycle.aproach" in capsys.readouterr().err
