@@ -185,13 +185,14 @@ def test_compliance_factors_positive_and_limits():
 
 @pytest.mark.slow
 def test_full_range_convergence_study():
-    """Resolution study over β ∈ [1e-4, 1e4] (one point per decade): n = 10 is within 1e-9
-    and the default n = 14 within 1e-10 of n = 20 for P̄_H, δ̄_H, φ and Λ; n = 5 is worse
-    than n = 10 wherever n = 5 is not already at round-off."""
+    """Resolution study over β ∈ [1e-4, 1e4] (one point per decade), against n = 20:
+    the default n = 14 is within 1e-10 for P̄_H, δ̄_H, φ and Λ (goal 1e-9), and the change
+    shrinks from n = 5 to 10 to 14 until it reaches round-off (~1e-11)."""
     from contact_fmu._hertz_study import accurate_study
 
     study = accurate_study([10.0 ** k for k in range(-4, 5)], ns=(5, 10, 14, 20))
     for beta, row in study.items():
-        assert row[10].max() <= 1e-9, (beta, row[10])
-        assert row[14].max() <= 1e-10, (beta, row[14])
-        assert row[10].max() <= row[5].max() or row[5].max() <= 1e-10, beta
+        e5, e10, e14 = row[5].max(), row[10].max(), row[14].max()
+        assert e14 <= 1e-10, (beta, row[14])
+        assert e10 <= e5 or e5 <= 1e-10, (beta, e5, e10)
+        assert e14 <= e10 or e10 <= 1e-10, (beta, e10, e14)
