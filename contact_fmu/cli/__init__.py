@@ -19,6 +19,8 @@ _COMMANDS = [
     "fmu_cmd",     # build
     "law_cmd",     # critical, curve
     "bench_cmd",   # bench
+    "demo_cmd",    # demo
+    "sweep_cmd",   # sweep
 ]
 
 
