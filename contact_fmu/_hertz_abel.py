@@ -98,9 +98,10 @@ def _lagrange(v: np.ndarray, nodes: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 
 _TAU_KINDS = ("isqrt", "edge")
-# Own-panel rules: graded down to _DEPTH_OWN·min(panel, β) (the subtracted integrand is
-# O(x ln x) there); levels shorter than _INNER_TIER (relative) use the base point count.
-_DEPTH_OWN = 1e-9
+# Own-panel rules: graded down to _DEPTH_OWN·min(panel, β-scale), below which the kernel is
+# log + smooth and one substituted Gauss rule suffices (see _Assembler._graded); levels
+# shorter than _INNER_TIER (relative) use the base point count.
+_DEPTH_OWN = 0.05
 _INNER_TIER = 0.05
 
 
@@ -230,6 +231,7 @@ class _Assembler:
             deg = disc.p - 1 if pan.kind == "plain" else 2 * disc.p - 2
             m = max(m_q, deg // 2 + 1 + m_q // 2)
             self.m_of.append(m)
+            self._inner = _gauss(m_q)
             if m not in self._rules:
                 self._rules[m] = (_gauss(m), _graded_reference(m, ratio_q, 80, m_q,
                                                                _INNER_TIER))
@@ -251,11 +253,20 @@ class _Assembler:
         return np.abs(off)
 
     def _graded(self, D, depth_t, m):
+        """Offsets (0, D] graded towards 0 down to depth_t, plus the innermost interval.
+
+        On the innermost interval [0, ε] (ε ≤ depth_t, below the kernel's β-scale) the
+        subtracted integrand is ~ r ln r; r = ε y³ makes it ~ y⁵ ln y, which Gauss in y
+        integrates to ~1e-13 with the base point count.
+        """
         levels = max(1, int(math.ceil(math.log(depth_t / D) / math.log(self.ratio_q))))
         levels = min(levels, 80)
         ref_r, ref_w, end = self._rules[m][1]
         n = end[levels - 1]
-        return ref_r[:n] * D, ref_w[:n] * D
+        eps = D * self.ratio_q ** levels
+        y, wy = self._inner
+        return (np.concatenate([ref_r[:n] * D, eps * y ** 3]),
+                np.concatenate([ref_w[:n] * D, 3.0 * eps * wy * y * y]))
 
     def special(self, i, j):
         """Nodes t, weights (with Jacobian), physical distances and subtraction data."""
@@ -264,8 +275,10 @@ class _Assembler:
         (tq, wq), _ = self._rules[m]
         ts = self._tstar(i, pan)
         lo, hi = pan.lo, pan.hi
-        depth_t = _DEPTH_OWN * min(hi - lo, self.d.beta)
         if lo <= ts <= hi:
+            # the kernel varies on the scale β (in τ: β/(2τ*)); grade to a fraction of it
+            bt = self.d.beta / (2.0 * ts) if pan.kind in _TAU_KINDS and ts > 0 else self.d.beta
+            depth_t = _DEPTH_OWN * min(hi - lo, bt)
             ts_list, ws_list, offs = [], [], []
             for D, sign in ((ts - lo, -1.0), (hi - ts, 1.0)):
                 if D <= 0.0:
