@@ -1,16 +1,63 @@
-"""PROVISIONAL stand-in for the β-table evaluator (issue 2, item 6) — to be replaced.
+"""Evaluator of the Hertz-like factors P̄_H, δ̄_H, φ, Λ at any β ≥ 0 (issue 2, item 6).
 
-Builds P̄_H, δ̄_H from the paper's fits (30a,b) and derives φ (18b) and Λ (28b) from
-their exact derivatives, so that the set is self-consistent (Λ = φ + βφ' exactly).
-Only a development aid for the law layer until the solver-made tables land.
+Hui et al. (2015), section 3: the Hertz-like load and displacement (17a,b) are
+
+    P_H = (16 μ a³ / 3R) P̄_H(β),    δ_H = (a²/R) δ̄_H(β),    β = σ / (2 μ a)   (15d),
+
+and the compliance φ (18b) and Λ = φ + β dφ/dβ (28b) follow from them.  All four are
+dimensionless functions of the elasto-capillary number β; every derivative returned here
+is d/dβ.
+
+The values come from the committed table ``tables/hertz_tables.json`` (installed as
+``contact_fmu.data``), made by :mod:`contact_fmu.generate_tables` from the accurate solver
+:mod:`contact_fmu.hertz` on a uniform grid in x = ln β.  Between the nodes:
+
+* P̄_H, δ̄_H and φ: piecewise quintic Hermite in x using f, df/dx, d²f/dx² at both ends of
+  the interval (from the solver's exact β-derivatives by the chain rule);
+* Λ: piecewise quintic Hermite–Birkhoff in x using Λ and dΛ/dx at the two ends and dΛ/dx
+  at the two neighbouring nodes (d²Λ/dx² would need a fourth β-derivative of P̄_H, δ̄_H).
+
+Outside the table, asymptotic series in β and L = ln β whose constants were fitted to the
+solver by the generator (constrained to agree with the end node up to the third
+derivative, so all eight outputs join continuously):
+
+* β → 0:  P̄_H, δ̄_H = 1 + β (c₁₁ L + c₁₀) + β² (…) + …   (19), with the β ln β term of
+  the contact-edge boundary layer;
+* β → ∞:  P̄_H = 3πβ/4 + 2 + O(L/β)  (22),   δ̄_H = L + ln 2 + 1/2 − γ + O(L/β)  (24),
+  from which φ → (2L + 2 ln 2 − 2γ)/(πβ) (25) and Λ follow exactly by (18b), (28b).
+
+At β = 0 the factors are exactly 1 (Hertz); the derivatives there are the limits
+β → 0⁺, which are infinite because of the β ln β term (dP̄_H/dβ ≈ c₁₁ ln β, and likewise
+for the others); the returned derivatives are then ±inf with the sign of that limit.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import hashlib
+import json
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.polynomial import polynomial as Poly
+
+#: Name of the table file inside the ``contact_fmu.data`` package (top-level ``tables/``).
+TABLE_FILE = "hertz_tables.json"
+#: The command that regenerates the table file.
+REGENERATE_COMMAND = "contact-fmu tables"
+#: Version of the table layout understood by this module.
+FORMAT_VERSION = 1
+
+#: Columns of the node array in the table file (derivatives are d^k/dβ^k).
+NODE_COLUMNS = (
+    "beta",
+    "P_H", "dP_H", "d2P_H", "d3P_H",
+    "delta_H", "ddelta_H", "d2delta_H", "d3delta_H",
+    "phi", "dphi", "d2phi",
+    "Lambda", "dLambda",
+)
+_COL = {name: k for k, name in enumerate(NODE_COLUMNS)}
 
 
 class HertzValues(NamedTuple):
@@ -26,50 +73,530 @@ class HertzValues(NamedTuple):
     dLambda: float
 
 
-def _ratio_derivs(num, den, order):
-    """Polynomial pairs (n_k, d_k) with (num/den)^(k) = n_k/d_k, k = 0..order."""
-    out = [(np.asarray(num, float), np.asarray(den, float))]
-    for _ in range(order):
-        n, d = out[-1]
-        out.append((Poly.polysub(Poly.polymul(Poly.polyder(n), d),
-                                 Poly.polymul(n, Poly.polyder(d))), Poly.polymul(d, d)))
+class TableFileError(OSError):
+    """The β-table file is missing, unreadable or corrupted."""
+
+
+# ----------------------------------------------------------------------------------------
+# φ (18b) and Λ (28b) from the β-derivatives of P̄_H and δ̄_H (works on floats and arrays)
+# ----------------------------------------------------------------------------------------
+
+def compliance_scaled(beta, P, D):
+    """φ, φ', βφ'', Λ, Λ' from g_m = β^{m−1} f^{(m)} of f = P̄_H, δ̄_H (overflow-free form).
+
+    Same as :func:`compliance_from_derivatives` but takes (f, f', βf'', β²f''') so that
+    nothing overflows or loses precision as β → 0 (where f'' ~ 1/β, f''' ~ 1/β²).
+    """
+    b = beta
+    num = D[0] - 0.5 * b * D[1]
+    num1 = 0.5 * (D[1] - D[2])                     # N'
+    bnum2 = -0.5 * D[3]                            # β N''
+    den = P[0] - b * P[1] / 3.0
+    den1 = (2.0 * P[1] - P[2]) / 3.0               # D'
+    bden2 = (P[2] - P[3]) / 3.0                    # β D''
+    phi = num / den
+    q = (num1 - phi * den1) / den                  # φ'
+    # φ'' from (N − φ D)'' = 0:  N'' − φ'' D − 2 φ' D' − φ D'' = 0  (times β)
+    bq2 = (bnum2 - 2.0 * q * b * den1 - phi * bden2) / den
+    return phi, q, bq2, phi + b * q, 2.0 * q + bq2
+
+
+def compliance_from_derivatives(beta, P, D):
+    """φ, φ', φ'', Λ, Λ' from P̄_H and δ̄_H and their first three β-derivatives.
+
+    Implements (18b) φ = (δ̄_H − β δ̄_H'/2) / (P̄_H − β P̄_H'/3) and (28b) Λ = φ + β φ',
+    differentiated exactly.
+
+    Parameters
+    ----------
+    beta : float or ndarray
+        Elasto-capillary number β = σ/(2μa) [1], > 0.
+    P, D : sequences of four floats or ndarrays
+        (f, f', f'', f''') for f = P̄_H and f = δ̄_H [1], derivatives with respect to β.
+
+    Returns
+    -------
+    tuple
+        (φ, dφ/dβ, d²φ/dβ², Λ, dΛ/dβ), dimensionless.
+    """
+    b = beta
+    g = lambda f: (f[0], f[1], b * f[2], b * b * f[3])  # noqa: E731
+    phi, q, bq2, lam, dlam = compliance_scaled(b, g(P), g(D))
+    return phi, q, bq2 / b, lam, dlam
+
+
+# ----------------------------------------------------------------------------------------
+# Interpolation on the uniform x = ln β grid
+# ----------------------------------------------------------------------------------------
+
+def _basis_inverse(conditions) -> np.ndarray:
+    """Inverse of the matrix mapping the coefficients of Σ c_k t^k (k ≤ 7) to the data.
+
+    ``conditions`` lists (node offset t, derivative order) pairs, eight of them.
+    """
+    deg = len(conditions) - 1
+    m = np.zeros((deg + 1, deg + 1))
+    for row, (t, order) in enumerate(conditions):
+        for k in range(order, deg + 1):
+            m[row, k] = math.perm(k, order) * float(t) ** (k - order)
+    return np.linalg.inv(m)
+
+
+# Local interpolation patterns on [x_i, x_{i+1}] (t = (x − x_i)/h): (node offset, d^m/dt^m).
+# "C2": f, f', f'' at both ends and f at the two neighbouring nodes — for P̄_H, δ̄_H, φ
+#       whose second x-derivatives are known at the nodes (C² overall, error O(h⁸)).
+# "C1": f, f' at four nodes i−1 … i+2 — for Λ, whose second derivative would need a
+#       fourth β-derivative of P̄_H, δ̄_H (C¹ overall, error O(h⁸)).
+# At the first/last interval the outer neighbour is replaced by one on the inner side.
+PATTERNS = {
+    "C2": ([(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2), (-1, 0), (2, 0)],
+           [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2), (2, 0), (3, 0)],
+           [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2), (-1, 0), (-2, 0)]),
+    "C1": ([(0, 0), (0, 1), (1, 0), (1, 1), (-1, 0), (-1, 1), (2, 0), (2, 1)],
+           [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1), (3, 0), (3, 1)],
+           [(0, 0), (0, 1), (1, 0), (1, 1), (-1, 0), (-1, 1), (-2, 0), (-2, 1)]),
+}
+_INVERSES = {name: tuple(_basis_inverse(p) for p in pats) for name, pats in PATTERNS.items()}
+DEGREE = 7
+
+
+def local_coefficients(derivs, h: float, pattern: str) -> np.ndarray:
+    """Per-interval coefficients c_k of Σ_{k≤7} c_k t^k, t = (x − x_i)/h ∈ [0, 1].
+
+    Parameters
+    ----------
+    derivs : sequence of arrays
+        (f, df/dx, d²f/dx²) at the n uniform nodes (the last may be omitted for "C1").
+    h : float
+        Node spacing in x.
+    pattern : {"C2", "C1"}
+        Which data the local polynomial interpolates, see ``PATTERNS``.
+
+    Returns
+    -------
+    ndarray, shape (n − 1, 8)
+    """
+    scaled = [np.asarray(d, float) * h ** m for m, d in enumerate(derivs)]
+    n = len(scaled[0])
+    if n < 4:
+        raise ValueError(f"the table needs at least 4 nodes, got {n}")
+    mid, first, last = PATTERNS[pattern]
+    inv_mid, inv_first, inv_last = _INVERSES[pattern]
+    # The constant f(x_i) is taken out of the value data before the solve and put back into
+    # c_0: constants map to (1, 0, …, 0) exactly, and this keeps the roundoff of the large
+    # entries of the inverse from swamping small derivatives (e.g. P̄_H − 1 ~ β ln β).
+    def solve(inverse, pattern, base):
+        f0 = scaled[0][base]
+        data = np.stack([scaled[m][base + off] - (f0 if m == 0 else 0.0)
+                         for off, m in pattern], axis=-1)
+        c = data @ inverse.T
+        c[..., 0] += f0
+        return c
+
+    out = np.empty((n - 1, DEGREE + 1))
+    out[1:-1] = solve(inv_mid, mid, np.arange(1, n - 2))
+    out[0] = solve(inv_first, first, 0)
+    out[-1] = solve(inv_last, last, n - 2)
     return out
 
 
-_C = 0.75 * np.pi
-# (30a): P = 1 + C*b*N/D  ->  P = (D + C*b*N)/D
-_N30a = np.array([0.0171, 0.6016, 1.0])
-_D30a = np.array([0.0063, 0.3705, 1.0])
-_P = _ratio_derivs(Poly.polyadd(_D30a, _C * Poly.polymul([0.0, 1.0], _N30a)), _D30a, 3)
-# (30b): δ = 1 + ln(g)/3, δ' = g'/(3g)
-_G = np.array([1.0, 6.582, 2.759, 0.3782])
-_dDelta = _ratio_derivs(Poly.polyder(_G), 3.0 * _G, 2)
+# ----------------------------------------------------------------------------------------
+# Asymptotic series  f = Σ c β^k (ln β)^j
+# ----------------------------------------------------------------------------------------
+
+def _exponent(k) -> float:
+    """Exponents of β are multiples of 1/2 (half-integer powers come from edge layers)."""
+    k = float(k)
+    if not math.isfinite(k) or 2.0 * k != round(2.0 * k):
+        raise ValueError(f"series exponent must be a multiple of 1/2, got {k!r}")
+    return k
 
 
-def _derivs(beta):
-    b = np.asarray(beta, float)
-    P = [Poly.polyval(b, n) / Poly.polyval(b, d) for n, d in _P]
-    D = [1.0 + np.log(Poly.polyval(b, _G)) / 3.0] + [Poly.polyval(b, n) / Poly.polyval(b, d)
-                                                      for n, d in _dDelta]
-    return P, D
+def _series_derivative(terms):
+    """d/dβ of Σ c β^k L^j (L = ln β): each term gives c β^{k−1} (k L^j + j L^{j−1})."""
+    acc: dict[tuple[float, int], float] = {}
+    for k, j, c in terms:
+        if k:
+            acc[(k - 1, j)] = acc.get((k - 1, j), 0.0) + c * k
+        if j:
+            acc[(k - 1, j - 1)] = acc.get((k - 1, j - 1), 0.0) + c * j
+    return [(k, j, c) for (k, j), c in sorted(acc.items()) if c != 0.0]
 
 
-def hertz_values(beta):
-    """P̄_H, δ̄_H, φ, Λ and their β-derivatives at β = σ/(2μa) [1] (float or array)."""
-    b = np.asarray(beta, float)
-    P, D = _derivs(b)
-    num = D[0] - 0.5 * b * D[1]
-    dnum = 0.5 * D[1] - 0.5 * b * D[2]
-    d2num = -0.5 * b * D[3]
-    den = P[0] - b * P[1] / 3.0
-    dden = 2.0 * P[1] / 3.0 - b * P[2] / 3.0
-    d2den = P[2] / 3.0 - b * P[3] / 3.0
-    phi = num / den
-    dphi = (dnum * den - num * dden) / den ** 2
-    d2phi = (d2num * den ** 2 - num * den * d2den - 2.0 * dden * (dnum * den - num * dden)) / den ** 3
-    Lam = phi + b * dphi
-    dLam = 2.0 * dphi + b * d2phi
-    vals = (P[0], P[1], D[0], D[1], phi, dphi, Lam, dLam)
-    if np.ndim(beta) == 0:
-        return HertzValues(*(float(v) for v in vals))
-    return HertzValues(*vals)
+def _limit_at_zero(terms) -> float:
+    """lim β → 0⁺ of Σ c β^k L^j (L = ln β → −∞): ±inf, a constant, or 0."""
+    acc: dict[tuple[float, int], float] = {}
+    for k, j, c in terms:
+        acc[(k, j)] = acc.get((k, j), 0.0) + c
+    live = [(k, -j, c) for (k, j), c in acc.items() if abs(c) > 1e-13 * max(1.0, abs(c))]
+    if not live:
+        return 0.0
+    k, mj, c = min(live)            # smallest power of β, then highest power of L
+    if k > 0:
+        return 0.0
+    if k == 0 and mj == 0:
+        return c
+    return math.copysign(math.inf, c * (-1.0) ** (-mj))
+
+
+class _Series:
+    """An asymptotic series f = Σ c β^k L^j (L = ln β) and its first three β-derivatives."""
+
+    def __init__(self, terms):
+        derivs = [[(_exponent(k), int(j), float(c)) for k, j, c in terms]]
+        for _ in range(3):
+            derivs.append(_series_derivative(derivs[-1]))
+        self.derivs = derivs
+        # what is evaluated: g_0 = f and g_m = β^{m−1} f^{(m)} (exponents shifted by m − 1),
+        # which neither overflows nor underflows as β → 0 or β → ∞
+        self.scaled = [derivs[0]] + [[(k + m - 1, j, c) for k, j, c in derivs[m]]
+                                     for m in (1, 2, 3)]
+        self.exponents = sorted({k for d in self.scaled for k, _, _ in d})
+        self.jmax = max(j for d in derivs for _, j, _ in d)
+
+    def __call__(self, beta, logb):
+        """Return (f, f', β f'', β² f''') at β (float or array) given L = ln β."""
+        bp = {k: beta ** k for k in self.exponents}
+        lp = [1.0]
+        for _ in range(self.jmax):
+            lp.append(lp[-1] * logb)
+        out = []
+        for d in self.scaled:
+            s = 0.0
+            for k, j, c in d:
+                s = s + c * bp[k] * lp[j]
+            out.append(s)
+        return out
+
+
+# ----------------------------------------------------------------------------------------
+# Loading and validating the table file
+# ----------------------------------------------------------------------------------------
+
+def _payload_digest(doc: dict) -> str:
+    """SHA-256 of the canonical JSON of everything in the document except the digest."""
+    body = {k: v for k, v in doc.items() if k != "sha256"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
+
+
+def default_table_path() -> Path:
+    """Path of the installed table file (``contact_fmu.data/hertz_tables.json``)."""
+    return Path(str(resources.files("contact_fmu.data").joinpath(TABLE_FILE)))
+
+
+def _corrupt(path, why: str) -> TableFileError:
+    return TableFileError(
+        f"β-table file {path} is corrupted or of an unknown layout ({why}); "
+        f"regenerate it with `{REGENERATE_COMMAND}`")
+
+
+def read_table(path: str | Path | None = None) -> dict[str, Any]:
+    """Read and validate a β-table file; return its JSON document.
+
+    Raises
+    ------
+    TableFileError
+        If the file is missing, unreadable, not valid JSON, fails its checksum or its
+        layout checks.  The message names the file and the command that regenerates it.
+    """
+    path = default_table_path() if path is None else Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise TableFileError(
+            f"β-table file {path} not found; generate it with `{REGENERATE_COMMAND}`") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TableFileError(
+            f"cannot read β-table file {path} ({exc}); regenerate it with "
+            f"`{REGENERATE_COMMAND}`") from None
+    try:
+        doc = json.loads(text)
+    except ValueError as exc:
+        raise _corrupt(path, f"invalid JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise _corrupt(path, "top level is not an object")
+    if doc.get("format_version") != FORMAT_VERSION:
+        raise _corrupt(path, f"format_version {doc.get('format_version')!r}, "
+                             f"expected {FORMAT_VERSION}")
+    if doc.get("sha256") != _payload_digest(doc):
+        raise _corrupt(path, "checksum mismatch: the file was edited or truncated")
+    try:
+        _validate(doc)
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise _corrupt(path, str(exc) or type(exc).__name__) from None
+    return doc
+
+
+def _validate(doc: dict) -> None:
+    grid = doc["grid"]
+    if tuple(doc["node_columns"]) != NODE_COLUMNS:
+        raise ValueError(f"node columns {doc['node_columns']!r}")
+    nodes = np.array(doc["nodes"], dtype=float)
+    n = int(grid["n_nodes"])
+    if nodes.shape != (n, len(NODE_COLUMNS)) or n < 4:
+        raise ValueError(f"node array of shape {nodes.shape}, expected ({n}, {len(NODE_COLUMNS)})")
+    if not np.all(np.isfinite(nodes)):
+        raise ValueError("non-finite node value")
+    x = float(grid["x_min"]) + float(grid["h"]) * np.arange(n)
+    if not np.allclose(np.log(nodes[:, 0]), x, rtol=0.0, atol=1e-12):
+        raise ValueError("node β values do not lie on the grid x_min + i h")
+    for side in ("small", "large"):
+        t = doc["tails"][side]
+        for name in ("P_H", "delta_H"):
+            terms = t[name]
+            if not terms or any(len(term) != 3 for term in terms):
+                raise ValueError(f"tail {side}/{name} terms malformed")
+
+
+# ----------------------------------------------------------------------------------------
+# The evaluator
+# ----------------------------------------------------------------------------------------
+
+def _bad_beta(value) -> ValueError:
+    return ValueError(
+        f"beta must be a finite number >= 0 (beta = σ/(2μa)); got beta={value!r}")
+
+
+class HertzTable:
+    """Evaluator built from one table file: scalar (pure Python) and vectorized paths."""
+
+    def __init__(self, doc: dict[str, Any], path: str | Path | None = None):
+        self.path = path
+        self.doc = doc
+        grid = doc["grid"]
+        nodes = np.array(doc["nodes"], dtype=float)
+        self.nodes = nodes
+        b = nodes[:, 0]
+        h = float(grid["h"])
+        self.x_min, self.h = float(grid["x_min"]), h
+        self.n_int = len(b) - 1
+        self.beta_min, self.beta_max = float(b[0]), float(b[-1])
+        col = lambda name: nodes[:, _COL[name]]  # noqa: E731
+
+        # x-derivatives from the exact β-derivatives (chain rule, x = ln β):
+        # f_x = βf',  f_xx = βf' + β²f'',  f_xxx = βf' + 3β²f'' + β³f'''.
+        def xd(f, d1, d2, d3=None):
+            fx = b * col(d1)
+            fxx = fx + b * b * col(d2)
+            if d3 is None:
+                return col(f), fx, fxx
+            return col(f), fx, fxx, fx + 3.0 * b * b * col(d2) + b ** 3 * col(d3)
+
+        P = xd("P_H", "dP_H", "d2P_H", "d3P_H")
+        D = xd("delta_H", "ddelta_H", "d2delta_H", "d3delta_H")
+        F = xd("phi", "dphi", "d2phi")
+        # Values and first derivatives are interpolated separately, each from the solver's
+        # exact data for it: the slope of a value interpolant carries the solver's value
+        # noise divided by h (and, for df/dβ = f_x/β, by β), which at β ≪ 1 exceeds the
+        # noise of the solver's own derivatives.  Λ = φ + φ_x and Λ_x = φ_x + φ_xx exactly
+        # (28b), with φ_xx from the derivative of the φ_x interpolant.
+        blocks = [
+            local_coefficients(P[:3], h, "C2"), local_coefficients(P[1:], h, "C2"),
+            local_coefficients(D[:3], h, "C2"), local_coefficients(D[1:], h, "C2"),
+            local_coefficients(F, h, "C2"), local_coefficients(F[1:], h, "C1"),
+        ]
+        phix = blocks[-1]
+        dphix = phix[:, 1:] * np.arange(1, DEGREE + 1) / h     # d(φ_x)/dx, degree 6
+        self.coef = np.concatenate(blocks + [dphix], axis=1)   # (n_int, 6·8 + 7)
+        self._coef_rows = [tuple(r) for r in self.coef.tolist()]
+
+        tails = doc["tails"]
+        self.small = (_Series(tails["small"]["P_H"]), _Series(tails["small"]["delta_H"]))
+        self.large = (_Series(tails["large"]["P_H"]), _Series(tails["large"]["delta_H"]))
+        self._zero = self._limit_at_zero(tails["small"])
+        self.scalar = self._make_scalar()
+
+    # -- β = 0 ---------------------------------------------------------------------------
+    @staticmethod
+    def _limit_at_zero(small) -> HertzValues:
+        """Values (exactly 1) and the derivative limits β → 0⁺ of the small-β series.
+
+        With P̄_H, δ̄_H → 1: dφ/dβ → (N' − D') and dΛ/dβ → 2(N' − D') + β(N'' − D''),
+        N = δ̄_H − βδ̄_H'/2, D = P̄_H − βP̄_H'/3 (18b); the neglected parts carry a factor
+        (φ − 1) or (D − 1) that vanishes.  Each limit is that of a series Σ c β^k L^j.
+        """
+        P = _Series(small["P_H"]).derivs
+        D = _Series(small["delta_H"]).derivs
+
+        def comb(*parts):   # Σ weight · β^shift · series
+            acc: dict[tuple[float, int], float] = {}
+            for weight, shift, terms in parts:
+                for k, j, c in terms:
+                    acc[(k + shift, j)] = acc.get((k + shift, j), 0.0) + weight * c
+            return [(k, j, c) for (k, j), c in acc.items()]
+
+        n1_d1 = comb((0.5, 0, D[1]), (-0.5, 1, D[2]), (-2.0 / 3.0, 0, P[1]), (1.0 / 3.0, 1, P[2]))
+        n2_d2 = comb((-0.5, 1, D[3]), (-1.0 / 3.0, 0, P[2]), (1.0 / 3.0, 1, P[3]))
+        dlam = comb((2.0, 0, n1_d1), (1.0, 1, n2_d2))
+        return HertzValues(1.0, _limit_at_zero(P[1]), 1.0, _limit_at_zero(D[1]),
+                           1.0, _limit_at_zero(n1_d1), 1.0, _limit_at_zero(dlam))
+
+    # -- tails ----------------------------------------------------------------------------
+    @staticmethod
+    def _from_series(series, beta, logb):
+        P = series[0](beta, logb)
+        D = series[1](beta, logb)
+        phi, dphi, _, lam, dlam = compliance_scaled(beta, P, D)
+        return P[0], P[1], D[0], D[1], phi, dphi, lam, dlam
+
+    def _scalar_outside(self, beta):
+        if beta != beta or beta < 0.0 or beta == math.inf:
+            raise _bad_beta(beta)
+        if beta == 0.0:
+            return self._zero
+        series = self.small if beta < self.beta_min else self.large
+        return tuple.__new__(HertzValues, self._from_series(series, beta, math.log(beta)))
+
+    def _make_scalar(self):
+        log = math.log
+        new = tuple.__new__
+        HV = HertzValues
+        x0, inv_h, last = self.x_min, 1.0 / self.h, self.n_int - 1
+        bmin, bmax = self.beta_min, self.beta_max
+        rows = self._coef_rows
+        outside = self._scalar_outside
+
+        def scalar(beta: float) -> HertzValues:
+            if bmin <= beta <= bmax:
+                u = (log(beta) - x0) * inv_h
+                i = int(u)
+                if i > last:
+                    i = last
+                t = u - i
+                (a0, a1, a2, a3, a4, a5, a6, a7,
+                 b0, b1, b2, b3, b4, b5, b6, b7,
+                 c0, c1, c2, c3, c4, c5, c6, c7,
+                 d0, d1, d2, d3, d4, d5, d6, d7,
+                 e0, e1, e2, e3, e4, e5, e6, e7,
+                 f0, f1, f2, f3, f4, f5, f6, f7,
+                 g0, g1, g2, g3, g4, g5, g6) = rows[i]
+                r = 1.0 / beta
+                phi = e0 + t * (e1 + t * (e2 + t * (e3 + t * (e4 + t * (e5 + t * (e6 + t * e7))))))
+                phix = f0 + t * (f1 + t * (f2 + t * (f3 + t * (f4 + t * (f5 + t * (f6 + t * f7))))))
+                return new(HV, (
+                    a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7)))))),
+                    (b0 + t * (b1 + t * (b2 + t * (b3 + t * (b4 + t * (b5 + t * (b6 + t * b7))))))) * r,
+                    c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * (c6 + t * c7)))))),
+                    (d0 + t * (d1 + t * (d2 + t * (d3 + t * (d4 + t * (d5 + t * (d6 + t * d7))))))) * r,
+                    phi, phix * r, phi + phix,
+                    (phix + g0 + t * (g1 + t * (g2 + t * (g3 + t * (g4 + t * (g5 + t * g6)))))) * r))
+            return outside(beta)
+
+        return scalar
+
+    # -- public ---------------------------------------------------------------------------
+    def values(self, beta) -> HertzValues:
+        """Evaluate at β (float → HertzValues of floats; array → HertzValues of arrays)."""
+        if type(beta) is float:
+            return self.scalar(beta)
+        if np.ndim(beta) == 0 and not isinstance(beta, np.ndarray):
+            try:
+                b = float(beta)
+            except (TypeError, ValueError):
+                raise _bad_beta(beta) from None
+            return self.scalar(b)
+        return self.vector(beta)
+
+    def vector(self, beta) -> HertzValues:
+        """Vectorized evaluation for array-like β (any shape); returns arrays."""
+        try:
+            b = np.array(beta, dtype=float)
+        except (TypeError, ValueError):
+            raise _bad_beta(beta) from None
+        bad = ~np.isfinite(b) | (b < 0.0)
+        if bad.any():
+            raise _bad_beta(float(b[bad].flat[0]))
+        out = np.empty((8,) + b.shape)
+        inside = (b >= self.beta_min) & (b <= self.beta_max)
+        if inside.any():
+            bi = b[inside]
+            u = (np.log(bi) - self.x_min) / self.h
+            i = np.clip(u.astype(np.intp), 0, self.n_int - 1)
+            t = u - i
+            c = self.coef[i]
+            r = 1.0 / bi
+
+            def poly(first, deg=DEGREE):
+                v = c[:, first + deg]
+                for k in range(deg - 1, -1, -1):
+                    v = v * t + c[:, first + k]
+                return v
+            phi, phix = poly(32), poly(40)
+            vals = (poly(0), poly(8) * r, poly(16), poly(24) * r, phi, phix * r,
+                    phi + phix, (phix + poly(48, DEGREE - 1)) * r)
+            for k in range(8):
+                out[k][inside] = vals[k]
+        for mask, series in (((b > 0.0) & (b < self.beta_min), self.small),
+                             (b > self.beta_max, self.large)):
+            if mask.any():
+                bs = b[mask]
+                vals = self._from_series(series, bs, np.log(bs))
+                for k in range(8):
+                    out[k][mask] = vals[k]
+        zero = b == 0.0
+        if zero.any():
+            for k in range(8):
+                out[k][zero] = self._zero[k]
+        return HertzValues(*out)
+
+    @property
+    def provenance(self) -> dict[str, Any]:
+        return self.doc.get("provenance", {})
+
+
+# ----------------------------------------------------------------------------------------
+# Module-level default table (loaded lazily on first use)
+# ----------------------------------------------------------------------------------------
+
+_default: HertzTable | None = None
+
+
+def load(path: str | Path | None = None) -> HertzTable:
+    """Build an evaluator from a table file (default: the installed table)."""
+    doc = read_table(path)
+    return HertzTable(doc, default_table_path() if path is None else Path(path))
+
+
+def default_table() -> HertzTable:
+    """The evaluator of the installed table (loaded on first call)."""
+    global _default, _scalar
+    if _default is None:
+        _default = load()
+        _scalar = _default.scalar
+    return _default
+
+
+def _load_then_scalar(beta: float) -> HertzValues:
+    return default_table().scalar(beta)
+
+
+_scalar = _load_then_scalar
+
+
+def hertz_values(beta) -> HertzValues:
+    """P̄_H, δ̄_H, φ (18b), Λ (28b) and their β-derivatives at β = σ/(2μa).
+
+    Parameters
+    ----------
+    beta : float or array_like
+        Elasto-capillary number β = σ/(2μa) [1], finite and ≥ 0.
+
+    Returns
+    -------
+    HertzValues
+        ``P_H, dP_H, delta_H, ddelta_H, phi, dphi, Lambda, dLambda`` (dimensionless;
+        derivatives d/dβ).  Python floats for a scalar β, numpy arrays of β's shape for an
+        array.  At β = 0 the values are exactly 1 and the derivatives are their (infinite)
+        limits β → 0⁺, see the module docstring.
+
+    Raises
+    ------
+    ValueError
+        If β is NaN, negative or infinite.
+    TableFileError
+        If the table file is missing or corrupted (names the file and ``contact-fmu tables``).
+    """
+    if type(beta) is float:
+        return _scalar(beta)
+    return default_table().values(beta)

@@ -1,0 +1,142 @@
+"""``contact-fmu hertz`` (the Hertz-like factors at given β) and ``contact-fmu tables``.
+
+``hertz`` prints β, P̄_H, δ̄_H, φ (18b) and Λ (28b) of Hui et al. (2015) for each BETA =
+σ/(2μa) (dimensionless), from the solver (default) or from the committed table.
+``tables`` regenerates, checks or reports on the β-tables (see
+:mod:`contact_fmu.generate_tables`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+KEYS = ("beta", "P_H", "delta_H", "phi", "Lambda")
+
+
+def _beta(text: str) -> float:
+    """argparse type for BETA: a finite number ≥ 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"BETA must be a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"BETA must be finite and >= 0, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def register(subparsers) -> None:
+    """Add the ``hertz`` and ``tables`` subcommands."""
+    p = subparsers.add_parser(
+        "hertz",
+        help="P̄_H, δ̄_H, φ, Λ of the Hertz-like problem at given β",
+        description="Print β, the normalised Hertz-like load P̄_H and displacement δ̄_H "
+                    "(15b,c), the compliance φ (18b) and Λ (28b) for each β = σ/(2μa).",
+    )
+    p.add_argument("beta", metavar="BETA", type=_beta, nargs="+",
+                   help="elasto-capillary number β = σ/(2μa) ≥ 0 (dimensionless)")
+    p.add_argument("--method", choices=("accurate", "paper"), default="accurate",
+                   help="solver method: the project's accurate one or the paper's scheme "
+                        "S1–S3 (default accurate; with 'paper', φ and Λ use central "
+                        "differences of the scheme in ln β, 5 solves per β)")
+    p.add_argument("--n", type=_positive_int, default=None,
+                   help="solver resolution (for 'paper': number of subintervals; "
+                        "default: the method's own)")
+    p.add_argument("--source", choices=("solver", "table"), default="solver",
+                   help="solve at each β (default) or evaluate the committed table")
+    p.add_argument("--json", action="store_true",
+                   help="print a JSON list of objects with keys beta, P_H, delta_H, phi, Lambda")
+    p.set_defaults(func=_run_hertz)
+
+    from ..generate_tables import add_arguments, run
+    t = subparsers.add_parser(
+        "tables",
+        help="regenerate, check or report on the β-tables",
+        description="Regenerate tables/hertz_tables.json from the accurate solver "
+                    "(deterministic bytes), or --check it against the solver, or --report "
+                    "its comparison with the paper's fits (30), (31).",
+    )
+    add_arguments(t)
+    t.set_defaults(func=run)
+
+
+def hertz_rows(betas, method: str = "accurate", n: int | None = None,
+               source: str = "solver") -> list[dict[str, float]]:
+    """β, P̄_H, δ̄_H, φ, Λ for each β, as dicts with the keys ``KEYS``."""
+    rows = []
+    if source == "table":
+        if method != "accurate" or n is not None:
+            raise ValueError("--source table evaluates the committed table made by the "
+                             "accurate solver; --method/--n apply to --source solver only")
+        from ..tables import hertz_values
+        for b in betas:
+            v = hertz_values(float(b))
+            rows.append(dict(zip(KEYS, (float(b), v.P_H, v.delta_H, v.phi, v.Lambda))))
+        return rows
+    if source != "solver":
+        raise ValueError(f"source must be 'solver' or 'table', got {source!r}")
+    from ..hertz import compliance_factors, solve
+    for b in betas:
+        if b == 0.0:  # the Hertz limit (19): exactly 1; the β-derivatives diverge there
+            sol = solve(0.0, method=method, n=n, order=0)
+            rows.append(dict(zip(KEYS, (0.0, float(sol.P_H), float(sol.delta_H), 1.0, 1.0))))
+            continue
+        if method == "paper":
+            sol, phi, lam = _paper_factors(float(b), n)
+            rows.append(dict(zip(KEYS, (float(b), float(sol.P_H), float(sol.delta_H),
+                                        float(phi), float(lam)))))
+            continue
+        sol = solve(float(b), method=method, n=n, order=3)
+        phi, _, lam, _ = compliance_factors(float(b), sol.P_H_derivs, sol.delta_H_derivs)
+        rows.append(dict(zip(KEYS, (float(b), float(sol.P_H), float(sol.delta_H),
+                                    float(phi), float(lam)))))
+    return rows
+
+
+#: step in x = ln β of the central differences used with the paper's scheme
+PAPER_FD_STEP = 0.02
+
+
+def _paper_factors(beta: float, n: int | None):
+    """The paper's scheme at β, with φ (18b) and Λ (28b) from central differences.
+
+    The scheme S1–S3 gives P̄_H and δ̄_H only (no β-derivatives), so — like the paper's
+    "local fit" for Fig. 5 — the derivatives come from the scheme itself at β e^{±h},
+    β e^{±2h} (fourth-order central differences in x = ln β, h = ``PAPER_FD_STEP``).
+    """
+    from ..hertz import solve
+    from ..tables import compliance_scaled
+    h = PAPER_FD_STEP
+    sols = {k: solve(beta * math.exp(k * h), method="paper", n=n) for k in (-2, -1, 0, 1, 2)}
+    out = []
+    for attr in ("P_H", "delta_H"):
+        f = {k: getattr(s, attr) for k, s in sols.items()}
+        fx = (8.0 * (f[1] - f[-1]) - (f[2] - f[-2])) / (12.0 * h)
+        fxx = (16.0 * (f[1] + f[-1]) - (f[2] + f[-2]) - 30.0 * f[0]) / (12.0 * h * h)
+        # (f, f', βf'', β²f''') with β f' = f_x and β² f'' = f_xx − f_x; f''' is not needed
+        out.append((f[0], fx / beta, (fxx - fx) / beta, 0.0))
+    phi, _, _, lam, _ = compliance_scaled(beta, out[0], out[1])
+    return sols[0], phi, lam
+
+
+def _run_hertz(args: argparse.Namespace) -> int:
+    rows = hertz_rows(args.beta, args.method, args.n, args.source)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    head = ("beta", "P_H", "delta_H", "phi", "Lambda")
+    print("  ".join(f"{h:>20s}" for h in head))
+    for r in rows:
+        print("  ".join(f"{r[k]:>20.14g}" for k in KEYS))
+    return 0

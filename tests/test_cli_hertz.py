@@ -1,0 +1,107 @@
+"""Tests of ``contact-fmu hertz`` and ``contact-fmu tables`` (issue 2, items 5 and 7)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from contact_fmu import tables
+from contact_fmu.cli import main
+from contact_fmu.tables import hertz_values
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_hertz_json_has_exactly_the_keys_and_solver_values(capsys):
+    code, out, _ = run(capsys, "hertz", "0.1", "1", "10", "--json")
+    assert code == 0
+    rows = json.loads(out)
+    assert [r["beta"] for r in rows] == [0.1, 1.0, 10.0]
+    for r in rows:
+        assert set(r) == {"beta", "P_H", "delta_H", "phi", "Lambda"}
+        v = hertz_values(r["beta"])   # the table agrees with the solver to ~1e-9
+        for key, ref in (("P_H", v.P_H), ("delta_H", v.delta_H), ("phi", v.phi),
+                         ("Lambda", v.Lambda)):
+            assert r[key] == pytest.approx(ref, rel=1e-8), key
+
+
+def test_hertz_table_source_and_text_form(capsys):
+    code, out, _ = run(capsys, "hertz", "0", "0.5", "2e3", "--source", "table")
+    assert code == 0
+    lines = out.strip().splitlines()
+    assert lines[0].split() == ["beta", "P_H", "delta_H", "phi", "Lambda"]
+    assert len(lines) == 4
+    first = [float(x) for x in lines[1].split()]
+    assert first == [0.0, 1.0, 1.0, 1.0, 1.0]          # Hertz limit (19)
+    mid = [float(x) for x in lines[2].split()]
+    v = hertz_values(0.5)
+    assert mid[1:] == pytest.approx([v.P_H, v.delta_H, v.phi, v.Lambda], rel=1e-12)
+
+
+def test_hertz_solver_at_zero_is_exactly_one(capsys):
+    code, out, _ = run(capsys, "hertz", "0", "--json")
+    assert code == 0
+    assert json.loads(out) == [{"beta": 0.0, "P_H": 1.0, "delta_H": 1.0, "phi": 1.0,
+                                "Lambda": 1.0}]
+
+
+def test_hertz_paper_method_is_close_but_not_identical(capsys):
+    code, out, _ = run(capsys, "hertz", "1", "--method", "paper", "--n", "20", "--json")
+    assert code == 0
+    r = json.loads(out)[0]
+    v = hertz_values(1.0)
+    assert r["P_H"] == pytest.approx(v.P_H, rel=2e-2) and r["P_H"] != v.P_H
+    assert r["delta_H"] == pytest.approx(v.delta_H, rel=2e-2)
+
+
+@pytest.mark.parametrize("bad", ["-1", "nan", "inf", "abc"])
+def test_bad_beta_exits_2_with_a_message(capsys, bad):
+    with pytest.raises(SystemExit) as exc:
+        main(["hertz", "0.5", bad])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "BETA" in err and bad in err
+
+
+def test_table_source_rejects_solver_options(capsys):
+    code, _, err = run(capsys, "hertz", "1", "--source", "table", "--method", "paper")
+    assert code == 2 and "--source table" in err
+
+
+def test_missing_table_file_exits_2_naming_it(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(tables, "default_table_path", lambda: tmp_path / "nope.json")
+    monkeypatch.setattr(tables, "_default", None)
+    monkeypatch.setattr(tables, "_scalar", tables._load_then_scalar)
+    code, _, err = run(capsys, "hertz", "1", "--source", "table")
+    assert code == 2 and "nope.json" in err and "contact-fmu tables" in err
+
+
+@pytest.mark.parametrize("cmd", ["hertz", "tables"])
+def test_help_on_each_subcommand(capsys, cmd):
+    with pytest.raises(SystemExit) as exc:
+        main([cmd, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "usage: contact-fmu " + cmd in out
+    assert ("--source" in out) if cmd == "hertz" else ("--check" in out and "--out" in out)
+
+
+def test_tables_check_command_on_a_few_points(capsys):
+    code, out, _ = run(capsys, "tables", "--check", "--points", "4", "--no-progress")
+    assert code == 0 and out.startswith("OK: 4 points")
+
+
+def test_cli_runs_in_a_fresh_interpreter():
+    code = "import sys; from contact_fmu.cli import main; sys.exit(main())"
+    r = subprocess.run([sys.executable, "-c", code, "hertz", "0.1", "1", "10",
+                        "--json", "--source", "table"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert len(json.loads(r.stdout)) == 3
