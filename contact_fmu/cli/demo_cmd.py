@@ -7,8 +7,12 @@ from pathlib import Path
 
 
 def register(subparsers) -> None:
-    from ..demos import DEMOS
-
+    try:
+        from ..demos import DEMOS
+    except ModuleNotFoundError:   # an installation without the subpackage: report, don't break
+        p = subparsers.add_parser("demo", help="(unavailable: contact_fmu.demos not installed)")
+        p.set_defaults(func=_missing)
+        return
     p = subparsers.add_parser(
         "demo", help="build the FMU and run the fmpy demos (PNG, CSV, summary)",
         description="Build ContactFMU.fmu into the output folder (unless --fmu is given) and "
@@ -42,3 +46,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"\ncontact-fmu demo: {', '.join(names)} done in {elapsed():.1f} s; "
           f"outputs in {out.resolve()}")
     return 0
+
+
+def _missing(args: argparse.Namespace) -> int:
+    raise FileNotFoundError("the contact_fmu.demos subpackage is not installed; reinstall "
+                            "contact_fmu from a source tree whose pyproject.toml lists it")
