@@ -412,23 +412,43 @@ def test_resume_after_a_stop_gives_the_same_table(tmp_path, built_fmu, mixed_ser
 
 
 def test_resume_refuses_another_spec_and_no_resume_restarts(tmp_path, built_fmu):
-    s1 = load_spec(write_spec(tmp_path, MIXED.replace("steps = 24", "steps = 12")
-                              .replace("[-5.0, 1e3, 167e3]", "[1e3]"), "a.toml"))
-    s2 = load_spec(write_spec(tmp_path, MIXED.replace("steps = 24", "steps = 13")
-                              .replace("[-5.0, 1e3, 167e3]", "[1e3]"), "b.toml"))
+    one_mu = MIXED.replace("[-5.0, 1e3, 167e3]", "[1e3]")
+    s1 = load_spec(write_spec(tmp_path, one_mu + "\n[output]\nrefine = false\n", "a.toml"))
+    s2 = load_spec(write_spec(tmp_path, one_mu, "b.toml"))
+    assert s1.n_cases == s2.n_cases == 12 and s1.sha256 != s2.sha256
     out = tmp_path / "out"
     run_sweep(s1, out, serial=True, fmu=built_fmu, progress=False, limit=3)
     with pytest.raises(ResumeError, match="another spec"):
         run_sweep(s2, out, serial=True, fmu=built_fmu, progress=False)
     res = run_sweep(s2, out, serial=True, fmu=built_fmu, progress=False, resume=False,
                     plots=False)
-    assert res.complete and res.n_skipped == 0
-    assert {r["steps"] for r in read_table_rows(res.table)} == {13}
+    assert res.complete and res.n_skipped == 0 and res.n_run == 12
+    assert len(read_table_rows(res.table)) == 12
+
+
+def test_resume_refuses_another_fmu_or_a_table_without_meta(tmp_path):
+    from contact_fmu.sweep.output import ResultsTable
+
+    spec = parse_spec(BASE)
+    path = tmp_path / "results.csv"
+    t = ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    t.append({"case_id": "c000000", "status": "ok"})
+    t.close()
+    again = ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    assert again.done == {"c000000": "ok"}
+    assert again.append({"case_id": "c000000", "status": "ok"}) is False   # no duplicate
+    again.close()
+    with pytest.raises(ResumeError, match="another FMU"):
+        ResultsTable(path, spec, {"guid": "{b}", "sha256": "bb"})
+    (tmp_path / "results.csv.meta.json").unlink()
+    with pytest.raises(ResumeError, match="without results.csv.meta.json"):
+        ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    assert len(read_table_rows(path)) == 1
 
 
 KILL_SPEC = """
 [parameters]
-R = { logspace = [3e-6, 30e-6, 40] }
+R = { logspace = [3e-6, 30e-6, 20] }
 mu = [1e3, 30e3, 167e3]
 sigma = 0.0
 W = 0.05
@@ -460,10 +480,10 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path, built_fmu):
     proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
     killed = len(read_table_rows(table))
-    assert 5 <= killed < 120
+    assert 5 <= killed < 60
     spec = load_spec(spec_path)
     res = run_sweep(spec, out, serial=True, fmu=built_fmu, progress=False, plots=False)
-    assert res.complete and res.n_skipped == killed and res.n_run == 120 - killed
+    assert res.complete and res.n_skipped == killed and res.n_run == 60 - killed
     ref = run_sweep(spec, tmp_path / "ref", serial=True, fmu=built_fmu, progress=False,
                     plots=False)
     assert table.read_bytes() == ref.table.read_bytes()

@@ -2,7 +2,7 @@
 
 The FMU travels to the workers once, as bytes inside a worker plugin (which also serves
 workers that join later); each worker process extracts it once and keeps one FMU instance
-per worker thread (:mod:`contact_fmu.sweep.runner`).  Cases are submitted in a bounded
+per worker thread (:mod:`contact_fmu.sweep.runner`), also across sweeps of the same FMU.  Cases are submitted in a bounded
 window, in batches of ``batch`` cases per task, and collected with ``as_completed``; a
 task that is lost (worker died, …) records its cases as errors.
 """
@@ -36,7 +36,10 @@ class FMUPlugin(_WorkerPlugin):
         runner.install_fmu_bytes(self.data, self.digest, folder)
 
     def teardown(self, worker):
-        runner.release(self.digest)
+        # Nothing to undo: re-registering the plugin (the next sweep of the same FMU) calls
+        # teardown then setup, and the worker should keep its extracted FMU and instances
+        # for it; they are freed when the worker process exits (runner's atexit hook).
+        pass
 
 
 def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
@@ -104,11 +107,8 @@ def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
             pass
         raise
     finally:
-        if own_cluster is None:
-            try:   # a running cluster: take the FMU off its scheduler and workers again
-                client.unregister_worker_plugin(plugin.name)
-            except Exception:  # noqa: BLE001 - it stays registered; harmless
-                pass
+        # On a running cluster the plugin stays registered (a few hundred kB on the
+        # scheduler), so later sweeps of the same FMU reuse the workers' extraction.
         if own_client is not None:
             own_client.close()
         if own_cluster is not None:

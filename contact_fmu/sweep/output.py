@@ -150,7 +150,7 @@ class ResultsTable:
     Parameters
     ----------
     path : Path
-        The CSV file (its sidecar is ``path`` + ``.meta.json``... see :attr:`meta_path`).
+        The CSV file; its sidecar :attr:`meta_path` is ``<path>.meta.json``.
     spec : SweepSpec
     fmu_info : dict
         ``{"guid": ..., "sha256": ...}`` of the FMU the cases run on.

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import atexit
 import hashlib
-import math
 import os
 import shutil
 import threading
@@ -37,6 +36,11 @@ __all__ = ["register_fmu", "install_fmu_bytes", "run_case", "run_cases", "fmu_in
            "release", "CaseRunner"]
 
 _LOCK = threading.Lock()
+#: Held around instantiation and initialization: the slave loads its bundled law package on
+#: first use without a lock of its own, and two threads of one process doing that at once
+#: (a ``processes=False`` cluster) see a partially initialized module.  Uncontended (free)
+#: with one thread per process.
+_INIT_LOCK = threading.Lock()
 _FMUS: dict[str, dict] = {}              # digest -> {"path", "dir", "md", "vr"}
 _RUNNERS: dict[tuple[str, int], "CaseRunner"] = {}
 _DIGESTS: dict[tuple[str, int, int], str] = {}   # (path, size, mtime_ns) -> digest
@@ -206,7 +210,8 @@ class CaseRunner:
             f = FMU2Slave(guid=md.guid, unzipDirectory=self.info["dir"],
                           modelIdentifier=md.coSimulation.modelIdentifier,
                           instanceName=self.name)
-            f.instantiate(callbacks=cb, loggingOn=True)
+            with _INIT_LOCK:
+                f.instantiate(callbacks=cb, loggingOn=True)
             self.fmu = f
             self.used = False
         return self.fmu
@@ -269,7 +274,8 @@ class CaseRunner:
         f.setReal([vr[n] for n, _ in reals], [float(v) for _, v in reals])
         f.setString([vr["control"]], [case["control"]])
         f.setBoolean([vr["jkr_fast_path"]], [bool(case["jkr_fast_path"])])
-        f.exitInitializationMode()
+        with _INIT_LOCK:
+            f.exitInitializationMode()
         omega = f.getReal([vr["omega"]])[0]
 
         control = case["control"]

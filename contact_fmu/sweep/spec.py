@@ -29,7 +29,6 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -203,6 +202,14 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
         except yaml.YAMLError as exc:
             raise SpecError(f"{where}: not valid YAML: {exc}") from None
     else:
+        try:
+            import tomllib
+        except ImportError:             # Python < 3.11: the same parser, from PyPI
+            try:
+                import tomli as tomllib
+            except ImportError:
+                raise SpecError(f"{where}: reading TOML on Python < 3.11 needs tomli "
+                                "(pip install tomli)") from None
         try:
             data = tomllib.loads(text.decode("utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
