@@ -47,7 +47,7 @@ every β-factor and β·d/dβ of it differs from its JKR value by at most
 :data:`JKR_TOLERANCE` = 1e-13 at β = ω/0.25 (the factors approach 1 monotonically like
 β ln β, and â ≥ 0.25 on every stable branch) the exact JKR closed forms replace the tables
 (Ferrari's quartic for δ(a), the quadratic in a^{3/2} for P(a)).  With the solver tables
-this happens for ω ≲ 1e-15; σ = 0 always qualifies.
+this happens for ω ≲ 8e-16; σ = 0 always qualifies.
 """
 
 from __future__ import annotations
@@ -81,10 +81,15 @@ _NEWTON_TOL = 1e-7
 #: ... and when |correction|·|ã − ã_prev| < this·ã², so that the secant-corrected
 #: stiffness is good to ~this fraction of its scale (errors ~ ½ S''·|ã − ã_prev|·|corr|).
 _S_TOL = 1e-9
-#: Two-point Hermite rule for ∫P dδ is used when the step is below this fraction of the
-#: distance to the branch end (its error is then ~(h/ℓ)⁴/720 ≲ 1e-13 relative).
-_HERMITE_FRAC = 3e-3
+#: Two-point Hermite rule for ∫P dδ is used when the step h is below this fraction of the
+#: distance ℓ to the end of the P(δ) curve (δ̂_c, where P ~ √(δ − δ_c)); its truncation
+#: error scales like (h/ℓ)⁴ and was measured ≤ 4e-11 of |h|·max|P| at h/ℓ = 1e-2 for
+#: ω = 0…100 against an mpmath quadrature (2e-8 at 5e-2).
+_HERMITE_FRAC = 1e-2
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
+#: Gauss–Legendre rules as Python floats for the scalar (short-segment) work quadrature
+_GL_RULES = {n: tuple(zip(*(map(float, v) for v in np.polynomial.legendre.leggauss(n))))
+             for n in range(2, 13)}
 #: release integrals: radius fraction below which the closed-form potential is used
 _TAIL = 1e-6
 
@@ -241,11 +246,10 @@ class _Kernel:
             return (a * a * a - cA * a * sa, 3.0 * a * a - 1.5 * cA * sa,
                     cD * a * a - cB * sa, 2.0 * cD * a - 0.5 * cB / sa)
         b = self.w / a
-        hv = tables.hertz_values(b)
-        Pb, Db, phi, Lam = hv.P_H, hv.delta_H, hv.phi, hv.Lambda
+        Pb, dPb, Db, dDb, phi, dphi, Lam, dLam = tables.hertz_values(b)
         if b > 0.0:
-            bP, bD, bphi, gL = b * hv.dP_H, b * hv.ddelta_H, b * hv.dphi, b * hv.dLambda / Lam
-        else:
+            bP, bD, bphi, gL = b * dPb, b * dDb, b * dphi, b * dLam / Lam
+        else:   # the β·d/dβ products vanish at β = 0 (the derivatives alone diverge)
             bP = bD = bphi = gL = 0.0
         iL = 1.0 / math.sqrt(Lam)
         return (a * a * a * Pb - cA * a * sa * iL,
@@ -413,16 +417,30 @@ class ContactLaw:
 
     def step(self, x: float) -> LawOutput:
         """Advance the hysteresis state to input x (δ [m], P [N] or z [m]) and return it."""
-        X = self._normalize(x)
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if not -_X_MAX <= X <= _X_MAX:      # NaN, inf or out of range
+            X = self._normalize(x)          # raises the right error
         pk = self._peeked
         if pk is not None:
             self._peeked = None
             if pk[0] == X and self.cache:
                 self._st = pk[1]
                 return pk[2]
-        new, ev = self._advance(self._st, X)
-        self._st = new
-        return self._output(new, ev, x)
+        st, ev = self._advance(self._st, X)
+        self._st = st
+        # (inlined _output)
+        radius = st[1] * self._L
+        m = self._mode
+        if m == 0:                       # the controlled variable exactly as given
+            force, depth = st[3] * self._F, (x if type(x) is float else float(x))
+        elif m == 1 and st[0]:
+            force, depth = (x if type(x) is float else float(x)), st[4] * self._D
+        else:
+            force, depth = st[3] * self._F, st[4] * self._D
+        return _new_out(LawOutput, (
+            force, radius, depth, st[0], st[9], st[10], ev,
+            st[5] * self._S if st[0] else 0.0, st[7] * self._E, st[8] * self._E,
+            self._omega, radius <= self._R5, x))
 
     _STATE_KEYS = ("in_contact", "a", "x", "P", "d", "S", "Fp", "work", "released",
                    "events", "last_event", "a_prev", "x_prev")
@@ -636,16 +654,41 @@ class ContactLaw:
         return self._gl_work(a1, a2)
 
     def _gl_work(self, a1: float, a2: float) -> float:
-        """∫ P(ã) dδ/dã dã from a1 to a2 by composite Gauss–Legendre (panels ≤ ×1.25)."""
+        """∫ P(ã) dδ/dã dã from a1 to a2 by composite Gauss–Legendre in ã.
+
+        Panels grow geometrically (ratio ≤ 1.25); the integrand is analytic except at
+        ã = 0, so on a panel [l, u] the n-point rule converges like ρ^{-2n} with
+        ρ = r + √(r² − 1), r = (u + l)/(u − l); n is chosen for ρ^{-2n} ≤ 1e-15.  Short
+        segments (≤ 12 nodes) are evaluated node by node, longer ones vectorized.
+        """
         lo_a, hi_a = (a1, a2) if a1 <= a2 else (a2, a1)
         sign = 1.0 if a1 <= a2 else -1.0
         if lo_a <= 0.0:
             lo_a = hi_a * 1e-7     # contribution below is O(1e-28) of the whole
-        n_p = max(1, int(math.ceil(math.log(hi_a / lo_a) / math.log(1.25))))
-        edges = lo_a * (hi_a / lo_a) ** (np.arange(n_p + 1) / n_p)
+        ratio = hi_a / lo_a
+        n_p = max(1, int(math.ceil(math.log(ratio) / math.log(1.25))))
+        q = ratio ** (1.0 / n_p)
+        r = (q + 1.0) / (q - 1.0) if q > 1.0 else math.inf
+        rho = r + math.sqrt(r * r - 1.0) if r < 1e150 else 1e150
+        n = min(12, max(2, int(math.ceil(34.54 / (2.0 * math.log(rho))))))   # ln 1e15
+        if n_p * n <= 12:
+            ev = self._kern.eval
+            total = 0.0
+            lo = lo_a
+            for i in range(n_p):
+                hi = hi_a if i == n_p - 1 else lo_a * q ** (i + 1)
+                c, hw = 0.5 * (hi + lo), 0.5 * (hi - lo)
+                for x, w in _GL_RULES[n]:
+                    P, _, _, dd = ev(c + hw * x)
+                    total += hw * w * P * dd
+                lo = hi
+            return sign * total
+        gx, gw = (_GL_X, _GL_W) if n == 10 else np.polynomial.legendre.leggauss(n)
+        edges = lo_a * q ** np.arange(n_p + 1)
+        edges[-1] = hi_a
         lo, hi = edges[:-1, None], edges[1:, None]
-        nodes = (0.5 * (hi - lo) * _GL_X + 0.5 * (hi + lo)).ravel()
-        wts = (0.5 * (hi - lo) * _GL_W).ravel()
+        nodes = (0.5 * (hi - lo) * gx + 0.5 * (hi + lo)).ravel()
+        wts = (0.5 * (hi - lo) * gw).ravel()
         P, _, _, dd = self._kernel().eval_vec(nodes)
         return sign * float(np.sum(wts * P * dd))
 
@@ -749,7 +792,7 @@ class ContactLaw:
                 m = self._mode
                 kern = self._kern
                 a_lo = self._a_lo
-                r2 = None
+                done = False
                 if not kern.jkr and kern.w > 0.0 and Fp > 0.0:   # (β = 0: general path)
                     # Fused common case (same formulas as _Kernel.eval and _solve, inlined
                     # for speed): quadratic predictor, one table call, accept the first
@@ -764,17 +807,16 @@ class ContactLaw:
                                 ag += corr
                     if ag > a_lo:
                         b = kern.w / ag
-                        hv = tables.hertz_values(b)
-                        Pb, Db, phi, Lam = hv.P_H, hv.delta_H, hv.phi, hv.Lambda
-                        gL = b * hv.dLambda / Lam
+                        Pb, dPb, Db, dDb, phi, dphi, Lam, dLam = tables.hertz_values(b)
+                        gL = b * dLam / Lam
                         iL = 1.0 / math.sqrt(Lam)
                         sa = math.sqrt(ag)
                         a2s = ag * ag
                         P2 = a2s * ag * Pb - 2.0 * ag * sa * iL
-                        dP2 = a2s * (3.0 * Pb - b * hv.dP_H) - sa * iL * (3.0 + gL)
+                        dP2 = a2s * (3.0 * Pb - b * dPb) - sa * iL * (3.0 + gL)
                         d2 = 3.0 * a2s * Db - 4.0 * phi * sa * iL
-                        dd2 = 3.0 * ag * (2.0 * Db - b * hv.ddelta_H) - 2.0 * iL / sa * (
-                            phi - 2.0 * b * hv.dphi + phi * gL)
+                        dd2 = 3.0 * ag * (2.0 * Db - b * dDb) - 2.0 * iL / sa * (
+                            phi - 2.0 * b * dphi + phi * gL)
                         if m == 0:
                             F, Fp2 = d2, dd2
                         elif m == 1:
@@ -789,11 +831,12 @@ class ContactLaw:
                                     and ag != a:
                                 S2 = dP2 / dd2
                                 S2 += (S2 - S) / (ag - a) * step
-                                r2 = (ag + step, P2 + dP2 * step, dP2, d2 + dd2 * step, dd2,
-                                      S2)
-                if r2 is None:
-                    r2 = self._solve(X, a, Fp, X0, S, a1, X1, a_lo)
-                a2, P2, dP2, d2, dd2, S2 = r2
+                                a2 = ag + step
+                                P2 += dP2 * step
+                                d2 += dd2 * step
+                                done = True
+                if not done:
+                    a2, P2, dP2, d2, dd2, S2 = self._solve(X, a, Fp, X0, S, a1, X1, a_lo)
                 if m == 0:
                     d2, Fp2 = X, dd2   # the controlled variable is reported as given
                 elif m == 1:
