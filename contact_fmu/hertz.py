@@ -53,9 +53,10 @@ Limits (all checked by the tests):
   φ ≈ (2 ln β + 2 ln 2 − 2γ)/(πβ) and Λ ≈ 2/(πβ).
 
 Accuracy (default n = 14 nodes per panel): P̄_H, δ̄_H to ~1e-11 relative and φ, Λ to ~1e-11
-for β ∈ [1e-8, 1e5] (resolution doubling; see :mod:`contact_fmu._hertz_study`); the
-pointwise pressure to ~1e-8 inside the contact and ~1e-5 at r̄ = 1.  Beyond β ≈ 1e6
-round-off grows (3e-10 at 1e6, 7e-9 at 1e8).
+for β ∈ [1e-4, 1e4] (resolution doubling, see :mod:`contact_fmu._hertz_study`; P̄_H, δ̄_H
+also on [1e-8, 1e5]).  The pointwise pressure is less accurate (collocation resolves the
+functionals better than g'): ~1e-7 for 1 − r̄ ≫ β, ~2e-5 inside the edge layer and at
+r̄ = 1.  Beyond β ≈ 1e6 round-off grows (3e-10 at 1e6, 7e-9 at 1e8).
 """
 
 from __future__ import annotations
@@ -209,12 +210,15 @@ def _check_n(n, lo: int) -> int:
 
 
 def _mesh_options(beta: float) -> dict:
-    """Mesh of the accurate method: grading ratio 0.15, last panel ≤ 1e-4·min(β, 1).
+    """Mesh of the accurate method: grading ratio 0.15, last panel ≤ X_L.
 
-    Deeper grading gains nothing measurable (the edge x ln x term is weak) and costs
-    round-off: the collocation rows of tiny panels differ by O(panel size).
+    X_L = 1e-4·min(β, 1) for β ≥ 1e-2 (the (1 − r̄) ln(1 − r̄) edge term needs it near
+    β ~ 1: X_L = 1e-3 costs 1e-10 there) and 1e-3·β below, where a deeper last panel gains
+    nothing for P̄_H, δ̄_H but costs round-off in the pointwise edge pressure (1e-2 instead
+    of 1e-5 at β = 1e-4): collocation rows of tiny panels differ by O(panel size).
     """
-    return {"ratio": 0.15, "x0": 0.5, "depth": 1e-4 * min(beta, 1.0), "sqrt_factor": 2.0}
+    depth = 1e-3 * beta if beta < 1e-2 else 1e-4 * min(beta, 1.0)
+    return {"ratio": 0.15, "x0": 0.5, "depth": depth, "sqrt_factor": 2.0}
 
 
 def compliance_factors(beta: float, P_H_derivs, delta_H_derivs):
