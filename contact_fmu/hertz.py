@@ -46,7 +46,8 @@ Limits (all checked by the tests):
   are therefore infinite at β = 0: ``solve(0, order=k)`` returns their signed limits
   (+∞, −∞, +∞) for the first, second and third derivative, and :func:`compliance_factors`
   at β = 0 returns φ = Λ = 1 and dφ/dβ = dΛ/dβ = −∞ (φ ≈ 1 + (1/π) β ln β,
-  Λ ≈ 1 + (2/π) β ln β).
+  Λ ≈ 1 + (2/π) β ln β).  The edge pressure is finite, p̄(1) ∝ √β (solver:
+  p̄(1) ≈ √(πβ/2), within 5e-4 at β = 1e-4).
 * β → ∞ (Laplace limit (21)–(25)): p̄ → πβ/2, P̄_H = 3πβ/4 + 2 + o(1) (the 2 is measured),
   δ̄_H = ln β + ln 2 + 1/2 − γ + O(ln β/β) (exact constant from (13a) with ψ's small-argument
   form (S4); note that (15c) misprints the prefactor 2/β of (13a) as 2/(πβ)), hence
@@ -56,7 +57,8 @@ Accuracy (default n = 14 nodes per panel): P̄_H, δ̄_H to ~1e-11 relative and 
 for β ∈ [1e-4, 1e4] (resolution doubling, see :mod:`contact_fmu._hertz_study`; P̄_H, δ̄_H
 also on [1e-8, 1e5]).  The pointwise pressure is less accurate (collocation resolves the
 functionals better than g'): ~1e-7 for 1 − r̄ ≫ β, ~2e-5 inside the edge layer and at
-r̄ = 1.  Beyond β ≈ 1e6 round-off grows (3e-10 at 1e6, 7e-9 at 1e8).
+r̄ = 1 for β ≥ 1e-4 (the edge value degrades below: 2e-3 at β = 1e-5).  Beyond β ≈ 1e6
+round-off grows in P̄_H, δ̄_H (3e-10 at 1e6, 7e-9 at 1e8).
 """
 
 from __future__ import annotations

@@ -86,13 +86,25 @@ def test_pressure_limits():
     r = np.array([0.0, 0.3, 0.6, 0.9])
     # outside the edge layer the pressure is Hertz's to O(β ln β)
     np.testing.assert_allclose(small.pressure(r), np.sqrt(1.0 - r * r), atol=5e-3)
-    # finite, positive edge pressure ~ √β
-    pe = small.pressure(1.0)
-    assert 0.1 * math.sqrt(1e-4) < pe < 10.0 * math.sqrt(1e-4)
+    # finite, positive edge pressure with the boundary-layer scaling p̄(1) ∝ √β
+    pe4, pe3 = small.pressure(1.0), solve(1e-3).pressure(1.0)
+    assert pe4 > 0.0
+    assert (pe4 / math.sqrt(1e-4)) / (pe3 / math.sqrt(1e-3)) == pytest.approx(1.0, abs=5e-3)
     big = solve(1e4)
     # Laplace pressure (21)–(23): p̄ → (π/2) β uniformly
     np.testing.assert_allclose(big.pressure(np.linspace(0, 1, 21)) / (0.5 * math.pi * 1e4),
                                1.0, atol=1e-3)
+
+
+@pytest.mark.parametrize("beta", BETAS)
+def test_pressure_converges(beta):
+    """Pointwise p̄ at n = 14 and n = 20: ~1e-7 away from the edge, ≤ 1e-4 in the edge
+    layer and at r̄ = 1 (measured ~2e-5)."""
+    a, c = solve(beta), solve(beta, n=20)
+    r_in = np.array([0.0, 0.5, 0.9])
+    r_edge = 1.0 - np.array([1e-3, 1e-5, 1e-7, 0.0]) * min(beta, 1.0)
+    np.testing.assert_allclose(a.pressure(r_in), c.pressure(r_in), rtol=1e-6)
+    np.testing.assert_allclose(a.pressure(r_edge), c.pressure(r_edge), rtol=1e-4)
 
 
 @pytest.mark.parametrize("beta", BETAS)
@@ -171,16 +183,29 @@ def test_small_beta_log_term():
     assert aP == pytest.approx(-3.0 / math.pi, rel=1e-3)
 
 
-def test_compliance_factors_positive_and_limits():
-    prev = None
-    for b in (1e-4, 1e-2, 1.0, 1e2, 1e4):
-        s = solve(b, order=3)
-        phi, dphi, lam, dlam = compliance_factors(b, s.P_H_derivs, s.delta_H_derivs)
-        assert 0.0 < lam < phi <= 1.0
-        assert dphi < 0.0
-        if prev is not None:
-            assert phi < prev
+def test_compliance_factors_positive_and_monotone():
+    """G > 0 needs Λ > 0 (28b): checked on two points per decade over [1e-4, 1e4]; φ falls
+    from 1 and Λ < φ (φ' < 0)."""
+    prev = 1.0
+    for b in np.logspace(-4, 4, 17):
+        s = solve(float(b), order=3)
+        phi, dphi, lam, dlam = compliance_factors(float(b), s.P_H_derivs, s.delta_H_derivs)
+        assert 0.0 < lam < phi < prev
+        assert dphi < 0.0 and dlam < 0.0
         prev = phi
+
+
+def test_compliance_factors_inputs():
+    s = solve(1.0, order=2)
+    phi, dphi, lam, dlam = compliance_factors(1.0, s.P_H_derivs, s.delta_H_derivs)
+    assert math.isnan(dlam) and not math.isnan(lam)
+    full = solve(1.0, order=3)
+    assert compliance_factors(1.0, full.P_H_derivs, full.delta_H_derivs)[:3] == \
+        pytest.approx((phi, dphi, lam), rel=1e-14)
+    with pytest.raises(ValueError, match="at least"):
+        compliance_factors(1.0, (1.0,), (1.0,))
+    with pytest.raises(ValueError, match="beta"):
+        compliance_factors(-1.0, full.P_H_derivs, full.delta_H_derivs)
 
 
 @pytest.mark.slow
