@@ -16,7 +16,10 @@ Discretisation, as in the text
   the contact line is measured by the edge jump dp̄ = p̄_n − p̄_{n−1}; its sign is the sign of
   the divergence.  While dp̄(δ̄₁) and dp̄(δ̄₂) have the same sign, δ̄₁ ← δ̄₂ and δ̄₂ is doubled
   (Step 3; if |dp̄| grows instead, the root lies below δ̄₁ = 1 and the bracket is halved —
-  a case the text does not need, since δ̄_H ≥ 1).  Step 4 interpolates
+  a case the text does not need, since δ̄_H ≥ 1).  In the discrete system the jump is
+  negative (tensile, JKR-like) below the root and positive above it, the reverse of the
+  text's "positive infinity at δ̄₁"; the bracketing above depends only on a sign change,
+  so it follows the text's steps either way.  Step 4 interpolates
   δ̄₃ = (|dp̄₂| δ̄₁ + |dp̄₁| δ̄₂)/(|dp̄₁| + |dp̄₂|) and replaces the end with the same sign.
 * "The pressure converges at the edge" is taken to mean |p̄_n − p̄_{n−1}| ≤ 1e-12 ·
   max_i |p̄_i| (no jump between the last two cells), checked at δ̄₁, δ̄₂ and δ̄₃; at most
