@@ -238,13 +238,18 @@ def test_dynamic_snaps_in_and_out(dynamic):
     assert out["t"] > first_in["t"]
 
 
-def test_dynamic_energy_balance_closes(dynamic):
+def test_dynamic_energy_balance_closes_at_second_order(dynamic, built_fmu, tmp_path):
     assert dynamic["max_h_omega"] < 0.5          # the explicit integration is resolved
     assert dynamic["E_released"] > 0.0 and dynamic["D_dashpot"] > 0.0
     # after the last snap-out the contact is back in its initial state
     assert dynamic["W_ext"] == pytest.approx(dynamic["E_released"], rel=ENERGY_RTOL)
-    # W_support = ΔKE + ΔU + D + W_ext to the O(h²) accuracy of velocity Verlet
-    assert dynamic["energy_residual_relative"] < 1e-2
+    # W_support = ΔKE + ΔU + D + W_ext up to the O(h²) error of velocity Verlet (the events
+    # are located inside their steps, so the force jumps add no O(h) term): halving h
+    # divides the residual by about 4
+    fine = dynamic_cosim.run(tmp_path, fmu=built_fmu, omega=1.0, drive_periods=20.0,
+                             steps_per_period=80, cycles=1, verbose=False)
+    r0, r1 = dynamic["energy_residual_relative"], fine["energy_residual_relative"]
+    assert r0 < 1e-2 and 3.0 < r0 / r1 < 6.0
 
 
 # --- 5. paper figures ---------------------------------------------------------------------
@@ -280,8 +285,10 @@ def test_paper_fig6_limits_and_fig3_scalings(figures):
     a_off = np.array(figures["fig6"]["a_off_hat"])
     P_off = np.array(figures["fig6"]["P_off_hat"])
     assert np.all(np.diff(a_off) < 0)                      # radius at pull-off shrinks with ω
-    jkr_dev = np.abs(P_off[:4] + 1.0)                      # → −1 (JKR) as ω → 0
-    assert np.all(np.diff(jkr_dev) > 0) and jkr_dev[0] < 1e-3
+    # → −1 (JKR) as ω → 0; the deviation vanishes like ω ln(1/ω) (the β ln β of P̄_H − 1):
+    # over the half decades of ω here it must at least halve each time
+    jkr_dev = np.abs(P_off[:4] + 1.0)
+    assert np.all(jkr_dev[1:] / jkr_dev[:-1] > 2.0)
     liq = np.array([theory.liquid_pull_off_radius(w) for w in om[-4:]])
     liq_dev = np.abs(a_off[-4:] / liq - 1.0)               # → (11a) as ω → ∞
     assert np.all(np.diff(liq_dev) < 0) and liq_dev[-1] < 0.1

@@ -55,7 +55,7 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
         material: Material = DEFAULT_MATERIAL, density: float = 2500.0,
         k_spring: float = 0.1, damping_ratio: float = 0.05, P_max_hat: float = 2.0,
         drive_periods: float = 30.0, steps_per_period: int = 60, cycles: int = 2,
-        verbose: bool = True) -> dict[str, Any]:
+        event_location: bool = True, verbose: bool = True) -> dict[str, Any]:
     """Run the dynamic co-simulation; return the summary dict (SI units).
 
     Parameters
@@ -78,6 +78,10 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
         Communication steps per T_n (h = T_n/steps_per_period [s]).
     cycles : int
         Number of support cycles (≥ 1).
+    event_location : bool
+        Locate each snap-in / snap-out inside its step (bisection on the sub-step with
+        direct-feedthrough reads) and step exactly to it, as an event-aware master does;
+        without it the force jumps over a whole step and the energy balance is only O(h).
 
     Returns
     -------
@@ -127,21 +131,52 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
     rows: list[tuple] = []
     with FMUSession(fmu_path) as session:
         inst = session.instance(mat, control="displacement")
-        t, x, v = 0.0, float(z_s(0.0)), 0.0         # at rest on the unstretched spring
-        o = inst.peek(x)
-        F = o["F"]
-        rows.append((t, float(z_s(t)), x, v, F, o["a"], o["k_contact"], o["in_contact"],
-                     o["events"], o["W_ext"], o["E_released"]))
-        for n in range(n_steps):
+        state = (0.0, float(z_s(0.0)), 0.0)      # t, x, v: at rest on the unstretched spring
+        o = inst.peek(state[1])
+
+        def record(st, out):
+            rows.append((st[0], float(z_s(st[0])), st[1], st[2], out["F"], out["a"],
+                         out["k_contact"], out["in_contact"], out["events"], out["W_ext"],
+                         out["E_released"]))
+
+        def trial(st, F, dt):
+            """Position after a step dt (the drift of velocity Verlet) and the acceleration."""
+            t, x, v = st
             acc = (ks * (z_s(t) - x) - c * v - F) / m
-            v_half = v + 0.5 * h * acc
-            x = x + h * v_half
-            o = inst.step(x, h)
-            t = (n + 1) * h
+            return x + dt * (v + 0.5 * dt * acc), acc
+
+        def advance(st, F, dt):
+            """One velocity-Verlet step of size dt: drift, commit the FMU at the new x (one
+            doStep), read F (direct feedthrough), kick with the dashpot taken implicitly."""
+            t, x, v = st
+            x1, acc = trial(st, F, dt)
+            out = inst.step(x1, dt)
+            v_half = v + 0.5 * dt * acc
+            v1 = (v_half + 0.5 * dt * (ks * (z_s(t + dt) - x1) - out["F"]) / m) \
+                / (1.0 + 0.5 * dt * c / m)
+            return (t + dt, x1, v1), out
+
+        record(state, o)
+        for n in range(n_steps):
             F = o["F"]
-            v = (v_half + 0.5 * h * (ks * (z_s(t) - x) - F) / m) / (1.0 + 0.5 * h * c / m)
-            rows.append((t, float(z_s(t)), x, v, F, o["a"], o["k_contact"], o["in_contact"],
-                         o["events"], o["W_ext"], o["E_released"]))
+            dt = (n + 1) * h - state[0]          # keep the grid: t_n = n h
+            n0 = inst.committed_events
+            if event_location and inst.events_at(trial(state, F, dt)[0]) > n0:
+                # an event inside the step: bisect on the sub-step (uncommitted reads), then
+                # step to just before it, across it in a tiny step (the force jumps at fixed
+                # position, as in the law), and on to the grid point
+                lo, hi = inst.bisect(0.0, dt, lambda tau: inst.events_at(
+                    trial(state, F, tau)[0]) > n0, 1e-9 * h)
+                for sub in (lo, hi - lo):
+                    if sub > 0.0:
+                        state, o = advance(state, o["F"], sub)
+                        record(state, o)
+                dt = (n + 1) * h - state[0]
+                F = o["F"]
+                if dt <= 0.0:
+                    continue
+            state, o = advance(state, F, dt)
+            record(state, o)
     cols = dict(zip(("t", "z_s", "x", "v", "F", "a", "k_contact", "in_contact", "events",
                      "W_ext", "E_released"), map(np.array, zip(*rows))))
     summary = _analyse(cols, mat, ks, c, m, h, T_n, T_d, zdot, qs, cp)
