@@ -48,6 +48,8 @@ TABLE_FILE = "hertz_tables.json"
 REGENERATE_COMMAND = "contact-fmu tables"
 #: Version of the table layout understood by this module.
 FORMAT_VERSION = 1
+#: Decades beyond each end of the table over which the tail series are tabulated at load.
+TAIL_GRID_DECADES = 6
 
 #: Columns of the node array in the table file (derivatives are d^k/dβ^k).
 NODE_COLUMNS = (
@@ -359,7 +361,14 @@ def _bad_beta(value) -> ValueError:
 
 
 class HertzTable:
-    """Evaluator built from one table file: scalar (pure Python) and vectorized paths."""
+    """Evaluator built from one table file: scalar (pure Python) and vectorized paths.
+
+    ``beta_min``, ``beta_max`` delimit the solver-made nodes.  For speed, the tail series
+    are tabulated at load on the same x-grid for ``TAIL_GRID_DECADES`` more decades on each
+    side (``eval_beta_min``, ``eval_beta_max``), so one interpolant serves the whole range;
+    beyond it the series are evaluated directly.  Both joins are at nodes, where the
+    interpolant reproduces all eight outputs of the node data exactly.
+    """
 
     def __init__(self, doc: dict[str, Any], path: str | Path | None = None):
         self.path = path
@@ -374,23 +383,41 @@ class HertzTable:
         self.beta_min, self.beta_max = float(b[0]), float(b[-1])
         col = lambda name: nodes[:, _COL[name]]  # noqa: E731
 
+        tails = doc["tails"]
+        self.small = (_Series(tails["small"]["P_H"]), _Series(tails["small"]["delta_H"]))
+        self.large = (_Series(tails["large"]["P_H"]), _Series(tails["large"]["delta_H"]))
+        self._zero = self._limit_at_zero(tails["small"])
+
         # x-derivatives from the exact β-derivatives (chain rule, x = ln β):
         # f_x = βf',  f_xx = βf' + β²f'',  f_xxx = βf' + 3β²f'' + β³f'''.
         def xd(f, d1, d2, d3=None):
             fx = b * col(d1)
             fxx = fx + b * b * col(d2)
             if d3 is None:
-                return col(f), fx, fxx
-            return col(f), fx, fxx, fx + 3.0 * b * b * col(d2) + b ** 3 * col(d3)
+                return [col(f), fx, fxx]
+            return [col(f), fx, fxx, fx + 3.0 * b * b * col(d2) + b ** 3 * col(d3)]
 
         P = xd("P_H", "dP_H", "d2P_H", "d3P_H")
         D = xd("delta_H", "ddelta_H", "d2delta_H", "d3delta_H")
         F = xd("phi", "dphi", "d2phi")
-        # Values and first derivatives are interpolated separately, each from the solver's
-        # exact data for it: the slope of a value interpolant carries the solver's value
-        # noise divided by h (and, for df/dβ = f_x/β, by β), which at β ≪ 1 exceeds the
-        # noise of the solver's own derivatives.  Λ = φ + φ_x and Λ_x = φ_x + φ_xx exactly
-        # (28b), with φ_xx from the derivative of the φ_x interpolant.
+        # tabulated tails: the same x-derivatives from the series
+        n_ext = TAIL_GRID_DECADES * int(grid.get("per_decade") or round(math.log(10) / h))
+        pad = 2   # extra nodes so that the outermost used intervals have centred stencils
+        x_lo = self.x_min + h * np.arange(-n_ext - pad, 0)
+        x_hi = self.x_min + h * np.arange(len(b), len(b) + n_ext + pad)
+        lo, hi = self._series_xderivs(self.small, x_lo), self._series_xderivs(self.large, x_hi)
+        P, D, F = ([np.concatenate([lo[i][k], mid[k], hi[i][k]]) for k in range(len(mid))]
+                   for i, mid in enumerate((P, D, F)))
+        self._x0 = float(x_lo[pad])
+        self._n_int_eval = len(P[0]) - 1 - 2 * pad
+        self.eval_beta_min = float(np.exp(x_lo[pad]))
+        self.eval_beta_max = float(np.exp(x_hi[-1 - pad]))
+
+        # Values and first derivatives are interpolated separately, each from the exact
+        # data for it: the slope of a value interpolant carries the solver's value noise
+        # divided by h (and, for df/dβ = f_x/β, by β), which at β ≪ 1 exceeds the noise of
+        # the solver's own derivatives.  Λ = φ + φ_x and Λ_x = φ_x + φ_xx exactly (28b),
+        # with φ_xx from the derivative of the φ_x interpolant.
         blocks = [
             local_coefficients(P[:3], h, "C2"), local_coefficients(P[1:], h, "C2"),
             local_coefficients(D[:3], h, "C2"), local_coefficients(D[1:], h, "C2"),
@@ -398,14 +425,24 @@ class HertzTable:
         ]
         phix = blocks[-1]
         dphix = phix[:, 1:] * np.arange(1, DEGREE + 1) / h     # d(φ_x)/dx, degree 6
-        self.coef = np.concatenate(blocks + [dphix], axis=1)   # (n_int, 6·8 + 7)
+        self.coef = np.concatenate(blocks + [dphix], axis=1)[pad:-pad]   # (n_int_eval, 55)
         self._coef_rows = [tuple(r) for r in self.coef.tolist()]
-
-        tails = doc["tails"]
-        self.small = (_Series(tails["small"]["P_H"]), _Series(tails["small"]["delta_H"]))
-        self.large = (_Series(tails["large"]["P_H"]), _Series(tails["large"]["delta_H"]))
-        self._zero = self._limit_at_zero(tails["small"])
+        self._coef_cols = np.ascontiguousarray(self.coef.T)   # gathered per coefficient
         self.scalar = self._make_scalar()
+
+    @staticmethod
+    def _series_xderivs(series, x):
+        """(f, f_x, f_xx, f_xxx) of P̄_H, δ̄_H and (φ, φ_x, φ_xx) from tail series at x."""
+        beta = np.exp(x)
+        out = []
+        gs = [s(beta, x) for s in series]          # (f, f', βf'', β²f''') each
+        for g in gs:
+            fx = beta * g[1]
+            out.append([g[0], fx, fx + beta * g[2], fx + 3.0 * beta * g[2] + beta * g[3]])
+        phi, dphi, bd2phi, _, _ = compliance_scaled(beta, gs[0], gs[1])
+        phix = beta * dphi
+        out.append([phi, phix, phix + beta * bd2phi])
+        return out
 
     # -- β = 0 ---------------------------------------------------------------------------
     @staticmethod
@@ -445,15 +482,15 @@ class HertzTable:
             raise _bad_beta(beta)
         if beta == 0.0:
             return self._zero
-        series = self.small if beta < self.beta_min else self.large
+        series = self.small if beta < self.eval_beta_min else self.large
         return tuple.__new__(HertzValues, self._from_series(series, beta, math.log(beta)))
 
     def _make_scalar(self):
         log = math.log
         new = tuple.__new__
         HV = HertzValues
-        x0, inv_h, last = self.x_min, 1.0 / self.h, self.n_int - 1
-        bmin, bmax = self.beta_min, self.beta_max
+        x0, inv_h, last = self._x0, 1.0 / self.h, self._n_int_eval - 1
+        bmin, bmax = self.eval_beta_min, self.eval_beta_max
         rows = self._coef_rows
         outside = self._scalar_outside
 
@@ -508,27 +545,28 @@ class HertzTable:
         if bad.any():
             raise _bad_beta(float(b[bad].flat[0]))
         out = np.empty((8,) + b.shape)
-        inside = (b >= self.beta_min) & (b <= self.beta_max)
+        inside = (b >= self.eval_beta_min) & (b <= self.eval_beta_max)
         if inside.any():
             bi = b[inside]
-            u = (np.log(bi) - self.x_min) / self.h
-            i = np.clip(u.astype(np.intp), 0, self.n_int - 1)
+            u = (np.log(bi) - self._x0) / self.h
+            i = np.clip(u.astype(np.intp), 0, self._n_int_eval - 1)
             t = u - i
-            c = self.coef[i]
+            cols = self._coef_cols
             r = 1.0 / bi
 
             def poly(first, deg=DEGREE):
-                v = c[:, first + deg]
+                v = cols[first + deg].take(i)
                 for k in range(deg - 1, -1, -1):
-                    v = v * t + c[:, first + k]
+                    v *= t
+                    v += cols[first + k].take(i)
                 return v
             phi, phix = poly(32), poly(40)
             vals = (poly(0), poly(8) * r, poly(16), poly(24) * r, phi, phix * r,
                     phi + phix, (phix + poly(48, DEGREE - 1)) * r)
             for k in range(8):
                 out[k][inside] = vals[k]
-        for mask, series in (((b > 0.0) & (b < self.beta_min), self.small),
-                             (b > self.beta_max, self.large)):
+        for mask, series in (((b > 0.0) & (b < self.eval_beta_min), self.small),
+                             (b > self.eval_beta_max, self.large)):
             if mask.any():
                 bs = b[mask]
                 vals = self._from_series(series, bs, np.log(bs))

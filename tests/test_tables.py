@@ -172,14 +172,26 @@ def test_derivatives_are_derivatives_of_the_values(table):
                                    fd, rtol=1e-6, err_msg=f)
 
 
-@pytest.mark.parametrize("end", ["beta_min", "beta_max"])
+@pytest.mark.parametrize("end", ["beta_min", "beta_max", "eval_beta_min", "eval_beta_max"])
 def test_continuous_where_the_tails_join(table, end):
+    """Solver nodes → tabulated tail series (beta_min/max) → series (eval_beta_min/max)."""
     b = getattr(table, end)
-    inside = b * (1 + 1e-13) if end == "beta_min" else b * (1 - 1e-13)
-    outside = b * (1 - 1e-13) if end == "beta_min" else b * (1 + 1e-13)
-    vi, vo = hertz_values(inside), hertz_values(outside)
-    for f, a, c in zip(FIELDS, vi, vo):
+    lo, hi = table.values(b * (1 - 1e-13)), table.values(b * (1 + 1e-13))
+    for f, a, c in zip(FIELDS, lo, hi):
         assert abs(a - c) <= 1e-11 * abs(a), f"{f} jumps at {end}: {a!r} vs {c!r}"
+
+
+def test_tabulated_tails_reproduce_the_series(table):
+    """Between the solver nodes and eval_beta_min/max the series are interpolated."""
+    rng = np.random.default_rng(4)
+    for series, lo, hi in ((table.small, table.eval_beta_min, table.beta_min),
+                           (table.large, table.beta_max, table.eval_beta_max)):
+        b = np.exp(rng.uniform(math.log(lo), math.log(hi), 400))
+        got = np.array(table.values(b))
+        ref = np.array(table._from_series(series, b, np.log(b)))
+        err = np.abs(got - ref) / np.abs(ref)
+        assert err[[0, 2, 4, 6]].max() < 1e-10          # values
+        assert err[[1, 3, 5, 7]].max() < 1e-8           # derivatives
 
 
 def test_scalar_and_vector_paths_agree(table):
