@@ -169,16 +169,17 @@ class Discretization:
     c: float                # half-width of the central panel
 
 
-def make_discretization(beta: float, p: int, *, ratio: float = 0.2, x0: float = 0.5,
+def make_discretization(beta: float, p: int, *, ratio: float = 0.15, x0: float = 0.5,
                         depth: float | None = None, sqrt_factor: float = 2.0
                         ) -> Discretization:
-    """Build the graded mesh for β > 0 with p nodes per panel.
+    """Build the graded mesh for β > 0 with p nodes per panel (x = 1 − s, dimensionless).
 
-    The geometric part runs from x0 down to X_L ≤ depth (default 1e-12 · min(β, 1)).
-    Panels with lower end below sqrt_factor·β carry the √(x(2−x)) factor.
+    Panel ends x0·ratio^k down to the last panel [0, X_L], X_L ≤ depth (default
+    1e-4·min(β, 1); :func:`contact_fmu.hertz.solve` passes its own choice).  Panels whose
+    lower end lies below sqrt_factor·β carry the 1/√(x(2−x)) factor ("isqrt").
     """
     if depth is None:
-        depth = 1e-12 * min(beta, 1.0)
+        depth = 1e-4 * min(beta, 1.0)
     c = 1.0 - x0
     t2, _ = _gauss_sym(2 * p)
     s_nodes = c * t2[p:]                       # positive nodes, ascending
