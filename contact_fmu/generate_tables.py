@@ -436,8 +436,10 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
                         doc["provenance"].get("resolution_n"), jobs, progress,
                         desc="checking", solver=solver)
     per_field = {f: 0.0 for f in API_FIELDS}
+    per_decade: dict[int, list[float]] = {}
     worst = {"value": (0.0, None, None, None), "derivative": (0.0, None, None, None)}
     for k, (b, row) in enumerate(zip(node_betas + off_betas, rows)):
+        per_decade.setdefault(math.floor(math.log10(b)), [0] + [0.0] * 8)[0] += 1
         if k < len(idx):
             got = [doc["nodes"][idx[k]][c] for c in _API_COLUMNS]
             kind = "node"
@@ -450,13 +452,15 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
             if not math.isfinite(err):
                 err = math.inf
             per_field[f] = max(per_field[f], err)
+            dec = per_decade.setdefault(math.floor(math.log10(b)), [0] + [0.0] * 8)
+            dec[1 + API_FIELDS.index(f)] = max(dec[1 + API_FIELDS.index(f)], err)
             key = "value" if f in VALUE_FIELDS else "derivative"
             if worst[key][1] is None or err > worst[key][0]:
                 worst[key] = (err, f, b, kind)
     ok = worst["value"][0] <= rtol and worst["derivative"][0] <= drtol
     return {"ok": ok, "rtol": rtol, "drtol": drtol, "worst_value": worst["value"],
             "worst_derivative": worst["derivative"], "per_field": per_field,
-            "points": len(rows)}
+            "per_decade": dict(sorted(per_decade.items())), "points": len(rows)}
 
 
 # ----------------------------------------------------------------------------------------
@@ -478,9 +482,14 @@ def fit_deviations(betas, table: HertzTable | None = None) -> dict[str, np.ndarr
 
 
 def make_report(out_dir: str | Path, table_path: str | Path | None = None,
-                decades: tuple[float, float] = (-4.0, 4.0), samples: int = 801) -> list[str]:
+                decades: tuple[float, float] = (-6.0, 5.0), samples: int = 1101,
+                solver_points: int = 12) -> list[str]:
     """Write the comparison plot ``REPORT_PNG`` into ``out_dir``; return Markdown lines
-    with the largest relative deviation of each fit from the table (matplotlib, Agg)."""
+    with the largest relative deviation of each fit from the table (matplotlib, Agg).
+
+    ``solver_points`` β values are also solved directly and drawn as markers (solver and
+    table agree to ~1e-11, far below the fits' deviations).
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -491,19 +500,35 @@ def make_report(out_dir: str | Path, table_path: str | Path | None = None,
     ref, fit = dev["_ref"], dev["_fit"]
     labels = {"P_H": "P̄_H (30a)", "delta_H": "δ̄_H (30b)", "phi": "φ (31a)",
               "Lambda": "Λ (31b)"}
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(7.5, 8.0), sharex=True)
+    sb = np.logspace(decades[0], decades[1], solver_points) if solver_points else []
+    srows = compute_rows(sb, progress=False) if solver_points else []
+    scol = {"P_H": 1, "delta_H": 5, "phi": 9, "Lambda": 12}
+    ylim = 3.0
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(7.5, 8.5), sharex=True,
+                                 gridspec_kw={"height_ratios": [1.3, 1.0]})
     for k, colour in zip(labels, ("C0", "C1", "C2", "C3")):
-        ax.loglog(betas, ref[k], color=colour, lw=1.8, label=labels[k].split()[0] + " table")
+        name = labels[k].split()[0]
+        ax.loglog(betas, ref[k], color=colour, lw=1.8, label=f"{name} table")
         ax.loglog(betas, fit[k], color=colour, lw=1.0, ls="--", label="fit " + labels[k])
+        if solver_points:
+            ax.loglog(sb, [r[scol[k]] for r in srows], "o", ms=4, mfc="none", color=colour)
         bx.semilogx(betas, 100.0 * dev[k], color=colour, label=labels[k])
     ax.set_ylabel("factor")
-    ax.set_title("Hertz-like factors: solver-made table (solid) vs the paper's fits (dashed)")
+    ax.set_title("Hertz-like factors: table (solid), solver (circles), paper's fits (dashed)",
+                 fontsize=10)
     ax.legend(ncol=2, fontsize=8)
     ax.grid(True, which="major", alpha=0.3)
     bx.axhline(0.0, color="k", lw=0.6)
+    bx.set_ylim(-ylim, ylim)
+    off = betas[np.abs(100.0 * dev["phi"]) > ylim]
+    if off.size:
+        bx.annotate(f"φ (31a) leaves the panel at β ≈ {off[0]:.0f}: it lacks the ln β of (25);\n"
+                    f"deviation {100 * dev['phi'][-1]:.0f} % at β = {betas[-1]:.0e}",
+                    xy=(off[0], -ylim), xytext=(0.02, 0.06), textcoords="axes fraction",
+                    fontsize=8, color="C2", arrowprops={"arrowstyle": "->", "color": "C2"})
     bx.set_xlabel("β = σ/(2μa)")
     bx.set_ylabel("(fit − table)/table  [%]")
-    bx.legend(fontsize=8)
+    bx.legend(fontsize=8, loc="upper left")
     bx.grid(True, which="major", alpha=0.3)
     fig.tight_layout()
     out = Path(out_dir)
@@ -512,15 +537,17 @@ def make_report(out_dir: str | Path, table_path: str | Path | None = None,
     fig.savefig(tmp, dpi=110, metadata={"Software": None})
     plt.close(fig)
     os.replace(tmp, out / REPORT_PNG)
+    inner = (betas >= 1e-4) & (betas <= 1e4)
     lines = [f"wrote {out / REPORT_PNG}", "",
-             "| fit | max abs relative deviation | at β | deviation at β = 1e-4, 1, 1e4 |",
-             "|---|---|---|---|"]
-    i1 = int(np.argmin(np.abs(np.log(betas))))
+             "| fit | max abs deviation, 1e-4 ≤ β ≤ 1e4 | at β | max abs deviation, "
+             f"{betas[0]:.0e} ≤ β ≤ {betas[-1]:.0e} | at β |",
+             "|---|---|---|---|---|"]
     for k, lab in labels.items():
         d = dev[k]
         i = int(np.argmax(np.abs(d)))
-        lines.append(f"| {lab} | {100 * abs(d[i]):.2f} % | {betas[i]:.3g} | "
-                     f"{100 * d[0]:+.3f} %, {100 * d[i1]:+.3f} %, {100 * d[-1]:+.3f} % |")
+        j = int(np.argmax(np.abs(np.where(inner, d, 0.0))))
+        lines.append(f"| {lab} | {100 * d[j]:+.2f} % | {betas[j]:.3g} | "
+                     f"{100 * d[i]:+.2f} % | {betas[i]:.3g} |")
     return lines
 
 
@@ -625,8 +652,11 @@ def run(args: argparse.Namespace) -> int:
             flag = "ok" if err <= tol else "TOO LARGE"
             print(f"  {key.replace('_', ' ')}: relative error {err:.3e} in {field} at "
                   f"beta={beta!r} ({kind}); tolerance {tol:.1e} {flag}")
-        for f, e in res["per_field"].items():
-            print(f"    {f:9s} {e:.3e}")
+        print("  largest relative error per decade of β (nodes and off-grid points):")
+        print("    | decade | points | " + " | ".join(API_FIELDS) + " |")
+        print("    |---|---|" + "---|" * len(API_FIELDS))
+        for dec, (count, *errs) in res["per_decade"].items():
+            print(f"    | 1e{dec:+d} | {count} | " + " | ".join(f"{e:.0e}" for e in errs) + " |")
         return 0 if res["ok"] else 1
     if args.bench:
         for line in benchmark():
