@@ -658,8 +658,10 @@ class ContactLaw:
 
         Panels grow geometrically (ratio ≤ 1.25); the integrand is analytic except at
         ã = 0, so on a panel [l, u] the n-point rule converges like ρ^{-2n} with
-        ρ = r + √(r² − 1), r = (u + l)/(u − l); n is chosen for ρ^{-2n} ≤ 1e-15.  Short
-        segments (≤ 12 nodes) are evaluated node by node, longer ones vectorized.
+        ρ = r + √(r² − 1), r = (u + l)/(u − l); n is chosen for ρ^{-2n} ≤ 1e-15 (with the
+        piecewise-polynomial tables the error levels off at ~1e-13 of ∫|P dδ|, the tables'
+        own smoothness).  Short segments (≤ 12 nodes) are evaluated node by node, longer
+        ones vectorized.
         """
         lo_a, hi_a = (a1, a2) if a1 <= a2 else (a2, a1)
         sign = 1.0 if a1 <= a2 else -1.0

@@ -216,6 +216,31 @@ def test_jump_energies_are_converged(w, control, k_hat):
         assert ref == pytest.approx(fine, rel=1e-11, abs=1e-13)
 
 
+@pytest.mark.parametrize("w", [0.0, 0.3, 30.0])
+def test_branch_work_quadrature_is_converged(w):
+    # short segments take the node-by-node rule, long ones the vectorized one; both must
+    # match a much finer composite Gauss–Legendre quadrature of P dδ/dâ
+    law = law_for(w)
+    law._critical()
+    a_c = law._crit["a_lo"]
+    kern = law._kernel()
+    x, wt = np.polynomial.legendre.leggauss(30)
+    for a1, a2 in ((1.3 * a_c, 1.31 * a_c), (1.05 * a_c, 1.2 * a_c), (a_c, 4 * a_c),
+                   (9 * a_c, 1.5 * a_c), (a_c * 1.001, a_c * 1.0011)):
+        edges = np.geomspace(min(a1, a2), max(a1, a2), 41)
+        ref = size = 0.0
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            nodes = 0.5 * (hi - lo) * x + 0.5 * (hi + lo)
+            P, _, _, dd = kern.eval_vec(nodes)
+            ref += 0.5 * (hi - lo) * np.sum(wt * P * dd)
+            size += 0.5 * (hi - lo) * np.sum(wt * np.abs(P * dd))   # ∫|P dδ|: rounding scale
+        ref *= 1.0 if a2 > a1 else -1.0
+        # floor: the tables are piecewise polynomials in ln β with finite smoothness at the
+        # joins, so Gauss rules converge only algebraically there (measured: ~1e-13 of
+        # ∫|P dδ| whatever the order); the law's own rule choice must not add to it
+        assert abs(law._gl_work(a1, a2) - ref) <= 1e-12 * size
+
+
 def test_partial_cycle_work_matches_quadrature_of_force():
     law = law_for(0.7)
     p = law.params
