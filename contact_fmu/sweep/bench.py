@@ -1,6 +1,7 @@
 """Sweep throughput: cases per second, serial against a 2-worker dask LocalCluster.
 
-    python -m contact_fmu.sweep.bench [--fmu PATH] [--spec SPEC] [--repeats 3] [--workers 2]
+    python -m contact_fmu.sweep.bench [--fmu PATH] [--spec SPEC] [--steps N] [--repeats 3]
+                                      [--workers 2] [--batch 1 8]
 
 The default workload is the Fig.-10 sweep (``sweeps/fig10.toml`` if present, else the
 same grid built in code: 80 load-controlled cycles, half JKR, half σ = 0.02 N/m).  Each
@@ -63,10 +64,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--batch", type=int, nargs="+", default=[1, 8],
                     help="cases per dask task to compare (default: 1 8)")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="override cycle.steps (per leg) to make each case dearer")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold (own cluster) run")
     args = ap.parse_args(argv)
 
     spec = load_spec(args.spec) if args.spec else _default_spec()
+    if args.steps is not None:
+        if args.steps < 2:
+            raise SystemExit(f"--steps must be >= 2 (got {args.steps})")
+        spec.axes.pop("steps", None)
+        spec.sampled.pop("steps", None)
+        spec.fixed["steps"] = args.steps
+        spec._cases = None
     n = spec.n_cases
     with tempfile.TemporaryDirectory(prefix="contact_fmu_sweep_bench_") as tmp:
         tmp = Path(tmp)

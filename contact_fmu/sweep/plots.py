@@ -140,7 +140,7 @@ def plot_omega_summary(t: dict[str, np.ndarray], path: Path) -> Path | None:
     pos = w > 0
     w_lo = float(np.min(w[pos])) if pos.any() else 1e-2
     w_hi = float(np.max(w[pos])) if pos.any() else 1.0
-    grid = np.geomspace(min(w_lo, 1e-2) / 2, max(w_hi, 1.0) * 2, 60)
+    grid = np.geomspace(min(w_lo, 1e-2) / 2, max(w_hi, 1.0) * 2, 40)
     crit = theory.critical_points(grid)
     ax1.plot(grid, [c.a0 for c in crit], "-", color="0.3", label="theory (32)")
     ax1.axhline(theory.JKR_CRITICAL.a0, linestyle=":", color="0.5", label="JKR, ω = 0")
@@ -149,18 +149,22 @@ def plot_omega_summary(t: dict[str, np.ndarray], path: Path) -> Path | None:
     ax2.axhline(-1.0, linestyle=":", color="C0")
     ax2.axhline(-5.0 / 9.0, linestyle=":", color="C1")
     marks = {"load": ("C0", "s"), "displacement": ("C1", "o"), "compliant": ("C2", "^")}
-    # ω = 0 (JKR) cases sit at the left edge of the log axis
-    w_plot = np.where(pos, w, grid[0])
     for mode, (c, m) in marks.items():
-        sel = control == mode
+        sel = (control == mode) & pos
         if sel.any():
-            ax1.plot(w_plot[sel], a0[sel], m, color=c, markersize=4, linestyle="none",
+            ax1.plot(w[sel], a0[sel], m, color=c, markersize=4, linestyle="none",
                      markerfacecolor="none", label=f"FMU, {mode}")
-            ax2.plot(w_plot[sel], P[sel], m, color=c, markersize=4, linestyle="none",
+            ax2.plot(w[sel], P[sel], m, color=c, markersize=4, linestyle="none",
                      markerfacecolor="none", label=f"FMU, {mode}")
+        jkr = (control == mode) & ~pos   # ω = 0 has no place on a log axis: left edge
+        if jkr.any():
+            ax1.plot(np.full(jkr.sum(), grid[0]), a0[jkr], "*", color=c, markersize=7,
+                     linestyle="none", label=f"FMU, {mode}, ω = 0 (at the edge)")
+            ax2.plot(np.full(jkr.sum(), grid[0]), P[jkr], "*", color=c, markersize=7,
+                     linestyle="none", label=f"FMU, {mode}, ω = 0 (at the edge)")
     for ax in (ax1, ax2):
         ax.set_xscale("log")
-        ax.set_xlabel("ω = σ / [(μR)^{2/3} (9πW/4)^{1/3}]  (ω = 0 at the left edge)")
+        ax.set_xlabel("ω = σ / [(μR)^{2/3} (9πW/4)^{1/3}]")
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=7)
     ax1.set_ylabel("â0 = a0 / a_s")
