@@ -731,7 +731,8 @@ class ContactLaw:
             if X1 is not None and a1 > 0.0:
                 dx1 = X1 - X0
                 if dx1 != 0.0 and abs(dx) <= 4.0 * abs(dx1):
-                    corr = (a1 - a0 - dx1 / Fp0) / (dx1 * dx1) * dx * dx
+                    q = dx / dx1
+                    corr = (a1 - a0 - dx1 / Fp0) * q * q
                     if abs(corr) < 0.5 * abs(a - a0):
                         a += corr
             if not a > lo:
@@ -804,7 +805,8 @@ class ContactLaw:
                     if X1 is not None:
                         dx1 = X1 - X0
                         if dx1 != 0.0 and abs(dx) <= 4.0 * abs(dx1):
-                            corr = (a1 - a - dx1 / Fp) / (dx1 * dx1) * dx * dx
+                            q = dx / dx1     # (dx/dx1)² does not underflow like dx1²
+                            corr = (a1 - a - dx1 / Fp) * q * q
                             if abs(corr) < 0.5 * abs(ag - a):
                                 ag += corr
                     if ag > a_lo:
