@@ -285,6 +285,13 @@ class _Kernel:
                 cD * a * (2.0 * Db - bD) - 0.5 * cB * iL / sa * (phi - 2.0 * bphi + phi * gL))
 
 
+def _slope(dP: float, dd: float) -> float:
+    """dP/dδ from the â-derivatives; ±inf exactly at a branch end (dδ/dâ = 0)."""
+    if dd != 0.0:
+        return dP / dd
+    return math.copysign(math.inf, dP) if dP != 0.0 else 0.0
+
+
 def _cbrt(x: float) -> float:
     return math.copysign(abs(x) ** (1.0 / 3.0), x)
 
@@ -722,7 +729,7 @@ class ContactLaw:
                 a = (1.0 + math.sqrt(max(0.0, 1.0 + X))) ** (2.0 / 3.0) if self._adhesive \
                     else X ** (1.0 / 3.0)
             P, dP, d, dd = kern.eval(a)
-            return a, P, dP, d, dd, dP / dd
+            return a, P, dP, d, dd, _slope(dP, dd)
         ik = self._ik
         lo, hi = a_lo, math.inf
         if X0 is not None and a0 > a_lo and Fp0 > 0.0:
@@ -756,7 +763,7 @@ class ContactLaw:
             elif r < 0.0:
                 lo = a
             else:
-                return a, P, dP, d, dd, dP / dd
+                return a, P, dP, d, dd, _slope(dP, dd)
             if Fp > 0.0:
                 step = -r / Fp
                 an = a + step
@@ -771,7 +778,7 @@ class ContactLaw:
                         S += (S - prev[1]) / (a - prev[0]) * step
                     return an, P + dP * step, dP, d + dd * step, dd, S
                 if lo < an < hi:
-                    prev = (a, dP / dd)
+                    prev = (a, _slope(dP, dd))
                     a = an
                     continue
             prev = (a, dP / dd) if dd != 0.0 else None
@@ -781,9 +788,9 @@ class ContactLaw:
                 a = 0.5 * (lo + hi)
                 if hi - lo <= 4e-16 * hi:
                     P, dP, d, dd = ev(a)
-                    return a, P, dP, d, dd, dP / dd
+                    return a, P, dP, d, dd, _slope(dP, dd)
         P, dP, d, dd = ev(a)   # pragma: no cover - bisection always terminates
-        return a, P, dP, d, dd, dP / dd
+        return a, P, dP, d, dd, _slope(dP, dd)
 
     def _advance(self, st, X: float):
         """New state tuple and this step's events for input X (pure function of st, X)."""

@@ -387,6 +387,26 @@ def test_soft_support_is_load_control():
             assert oc.radius == pytest.approx(ol.radius, abs=1e-5 * p.a_scale)
 
 
+@pytest.mark.parametrize("fast", [True, False])
+@pytest.mark.parametrize("control, k_hat", [("displacement", None), ("load", None),
+                                            ("compliant", 2.0)])
+def test_input_exactly_at_the_pull_off_point(control, k_hat, fast):
+    # the branch end itself (dX/dâ = 0 there): still in contact, nothing NaN; just below
+    # it the contact is gone
+    for w in (0.0, 0.4):
+        law = law_for(w, control, k_hat, jkr_fast_path=fast)
+        x_off = law.critical_inputs()["pull_off"]
+        law.step(-1e-12)
+        law.step(2 * abs(x_off))
+        o = law.step(x_off)
+        assert o.in_contact and o.step_events == ()
+        assert all(math.isfinite(v) for v in (o.force, o.radius, o.depth, o.external_work))
+        assert not math.isnan(o.stiffness)
+        assert o.radius == pytest.approx(law.critical_inputs()["pull_off_radius"], rel=1e-6)
+        o = law.step(x_off * (1 + 1e-12))
+        assert not o.in_contact and o.step_events == (EVENT_PULL_OFF,)
+
+
 def test_compliant_out_of_contact_follows_support():
     law = law_for(0.3, "compliant", 2.0)
     s = law.params.delta_scale
