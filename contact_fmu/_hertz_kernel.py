@@ -227,6 +227,14 @@ def kernel_integral(length, beta: float, order: int = 0):
     z = np.where(zero, 1.0, Z / beta)
     F = _combos(z, order, "f")
     # ∂_β^n f(z) = (−1)^n β^{−n} F_n  (∂_β F(z) = −β^{−1} D F)
-    out = [1.0 - _TWO_OVER_PI * F[0]]
+    I0 = 1.0 - _TWO_OVER_PI * F[0]
+    small = z < 1.0
+    if np.any(small):
+        # 1 − (2/π) f cancels as z → 0 (f → π/2); use π/2 − f = π sin²(z/2) + Si cos z − Ci sin z
+        zs = z[small]
+        si, ci = special.sici(zs)
+        I0[small] = _TWO_OVER_PI * (math.pi * np.sin(0.5 * zs) ** 2 + si * np.cos(zs)
+                                    - ci * np.sin(zs))
+    out = [I0]
     out += [-(-1) ** n * _TWO_OVER_PI / beta ** n * F[n] for n in range(1, order + 1)]
     return [np.where(zero, 0.0, o) for o in out]

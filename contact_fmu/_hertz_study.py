@@ -42,19 +42,25 @@ def accurate_study(betas, ns=(5, 7, 10, 14, 20, 28)):
 
 
 def timing(betas, n: int = DEFAULT_N, repeat: int = 3):
-    """{β: (seconds at order 0, seconds at order 3)}, best of ``repeat``."""
+    """{β: (wall s order 0, wall s order 3, CPU s order 0, CPU s order 3)}, best of repeat.
+
+    Wall time by time.perf_counter (the goal's measure); CPU time by time.process_time
+    shows how much of it a loaded machine adds.
+    """
     out = {}
     solve(1.0, n=n)                          # warm-up: imports, cached rules
     for b in betas:
-        best = []
+        wall, cpu = [], []
         for order in (0, 3):
-            ts = []
+            ws, cs = [], []
             for _ in range(repeat):
-                t0 = time.perf_counter()
+                c0, t0 = time.process_time(), time.perf_counter()
                 solve(b, n=n, order=order)
-                ts.append(time.perf_counter() - t0)
-            best.append(min(ts))
-        out[b] = tuple(best)
+                ws.append(time.perf_counter() - t0)
+                cs.append(time.process_time() - c0)
+            wall.append(min(ws))
+            cpu.append(min(cs))
+        out[b] = (*wall, *cpu)
     return out
 
 
@@ -89,10 +95,12 @@ def main(argv=None) -> int:
     print("|---" * len(ns) + "|")
     for b, row in study.items():
         print(f"| {b:g} | " + " | ".join(f"{row[n].max():.1e}" for n in ns[:-1]) + " |")
-    print(f"\n## Cost per β at n = {DEFAULT_N} (best of 3, time.perf_counter)\n")
-    print("| β | order 0 [s] | order 3 [s] |\n|---|---|---|")
-    for b, (t0, t3) in timing(betas).items():
-        print(f"| {b:g} | {t0:.3f} | {t3:.3f} |")
+    print(f"\n## Cost per β at n = {DEFAULT_N} (best of 3; wall = time.perf_counter, "
+          "CPU = time.process_time)\n")
+    print("| β | wall, order 0 [s] | wall, order 3 [s] | CPU, order 0 [s] | CPU, order 3 [s] |")
+    print("|---|---|---|---|---|")
+    for b, (w0, w3, c0, c3) in timing(betas).items():
+        print(f"| {b:g} | {w0:.3f} | {w3:.3f} | {c0:.3f} | {c3:.3f} |")
     print("\n## Paper scheme S1–S3: relative error vs the accurate solver (P̄_H / δ̄_H)\n")
     pbetas = [b for b in betas if 1e-3 <= b <= 1e3][::2] or betas
     ps = paper_study(pbetas, pns)

@@ -57,8 +57,9 @@ Accuracy (default n = 14 nodes per panel): P̄_H, δ̄_H to ~1e-11 relative and 
 for β ∈ [1e-4, 1e4] (resolution doubling, see :mod:`contact_fmu._hertz_study`; P̄_H, δ̄_H
 also on [1e-8, 1e5]).  The pointwise pressure is less accurate (collocation resolves the
 functionals better than g'): ~1e-7 for 1 − r̄ ≫ β, ~2e-5 inside the edge layer and at
-r̄ = 1 for β ≥ 1e-4 (the edge value degrades below: 2e-3 at β = 1e-5).  Beyond β ≈ 1e6
-round-off grows in P̄_H, δ̄_H (3e-10 at 1e6, 7e-9 at 1e8).
+r̄ = 1 for β ≥ 1e-4 (the edge value degrades below: 2e-3 at β = 1e-5).  P̄_H, δ̄_H stay at
+~1e-11 up to β = 1e16 and down to β = 1e-40; below β ≈ 1e-8 the cost grows like
+ln²(1/β) (one graded panel per 0.8 decade of β).
 """
 
 from __future__ import annotations

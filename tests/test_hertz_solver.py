@@ -221,3 +221,16 @@ def test_full_range_convergence_study():
         assert e14 <= 1e-10, (beta, row[14])
         assert e10 <= e5 or e5 <= 1e-10, (beta, e5, e10)
         assert e14 <= e10 or e10 <= 1e-10, (beta, e10, e14)
+
+
+def test_extreme_beta_stays_consistent():
+    """Outside the goal range the method stays converged: δ̄_H − ln β → ln 2 + 1/2 − γ at
+    β = 1e12 (where 1 − (2/π) f(z) must be evaluated without cancellation), and tiny β
+    gives Hertz plus the β ln β correction."""
+    C = math.log(2.0) + 0.5 - np.euler_gamma
+    big = solve(1e12)
+    assert big.delta_H - math.log(1e12) == pytest.approx(C, abs=1e-9)
+    assert big.P_H / 1e12 == pytest.approx(0.75 * math.pi, rel=1e-11)
+    tiny = solve(1e-10)
+    assert (tiny.delta_H - 1.0) / (-2.0 / math.pi * 1e-10 * math.log(1e-10)) == \
+        pytest.approx(1.0, rel=0.02)
