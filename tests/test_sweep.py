@@ -342,6 +342,19 @@ def test_failed_case_is_recorded_and_the_next_one_runs(digest):
     assert good["status"] == "ok"
 
 
+def test_adhesionless_case_and_a_cycle_that_does_not_turn(digest):
+    si = {**OPTS, "units": "si"}
+    row = sweep_runner.run_case(one_case(W=0.0, sigma=0.02, start=-1e-6, approach=2e-6,
+                                         retract=-1e-6, steps=20), digest, si)
+    assert row["status"] == "ok", row["error"]
+    assert row["events"] == 0 and row["E_released_J"] == 0.0 and row["a0_m"] == 0.0
+    # reversible: the work of the closed cycle vanishes against the energy scale P_H δ_max
+    E = 16 * 1e3 * row["a_max_m"] ** 3 / (3 * 3e-6) * 2e-6
+    assert row["a_max_m"] > 0.0 and abs(row["W_ext_J"]) <= 1e-9 * E, (row["W_ext_J"], E)
+    bad = sweep_runner.run_case(one_case(approach=-5.0), digest, OPTS)
+    assert bad["status"] == "error" and "approach (-5.0) must exceed start" in bad["error"]
+
+
 def test_unregistered_fmu_is_a_recorded_error():
     row = sweep_runner.run_case(one_case(), "0" * 64, OPTS)
     assert row["status"] == "error" and "not registered" in row["error"]

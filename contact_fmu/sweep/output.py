@@ -60,7 +60,7 @@ COLUMNS: tuple[Column, ...] = tuple(
        Column("omega", "float", "1", "elasto-capillary number (29a), FMU output"),
        Column("a0_m", "float", "m", "zero-load contact radius on the retract branch: the FMU "
               "input where F = 0, solved by peeking at its outputs (interpolated if "
-              "refine = false)"),
+              "refine = false); 0 for W = 0"),
        Column("a0_over_R", "float", "1", "a0/R (small-strain theory wants <= 0.2)"),
        Column("F_pulloff_N", "float", "N", "contact force just before pull-off"),
        Column("depth_pulloff_m", "float", "m", "indentation depth just before pull-off"),

@@ -355,6 +355,8 @@ class CaseRunner:
         events = f.getInteger([vr["events"]])[0]
         res.update(W_ext_J=W_ext, E_released_J=E_rel, events=int(events), a_max_m=a_max,
                    a_max_over_R=a_max / R, small_strain_ok=all_ok)
+        if "a0_m" not in res and case["W"] == 0.0 and res["a_max_m"] > 0.0:
+            res["a0_m"] = 0.0        # adhesionless: F > 0 in contact, F = 0 only at a = 0
         if "a0_m" in res:
             res["a0_over_R"] = res["a0_m"] / R
         else:
