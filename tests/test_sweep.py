@@ -368,7 +368,7 @@ def mixed_serial(tmp_path_factory, built_fmu):
     """The MIXED sweep run serially, uninterrupted: the reference table."""
     tmp = tmp_path_factory.mktemp("mixed_serial")
     spec = load_spec(write_spec(tmp, MIXED))
-    res = run_sweep(spec, tmp / "out", serial=True, fmu=built_fmu, progress=False, plots=True)
+    res = run_sweep(spec, tmp / "out", serial=True, fmu=built_fmu, progress=True, plots=True)
     return spec, res
 
 

@@ -69,10 +69,26 @@ def _options(spec: SweepSpec) -> dict[str, Any]:
     return {"units": spec.units, "dt": spec.dt, "refine": spec.refine, "theory": spec.theory}
 
 
+class _NoBar:
+    def update(self, n=1):
+        pass
+
+    def close(self):
+        pass
+
+
 def _progress(total: int, initial: int, enabled: bool, desc: str):
-    from tqdm import tqdm
-    return tqdm(total=total, initial=initial, disable=not enabled, desc=desc, unit="case",
-                dynamic_ncols=True, file=sys.stderr)
+    """A tqdm bar on stderr (none if disabled or tqdm is not installed)."""
+    if not enabled:
+        return _NoBar()
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        print(f"{desc}: {total - initial} cases to run (pip install tqdm for a progress bar)",
+              file=sys.stderr)
+        return _NoBar()
+    return tqdm(total=total, initial=initial, desc=desc, unit="case", dynamic_ncols=True,
+                file=sys.stderr)
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, serial: bool = False,
