@@ -286,8 +286,12 @@ class _Kernel:
 
 
 def _slope(dP: float, dd: float) -> float:
-    """dP/dδ from the â-derivatives; ±inf exactly at a branch end (dδ/dâ = 0)."""
-    if dd != 0.0:
+    """dP/dδ from the â-derivatives on a stable branch, where dδ/dâ > 0.
+
+    At the displacement-controlled branch end dδ/dâ = 0 and the slope is sign(dP)·∞; a
+    computed dδ/dâ ≤ 0 there is rounding and must not flip the sign.
+    """
+    if dd > 0.0:
         return dP / dd
     return math.copysign(math.inf, dP) if dP != 0.0 else 0.0
 
@@ -902,7 +906,7 @@ class ContactLaw:
                     tuple(events)
             # the step passes the branch end: move there, then pull off
             a2, P2, d2 = c["a_lo"], c["P_lo"], c["d_lo"]
-            S2 = c["dP_lo"] / c["dd_lo"] if c["dd_lo"] > 0.0 else math.inf
+            S2 = _slope(c["dP_lo"], c["dd_lo"])
             work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
             events.append(EVENT_PULL_OFF)
             work += c["W_off"]
