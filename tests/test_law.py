@@ -403,6 +403,14 @@ def test_input_exactly_at_the_pull_off_point(control, k_hat, fast):
         assert all(math.isfinite(v) for v in (o.force, o.radius, o.depth, o.external_work))
         assert not math.isnan(o.stiffness)
         assert o.radius == pytest.approx(law.critical_inputs()["pull_off_radius"], rel=1e-6)
+        # the stability limits: dP/dδ → −∞ (fixed grips), 0 (dead load), −k (spring)
+        S_scale = law.params.P_scale / law.params.delta_scale
+        if control == "displacement":
+            assert o.stiffness < -1e3 * S_scale
+        elif control == "load":
+            assert abs(o.stiffness) < 1e-6 * S_scale
+        else:
+            assert o.stiffness == pytest.approx(-law.support_stiffness, rel=1e-6)
         o = law.step(x_off * (1 + 1e-12))
         assert not o.in_contact and o.step_events == (EVENT_PULL_OFF,)
 
