@@ -95,3 +95,34 @@ def test_api_and_errors():
         solve(1.0, method="paper", n=1)
     with pytest.raises(ValueError, match="beta"):
         paper_scheme.solve_paper(0.0, 10)
+
+
+def _graded_rule(a, b, toward_a, depth=1e-8, m=12, ratio=0.25):
+    t, w = np.polynomial.legendre.leggauss(m)
+    t, w = 0.5 * (t + 1.0), 0.5 * w
+    L, hi, rs, ws = b - a, b - a, [], []
+    while hi > depth * L:
+        lo = hi * ratio
+        rs.append(lo + (hi - lo) * t)
+        ws.append((hi - lo) * w)
+        hi = lo
+    r, wr = np.concatenate(rs), np.concatenate(ws)
+    return (a + r if toward_a else b - r), wr
+
+
+@pytest.mark.parametrize("beta", [1e-2, 1e2])
+def test_accurate_pressure_satisfies_equation_16(beta):
+    """Independent check of the Abel reduction: the accurate solver's p̄ and δ̄_H put into
+    the original form (16), with the θ-integral of ψ = H₀ − Y₀ done as in (S3), give
+    w̄(r̄) = δ̄_H − r̄²/2 to the pointwise accuracy of p̄ (measured ~7e-8)."""
+    s = solve(beta)
+    for r in (0.0, 0.5, 0.9):
+        pieces = [] if r == 0.0 else [_graded_rule(0.0, r, False)]
+        mid = 0.5 * (r + 1.0)
+        pieces += [_graded_rule(r, mid, True), _graded_rule(mid, 1.0, False)]
+        total = 0.0
+        for t, w in pieces:
+            k = math.pi * psi(t / beta) if r == 0.0 else paper_scheme._k(t, r, beta)
+            total += np.dot(w, t * s.pressure(t) * k)
+        w_bar = 2.0 / (math.pi * beta) * total
+        assert w_bar == pytest.approx(s.delta_H - 0.5 * r * r, rel=1e-6), r
