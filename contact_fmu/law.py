@@ -285,15 +285,15 @@ class _Kernel:
                 cD * a * (2.0 * Db - bD) - 0.5 * cB * iL / sa * (phi - 2.0 * bphi + phi * gL))
 
 
-def _slope(dP: float, dd: float) -> float:
+def _slope(dP: float, dd: float, a: float) -> float:
     """dP/dδ from the â-derivatives on a stable branch, where dδ/dâ > 0.
 
-    At the displacement-controlled branch end dδ/dâ = 0 and the slope is sign(dP)·∞; a
-    computed dδ/dâ ≤ 0 there is rounding and must not flip the sign.
+    At the displacement-controlled branch end dδ/dâ = 0 and dP/dδ → −∞; within rounding of
+    it (computed dδ/dâ ≤ 1e-15·â, possibly ≤ 0) the slope at that resolution is reported:
+    finite, huge, with the sign of dP/dâ.
     """
-    if dd > 0.0:
-        return dP / dd
-    return math.copysign(math.inf, dP) if dP != 0.0 else 0.0
+    floor = 1e-15 * a
+    return dP / (dd if dd > floor else floor)
 
 
 def _cbrt(x: float) -> float:
@@ -733,7 +733,7 @@ class ContactLaw:
                 a = (1.0 + math.sqrt(max(0.0, 1.0 + X))) ** (2.0 / 3.0) if self._adhesive \
                     else X ** (1.0 / 3.0)
             P, dP, d, dd = kern.eval(a)
-            return a, P, dP, d, dd, _slope(dP, dd)
+            return a, P, dP, d, dd, _slope(dP, dd, a)
         ik = self._ik
         lo, hi = a_lo, math.inf
         if X0 is not None and a0 > a_lo and Fp0 > 0.0:
@@ -767,7 +767,7 @@ class ContactLaw:
             elif r < 0.0:
                 lo = a
             else:
-                return a, P, dP, d, dd, _slope(dP, dd)
+                return a, P, dP, d, dd, _slope(dP, dd, a)
             if Fp > 0.0:
                 step = -r / Fp
                 an = a + step
@@ -782,7 +782,7 @@ class ContactLaw:
                         S += (S - prev[1]) / (a - prev[0]) * step
                     return an, P + dP * step, dP, d + dd * step, dd, S
                 if lo < an < hi:
-                    prev = (a, _slope(dP, dd))
+                    prev = (a, _slope(dP, dd, a))
                     a = an
                     continue
             prev = (a, dP / dd) if dd != 0.0 else None
@@ -792,9 +792,9 @@ class ContactLaw:
                 a = 0.5 * (lo + hi)
                 if hi - lo <= 4e-16 * hi:
                     P, dP, d, dd = ev(a)
-                    return a, P, dP, d, dd, _slope(dP, dd)
+                    return a, P, dP, d, dd, _slope(dP, dd, a)
         P, dP, d, dd = ev(a)   # pragma: no cover - bisection always terminates
-        return a, P, dP, d, dd, _slope(dP, dd)
+        return a, P, dP, d, dd, _slope(dP, dd, a)
 
     def _advance(self, st, X: float):
         """New state tuple and this step's events for input X (pure function of st, X)."""
@@ -839,7 +839,7 @@ class ContactLaw:
                         else:
                             ik = self._ik
                             F, Fp2 = d2 + P2 * ik, dd2 + dP2 * ik
-                        if Fp2 > 0.0 and dd2 > 0.0:
+                        if Fp2 > 0.0 and dd2 > 1e-15 * ag:
                             step = (X - F) / Fp2
                             sv = abs(step)
                             if sv <= _NEWTON_TOL * ag and sv * abs(ag - a) <= _S_TOL * a2s \
@@ -906,7 +906,7 @@ class ContactLaw:
                     tuple(events)
             # the step passes the branch end: move there, then pull off
             a2, P2, d2 = c["a_lo"], c["P_lo"], c["d_lo"]
-            S2 = _slope(c["dP_lo"], c["dd_lo"])
+            S2 = _slope(c["dP_lo"], c["dd_lo"], a2)
             work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
             events.append(EVENT_PULL_OFF)
             work += c["W_off"]

@@ -400,10 +400,11 @@ def test_input_exactly_at_the_pull_off_point(control, k_hat, fast):
         law.step(2 * abs(x_off))
         o = law.step(x_off)
         assert o.in_contact and o.step_events == ()
-        assert all(math.isfinite(v) for v in (o.force, o.radius, o.depth, o.external_work))
-        assert not math.isnan(o.stiffness)
+        assert all(math.isfinite(v) for v in (o.force, o.radius, o.depth, o.external_work,
+                                               o.stiffness))
         assert o.radius == pytest.approx(law.critical_inputs()["pull_off_radius"], rel=1e-6)
-        # the stability limits: dP/dδ → −∞ (fixed grips), 0 (dead load), −k (spring)
+        # the stability limits: dP/dδ → −∞ (fixed grips: reported at the rounding
+        # resolution, huge but finite), 0 (dead load), −k (spring)
         S_scale = law.params.P_scale / law.params.delta_scale
         if control == "displacement":
             assert o.stiffness < -1e3 * S_scale
