@@ -46,15 +46,20 @@ from ._hertz_kernel import kernel, kernel_integral
 
 @functools.lru_cache(maxsize=None)
 def _gauss(m: int):
-    """Gauss–Legendre nodes and weights on [0, 1] (cached; do not modify the arrays)."""
+    """Gauss–Legendre nodes and weights on [0, 1] (cached, read-only)."""
     t, w = np.polynomial.legendre.leggauss(m)
-    return 0.5 * (t + 1.0), 0.5 * w
+    return _frozen(0.5 * (t + 1.0)), _frozen(0.5 * w)
 
 
 @functools.lru_cache(maxsize=None)
 def _gauss_sym(m: int):
-    """Gauss–Legendre nodes and weights on [−1, 1] (cached)."""
-    return np.polynomial.legendre.leggauss(m)
+    """Gauss–Legendre nodes and weights on [−1, 1] (cached, read-only)."""
+    return tuple(_frozen(a) for a in np.polynomial.legendre.leggauss(m))
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 @functools.lru_cache(maxsize=None)
@@ -74,7 +79,7 @@ def _graded_reference(m: int, ratio: float, levels: int, m_inner: int, tier: flo
         wr.append((b - a) * w)
         n += len(t)
         end.append(n)
-    return np.concatenate(r), np.concatenate(wr), np.array(end)
+    return _frozen(np.concatenate(r)), _frozen(np.concatenate(wr)), _frozen(np.array(end))
 
 
 def _bary_weights(nodes: np.ndarray) -> np.ndarray:
@@ -141,7 +146,7 @@ class Panel:
         return t * t if self.kind in _TAU_KINDS else t
 
     def jac(self, t):
-        """ds/dt, without the factor τ of the edge panel (absorbed in the basis)."""
+        """|ds/dt|: 1, or dx/dτ = 2τ without the τ on isqrt/edge panels (in the basis)."""
         return 2.0 * np.ones_like(t) if self.kind in _TAU_KINDS else np.ones_like(t)
 
     def basis(self, t):
@@ -228,11 +233,11 @@ class _Assembler:
         # kernel adds m_q points' worth of accuracy on top.
         self._rules = {}
         self.m_of = []
+        self._inner = _gauss(m_q)
         for pan in disc.panels:
             deg = disc.p - 1 if pan.kind == "plain" else 2 * disc.p - 2
             m = max(m_q, deg // 2 + 1 + m_q // 2)
             self.m_of.append(m)
-            self._inner = _gauss(m_q)
             if m not in self._rules:
                 self._rules[m] = (_gauss(m), _graded_reference(m, ratio_q, 80, m_q,
                                                                _INNER_TIER))
