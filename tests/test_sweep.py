@@ -541,11 +541,24 @@ def test_cluster_sweep_equals_serial(cluster, tmp_path, built_fmu, mixed_serial)
     """2 worker processes, each with its own extracted FMU and reused instance."""
     lc, client = cluster
     spec, ref = mixed_serial
+    before = client.run(sweep_runner.cache_info)
     res = run_sweep(spec, tmp_path / "dask", client=client, fmu=built_fmu, progress=False,
                     plots=False)
     assert res.complete and res.n_run == 36
     assert_same_table(read_table_rows(res.table), read_table_rows(ref.table))
     assert res.table.read_bytes() == ref.table.read_bytes()
+    # each worker: the FMU extracted once; one instance, replaced only after a failed
+    # (mu < 0) case discarded it, never per case
+    after = client.run(sweep_runner.cache_info)
+    assert after.keys() == before.keys() and len(after) == 2
+
+    def delta(key):
+        return {w: after[w][key] - before[w].get(key, 0) for w in after}
+
+    assert sum(delta("cases").values()) == 36 and sum(delta("discards").values()) == 12
+    for w, i in after.items():
+        assert i["extractions"] == 1 and i["fmus"] == 1 and i["instances"] <= 1, after
+        assert i["instantiations"] == i["discards"] + i["instances"], after
 
 
 def test_cluster_sweep_interrupted_then_resumed_via_scheduler_address(cluster, tmp_path,

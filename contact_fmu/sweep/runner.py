@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["register_fmu", "install_fmu_bytes", "run_case", "run_cases", "fmu_info",
-           "release", "CaseRunner"]
+           "release", "cache_info", "CaseRunner"]
 
 _LOCK = threading.Lock()
 #: Held around instantiation and initialization: the slave loads its bundled law package on
@@ -44,6 +44,7 @@ _INIT_LOCK = threading.Lock()
 _FMUS: dict[str, dict] = {}              # digest -> {"path", "dir", "md", "vr"}
 _RUNNERS: dict[tuple[str, int], "CaseRunner"] = {}
 _DIGESTS: dict[tuple[str, int, int], str] = {}   # (path, size, mtime_ns) -> digest
+_STATS = {"extractions": 0, "instantiations": 0, "discards": 0, "cases": 0}
 
 #: Bisection iterations for the jump-in and pull-off boundaries: the bracket of one step
 #: shrinks by 2^-40 ~ 1e-12.  At a displacement-controlled pull-off F(δ) has a square-root
@@ -77,6 +78,7 @@ def register_fmu(path: str | os.PathLike) -> str:
         if digest not in _FMUS:
             md = read_model_description(str(path))
             unzipdir = extract(str(path))
+            _STATS["extractions"] += 1
             _FMUS[digest] = {"path": path, "dir": unzipdir, "md": md,
                              "vr": {v.name: v.valueReference for v in md.modelVariables}}
     return digest
@@ -109,6 +111,15 @@ def fmu_info(path: str | os.PathLike) -> dict[str, str]:
     md = read_model_description(str(path))
     return {"guid": md.guid, "sha256": _digest(Path(path)),
             "model": md.coSimulation.modelIdentifier}
+
+
+def cache_info() -> dict[str, int]:
+    """This process's FMU cache: pid, FMUs extracted and instances alive now, and the
+    extractions, instantiations, discards (after failed cases) and cases so far (run it
+    on dask workers with ``client.run``)."""
+    with _LOCK:
+        return {"pid": os.getpid(), "fmus": len(_FMUS),
+                "instances": sum(1 for r in _RUNNERS.values() if r.fmu is not None), **_STATS}
 
 
 def release(digest: str | None = None) -> None:
@@ -212,6 +223,7 @@ class CaseRunner:
                           instanceName=self.name)
             with _INIT_LOCK:
                 f.instantiate(callbacks=cb, loggingOn=True)
+                _STATS["instantiations"] += 1
             self.fmu = f
             self.used = False
         return self.fmu
@@ -221,6 +233,7 @@ class CaseRunner:
         f, self.fmu = self.fmu, None
         if f is None:
             return
+        _STATS["discards"] += 1
         try:
             f.terminate()
         except Exception:  # noqa: BLE001 - best effort on an instance in error
@@ -239,6 +252,7 @@ class CaseRunner:
 
         row = _base_row(case, options)
         self.messages = []
+        _STATS["cases"] += 1
         try:
             row.update(self._run(case, options))
             row["status"] = "ok"
