@@ -585,7 +585,9 @@ def benchmark(repeat: int = 7, number: int = 100_000) -> list[str]:
              "(best of 5 fresh interpreters)"]
     t = hertz_values(0.5)  # noqa: F841  (loaded)
     for label, beta in (("inside the table", 0.37), ("inside the table", 123.4),
-                        ("small-β tail", 3e-7), ("large-β tail", 4e6), ("β = 0", 0.0)):
+                        ("small-β tail, tabulated", 3e-9), ("large-β tail, tabulated", 4e8),
+                        ("small-β tail, series", 1e-13), ("large-β tail, series", 1e12),
+                        ("β = 0", 0.0)):
         sec = min(timeit.repeat(lambda: hertz_values(beta), repeat=repeat, number=number))
         lines.append(f"scalar hertz_values({beta!r}) [{label}]: {sec / number * 1e6:.2f} µs")
     arr = np.logspace(-3, 3, 100_000)

@@ -50,6 +50,8 @@ REGENERATE_COMMAND = "contact-fmu tables"
 FORMAT_VERSION = 1
 #: Decades beyond each end of the table over which the tail series are tabulated at load.
 TAIL_GRID_DECADES = 6
+#: Above this β only the leading terms are kept (the others are < 1e-147 relative).
+HUGE_BETA = 1e150
 
 #: Columns of the node array in the table file (derivatives are d^k/dβ^k).
 NODE_COLUMNS = (
@@ -387,6 +389,10 @@ class HertzTable:
         self.small = (_Series(tails["small"]["P_H"]), _Series(tails["small"]["delta_H"]))
         self.large = (_Series(tails["large"]["P_H"]), _Series(tails["large"]["delta_H"]))
         self._zero = self._limit_at_zero(tails["small"])
+        large = {(float(k), int(j)): float(c) for k, j, c in tails["large"]["P_H"]}
+        large_d = {(float(k), int(j)): float(c) for k, j, c in tails["large"]["delta_H"]}
+        self._huge_consts = (large[(1.0, 0)], large.get((0.0, 0), 0.0),
+                             large_d.get((0.0, 0), 0.0))
 
         # x-derivatives from the exact β-derivatives (chain rule, x = ln β):
         # f_x = βf',  f_xx = βf' + β²f'',  f_xxx = βf' + 3β²f'' + β³f'''.
@@ -477,11 +483,28 @@ class HertzTable:
         phi, dphi, _, lam, dlam = compliance_scaled(beta, P, D)
         return P[0], P[1], D[0], D[1], phi, dphi, lam, dlam
 
+    def _huge(self, beta, logb):
+        """Leading terms for β > HUGE_BETA, written so that nothing overflows needlessly.
+
+        There the relative size of every neglected term is O(ln β / β) < 1e-147, and
+        P̄_H = c₁β + c₀, δ̄_H = ln β + d₀ give φ = (ln β + d₀ − ½)/(kβ), k = 2c₁/3 = π/2,
+        φ' = (3/2 − ln β − d₀)/(kβ²), Λ = φ + βφ' = 1/(kβ), Λ' = −1/(kβ²) ((18b), (28b)).
+        P̄_H overflows to inf only where its value exceeds the float range (β > ~7.6e307).
+        """
+        c1, c0, d0 = self._huge_consts
+        k = 2.0 * c1 / 3.0
+        u = 1.0 / beta
+        a = logb + d0
+        return (c1 * beta + c0, c1, a, u, ((a - 0.5) / k) * u, ((1.5 - a) / k) * u * u,
+                u / k, -(u / k) * u)
+
     def _scalar_outside(self, beta):
         if beta != beta or beta < 0.0 or beta == math.inf:
             raise _bad_beta(beta)
         if beta == 0.0:
             return self._zero
+        if beta > HUGE_BETA:
+            return tuple.__new__(HertzValues, self._huge(beta, math.log(beta)))
         series = self.small if beta < self.eval_beta_min else self.large
         return tuple.__new__(HertzValues, self._from_series(series, beta, math.log(beta)))
 
@@ -566,12 +589,19 @@ class HertzTable:
             for k in range(8):
                 out[k][inside] = vals[k]
         for mask, series in (((b > 0.0) & (b < self.eval_beta_min), self.small),
-                             (b > self.eval_beta_max, self.large)):
+                             ((b > self.eval_beta_max) & (b <= HUGE_BETA), self.large)):
             if mask.any():
                 bs = b[mask]
                 vals = self._from_series(series, bs, np.log(bs))
                 for k in range(8):
                     out[k][mask] = vals[k]
+        huge = b > HUGE_BETA
+        if huge.any():
+            bs = b[huge]
+            with np.errstate(over="ignore", under="ignore"):
+                vals = self._huge(bs, np.log(bs))
+            for k in range(8):
+                out[k][huge] = vals[k]
         zero = b == 0.0
         if zero.any():
             for k in range(8):
