@@ -152,6 +152,20 @@ def test_large_beta_limits_22_24_25(table):
         assert v.Lambda > 0.0
 
 
+@pytest.mark.parametrize("beta", [1e149, 1e151, 1e250, 1.7e308, float(np.finfo(float).max)])
+def test_huge_beta_has_no_nan_and_keeps_lambda(beta):
+    """Up to the largest float: Λ → 2/(πβ) (it is not lost to the underflow of φ')."""
+    v = hertz_values(beta)
+    assert not any(math.isnan(x) for x in v)
+    assert v.Lambda * math.pi * beta / 2 == pytest.approx(1.0, rel=1e-12)
+    L = math.log(beta)
+    assert v.phi * math.pi * beta / (2 * (L + math.log(2) - 0.5772156649015329)) == \
+        pytest.approx(1.0, rel=1e-12)
+    assert v.P_H == math.inf or v.P_H == pytest.approx(0.75 * math.pi * beta, rel=1e-12)
+    vec = hertz_values(np.array([beta]))
+    assert all(getattr(vec, f)[0] == getattr(v, f) for f in FIELDS)
+
+
 def test_lambda_is_phi_plus_beta_dphi_everywhere(table):
     betas = np.logspace(-7, 7, 301)
     v = table.values(betas)
