@@ -1,8 +1,36 @@
 """Sweep specifications: parse and validate a TOML (or YAML) file, expand it into cases.
 
 A spec names the parameters of the FMU (SI units, as in its model description) and the
-approach–retract cycle each case runs.  Every value is a scalar (fixed), a list (a grid
-axis), or a one-key table::
+approach–retract cycle each case runs::
+
+    [sweep]                     # optional
+    name = "fig10"              # default: the file's stem (output folder out/<name>)
+    samples = 20                # random draws per grid point (required if any key is sampled)
+    seed = 0                    # numpy default_rng seed
+
+    [parameters]                # R, mu, sigma, W required; nu = 0.5, control = "displacement",
+    R = ...                     # jkr_fast_path = true by default; k_support required if a
+    ...                         # case is compliant
+
+    [cycle]                     # approach, retract, steps required
+    units = "jkr"               # "jkr": depth and z in δ_s = a_s²/(3R), load in P_s = 3πRW/2
+                                # (the JKR pull-off scales); "si": m and N
+    start = -2.0                # first input (default: retract)
+    approach = 4.0              # turning point of the input (δ, F_applied or z by control)
+    retract = -4.0              # last input
+    steps = 60                  # points per leg
+    dt = 1e-3                   # communication step [s] (the law is quasi-static)
+
+    [output]                    # optional, all true by default
+    theory = true               # cross-check columns from the law's theory
+    refine = true               # solve jump-in, F = 0 and pull-off between steps
+    plots = true
+
+    [fmu]                       # optional
+    path = "ContactFMU.fmu"     # relative to the spec; default: build one into the output
+
+Every value in [parameters] and of start/approach/retract/steps is a scalar (fixed), a
+list (a grid axis), or a one-key table::
 
     R       = { logspace = [3e-6, 30e-6, 12] }   # 12 values, geometric spacing, ends included
     mu      = { linspace = [1e3, 5e3, 5] }       # 5 values, linear spacing
