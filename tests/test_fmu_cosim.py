@@ -3,7 +3,9 @@
 libcosim loads the FMU with its own FMI library (FMI Library), sets the start values in
 initialization mode, and steps it with its fixed-step algorithm; an override manipulator
 sets the input before each step and a last-value observer reads the outputs after it.
-The outputs must equal fmpy's hand-written FMU2Slave loop for the same cycle.
+The outputs must equal fmpy's hand-written FMU2Slave loop for the same cycle.  libcosim
+runs in a child process (this file run as a script): it aborts its host process when a
+model reports fmi2Fatal from a worker thread, which would take the test session with it.
 
 Also a minimal C host (compiled on the fly if a compiler exists): it shows that pythonfmu's
 binary runs outside Python only when libpython is loaded into the process first.
@@ -11,6 +13,7 @@ binary runs outside Python only when libpython is loaded into the process first.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -71,7 +74,7 @@ def run_libcosim(fmu, xs, control, reals, strings):
                     + tuple(bool(b) for b in observer.last_boolean_values(index, [vr[n] for n in BOOLS]))
                     + tuple(observer.last_integer_values(index, [vr["events"]])))
     status = execution.status()
-    return rows, status
+    return rows, {"error_code": int(status.error_code), "current_time": int(status.current_time)}
 
 
 def run_fmpy(fmu, xs, control, reals, strings):
@@ -100,6 +103,19 @@ def run_fmpy(fmu, xs, control, reals, strings):
     return rows
 
 
+def run_libcosim_in_child(fmu, xs, control, reals, strings):
+    import contact_fmu
+
+    env = dict(os.environ, PYTHONPATH=str(Path(contact_fmu.__file__).resolve().parents[1]))
+    job = json.dumps({"fmu": str(fmu), "xs": [float(x) for x in xs], "control": control,
+                      "reals": reals, "strings": strings})
+    proc = subprocess.run([sys.executable, __file__, job], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    got = json.loads(proc.stdout.strip().splitlines()[-1])
+    return [tuple(row) for row in got["rows"]], got["status"]
+
+
 @pytest.mark.parametrize("control,reals", [
     ("displacement", {"W": 2e-4, "sigma": 0.01}),
     ("load", {}),
@@ -107,9 +123,8 @@ def run_fmpy(fmu, xs, control, reals, strings):
 def test_libcosim_agrees_with_fmpy(built_fmu, control, reals):
     strings = {"control": control}
     xs = cycle(control, **reals)
-    cosim, status = run_libcosim(built_fmu, xs, control, reals, strings)
-    assert status.error_code == 0
-    assert status.current_time == len(xs) * STEP_NS
+    cosim, status = run_libcosim_in_child(built_fmu, xs, control, reals, strings)
+    assert status == {"error_code": 0, "current_time": len(xs) * STEP_NS}
     assert cosim == run_fmpy(built_fmu, xs, control, reals, strings)
     events = [row[-1] for row in cosim]
     assert events[-1] == 2 and max(r[0] for r in cosim) > 0 > min(r[0] for r in cosim)
@@ -121,6 +136,7 @@ C_HOST = r"""
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <unistd.h>
 typedef void *C;
 typedef struct {
     void (*logger)(void *, const char *, int, const char *, const char *, ...);
@@ -150,13 +166,22 @@ int main(int argc, char **argv) {
         printf("%.17g\n", F);
     }
     freeInstance(c);
-    return 0;
+    /* Leave without exit handlers: pythonfmu finalizes the interpreter it started from one,
+       and with numpy loaded that crashes in a share of runs (see the test's docstring). */
+    fflush(stdout);
+    _exit(0);
 }
 """
 
 
 def test_c_host_runs_the_fmu_only_with_libpython_loaded(built_fmu, tmp_path):
-    """pythonfmu's binary does not link libpython: a non-Python host must load it first."""
+    """pythonfmu's binary does not link libpython: a non-Python host must load it first.
+
+    Then the results equal fmpy's.  Known problem, measured here: at process exit pythonfmu
+    finalizes the interpreter it started, from an exit handler, and with numpy loaded this
+    crashes the host after all work is done (20 of 20 runs for a pythonfmu slave that only
+    imports numpy, about 1 in 3 for this FMU); the C host therefore leaves with _exit().
+    """
 
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None or not sys.platform.startswith("linux"):
@@ -185,3 +210,14 @@ def test_c_host_runs_the_fmu_only_with_libpython_loaded(built_fmu, tmp_path):
     F = [float(v) for v in loaded.stdout.split()]
     fmpy_rows = run_fmpy(built_fmu, xs, "displacement", {}, {})
     assert F == [row[0] for row in fmpy_rows]
+
+
+if __name__ == "__main__":     # child process of run_libcosim_in_child
+    job = json.loads(sys.argv[1])
+    rows, status = run_libcosim(job["fmu"], job["xs"], job["control"], job["reals"],
+                                job["strings"])
+    print(json.dumps({"rows": rows, "status": status}), flush=True)
+    # Skip interpreter finalization: this libcosimpy child occasionally aborted at exit with
+    # heap corruption ("corrupted double-linked list", ~1 run in 8 here) after all results
+    # were out; not root-caused (it did not recur with an explicit gc.collect() before exit).
+    os._exit(0)

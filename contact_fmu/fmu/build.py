@@ -8,7 +8,8 @@ The build
    it works when loaded under a private module name (the host may have another
    ``contact_fmu`` installed);
 3. renders the slave script (:mod:`contact_fmu.fmu.slave`) with a unique module and class
-   name derived from a hash of everything bundled, and lets pythonfmu package it;
+   name derived from a hash of everything bundled, runs it on the staged bundle for a few
+   steps (a bundle that cannot run fails the build), and lets pythonfmu package it;
 4. rewrites ``modelDescription.xml``: units (UnitDefinitions with SI base-unit exponents),
    bounds, version, and a complete ModelStructure (Outputs and InitialUnknowns with their
    dependencies), which pythonfmu 0.7 does not write.
@@ -207,6 +208,42 @@ def render_slave(tag: str, name: str) -> str:
     return text
 
 
+def check_bundle_runs(script: Path, resources: Path, tag: str) -> None:
+    """Run the rendered slave on the staged resources, as the FMU will, for a few steps.
+
+    A bundle that cannot run (missing tables, a module that fails to import, an absolute
+    import the rewrite could not handle) fails the build here with the slave's own message,
+    instead of shipping an FMU that fails in the importer.  The private modules it loads are
+    removed from ``sys.modules`` afterwards.
+    """
+    spec = importlib.util.spec_from_file_location(f"_contact_fmu_build_check_{tag}", script)
+    module = importlib.util.module_from_spec(spec)
+    slave = None
+    try:
+        spec.loader.exec_module(module)
+        slave = getattr(module, f"ContactFMUSlave_{tag}")(instance_name="build-check",
+                                                          resources=str(resources))
+        vr = {v.name: k for k, v in slave.vars.items()}
+        outputs = [k for k, v in slave.vars.items() if v.causality.name == "output"]
+        slave.enter_initialization_mode()
+        slave.exit_initialization_mode()
+        for k, x in enumerate((0.0, 1e-7, 0.0, -1e-6)):    # touch, indent, retract [m]
+            slave.set_real([vr["delta"]], [x])
+            if not slave.do_step(k * 1e-3, 1e-3):
+                raise RuntimeError("doStep failed")
+            for vref in outputs:
+                getter = {"Real": slave.get_real, "Integer": slave.get_integer,
+                          "Boolean": slave.get_boolean}[type(slave.vars[vref]).__name__]
+                getter([vref])
+    except Exception as exc:
+        log = "; ".join(m.msg for m in getattr(slave, "log_queue", []))
+        raise BuildError(f"the bundled contact_fmu does not run: {type(exc).__name__}: {exc}"
+                         + (f" (FMU log: {log})" if log else "")) from exc
+    finally:
+        for key in [k for k in sys.modules if k.startswith(f"_contact_fmu_{tag}_")]:
+            del sys.modules[key]
+
+
 # --- model description ------------------------------------------------------------------------
 def patch_model_description(xml: bytes, version: str) -> bytes:
     """Add units, bounds, version and a complete ModelStructure to pythonfmu's XML."""
@@ -311,6 +348,7 @@ def build_fmu(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NA
         tag = build_tag(bundle, name)
         script = src / f"contact_fmu_slave_{tag}.py"
         script.write_text(render_slave(tag, name), encoding="utf-8")
+        check_bundle_runs(script, src, tag)
 
         # pythonfmu imports the script from its folder and leaves both behind in sys.path and
         # sys.modules; undo that so a later load of the FMU imports its own extracted copy.

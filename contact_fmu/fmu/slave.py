@@ -33,6 +33,7 @@ import importlib.util
 import json
 import math
 import sys
+import weakref
 from collections import namedtuple
 from pathlib import Path
 from urllib.parse import unquote
@@ -183,6 +184,49 @@ def _load_bundled_law(resources: str | None):
         raise
 
 
+# Accessor factories; `me` is a weak proxy of the slave (see ContactFMUSlave.__init__).
+def _attribute_getter(me, name: str, type_name: str):
+    convert = _CONVERT[type_name]
+    return lambda: convert(getattr(me, name))
+
+
+def _parameter_setter(me, name: str):
+    def set_parameter(value):
+        if me._initialized:
+            if value == getattr(me, name):
+                return     # re-setting the same value is harmless
+            me._fail(f"parameter {name} is fixed after initialization "
+                     f"(attempt to change it from {getattr(me, name)!r} to {value!r})",
+                     RuntimeError)
+        setattr(me, name, value)
+        me._law = None    # rebuilt from the new values on next use
+        me._cx = me._co = None
+    return set_parameter
+
+
+def _input_setter(me, name: str):
+    def set_input(value):
+        setattr(me, name, value)
+    return set_input
+
+
+def _output_getter(me, attr: str, type_name: str):
+    if type_name == "Real":
+        def get():
+            out = me._response()
+            return math.nan if out is None else getattr(out, attr)
+    else:
+        convert = _CONVERT[type_name]
+
+        def get():
+            out = me._response()
+            if out is None:   # no response to a non-finite input: report the committed state
+                out = me._committed()
+                return _INITIAL_STATE[attr] if out is None else getattr(out, attr)
+            return convert(getattr(out, attr))
+    return get
+
+
 class ContactFMUSlave(Fmi2Slave):
     """FMI 2.0 co-simulation slave exposing the adhesive contact law (see module docstring).
 
@@ -211,16 +255,19 @@ class ContactFMUSlave(Fmi2Slave):
         self._last_x = None         # last committed input
         self._get = {t: {} for t in _TYPES}   # type -> value reference -> getter
         self._set = {t: {} for t in _TYPES}   # type -> value reference -> setter
+        # The accessors reach the instance through a weak proxy: no reference cycle, so the
+        # instance is freed as soon as the importer frees it, not at some later collection.
+        me = weakref.proxy(self)
         for v in PARAMETERS:
             setattr(self, v.name, v.start)
-            self._register(v, getter=self._attribute_getter(v.name, v.type),
-                           setter=self._parameter_setter(v.name))
+            self._register(v, getter=_attribute_getter(me, v.name, v.type),
+                           setter=_parameter_setter(me, v.name))
         for v in INPUTS:
             setattr(self, v.name, v.start)
-            self._register(v, getter=self._attribute_getter(v.name, v.type),
-                           setter=self._input_setter(v.name))
+            self._register(v, getter=_attribute_getter(me, v.name, v.type),
+                           setter=_input_setter(me, v.name))
         for v, attr in OUTPUTS:
-            getter = self._omega if attr == "omega" else self._output_getter(attr, v.type)
+            getter = (lambda: me._omega()) if attr == "omega" else _output_getter(me, attr, v.type)
             self._register(v, getter=getter)
 
     # --- variables ---------------------------------------------------------------------------
@@ -236,44 +283,6 @@ class ContactFMUSlave(Fmi2Slave):
         self._get[v.type][var.value_reference] = getter
         if setter is not None:
             self._set[v.type][var.value_reference] = setter
-
-    def _attribute_getter(self, name: str, type_name: str):
-        convert = _CONVERT[type_name]
-        return lambda: convert(getattr(self, name))
-
-    def _parameter_setter(self, name: str):
-        def set_parameter(value):
-            if self._initialized:
-                if value == getattr(self, name):
-                    return     # re-setting the same value is harmless
-                self._fail(f"parameter {name} is fixed after initialization "
-                           f"(attempt to change it from {getattr(self, name)!r} to {value!r})",
-                           RuntimeError)
-            setattr(self, name, value)
-            self._law = None    # rebuilt from the new values on next use
-            self._cx = self._co = None
-        return set_parameter
-
-    def _input_setter(self, name: str):
-        def set_input(value):
-            setattr(self, name, value)
-        return set_input
-
-    def _output_getter(self, attr: str, type_name: str):
-        if type_name == "Real":
-            def get():
-                out = self._response()
-                return math.nan if out is None else getattr(out, attr)
-        else:
-            convert = _CONVERT[type_name]
-
-            def get():
-                out = self._response()
-                if out is None:   # no response to a non-finite input: report the committed state
-                    out = self._committed()
-                    return _INITIAL_STATE[attr] if out is None else getattr(out, attr)
-                return convert(getattr(out, attr))
-        return get
 
     def _omega(self) -> float:
         return (self._law or self._make_law()).omega
