@@ -38,9 +38,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import brentq
 
 from . import tables
+from ._roots import bracketed_root
 
 __all__ = [
     "omega_from_si", "length_scale", "load_scale", "depth_scale", "energy_scale",
@@ -377,13 +377,13 @@ JKR_CRITICAL = CriticalPoints(0.0, 4.0 ** (1.0 / 3.0), 1.0, -1.0, 3.0 ** (-2.0 /
 
 
 def _root(f, lo, hi):
-    """Full-precision root of f in [lo, hi] (sign change assumed) by Brent's method."""
+    """Full-precision root of f in [lo, hi] (sign change assumed); pure Python, no SciPy."""
     flo, fhi = f(lo), f(hi)
     if flo == 0.0:
         return lo
     if fhi == 0.0:
         return hi
-    return brentq(f, lo, hi, xtol=1e-300, rtol=4.0 * np.finfo(float).eps, maxiter=500)
+    return bracketed_root(f, lo, hi)
 
 
 def _bracket_up(f, lo, guess):

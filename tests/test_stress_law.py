@@ -156,8 +156,12 @@ def check_walk(law, xs, label):
             else:
                 assert o.depth == (0.0 if mode == "load" else x), where
         # --- continuity between events (small steps on the branch)
+        # Within 1e-6 of the pull-off input the branch is a fold (â − â_c ~ √(x − x_off)):
+        # the contact radius, and so the force, carry rounding noise amplified by
+        # 1/√(distance) there, which the linear stiffness bound below does not model.
         if (prev is not None and was_in and o.in_contact and not events and adhesive
-                and abs(x - prev_x) <= 1e-3 * abs(x_off)):
+                and abs(x - prev_x) <= 1e-3 * abs(x_off)
+                and abs(x - x_off) > 1e-6 * abs(x_off) and abs(prev_x - x_off) > 1e-6 * abs(x_off)):
             dx = x - prev_x
             da = o.radius - prev.radius
             assert da * math.copysign(1.0, dx) >= -1e-13 * o.radius, \
