@@ -446,8 +446,7 @@ HOST_SCRIPT = textwrap.dedent('''
                 raise ImportError("scipy is blocked: the FMU must not need it at run time")
             return None
 
-    if sys.argv[4] == "block-scipy":
-        sys.meta_path.insert(0, NoScipy())
+    sys.meta_path.insert(0, NoScipy())
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     fmu, xs = sys.argv[1], json.loads(sys.argv[3])
@@ -471,14 +470,8 @@ HOST_SCRIPT = textwrap.dedent('''
 ''')
 
 
-@pytest.mark.parametrize("scipy", [
-    "allow-scipy",
-    pytest.param("block-scipy", marks=pytest.mark.xfail(
-        strict=True, reason="the law needs scipy: contact_fmu/theory.py imports "
-        "scipy.optimize.brentq, used by ContactLaw's critical points")),
-])
-def test_runs_under_another_installed_contact_fmu(built_fmu, tmp_path, scipy):
-    """A host whose own contact_fmu is another (here: broken) version; optionally no scipy."""
+def test_runs_under_another_installed_contact_fmu_without_scipy(built_fmu, tmp_path):
+    """A host whose own contact_fmu is another (here: broken) version and that lacks scipy."""
     fake = tmp_path / "host" / "contact_fmu"
     fake.mkdir(parents=True)
     (fake / "__init__.py").write_text('__version__ = "0.0.0-host"\n')
@@ -486,7 +479,7 @@ def test_runs_under_another_installed_contact_fmu(built_fmu, tmp_path, scipy):
     xs = [float(x) for x in displacement_cycle(n=10)]
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     proc = subprocess.run([sys.executable, "-c", HOST_SCRIPT, str(built_fmu),
-                           str(tmp_path / "host"), json.dumps(xs), scipy],
+                           str(tmp_path / "host"), json.dumps(xs)],
                           capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     got = json.loads(proc.stdout.strip().splitlines()[-1])
