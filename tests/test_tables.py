@@ -26,13 +26,12 @@ VALUE_RTOL = 1e-9    # issue 2, item 6: relative to the solver
 # solver's derivative noise (its derivatives at nearby β, or at n = 14 vs 18, differ by
 # this much: see tables/README.md, "Accuracy").  (β_lo, β_hi, dP/dδ/dφ, dΛ)
 DERIV_RTOL = [
-    (1e-8, 1e-7, 3e-5, 3e-5),
-    (1e-7, 1e-6, 3e-6, 3e-6),
-    (1e-6, 1e-5, 3e-7, 1e-6),
-    (1e-5, 1e-4, 3e-8, 1e-7),
+    (1e-8, 1e-7, 3e-6, 3e-6),
+    (1e-7, 1e-6, 5e-7, 5e-7),
+    (1e-6, 1e-5, 1e-7, 3e-7),
+    (1e-5, 1e-4, 1e-8, 3e-8),
     (1e-4, 1e-3, 1e-9, 1e-8),
-    (1e-3, 1e5, 1e-9, 1e-9),
-    (1e5, 1e6, 2e-8, 1e-8),
+    (1e-3, 1e6, 1e-9, 1e-9),
 ]
 
 
