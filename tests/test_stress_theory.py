@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, assume, example, given, settings, strategies as st
 
 from contact_fmu import tables, theory
@@ -137,18 +136,13 @@ def test_small_beta_limit(e):
     assert all(math.isfinite(x) for x in v)
 
 
-_LARGE_BETA_BUG = ("bug: tables.hertz_values for beta >~ 1e155: Lambda = phi + beta*dphi "
-                   "loses beta*dphi (dphi ~ ln(beta)/beta^2 underflows), e.g. "
-                   "hertz_values(1e200).Lambda * pi * 1e200 / 2 = 460.6 instead of 1")
-
-
-@pytest.mark.xfail(strict=True, reason=_LARGE_BETA_BUG)
 @STRESS
 @given(e=st.floats(5.0, 307.0))
 @example(e=200.0)
 def test_large_beta_limits_22_24_25(e):
     """β → ∞: P̄_H → 3πβ/4 (22), δ̄_H → ln β + ln 2 + 1/2 − γ (24), φ → 2(ln β + ln 2 − γ)/(πβ)
-    (25) and Λ = d(βφ)/dβ → 2/(πβ), all with relative corrections O(ln β / β)."""
+    (25) and Λ = d(βφ)/dβ → 2/(πβ), all with relative corrections O(ln β / β).  (At 2a3e349
+    Λ lost β·φ' beyond β ≈ 1e155, e.g. Λπβ/2 = 460.6 at β = 1e200.)"""
     b = 10.0 ** e
     v = tables.hertz_values(b)
     L = math.log(b)
@@ -160,9 +154,8 @@ def test_large_beta_limits_22_24_25(e):
     assert v.Lambda > 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="bug: tables.hertz_values(1.7e308) returns NaN for phi, "
-                                       "dphi, Lambda, dLambda (P_H overflows to inf first)")
 def test_no_nan_up_to_the_largest_float():
+    """(At 2a3e349 hertz_values(1.7e308) returned NaN for φ, φ', Λ, Λ'.)"""
     for b in (1e307, 1.7e308, float(np.finfo(float).max)):
         v = tables.hertz_values(b)
         assert not any(math.isnan(x) for x in v), (b, v)
