@@ -62,7 +62,8 @@ def scales(**params):
 
 
 def displacement_cycle(n=25, **params):
-    return np.r_[np.linspace(-2.0, 3.0, n), np.linspace(3.0, -4.0, n)] * scales(**params).delta_scale
+    d = scales(**params).delta_scale
+    return np.r_[np.linspace(-2.0, 3.0, n), np.linspace(3.0, -4.0, n)] * d
 
 
 class Instance:

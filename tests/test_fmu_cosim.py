@@ -70,8 +70,9 @@ def run_libcosim(fmu, xs, control, reals, strings):
     for x in xs:
         manipulator.slave_real_values(index, [vr[INPUT_OF[control]]], [float(x)])
         assert execution.step()
+        bools = observer.last_boolean_values(index, [vr[n] for n in BOOLS])
         rows.append(tuple(observer.last_real_values(index, [vr[n] for n in REALS]))
-                    + tuple(bool(b) for b in observer.last_boolean_values(index, [vr[n] for n in BOOLS]))
+                    + tuple(bool(b) for b in bools)
                     + tuple(observer.last_integer_values(index, [vr["events"]])))
     status = execution.status()
     return rows, {"error_code": int(status.error_code), "current_time": int(status.current_time)}

@@ -112,26 +112,31 @@ def main(argv: list[str] | None = None) -> int:
         trivial = FmuBuilder.build_FMU(script, dest=tmp)
         contact = build_fmu(tmp / "ContactFMU.fmu")
         defaults = {v.name: v.start for v in PARAMETERS if isinstance(v.start, float)}
-        cases = [("defaults (omega ~ 1)", defaults),
-                 ("JKR, sigma = 0 (fast path)", {**defaults, "sigma": 0.0})]
-        rows = [("trivial pythonfmu FMU, getReal(y)",
-                 _loop(trivial, np.linspace(0, 1, args.steps).tolist(), "x", ["y"],
-                       repeat=args.repeat), None),
-                ("trivial pythonfmu FMU, getReal(7 outputs)",
-                 _loop(trivial, np.linspace(0, 1, args.steps).tolist(), "x",
-                       ["y"] + [f"y{k}" for k in range(6)], repeat=args.repeat), None)]
-        for label, params in cases:
+        seven = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "omega"]
+        ramp = np.linspace(0, 1, args.steps).tolist()
+        cases = [("trivial pythonfmu FMU, getReal(y)", trivial, ramp, "x", ["y"], {}, None),
+                 ("trivial pythonfmu FMU, getReal(7 outputs)", trivial, ramp, "x",
+                  ["y"] + [f"y{k}" for k in range(6)], {}, None)]
+        for label, params in [("defaults (omega ~ 1)", defaults),
+                              ("JKR, sigma = 0 (fast path)", {**defaults, "sigma": 0.0})]:
             scale = ContactParameters(radius=params["R"], shear_modulus=params["mu"],
                                       surface_tension=params["sigma"],
                                       work_of_adhesion=params["W"]).delta_scale
             xs = _cycle(args.steps, scale).tolist()
-            law = _law_alone(xs, params, args.repeat)
-            rows.append((f"ContactFMU {label}, getReal(F)",
-                         _loop(contact, xs, "delta", ["F"], params, args.repeat), law))
-            rows.append((f"ContactFMU {label}, getReal(all 7 reals)",
-                         _loop(contact, xs, "delta",
-                               ["F", "a", "depth", "k_contact", "W_ext", "E_released", "omega"],
-                               params, args.repeat), law))
+            cases.append((f"ContactFMU {label}, getReal(F)", contact, xs, "delta", ["F"],
+                          params, True))
+            cases.append((f"ContactFMU {label}, getReal(all 7 reals)", contact, xs, "delta",
+                          seven, params, True))
+        # Round robin over the cases, best of `repeat`: slow drifts of a shared machine
+        # then bias no case against another.
+        best = [math.inf] * len(cases)
+        law_best = [math.inf] * len(cases)
+        for _ in range(args.repeat):
+            for i, (_, path, xs, name, outs, params, law) in enumerate(cases):
+                best[i] = min(best[i], _loop(path, xs, name, outs, params, repeat=1))
+                if law:
+                    law_best[i] = min(law_best[i], _law_alone(xs, params, repeat=1))
+        rows = [(c[0], t, (lt if c[6] else None)) for c, t, lt in zip(cases, best, law_best)]
     floors = {1: rows[0][1], 7: rows[1][1]}
     print(f"{args.steps} steps per loop, best of {args.repeat}; times per step")
     print(f"{'case':58s} {'FMU loop':>10s} {'law alone':>10s} {'FMU layer':>10s}")

@@ -110,11 +110,13 @@ def _absolute_self_references(tree: ast.AST):
     for node in ast.walk(tree):
         if isinstance(node, ast.Import) and any(_SELF.match(a.name) for a in node.names):
             yield node, "import"
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and _SELF.match(node.module or ""):
+        elif (isinstance(node, ast.ImportFrom) and node.level == 0
+              and _SELF.match(node.module or "")):
             yield node, "from"
         elif isinstance(node, ast.Call):
             for arg in node.args:
-                if isinstance(arg, ast.Constant) and isinstance(arg.value, str) and _SELF.match(arg.value):
+                if (isinstance(arg, ast.Constant) and isinstance(arg.value, str)
+                        and _SELF.match(arg.value)):
                     yield arg, "string"
 
 
@@ -252,7 +254,8 @@ def patch_model_description(xml: bytes, version: str) -> bytes:
     root = ET.fromstring(xml)
     spec = {v.name: v for v in PARAMETERS + INPUTS + tuple(v for v, _ in OUTPUTS)}
     root.set("version", version)
-    root.set("generationTool", f"contact_fmu {version} with {root.get('generationTool', 'PythonFMU')}")
+    tool = root.get("generationTool", "PythonFMU")
+    root.set("generationTool", f"contact_fmu {version} with {tool}")
 
     # UnitDefinitions goes right after CoSimulation (FMI 2.0 schema order).
     units = ET.Element("UnitDefinitions")
@@ -363,7 +366,8 @@ def build_fmu(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NA
 
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
-        with zipfile.ZipFile(raw) as zin, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
+        with zipfile.ZipFile(raw) as zin, \
+                zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":

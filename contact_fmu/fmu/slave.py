@@ -38,7 +38,8 @@ from collections import namedtuple
 from pathlib import Path
 from urllib.parse import unquote
 
-from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability,
+                       Integer, Real, String)
 from pythonfmu.enums import Fmi2Status
 
 # --- lines rewritten by the build (keep each on one line, exactly this form) ---------------
@@ -120,6 +121,7 @@ _INITIAL_STATE = {"in_contact": False, "events": 0, "small_strain_ok": True}
 
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 _STATE_FORMAT = "contact_fmu-fmu-state-1"
+_UNSET = object()
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
@@ -255,6 +257,8 @@ class ContactFMUSlave(Fmi2Slave):
         self._last_x = None         # last committed input
         self._get = {t: {} for t in _TYPES}   # type -> value reference -> getter
         self._set = {t: {} for t in _TYPES}   # type -> value reference -> setter
+        self._real_inputs = {}                # value reference -> input name
+        self._real_outputs = {}               # value reference -> LawOutput attribute
         # The accessors reach the instance through a weak proxy: no reference cycle, so the
         # instance is freed as soon as the importer frees it, not at some later collection.
         me = weakref.proxy(self)
@@ -264,14 +268,17 @@ class ContactFMUSlave(Fmi2Slave):
                            setter=_parameter_setter(me, v.name))
         for v in INPUTS:
             setattr(self, v.name, v.start)
-            self._register(v, getter=_attribute_getter(me, v.name, v.type),
-                           setter=_input_setter(me, v.name))
+            vr = self._register(v, getter=_attribute_getter(me, v.name, v.type),
+                                setter=_input_setter(me, v.name))
+            self._real_inputs[vr] = v.name
         for v, attr in OUTPUTS:
             getter = (lambda: me._omega()) if attr == "omega" else _output_getter(me, attr, v.type)
-            self._register(v, getter=getter)
+            vr = self._register(v, getter=getter)
+            if v.type == "Real" and attr != "omega":
+                self._real_outputs[vr] = attr
 
     # --- variables ---------------------------------------------------------------------------
-    def _register(self, v: Var, getter, setter=None) -> None:
+    def _register(self, v: Var, getter, setter=None) -> int:
         kwargs = dict(causality=_CAUSALITY[v.causality], description=v.description,
                       getter=getter, setter=setter)
         if v.causality == "parameter":
@@ -283,6 +290,7 @@ class ContactFMUSlave(Fmi2Slave):
         self._get[v.type][var.value_reference] = getter
         if setter is not None:
             self._set[v.type][var.value_reference] = setter
+        return var.value_reference
 
     def _omega(self) -> float:
         return (self._law or self._make_law()).omega
@@ -291,8 +299,18 @@ class ContactFMUSlave(Fmi2Slave):
     # reported by _raised() and propagates (pythonfmu turns it into fmi2Fatal).
     def get_real(self, vrs):
         try:
-            get = self._get["Real"]
-            return [get[vr]() for vr in vrs]
+            # Law outputs share one response per call (hot path); others use their getter.
+            outputs, out = self._real_outputs, _UNSET
+            values = []
+            for vr in vrs:
+                attr = outputs.get(vr)
+                if attr is None:
+                    values.append(self._get["Real"][vr]())
+                else:
+                    if out is _UNSET:
+                        out = self._response()
+                    values.append(math.nan if out is None else getattr(out, attr))
+            return values
         except BaseException as exc:
             self._raised(exc, "Real", vrs)
             raise
@@ -323,9 +341,13 @@ class ContactFMUSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         try:
-            put = self._set["Real"]
+            inputs = self._real_inputs
             for vr, value in zip(vrs, values):
-                put[vr](float(value))
+                name = inputs.get(vr)
+                if name is None:                  # a parameter (guarded setter)
+                    self._set["Real"][vr](float(value))
+                else:                             # an input (hot path)
+                    setattr(self, name, float(value))
         except BaseException as exc:
             self._raised(exc, "Real", vrs, "set")
             raise
@@ -442,12 +464,18 @@ class ContactFMUSlave(Fmi2Slave):
         law = self._law or self._make_law()
         self._initialized = True
         package = sys.modules.get(law.__class__.__module__.rpartition(".")[0])
-        self.log(f"{MODEL_NAME}: contact_fmu {getattr(package, '__version__', '?')} loaded as "
-                 f"{getattr(package, '__name__', '?')} from {getattr(package, '__path__', ['?'])[0]}; "
+        version = getattr(package, "__version__", "?")
+        where = getattr(package, "__path__", ["?"])[0]
+        self.log(f"{MODEL_NAME}: contact_fmu {version} loaded as "
+                 f"{getattr(package, '__name__', '?')} from {where}; "
                  f"control = {self.control}, omega = {law.omega:.6g}", Fmi2Status.ok)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        return self._guard(lambda: self._do_step(current_time))
+        try:
+            return self._do_step(current_time)
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def _do_step(self, current_time: float) -> bool:
         law = self._law or self._make_law()
