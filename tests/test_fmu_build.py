@@ -190,7 +190,9 @@ def test_fmu_is_self_contained_with_unique_names(built_fmu):
     assert "resources/contact_fmu-bundle/law.py" in names
     assert any(n.startswith("resources/contact_fmu-bundle/data/") for n in names)
     assert not any(n.startswith("resources/contact_fmu/") for n in names)
-    assert not any("/cli/" in n or "/fmu/" in n for n in names)
+    tools = ("cli", "fmu", "demos", "sweep", "bench")
+    assert not any(f"/{sub}/" in n for n in names for sub in tools)
+    assert not any(n.endswith(".png") for n in names)
     for name, src in bundled.items():        # the bundle never names contact_fmu absolutely
         for node, _ in fmu_build._absolute_self_references(ast.parse(src)):
             pytest.fail(f"{name}:{node.lineno} refers to contact_fmu absolutely")

@@ -2,8 +2,9 @@
 
 The build
 
-1. stages a copy of the ``contact_fmu`` package (minus the build-only ``cli`` and ``fmu``
-   subpackages) with its tables as ``data/`` — the bundle the FMU runs on;
+1. stages a copy of the ``contact_fmu`` package (minus the subpackages that only build,
+   drive or benchmark the FMU: ``cli``, ``fmu``, ``demos``, ``sweep``, ``bench``) with its
+   tables as ``data/`` — the bundle the FMU runs on;
 2. rewrites the bundle's absolute references to ``contact_fmu`` into relative ones, so that
    it works when loaded under a private module name (the host may have another
    ``contact_fmu`` installed);
@@ -45,8 +46,10 @@ UNITS = {
     "1": {},
 }
 
-# Subpackages used only to build or drive the FMU, never by the law at run time.
-_EXCLUDED_SUBPACKAGES = {"cli", "fmu"}
+# Subpackages that build, drive or benchmark the FMU; the law never imports them at run time.
+_EXCLUDED_SUBPACKAGES = {"cli", "fmu", "demos", "sweep", "bench"}
+# Files of the tables folder the package reads (as its package data in pyproject.toml).
+_DATA_FILES = ("*.json", "*.npz", "*.py")
 _NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
@@ -69,6 +72,17 @@ def default_sources() -> tuple[Path, Path]:
     except ModuleNotFoundError:
         data_dir = package_dir.parent / "tables"
     return package_dir, data_dir
+
+
+def _keep_only(patterns):
+    """copytree ignore-function keeping sub-folders and files matching ``patterns``."""
+    import fnmatch
+
+    def ignore(folder, names):
+        return [n for n in names if n == "__pycache__" or (
+            not (Path(folder) / n).is_dir()
+            and not any(fnmatch.fnmatch(n, p) for p in patterns))]
+    return ignore
 
 
 def stage_bundle(dest: Path, package_dir: Path | None = None, data_dir: Path | None = None) -> Path:
@@ -95,7 +109,7 @@ def stage_bundle(dest: Path, package_dir: Path | None = None, data_dir: Path | N
     shutil.copytree(package_dir, bundle, ignore=ignore)
     for sub in _EXCLUDED_SUBPACKAGES | {"data"}:
         shutil.rmtree(bundle / sub, ignore_errors=True)
-    shutil.copytree(data_dir, bundle / "data", ignore=ignore)
+    shutil.copytree(data_dir, bundle / "data", ignore=_keep_only(_DATA_FILES))
     if not (bundle / "data" / "__init__.py").exists():
         (bundle / "data" / "__init__.py").write_text('"""Tables bundled with the FMU."""\n')
     relocate_bundle(bundle)
