@@ -298,6 +298,24 @@ def test_non_finite_input_is_discarded_and_state_unchanged(bad):
         assert outputs(s) == law_outputs(ref.step(float(x)))
 
 
+def test_input_the_law_rejects_gives_no_response_and_is_discarded():
+    s = make_slave()
+    s.exit_initialization_mode()
+    ref = reference_law()
+    xs = displacement_cycle(ref)[:20]
+    run(s, "delta", xs)
+    for x in xs:
+        ref.step(float(x))
+    state = json.dumps(s._law.get_state(), sort_keys=True)
+    s.set_real([s.vr["delta"]], [1e300])          # finite, but beyond the law's range
+    got = outputs(s)
+    assert math.isnan(got["F"]) and got["in_contact"] == ref.peek(float(xs[-1])).in_contact
+    assert s.log_queue[-1].status.name == "warning" and "delta" in s.log_queue[-1].msg
+    assert s.do_step(1.0, 1e-3) is False
+    assert s.log_queue[-1].status.name == "discard"
+    assert json.dumps(s._law.get_state(), sort_keys=True) == state
+
+
 def test_parameters_are_fixed_after_initialization():
     s = make_slave(R=2e-4)
     s.exit_initialization_mode()

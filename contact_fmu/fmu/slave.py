@@ -440,7 +440,13 @@ class ContactFMUSlave(Fmi2Slave):
             return self._co
         if not math.isfinite(x):
             return None
-        out = law.peek(x)
+        try:
+            out = law.peek(x)
+        except ValueError as exc:
+            # An input the law rejects (e.g. beyond its representable range): no response,
+            # like a non-finite one; doStep will refuse it.  Reported once per input value.
+            self.log(f"input {self._xname} = {x!r}: {exc}", Fmi2Status.warning)
+            out = None
         self._cx, self._co = x, out
         return out
 
