@@ -398,7 +398,7 @@ VALUE_FIELDS = ("P_H", "delta_H", "phi", "Lambda")
 
 def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
           rtol: float = 1e-9, drtol: float = 1e-6, jobs: int = 1, progress: bool = True,
-          solver: Any = None) -> dict[str, Any]:
+          solver: Any = None, beta_range: tuple[float, float] | None = None) -> dict[str, Any]:
     """Recompute a sample of points with the solver and compare with the table.
 
     Half of the points are table nodes (stored data against a fresh solve); the others are
@@ -406,7 +406,8 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
     the decade above it (evaluator, including the tails, against ``solve``).  The eight
     outputs are compared in relative error: values against ``rtol``, the β-derivatives
     against ``drtol`` (the solver's own derivatives are noisier than its values where
-    β ≪ 1, see tables/README.md).
+    β ≪ 1, see tables/README.md).  With ``beta_range`` = (lo, hi) the off-grid points are
+    uniform in ln β over [lo, hi] instead.
 
     Returns
     -------
@@ -425,7 +426,9 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
     ln10 = math.log(10.0)
     for _ in range(max(0, points - len(idx))):
         u = rng.uniform()
-        if u < 0.7:      # strictly between two nodes
+        if beta_range is not None:
+            x = rng.uniform(math.log(beta_range[0]), math.log(beta_range[1]))
+        elif u < 0.7:    # strictly between two nodes
             x = table.x_min + (rng.integers(0, table.n_int) + rng.uniform(0.1, 0.9)) * table.h
         elif u < 0.85:
             x = math.log(table.beta_min) - ln10 * rng.uniform(0.02, 1.0)
@@ -630,6 +633,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--drtol", type=float, default=1e-6,
                    help="relative tolerance of --check for the β-derivatives (default 1e-6)")
     g.add_argument("--seed", type=int, default=0, help="random seed for --check (default 0)")
+    g.add_argument("--beta-range", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                   help="--check: off-grid points uniform in ln β over [LO, HI] (default: "
+                        "70%% inside the table, 15%% in the decade beyond each end)")
     g.add_argument("--table", type=Path, default=None, metavar="FILE",
                    help="table file for --check/--report (default: the installed table)")
     g.add_argument("--bench", action="store_true",
@@ -644,8 +650,11 @@ def run(args: argparse.Namespace) -> int:
     progress = not args.no_progress
     if args.check:
         t0 = time.perf_counter()
+        if args.beta_range is not None and not 0.0 < args.beta_range[0] < args.beta_range[1]:
+            raise ValueError(f"--beta-range needs 0 < LO < HI, got {args.beta_range}")
         res = check(args.table, points=args.points, seed=args.seed, rtol=args.rtol,
-                    drtol=args.drtol, jobs=args.jobs, progress=progress)
+                    drtol=args.drtol, jobs=args.jobs, progress=progress,
+                    beta_range=args.beta_range)
         status = "OK" if res["ok"] else "MISMATCH"
         print(f"{status}: {res['points']} points checked against the solver "
               f"[{time.perf_counter() - t0:.1f} s]")
