@@ -20,7 +20,8 @@ through ``import contact_fmu``, which in a host process may be another version. 
 loaded in one process therefore each run their own code.
 
 The file must stay importable as a top-level module: standard library and pythonfmu only,
-no relative imports, and a single Fmi2Slave subclass (pythonfmu's loader picks it by type).
+no relative imports, and exactly one line ``class …(Fmi2Slave):`` — pythonfmu's binary
+finds the slave class by matching that line in this file.
 """
 
 from __future__ import annotations
