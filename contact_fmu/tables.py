@@ -10,25 +10,32 @@ is d/dβ.
 
 The values come from the committed table ``tables/hertz_tables.json`` (installed as
 ``contact_fmu.data``), made by :mod:`contact_fmu.generate_tables` from the accurate solver
-:mod:`contact_fmu.hertz` on a uniform grid in x = ln β.  Between the nodes:
+:mod:`contact_fmu.hertz` on a uniform grid in x = ln β (β from 1e-6 to 1e5, 16 nodes per
+decade; see tables/README.md for how it was made and how accurate it is).  Between the
+nodes, degree-7 local Hermite–Birkhoff polynomials in x interpolate
 
-* P̄_H, δ̄_H and φ: piecewise quintic Hermite in x using f, df/dx, d²f/dx² at both ends of
-  the interval (from the solver's exact β-derivatives by the chain rule);
-* Λ: piecewise quintic Hermite–Birkhoff in x using Λ and dΛ/dx at the two ends and dΛ/dx
-  at the two neighbouring nodes (d²Λ/dx² would need a fourth β-derivative of P̄_H, δ̄_H).
+* P̄_H, δ̄_H, φ from f, f_x, f_xx at both ends of the interval and f at the two
+  neighbouring nodes, and — separately — their x-derivatives from f_x, f_xx, f_xxx (for φ:
+  φ_x, φ_xx at four nodes), all from the solver's exact β-derivatives by the chain rule;
+* Λ = φ + φ_x and Λ_x = φ_x + φ_xx, i.e. (28b) exactly (Λ_xx would need a fourth
+  β-derivative of P̄_H, δ̄_H, which the solver does not provide).
 
-Outside the table, asymptotic series in β and L = ln β whose constants were fitted to the
-solver by the generator (constrained to agree with the end node up to the third
-derivative, so all eight outputs join continuously):
+Outside the nodes: asymptotic series Σ c β^k (ln β)^j stored in the file, with
 
-* β → 0:  P̄_H, δ̄_H = 1 + β (c₁₁ L + c₁₀) + β² (…) + …   (19), with the β ln β term of
-  the contact-edge boundary layer;
-* β → ∞:  P̄_H = 3πβ/4 + 2 + O(L/β)  (22),   δ̄_H = L + ln 2 + 1/2 − γ + O(L/β)  (24),
-  from which φ → (2L + 2 ln 2 − 2γ)/(πβ) (25) and Λ follow exactly by (18b), (28b).
+* β → 0:  P̄_H = 1 − (3/π) β ln β + b_P β + …,  δ̄_H = 1 − (2/π) β ln β + b_δ β + …  (19),
+  the β ln β terms of the contact-edge boundary layer;
+* β → ∞:  P̄_H = 3πβ/4 + 2 + O(ln β/β)  (22),
+  δ̄_H = ln β + ln 2 + 1/2 − γ + (8/(3π) ln β + e₂)/β + …  (24),
+  from which φ → (2 ln β + 2 ln 2 − 2γ)/(πβ) (25) and Λ → 2/(πβ) follow by (18b), (28b);
 
-At β = 0 the factors are exactly 1 (Hertz); the derivatives there are the limits
-β → 0⁺, which are infinite because of the β ln β term (dP̄_H/dβ ≈ c₁₁ ln β, and likewise
-for the others); the returned derivatives are then ±inf with the sign of that limit.
+fitted further terms, and junction terms that make f … f''' equal to the end node's, so
+that all eight outputs are continuous.  For speed the series are tabulated at load on
+the same grid for ``TAIL_GRID_DECADES`` more decades on each side; beyond that they are
+evaluated directly, and above ``HUGE_BETA`` only the leading terms are kept.
+
+At β = 0 the factors are exactly 1 (Hertz); the derivatives returned there are the
+limits β → 0⁺, which are infinite because of the β ln β terms: dP̄_H/dβ = dδ̄_H/dβ = +∞,
+dφ/dβ = dΛ/dβ = −∞ (all grow like |ln β|; β·d/dβ → 0).
 """
 
 from __future__ import annotations
@@ -147,10 +154,11 @@ def _basis_inverse(conditions) -> np.ndarray:
 
 
 # Local interpolation patterns on [x_i, x_{i+1}] (t = (x − x_i)/h): (node offset, d^m/dt^m).
-# "C2": f, f', f'' at both ends and f at the two neighbouring nodes — for P̄_H, δ̄_H, φ
-#       whose second x-derivatives are known at the nodes (C² overall, error O(h⁸)).
-# "C1": f, f' at four nodes i−1 … i+2 — for Λ, whose second derivative would need a
-#       fourth β-derivative of P̄_H, δ̄_H (C¹ overall, error O(h⁸)).
+# "C2": g, g', g'' at both ends and g at the two neighbouring nodes (C² overall, error
+#       O(h⁸)) — for g = P̄_H, δ̄_H, φ and for g = the x-derivatives of P̄_H, δ̄_H, whose
+#       next two x-derivatives are known at the nodes;
+# "C1": g, g' at four nodes i−1 … i+2 (C¹ overall, error O(h⁸)) — for g = φ_x, whose
+#       second derivative would need a fourth β-derivative of P̄_H, δ̄_H.
 # At the first/last interval the outer neighbour is replaced by one on the inner side.
 PATTERNS = {
     "C2": ([(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2), (-1, 0), (2, 0)],
@@ -170,7 +178,7 @@ def local_coefficients(derivs, h: float, pattern: str) -> np.ndarray:
     Parameters
     ----------
     derivs : sequence of arrays
-        (f, df/dx, d²f/dx²) at the n uniform nodes (the last may be omitted for "C1").
+        (g, dg/dx, d²g/dx²) at the n uniform nodes (the last is not used by "C1").
     h : float
         Node spacing in x.
     pattern : {"C2", "C1"}
