@@ -10,6 +10,7 @@ import ast
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -492,37 +493,15 @@ def test_runs_under_another_installed_contact_fmu_without_scipy(built_fmu, tmp_p
     assert got["rows"] == expected
 
 
-# The fmpy snippet of the README (kept here verbatim so that it is known to work).
-README_SNIPPET = '''
-import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+# The fmpy snippet of the README, read from README.md itself so that the README stays true.
+def _readme_snippet() -> str:
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"<!-- fmpy-snippet -->\s*```python\n(.*?)```\s*<!-- /fmpy-snippet -->", text, re.S)
+    assert m, "README.md lost its fmpy snippet markers"
+    return m.group(1)
 
-fmu = "ContactFMU.fmu"
-md = read_model_description(fmu)
-vr = {v.name: v.valueReference for v in md.modelVariables}
-sphere = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), instanceName="sphere",
-                   modelIdentifier=md.coSimulation.modelIdentifier)
-sphere.instantiate()
-sphere.setupExperiment(startTime=0.0)
-sphere.enterInitializationMode()
-sphere.setReal([vr["R"], vr["mu"], vr["sigma"], vr["W"]], [1e-4, 1e3, 0.02, 1e-4])
-sphere.exitInitializationMode()
 
-# approach, indent, retract: imposed depth delta [m]; F [N] is read right after setReal
-# (direct feedthrough) and committed by doStep (jump-in / pull-off hysteresis)
-delta = 3e-7 * np.r_[np.linspace(-2, 3, 100), np.linspace(3, -4, 140)]
-F = []
-for k, d in enumerate(delta):
-    sphere.setReal([vr["delta"]], [d])
-    sphere.doStep(currentCommunicationPoint=k * 1e-3, communicationStepSize=1e-3)
-    F.append(sphere.getReal([vr["F"]])[0])
-E = sphere.getReal([vr["E_released"]])[0]
-n = sphere.getInteger([vr["events"]])[0]
-print(f"most tensile force {min(F):.3e} N, energy released {E:.3e} J, {n} events")
-sphere.terminate()
-sphere.freeInstance()
-'''
+README_SNIPPET = _readme_snippet()
 
 
 def test_readme_snippet_runs_as_written(built_fmu, tmp_path, monkeypatch, capsys):
