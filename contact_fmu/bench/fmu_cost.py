@@ -10,7 +10,8 @@ Two kinds of figures:
 * **steady state** (the ratio of issue 5): each FMU is extracted once; every repeat makes a
   fresh instance, initializes it, runs a few untimed warm-up steps (the contact FMU's first
   jump-in computes its critical points; the first use in the process loads the tables)
-  and then times the loop; the median over repeats is reported;
+  and then times the loop; the loops of all cases are interleaved repeat by repeat, the
+  median over repeats is reported and ratios are medians of the pairwise ratios;
 * **cold** — :func:`contact_fmu.fmu.bench._loop` as its author wrote it (a fresh extraction per
   call, so the bundled package and its tables are loaded inside the timed loop; best of
   ``repeat``), on that module's approach–retract cycle, for comparison with its own output.
@@ -33,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from .law_cost import BENCH_PARAMS, contact_walk, make_law
-from .timing import median_loop_time
+from .timing import interleaved_loop_times, median_loop_time, median_ratio
 
 __all__ = ["FMUCostConfig", "run_fmu_cost", "rss_bytes"]
 
@@ -108,38 +109,39 @@ def _free(f) -> None:
     f.freeInstance()
 
 
-def _steady_loop(fmu: _FMU, params, input_name: str, outputs, warmup, xs, repeat: int):
-    """Median per-step time [s] of setReal+doStep+getReal over xs (fresh instance per
-    repeat, untimed warm-up inputs first)."""
-    vin, vout = [fmu.vr[input_name]], [fmu.vr[n] for n in outputs]
-    h = 1e-3
-    state = {}
+class _SteadyCase:
+    """One FMU loop for :func:`interleaved_loop_times`: each repeat (``setup``) frees the
+    previous instance, makes a fresh one, runs the untimed warm-up inputs and returns the
+    timed step setReal + doStep + getReal."""
 
-    def setup():
-        if "f" in state:
-            _free(state["f"])
-        f = state["f"] = fmu.instance(params)
+    def __init__(self, fmu: _FMU, params, input_name: str, outputs, warmup, xs):
+        self.fmu, self.params, self.warmup, self.xs = fmu, params, warmup, xs
+        self.vin, self.vout = [fmu.vr[input_name]], [fmu.vr[n] for n in outputs]
+        self.f = None
+
+    def setup(self):
+        self.close()
+        f = self.f = self.fmu.instance(self.params)
         set_real, do_step, get_real = f.setReal, f.doStep, f.getReal
+        vin, vout, h = self.vin, self.vout, 1e-3
         t = [0.0]
-        for x in warmup:
-            set_real(vin, [x])
-            do_step(t[0], h)
-            get_real(vout)
-            t[0] += h
 
         def one(x):
             set_real(vin, [x])
             do_step(t[0], h)
             get_real(vout)
             t[0] += h
+        for x in self.warmup:
+            one(x)
         return one
 
-    try:
-        med, reps = median_loop_time(lambda: xs, None, repeat=repeat, setup=setup)
-    finally:
-        if "f" in state:
-            _free(state["f"])
-    return med, reps
+    def case(self):
+        return (self.xs, None, self.setup)
+
+    def close(self):
+        if self.f is not None:
+            _free(self.f)
+            self.f = None
 
 
 def _law_alone(xs_warm, xs, repeat: int, sigma=None) -> float:
@@ -206,32 +208,38 @@ def run_fmu_cost(cfg: FMUCostConfig, log=print) -> dict[str, Any]:
 
             law = make_law("displacement")
             x_off = law.critical_inputs()["pull_off"]
-            rows = []
-            # -- steady state: the same number of steps for every FMU
+            # -- steady state: every loop interleaved with the others, repeat by repeat
             lin = [float(k) / cfg.steps for k in range(cfg.steps)]
+            specs = []   # (row fields, case, law-alone inputs or None)
             for label, outputs in (("getReal(y)", ["y"]), ("getReal(7 outputs)", TRIVIAL_REALS)):
-                med, reps = _steady_loop(trivial, None, "x", outputs, lin[:10], lin, cfg.repeat)
-                rows.append({"fmu": "trivial", "case": label, "per_step_s": med,
-                             "repeats_s": reps})
+                specs.append(({"fmu": "trivial", "case": label},
+                              _SteadyCase(trivial, None, "x", outputs, lin[:10], lin), None))
             for h in (cfg.fine, cfg.coarse):
                 walk = contact_walk(x_off, h, cfg.steps)
                 warm = [0.0, walk[0]]
-                law_s = _law_alone(warm, walk, cfg.repeat)
                 for label, outputs in (("getReal(F)", ["F"]), ("getReal(7 reals)", CONTACT_REALS)):
-                    med, reps = _steady_loop(contact, params, "delta", outputs, warm, walk,
-                                             cfg.repeat)
-                    rows.append({"fmu": "contact", "case": label, "h_rel": h,
-                                 "per_step_s": med, "repeats_s": reps, "law_alone_s": law_s,
-                                 "omega": law.omega})
+                    specs.append(({"fmu": "contact", "case": label, "h_rel": h,
+                                   "omega": law.omega},
+                                  _SteadyCase(contact, params, "delta", outputs, warm, walk),
+                                  (warm, walk, None)))
             jkr = make_law("displacement", sigma=0.0)
             walk = contact_walk(jkr.critical_inputs()["pull_off"], cfg.fine, cfg.steps)
             warm = [0.0, walk[0]]
-            law_s = _law_alone(warm, walk, cfg.repeat, sigma=0.0)
-            med, reps = _steady_loop(contact, dict(params, sigma=0.0), "delta", ["F"], warm,
-                                     walk, cfg.repeat)
-            rows.append({"fmu": "contact", "case": "getReal(F), JKR (sigma=0)",
-                         "h_rel": cfg.fine, "per_step_s": med, "repeats_s": reps,
-                         "law_alone_s": law_s, "omega": 0.0})
+            specs.append(({"fmu": "contact", "case": "getReal(F), JKR (sigma=0)",
+                           "h_rel": cfg.fine, "omega": 0.0},
+                          _SteadyCase(contact, dict(params, sigma=0.0), "delta", ["F"], warm,
+                                      walk), (warm, walk, 0.0)))
+            try:
+                reps = interleaved_loop_times([c.case() for _, c, _ in specs], cfg.repeat)
+            finally:
+                for _, c, _ in specs:
+                    c.close()
+            rows = []
+            for (fields, _, alone), r in zip(specs, reps):
+                row = dict(fields, per_step_s=statistics.median(r), repeats_s=r)
+                if alone is not None:
+                    row["law_alone_s"] = _law_alone(alone[0], alone[1], cfg.repeat, alone[2])
+                rows.append(row)
             out["steady"] = rows
             for r in rows:
                 log(f"  {r['fmu']:8s} {r['case']:28s} h={r.get('h_rel', '-')}: "
@@ -252,11 +260,22 @@ def run_fmu_cost(cfg: FMUCostConfig, log=print) -> dict[str, Any]:
 
 
 def _ratios(rows) -> dict[str, float]:
+    """Contact / trivial per-step ratios: medians of the pairwise ratios of the interleaved
+    repeats (robust against the shared machine's slow spells)."""
+    class _T:
+        def __init__(self, r):
+            self.r = r
+
+        def __truediv__(self, other):
+            if self.r is None or other.r is None:
+                return math.nan
+            return median_ratio(self.r["repeats_s"], other.r["repeats_s"])
+
     def t(fmu, case, h=None):
         for r in rows:
             if r["fmu"] == fmu and r["case"] == case and (h is None or r.get("h_rel") == h):
-                return r["per_step_s"]
-        return math.nan
+                return _T(r)
+        return _T(None)
 
     hs = sorted({r["h_rel"] for r in rows if "h_rel" in r})
     fine, coarse = hs[0], hs[-1]

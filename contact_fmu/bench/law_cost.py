@@ -12,17 +12,23 @@ W = 1e-4 J/m², support k = 0.1 N/m, so ω ≈ 1.04; and the same with σ = 0, i
   state (the same law cycling);
 * the reference: :class:`contact_fmu.bench.jkr_reference.JKRDisplacementLaw` on the same
   walks, measured in the same run, so that the ratio is meaningful on any machine.
+
+The cases compared with each other (one step size of the sweep; all modes at one step size)
+are timed interleaved, repeat by repeat, and the ratio to the reference is the median of
+the pairwise ratios, so that a slow spell of the shared machine does not bias it.
 """
 
 from __future__ import annotations
 
+import statistics
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .jkr_reference import JKRDisplacementLaw
-from .timing import median_call_time, median_loop_time, per_item_times, quantiles
+from .timing import (interleaved_loop_times, median_call_time, median_loop_time, median_ratio,
+                     per_item_times, quantiles)
 
 __all__ = ["BENCH_PARAMS", "LawCostConfig", "run_law_cost", "summarize", "make_law", "contact_walk",
            "cycle_walk"]
@@ -100,11 +106,6 @@ def _row(case: str, mode: str, fast: Any, omega: float, med: float, reps, pcts=N
     return row
 
 
-def _time_walk(step, walk, repeat):
-    med, reps = median_loop_time(lambda: walk, step, repeat=repeat)
-    return med, reps, quantiles(per_item_times(walk, step))
-
-
 def run_law_cost(cfg: LawCostConfig, log=print) -> dict[str, Any]:
     """Run all law-cost cases; return a dict of result rows (times in seconds)."""
     p = BENCH_PARAMS
@@ -117,51 +118,62 @@ def run_law_cost(cfg: LawCostConfig, log=print) -> dict[str, Any]:
 
     x_off_jkr = make_law("displacement", sigma=0.0).critical_inputs()["pull_off"]
 
-    # --- step size sweep, displacement control ---------------------------------------------
-    sweep: list[dict[str, Any]] = []
-    for h in cfg.sweep:
-        n = steps_for(h)
-        for label, sigma in (("closed-form JKR reference", 0.0), ("table law, omega~1", None),
-                             ("table law, JKR (sigma=0)", 0.0)):
-            if label.startswith("closed"):
-                law, omega = reference(), 0.0
-                x_off = x_off_jkr
-            else:
-                law = make_law("displacement", True, sigma)
-                omega, x_off = law.omega, law.critical_inputs()["pull_off"]
+    def timed_group(entries, n, h):
+        """Interleaved timing of several (row fields, law) entries on their own walks."""
+        cases, walks = [], []
+        for fields, law, x_off in entries:
             walk = contact_walk(x_off, h, n)
             _enter_contact(law.step, walk[0])
-            med, reps, pcts = _time_walk(law.step, walk, cfg.repeat)
-            sweep.append(_row("in contact", "displacement", True, omega, med, reps, pcts,
-                              law=label, h_rel=h, steps=n))
-        log(f"  step h = {h:g}|x_off|: " + ", ".join(
-            f"{r['law']} {r['per_step_s'] * 1e6:.2f} µs" for r in sweep[-3:]))
+            cases.append((walk, law.step, None))
+            walks.append(walk)
+        reps = interleaved_loop_times(cases, cfg.repeat)
+        rows = []
+        for (fields, law, _), walk, r in zip(entries, walks, reps):
+            pcts = quantiles(per_item_times(walk, law.step))
+            base = {"mode": "displacement", "fast_paths": None, "omega": 0.0, **fields}
+            rows.append(_row("in contact", base.pop("mode"), base.pop("fast_paths"),
+                             base.pop("omega"), statistics.median(r), r, pcts, h_rel=h,
+                             steps=n, **base))
+        return rows
 
-    # --- every mode, fast paths on and off, at a fine and a coarse step --------------------
+    def reference_entry():
+        return ({"law": "closed-form JKR reference", "reference": True}, reference(), x_off_jkr)
+
+    def law_entry(mode, fast, sigma, label):
+        law = make_law(mode, fast, sigma)
+        return ({"law": label, "mode": mode, "fast_paths": fast, "omega": law.omega,
+                 "closed_form": law.uses_jkr_closed_form}, law,
+                law.critical_inputs()["pull_off"])
+
+    # --- step size sweep, displacement control (the three laws interleaved) ---------------
+    sweep: list[dict[str, Any]] = []
+    for h in cfg.sweep:
+        group = timed_group([reference_entry(),
+                             law_entry("displacement", True, None, "table law, omega~1"),
+                             law_entry("displacement", True, 0.0, "table law, JKR (sigma=0)")],
+                            steps_for(h), h)
+        sweep += group
+        log(f"  step h = {h:g}|x_off|: " + ", ".join(
+            f"{r['law']} {r['per_step_s'] * 1e6:.2f} µs" for r in group))
+
+    # --- every mode, fast paths on and off, at a fine and a coarse step (interleaved) ------
     rows: list[dict[str, Any]] = []
     for h in (cfg.fine, cfg.coarse):
-        n = steps_for(h)
-        ref = reference()
-        walk = contact_walk(x_off_jkr, h, n)
-        _enter_contact(ref.step, walk[0])
-        med, reps, pcts = _time_walk(ref.step, walk, cfg.repeat)
-        rows.append(_row("in contact", "displacement", None, 0.0, med, reps, pcts, h_rel=h,
-                         law="closed-form JKR reference", reference=True, steps=n))
+        entries = [reference_entry()]
         for sigma_label, sigma in (("omega~1", None), ("JKR (sigma=0)", 0.0)):
             for mode in MODES:
                 if sigma == 0.0 and mode != "displacement":
                     continue
                 for fast in (True, False):
-                    law = make_law(mode, fast, sigma)
-                    walk = contact_walk(law.critical_inputs()["pull_off"], h, n)
-                    _enter_contact(law.step, walk[0])
-                    med, reps, pcts = _time_walk(law.step, walk, cfg.repeat)
-                    rows.append(_row("in contact", mode, fast, law.omega, med, reps, pcts,
-                                     h_rel=h, law=f"table law, {sigma_label}", steps=n,
-                                     closed_form=law.uses_jkr_closed_form))
+                    entries.append(law_entry(mode, fast, sigma, f"table law, {sigma_label}"))
+        group = timed_group(entries, steps_for(h), h)
+        ref_reps = group[0]["repeats_s"]
+        for r in group[1:]:
+            r["ratio_to_reference"] = median_ratio(r["repeats_s"], ref_reps)
+        rows += group
         log(f"  modes at h = {h:g}|x_off|: " + ", ".join(
             f"{r['mode']}/{'on' if r['fast_paths'] else 'off'} {r['per_step_s'] * 1e6:.1f} µs"
-            for r in rows if r.get("h_rel") == h and r["fast_paths"] is not None))
+            for r in group if r["fast_paths"] is not None))
 
     # --- out of contact and unchanged input (where the fast paths act) ---------------------
     for mode in MODES:
@@ -233,5 +245,7 @@ def summarize(res: dict[str, Any]) -> dict[str, Any]:
         law = next(r for r in rows if r["mode"] == "displacement" and r["fast_paths"] is True
                    and r["law"] == "table law, omega~1")
         out[tag] = {"h_rel": h, "law_s": law["per_step_s"], "reference_s": ref["per_step_s"],
-                    "ratio": law["per_step_s"] / ref["per_step_s"], "omega": law["omega"]}
+                    "ratio": law.get("ratio_to_reference",
+                                     law["per_step_s"] / ref["per_step_s"]),
+                    "omega": law["omega"]}
     return out

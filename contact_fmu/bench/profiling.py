@@ -21,6 +21,10 @@ def format_stats(stats: pstats.Stats, top: int = 12) -> str:
         where = file.replace(_ROOT + "/", "")
         if "site-packages/" in where:
             where = where.split("site-packages/", 1)[1]
+        if "/resources/contact_fmu-bundle/" in where:     # code running inside the FMU
+            where = "[FMU] contact_fmu/" + where.split("/resources/contact_fmu-bundle/", 1)[1]
+        elif "/resources/contact_fmu_slave_" in where:
+            where = "[FMU] slave.py"
         rows.append((tt, ct, nc, f"{where}:{line}({func})"))
     rows.sort(reverse=True)
     out = io.StringIO()

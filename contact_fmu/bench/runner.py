@@ -45,7 +45,7 @@ def configs(quick: bool) -> dict[str, Any]:
     if quick:
         return {
             "factors": FactorsConfig(betas=tuple(bench_betas(3, -2.0, 2.0)), paper_n=(10, 20),
-                                     accurate_n=(6, 10), reference_n=14, repeat=1,
+                                     accurate_n=(6, 10, 14), reference_n=20, repeat=1,
                                      table_sizes=()),
             "law": LawCostConfig(steps=400, coarse_steps=80, repeat=3, sweep=(1e-4, 1e-2),
                                  cycle_steps=(300,), cycle_repeat=3, setup_repeat=2),

@@ -15,7 +15,8 @@ import time
 import timeit
 from typing import Callable, Iterable, Sequence
 
-__all__ = ["median_call_time", "median_loop_time", "time_once", "per_item_times", "quantiles"]
+__all__ = ["median_call_time", "median_loop_time", "interleaved_loop_times", "median_ratio",
+           "time_once", "per_item_times", "quantiles"]
 
 
 def median_call_time(fn: Callable[[], object], *, number: int | None = None,
@@ -62,6 +63,39 @@ def median_loop_time(make_items: Callable[[], Sequence], step: Callable[[object]
                 gc.enable()
         per_item.append(elapsed / len(items))
     return statistics.median(per_item), per_item
+
+
+def interleaved_loop_times(cases: Sequence[tuple], repeat: int) -> list[list[float]]:
+    """Per-item times [s] of several loops, interleaved: repeat r runs every case once, in
+    an order rotated by r, so that a slow spell of the shared machine hits all cases alike.
+
+    ``cases``: (items, step, setup) triples as for :func:`median_loop_time` (``setup`` may be
+    None, else it returns the step callable for that repeat).  Returns, per case, the list
+    of per-item times of its repeats (in repeat order, so ratios can be taken pairwise).
+    """
+    out: list[list[float]] = [[] for _ in cases]
+    n = len(cases)
+    for r in range(repeat):
+        for i in [(r + j) % n for j in range(n)]:
+            items, step, setup = cases[i]
+            fn = setup() if setup is not None else step
+            enabled = gc.isenabled()
+            gc.disable()
+            try:
+                start = time.perf_counter()
+                for x in items:
+                    fn(x)
+                elapsed = time.perf_counter() - start
+            finally:
+                if enabled:
+                    gc.enable()
+            out[i].append(elapsed / len(items))
+    return out
+
+
+def median_ratio(a: Sequence[float], b: Sequence[float]) -> float:
+    """Median of the pairwise ratios a_r / b_r of two interleaved series of repeats."""
+    return statistics.median(x / y for x, y in zip(a, b))
 
 
 def per_item_times(items: Iterable, step: Callable[[object], object]) -> list[float]:
