@@ -24,7 +24,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -154,7 +154,8 @@ def _progress(total: int, desc: str):
 
 def grid(decade_min: int, decade_max: int, per_decade: int) -> tuple[float, float, list[float]]:
     """Uniform grid in x = ln β from 10^decade_min to 10^decade_max: (x_min, h, β_i)."""
-    if not (isinstance(decade_min, int) and isinstance(decade_max, int)) or decade_max <= decade_min:
+    if not (isinstance(decade_min, int) and isinstance(decade_max, int)) \
+            or decade_max <= decade_min:
         raise ValueError(f"decades must be integers with min < max, got {decade_min}, {decade_max}")
     if per_decade < 1:
         raise ValueError(f"per_decade must be >= 1, got {per_decade}")

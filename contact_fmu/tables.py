@@ -542,13 +542,15 @@ class HertzTable:
                 r = 1.0 / beta
                 phi = e0 + t * (e1 + t * (e2 + t * (e3 + t * (e4 + t * (e5 + t * (e6 + t * e7))))))
                 phix = f0 + t * (f1 + t * (f2 + t * (f3 + t * (f4 + t * (f5 + t * (f6 + t * f7))))))
+                phixx = g0 + t * (g1 + t * (g2 + t * (g3 + t * (g4 + t * (g5 + t * g6)))))
+                px = b0 + t * (b1 + t * (b2 + t * (b3 + t * (b4 + t * (b5 + t * (b6 + t * b7))))))
+                dx = d0 + t * (d1 + t * (d2 + t * (d3 + t * (d4 + t * (d5 + t * (d6 + t * d7))))))
                 return new(HV, (
                     a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7)))))),
-                    (b0 + t * (b1 + t * (b2 + t * (b3 + t * (b4 + t * (b5 + t * (b6 + t * b7))))))) * r,
+                    px * r,
                     c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * (c6 + t * c7)))))),
-                    (d0 + t * (d1 + t * (d2 + t * (d3 + t * (d4 + t * (d5 + t * (d6 + t * d7))))))) * r,
-                    phi, phix * r, phi + phix,
-                    (phix + g0 + t * (g1 + t * (g2 + t * (g3 + t * (g4 + t * (g5 + t * g6)))))) * r))
+                    dx * r,
+                    phi, phix * r, phi + phix, (phix + phixx) * r))
             return outside(beta)
 
         return scalar
