@@ -619,9 +619,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tail-points", type=int, default=DEFAULT_TAIL_POINTS, metavar="N",
                    help="solver points in the decade beyond each end used to fit the "
                         f"tails (default {DEFAULT_TAIL_POINTS})")
-    p.add_argument("--method", choices=("accurate", "paper"), default="accurate",
-                   help="solver method (default accurate)")
-    p.add_argument("--n", type=int, default=None, help="solver resolution (default: solver's)")
+    p.add_argument("--n", type=int, default=None,
+                   help="panel order of the accurate solver (default: the solver's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     g = p.add_argument_group("checking and reporting")
     g.add_argument("--check", action="store_true",
@@ -681,7 +680,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = args.out if args.out is not None else default_out_dir()
     command = "contact-fmu tables" + _command_suffix(args)
-    doc = build_document(args.decades[0], args.decades[1], args.per_decade, args.method,
+    doc = build_document(args.decades[0], args.decades[1], args.per_decade, "accurate",
                          args.n, args.jobs, progress, tail_points=args.tail_points,
                          command=command)
     path = write_document(doc, out / TABLE_FILE)
@@ -698,8 +697,6 @@ def _command_suffix(args) -> str:
         parts.append(f" --decades {args.decades[0]} {args.decades[1]}")
     if args.tail_points != DEFAULT_TAIL_POINTS:
         parts.append(f" --tail-points {args.tail_points}")
-    if args.method != "accurate":
-        parts.append(f" --method {args.method}")
     if args.n is not None:
         parts.append(f" --n {args.n}")
     return "".join(parts)
