@@ -286,3 +286,45 @@ def test_stiffness_sign_at_the_exact_pull_off_depth():
             if o.in_contact and not o.stiffness <= 0.0:  # (NaN fails too)
                 bad.append((p, fast, o.stiffness))
     assert not bad, f"{len(bad)} cases, first: {bad[0]}"
+
+
+_JKR_ROOT_BUG = ("bug: the JKR closed form (sigma = 0, displacement control) loses accuracy near "
+                 "delta = 0: the radius is off by up to 3e-12 relative (worst near delta/delta_s "
+                 "= -1.2e-5), the force by 5e-12, see test_jkr_closed_form_satisfies_3c_to_rounding")
+
+
+@pytest.mark.soak
+@pytest.mark.parametrize("mode", [pytest.param("displacement", marks=pytest.mark.xfail(
+    strict=True, reason=_JKR_ROOT_BUG)), "load", "compliant"])
+def test_soak_many_random_parameters_and_long_walks(mode):
+    rng = np.random.default_rng({"displacement": 51, "load": 52, "compliant": 53}[mode])
+    for case in range(1500):
+        law = make_law(rng, mode)
+        x_off = law.critical_inputs()["pull_off"]
+        check_walk(law, walk(rng, x_off, 400), f"{mode} soak case {case}: {law.params}, "
+                                                f"k={law.support_stiffness!r}")
+
+
+@pytest.mark.xfail(strict=True, reason=_JKR_ROOT_BUG)
+def test_jkr_closed_form_satisfies_3c_to_rounding():
+    """With σ = 0 the law's radius and depth must satisfy (3c), δ̂ = 3â² − 4√â, and its force
+    (3b), P̂ = â³ − 2â^{3/2}, to rounding (the JKR closed form is exact).  Found by the soak:
+    at R = 0.2947439689809984 m, μ = 69153570.3730655 Pa, W = 0.0006539253754287993 J/m², a
+    step to δ = −1.1269493623628739e-13 m gave a radius 3.5e-12 and a force 5.2e-12 off.  (The
+    Cardano resolvent's second cube root cbrt(B/2 − r) cancels for small δ̂; one Newton polish
+    squares a ~1e-6 error to ~1e-12.  v = −A/(3u) instead of the second cbrt avoids it.)"""
+    p = ContactParameters(radius=0.2947439689809984, shear_modulus=69153570.3730655,
+                          work_of_adhesion=0.0006539253754287993)
+    law = ContactLaw(p)
+    worst = 0.0
+    for D in np.concatenate([-np.logspace(-12, 0.3, 120), np.logspace(-12, 1, 120)]):
+        law.reset()
+        law.step(0.0)
+        o = law.step(float(D) * p.delta_scale)
+        a = o.radius / p.a_scale
+        d = o.depth / p.delta_scale
+        scale_d = 3 * a * a + 4 * math.sqrt(a)
+        scale_P = a ** 3 + 2 * a * math.sqrt(a)
+        worst = max(worst, abs(3 * a * a - 4 * math.sqrt(a) - d) / scale_d,
+                    abs(a ** 3 - 2 * a * math.sqrt(a) - o.force / p.P_scale) / scale_P)
+    assert worst <= 1e-14, worst
