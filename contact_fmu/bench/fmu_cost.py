@@ -234,11 +234,14 @@ def run_fmu_cost(cfg: FMUCostConfig, log=print) -> dict[str, Any]:
             finally:
                 for _, c, _ in specs:
                     c.close()
-            rows = []
+            rows, alone_cache = [], {}
             for (fields, _, alone), r in zip(specs, reps):
                 row = dict(fields, per_step_s=statistics.median(r), repeats_s=r)
                 if alone is not None:
-                    row["law_alone_s"] = _law_alone(alone[0], alone[1], cfg.repeat, alone[2])
+                    key = (fields["h_rel"], alone[2])
+                    if key not in alone_cache:
+                        alone_cache[key] = _law_alone(alone[0], alone[1], cfg.repeat, alone[2])
+                    row["law_alone_s"] = alone_cache[key]
                 rows.append(row)
             out["steady"] = rows
             for r in rows:

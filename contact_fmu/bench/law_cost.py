@@ -68,18 +68,19 @@ def make_law(mode: str, fast: bool = True, sigma: float | None = None, **overrid
 
 
 def contact_walk(x_off: float, h_rel: float, n: int) -> list[float]:
-    """A triangle walk of ``n`` steps of size h = h_rel·|x_off| on the stable branch.
+    """A triangle walk with input steps of exactly h = h_rel·|x_off| on the stable branch.
 
     Centred at 0.7|x_off|, the middle of [0.6 x_off, 2|x_off|] (x_off < 0 is the pull-off
-    input), and confined to that interval (larger steps then become shorter); it ends where
-    it starts, so it can be repeated.
+    input); its half-amplitude is the smaller of 1.3|x_off| and n·h/4, and it runs whole
+    periods (at most n steps, at least one period), so it ends where it starts and can be
+    repeated.
     """
     X = abs(x_off)
-    centre, half_range = 0.7 * X, min(1.3 * X, 0.25 * h_rel * X * n)
-    q = n // 4
-    k = np.arange(n)
-    tri = np.where(k < q, k, np.where(k < 3 * q, 2 * q - k, k - 4 * q)) / max(q, 1)
-    return (centre + half_range * tri).tolist()
+    step = h_rel * X
+    q = max(1, min(int(round(1.3 / h_rel)), n // 4))      # steps per quarter period
+    k = np.arange(4 * q * max(1, n // (4 * q))) % (4 * q)
+    tri = np.where(k < q, k, np.where(k < 3 * q, 2 * q - k, k - 4 * q))
+    return (0.7 * X + step * tri).tolist()
 
 
 def cycle_walk(x_off: float, n: int) -> list[float]:

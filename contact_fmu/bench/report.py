@@ -442,9 +442,10 @@ def _baseline_md(results, base) -> list[str]:
         rows.append([k, f(bv) if bv is not None else "–", f(v),
                      f"{v / bv:.2f}" if bv else "–"])
     bm = (base or {}).get("machine", {})
+    what = (base or {}).get("label") or f"commit {bm.get('git_commit', '?')}"
     return ["## Before / after", "",
-            f"Baseline: results of commit {bm.get('git_commit', '?')} "
-            f"({(base or {}).get('started', '?')}).", ""] + _table(
+            f"Baseline: {what} — `{(base or {}).get('command', '?')}`, started "
+            f"{(base or {}).get('started', '?')} on the same machine.", ""] + _table(
         ["figure", "before", "after", "after / before"], rows) + [""]
 
 

@@ -226,7 +226,8 @@ def evaluate_goals(results: dict[str, Any]) -> dict[str, Any]:
 
 def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SECTIONS,
         baseline: str | os.PathLike | None = None, command: str | None = None,
-        profile: bool = True, log=print) -> dict[str, Any]:
+        profile: bool = True, baseline_label: str | None = None,
+        log=print) -> dict[str, Any]:
     """Run the selected sections, write REPORT.md, results.json and PNGs into ``out``.
 
     Returns the results dict; ``results["errors"]`` lists sections that failed (their
@@ -246,6 +247,10 @@ def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SEC
             base = json.loads(Path(baseline).read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise ValueError(f"--baseline {baseline}: cannot read a results.json ({exc})") from None
+        if not isinstance(base, dict) or "goals" not in base:
+            raise ValueError(f"--baseline {baseline}: not a results.json of contact-fmu bench")
+        if baseline_label:
+            base["label"] = baseline_label
     out.mkdir(parents=True, exist_ok=True)
     cfg = configs(quick)
     t_start = time.perf_counter()
@@ -326,6 +331,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"run only these sections ({', '.join(SECTIONS)})")
     p.add_argument("--baseline", metavar="FILE", default=None,
                    help="a previous results.json: adds before/after columns to the report")
+    p.add_argument("--baseline-label", metavar="TEXT", default=None,
+                   help="what the baseline measured (default: its commit)")
     p.add_argument("--no-profile", action="store_true",
                    help="skip the cProfile summaries of missed goals (full run only)")
 
@@ -334,8 +341,11 @@ def run_from_args(args: argparse.Namespace, prog: str = "contact-fmu bench") -> 
     """Run from parsed :func:`add_arguments` options; return the exit status."""
     only = tuple(args.only) if args.only else SECTIONS
     command = _command(args.quick, args.out, prog, only, args.baseline)
+    if args.baseline_label:
+        command += f" --baseline-label {json.dumps(args.baseline_label)}"
     results = run(args.out, quick=args.quick, only=only, baseline=args.baseline,
-                  command=command, profile=not args.no_profile)
+                  command=command, profile=not args.no_profile,
+                  baseline_label=args.baseline_label)
     if results["errors"]:
         for section, tb in results["errors"].items():
             last = tb.strip().splitlines()[-1] if tb.strip() else "?"
