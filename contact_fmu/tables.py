@@ -293,8 +293,19 @@ def _payload_digest(doc: dict) -> str:
 
 
 def default_table_path() -> Path:
-    """Path of the installed table file (``contact_fmu.data/hertz_tables.json``)."""
-    return Path(str(resources.files("contact_fmu.data").joinpath(TABLE_FILE)))
+    """Path of the table file: ``contact_fmu.data/hertz_tables.json`` when installed.
+
+    In a source checkout imported from the repository root (``python -m pytest`` puts it first
+    on ``sys.path``), ``contact_fmu.data`` does not exist as a folder: the data package is the
+    top-level ``tables/`` mapped by pyproject.toml, so that folder is used.
+    """
+    try:
+        return Path(str(resources.files("contact_fmu.data").joinpath(TABLE_FILE)))
+    except ModuleNotFoundError:
+        source_tables = Path(__file__).resolve().parent.parent / "tables"
+        if (source_tables / "__init__.py").is_file():
+            return source_tables / TABLE_FILE
+        raise
 
 
 def _corrupt(path, why: str) -> TableFileError:
