@@ -42,7 +42,8 @@ MODES = ("displacement", "load", "compliant")
 @dataclass
 class LawCostConfig:
     steps: int = 1000          # steps per timed walk at fine step sizes
-    coarse_steps: int = 200    # ... and at coarse ones (≥ 1e-3 |x_off|), which cost more
+    coarse_steps: int = 1040   # ... and at coarse ones (≥ 1e-3 X): whole periods over the
+    #                            branch [0.6 x_off, 2X] at h = 1e-2 X
     repeat: int = 9            # repeats (median reported)
     sweep: tuple = (1e-6, 1e-5, 1e-4, 1e-3, 3e-3, 1e-2, 3e-2)   # steps h / |x_off|
     fine: float = 1e-4         # step of the per-mode table: fine ...

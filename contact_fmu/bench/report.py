@@ -68,6 +68,16 @@ def _plt():
     return plt
 
 
+def _plain_log_ticks(ax, axis="y"):
+    """Log axis with plain tick labels (1, 3, 10 instead of 10^0, 3×10^0)."""
+    from matplotlib.ticker import FuncFormatter
+    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    target = ax.yaxis if axis == "y" else ax.xaxis
+    target.set_major_formatter(fmt)
+    target.set_minor_formatter(FuncFormatter(
+        lambda v, _: f"{v:g}" if f"{v:g}"[0] in "25" else ""))
+
+
 def _pareto(points):
     """Non-dominated (time, error) points, sorted by time."""
     pts = sorted(p for p in points if math.isfinite(p[0]) and math.isfinite(p[1]))
@@ -119,7 +129,9 @@ def _plot_factors(fac: dict[str, Any], path: Path) -> Path:
         ax.set_ylabel("max relative error over the β grid")
         ax.set_title(title)
         ax.grid(True, which="major", alpha=0.3)
-        ax.legend(fontsize=8, loc="lower left")
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi * 1e3)       # room for the legend above the points
+        ax.legend(fontsize=8, loc="upper center", ncol=3)
     fig.suptitle(f"Error vs run time, {len(fac['betas'])} β in "
                  f"[{min(fac['betas']):.2g}, {max(fac['betas']):.2g}], reference: accurate "
                  f"solver n = {fac['reference']['n']}", fontsize=10)
@@ -138,6 +150,7 @@ def _plot_law(law: dict[str, Any], path: Path) -> Path:
                       marker=marker, label=label.replace("omega~1", "ω ≈ 1")
                       .replace("sigma=0", "σ = 0"))
     ax.axhline(10.0, color="k", lw=0.6, ls=":")
+    _plain_log_ticks(ax)
     ax.set_xlabel("input step h / |pull-off input|")
     ax.set_ylabel("median time per step [µs]")
     ax.set_title("Displacement control, in contact: cost vs step size")
@@ -162,6 +175,7 @@ def _plot_law(law: dict[str, Any], path: Path) -> Path:
         bx.bar([i + (j - 1.5) * width for i in range(len(labels))], vals, width,
                label=f"h = {h:g}|x_off|, fast paths {'on' if fast else 'off'}")
     bx.set_yscale("log")
+    _plain_log_ticks(bx)
     bx.set_xticks(range(len(labels)))
     bx.set_xticklabels(labels, fontsize=8)
     bx.axhline(10.0, color="k", lw=0.6, ls=":")
@@ -175,17 +189,19 @@ def _plot_law(law: dict[str, Any], path: Path) -> Path:
 def _plot_fmu(fmu: dict[str, Any], path: Path) -> Path:
     plt = _plt()
     rows = fmu["steady"]
-    fig, ax = plt.subplots(figsize=(9.5, 4.6))
+    fig, ax = plt.subplots(figsize=(10.5, 4.8))
     names, totals, laws = [], [], []
     for r in rows:
         h = f", h={r['h_rel']:g}" if "h_rel" in r else ""
-        names.append(f"{r['fmu']}\n{r['case']}{h}".replace(", JKR (sigma=0)", "\nσ = 0"))
+        names.append(f"{r['fmu']}\n{r['case']}\n{h.lstrip(', ')}".replace(
+            ", JKR (sigma=0)", ", σ = 0").replace("h=", "h = "))
         totals.append(r["per_step_s"] * 1e6)
         laws.append(r.get("law_alone_s", 0.0) * 1e6)
     x = range(len(rows))
     ax.bar(x, totals, 0.6, color="C0", label="FMU loop (setReal + doStep + getReal)")
     ax.bar(x, laws, 0.3, color="C1", label="the law alone, same inputs")
     ax.set_yscale("log")
+    _plain_log_ticks(ax)
     ax.set_xticks(list(x))
     ax.set_xticklabels(names, fontsize=7)
     ax.set_ylabel("median time per step [µs]")
@@ -378,8 +394,10 @@ def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
              "trivial FMU is `contact_fmu.fmu.bench`'s pythonfmu slave (y = x fed through to "
              "seven outputs), built in the same run.  Steady state: one extraction per FMU, a "
              "fresh instance per repeat, untimed warm-up (jump-in) before the timed loop, "
-             "median of the per-step mean over repeats.  Contact inputs: the in-contact "
-             "triangle walk of section 2 at the given step h.",
+             "median of the per-step mean over repeats, all loops interleaved repeat by repeat; "
+             "ratios are medians of the pairwise ratios.  Contact inputs: the in-contact "
+             "triangle walk of section 2 at the given step h over the whole branch "
+             "[0.6 x_off, 2X].",
              f"Builds: trivial {fmt_time(fmu['build_trivial_s'])}, contact "
              f"{fmt_time(fmu['build_contact_s'])}.", "", f"![FMU step cost]({plot})", ""]
     rows = []
