@@ -226,6 +226,12 @@ def junction_terms(terms, anchor: Sequence[float], column: int,
     return [(float(k), 0, float(cm) * beta ** (-k)) for k, cm in zip(powers, c)]
 
 
+def _require_count(name: str, value: Any) -> None:
+    """ValueError unless ``value`` is an integer ≥ 1 (bool excluded)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+
+
 def tail_rows_betas(beta_end: float, side: str, decades: float, count: int) -> list[float]:
     """β points for the tail fit: ``count`` log-spaced points over ``decades`` decades
     on the outer side of the table end ``beta_end`` (excluding the end itself)."""
@@ -243,6 +249,8 @@ def build_document(decade_min: int = DEFAULT_DECADES[0], decade_max: int = DEFAU
                    tail_decades: float = 1.0, tail_points: int = DEFAULT_TAIL_POINTS,
                    solver: Any = None, command: str | None = None) -> dict[str, Any]:
     """Run the solver on the grid and the tail points; return the table document."""
+    _require_count("jobs", jobs)
+    _require_count("tail_points", tail_points)
     x_min, h, betas = grid(decade_min, decade_max, per_decade)
     small_b = tail_rows_betas(betas[0], "small", tail_decades, tail_points)
     large_b = tail_rows_betas(betas[-1], "large", tail_decades, tail_points)
@@ -416,6 +424,11 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
         ``ok``; ``worst_value`` and ``worst_derivative`` as (relative error, field, β,
         kind); ``per_field`` maxima; ``points``; the tolerances.
     """
+    _require_count("points", points)
+    _require_count("jobs", jobs)
+    for name, tol in (("rtol", rtol), ("drtol", drtol)):
+        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
+            raise ValueError(f"{name} must be a finite number > 0, got {tol!r}")
     table = HertzTable(read_table(path), path)
     doc = table.doc
     rng = np.random.default_rng(seed)
@@ -605,18 +618,42 @@ def benchmark(repeat: int = 7, number: int = 100_000) -> list[str]:
 # Command line
 # ----------------------------------------------------------------------------------------
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer ≥ 1 (a count of workers or points; 0 or less is a mistake,
+    not "none": it used to run serially or fit no tail points without a word)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer (>= 1), got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0 (a tolerance; NaN would fail every comparison and
+    a negative one every point, so the check would run to completion only to say MISMATCH)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``contact-fmu tables`` (shared with ``python -m contact_fmu.generate_tables``)."""
     p.add_argument("--out", metavar="DIR", type=Path, default=None,
                    help="directory to write the table into (default: the source tree's tables/)")
-    p.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
+    p.add_argument("-j", "--jobs", type=positive_int, default=1, metavar="N",
                    help="worker processes for the solver runs (default 1)")
     p.add_argument("--per-decade", type=int, default=DEFAULT_PER_DECADE, metavar="K",
                    help=f"grid nodes per decade of β (default {DEFAULT_PER_DECADE})")
     p.add_argument("--decades", type=int, nargs=2, default=list(DEFAULT_DECADES),
                    metavar=("MIN", "MAX"),
                    help="table range 10^MIN ≤ β ≤ 10^MAX (default %d %d)" % DEFAULT_DECADES)
-    p.add_argument("--tail-points", type=int, default=DEFAULT_TAIL_POINTS, metavar="N",
+    p.add_argument("--tail-points", type=positive_int, default=DEFAULT_TAIL_POINTS, metavar="N",
                    help="solver points in the decade beyond each end used to fit the "
                         f"tails (default {DEFAULT_TAIL_POINTS})")
     p.add_argument("--n", type=int, default=None,
@@ -626,11 +663,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--check", action="store_true",
                    help="recompute a sample of points with the solver instead of generating; "
                         "exit 1 on a mismatch")
-    g.add_argument("--points", type=int, default=20, metavar="N",
+    g.add_argument("--points", type=positive_int, default=20, metavar="N",
                    help="number of points for --check (default 20)")
-    g.add_argument("--rtol", type=float, default=1e-9,
+    g.add_argument("--rtol", type=positive_float, default=1e-9,
                    help="relative tolerance of --check for the values (default 1e-9)")
-    g.add_argument("--drtol", type=float, default=1e-6,
+    g.add_argument("--drtol", type=positive_float, default=1e-6,
                    help="relative tolerance of --check for the β-derivatives (default 1e-6)")
     g.add_argument("--seed", type=int, default=0, help="random seed for --check (default 0)")
     g.add_argument("--beta-range", type=float, nargs=2, default=None, metavar=("LO", "HI"),

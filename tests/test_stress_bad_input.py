@@ -80,19 +80,11 @@ CLI_CASES = [
     (["tables", "--out", ".", "--method", "foo"], ["method"]),
     (["tables", "--check", "--table", "missing.json"], ["missing.json", "not found"]),
     (["tables", "--check", "--rtol", "x"], ["rtol"]),
-    pytest.param(["tables", "--out", ".", "--jobs", "-2"], ["jobs"], marks=pytest.mark.xfail(
-        strict=True, reason="bug: tables --jobs accepts 0 and negative numbers (runs serially)")),
-    pytest.param(["tables", "--out", ".", "--tail-points", "-1"], ["tail"],
-                 marks=pytest.mark.xfail(strict=True, reason="bug: tables --tail-points accepts "
-                                         "negative counts (silently fits no tail points)")),
-    pytest.param(["tables", "--check", "--points", "0"], ["points"], marks=pytest.mark.xfail(
-        strict=True, reason="bug: tables --check --points 0 (or negative) still checks 2 points")),
-    pytest.param(["tables", "--check", "--rtol", "nan"], ["rtol"], marks=pytest.mark.xfail(
-        strict=True, reason="bug: tables --check --rtol nan/-1 runs the whole check and reports "
-                            "MISMATCH (exit 1) instead of rejecting the tolerance")),
-    pytest.param(["tables", "--check", "--rtol", "-1"], ["rtol"], marks=pytest.mark.xfail(
-        strict=True, reason="bug: tables --check --rtol nan/-1 runs the whole check and reports "
-                            "MISMATCH (exit 1) instead of rejecting the tolerance")),
+    pytest.param(["tables", "--out", ".", "--jobs", "-2"], ["jobs"]),
+    pytest.param(["tables", "--out", ".", "--tail-points", "-1"], ["tail"]),
+    pytest.param(["tables", "--check", "--points", "0"], ["points"]),
+    pytest.param(["tables", "--check", "--rtol", "nan"], ["rtol"]),
+    pytest.param(["tables", "--check", "--rtol", "-1"], ["rtol"]),
     # critical / curve
     (["critical", "nan"], ["OMEGA"]), (["critical", "-1"], ["OMEGA"]),
     (["critical", "inf"], ["OMEGA"]), (["critical", "abc"], ["OMEGA"]), (["critical"], []),
