@@ -370,6 +370,28 @@ def _validate(doc: dict) -> None:
             terms = t[name]
             if not terms or any(len(term) != 3 for term in terms):
                 raise ValueError(f"tail {side}/{name} terms malformed")
+            for i, term in enumerate(terms):
+                _check_term(term, f"tail {side}/{name} term {i}")
+            _Series(terms)      # what the evaluator will build must build
+    if not any(float(k) == 1.0 and int(j) == 0 for k, j, _ in doc["tails"]["large"]["P_H"]):
+        raise ValueError("tail large/P_H has no 3πβ/4 term (k = 1, j = 0)")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_term(term, where: str) -> None:
+    """A tail term [k, j, c] of c β^k (ln β)^j: k a finite multiple of 1/2, j an integer
+    ≥ 0, c finite (a checksum-valid file can still hold such a term if it was made by a
+    broken generator or re-digested by hand)."""
+    k, j, c = term
+    if not (_is_number(k) and math.isfinite(k) and 2.0 * k == round(2.0 * k)):
+        raise ValueError(f"{where}: exponent k={k!r} is not a finite multiple of 1/2")
+    if not (_is_number(j) and j == int(j) and j >= 0):
+        raise ValueError(f"{where}: log power j={j!r} is not an integer >= 0")
+    if not (_is_number(c) and math.isfinite(c)):
+        raise ValueError(f"{where}: coefficient c={c!r} is not a finite number")
 
 
 # ----------------------------------------------------------------------------------------
@@ -643,8 +665,14 @@ _default: HertzTable | None = None
 
 def load(path: str | Path | None = None) -> HertzTable:
     """Build an evaluator from a table file (default: the installed table)."""
+    path = default_table_path() if path is None else Path(path)
     doc = read_table(path)
-    return HertzTable(doc, default_table_path() if path is None else Path(path))
+    try:
+        return HertzTable(doc, path)
+    except (KeyError, TypeError, ValueError, IndexError, ArithmeticError) as exc:
+        # read_table's checks should have caught it; never let a bare error through that
+        # names neither the file nor the command that regenerates it
+        raise _corrupt(path, str(exc) or type(exc).__name__) from None
 
 
 def default_table() -> HertzTable:

@@ -356,10 +356,6 @@ def test_damaged_table_files_give_a_clear_error_and_change_nothing(tmp_path):
         assert [tables.hertz_values(b) for b in probe] == before, name
 
 
-@pytest.mark.xfail(strict=True, reason="bug: tables.load() of a checksum-valid file with a bad "
-                   "tail term raises a bare ValueError ('series exponent must be a multiple of "
-                   "1/2' / 'could not convert string to float') that names neither the file nor "
-                   "`contact-fmu tables`, instead of TableFileError")
 def test_semantically_bad_tail_terms_are_table_file_errors(tmp_path):
     from contact_fmu.generate_tables import dumps
     doc = json.loads(tables.default_table_path().read_text(encoding="utf-8"))
