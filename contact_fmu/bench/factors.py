@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
+import timeit
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -59,6 +60,7 @@ class FactorsConfig:
     repeat: int = 3                  # solver repeats per β
     table_sizes: tuple = (2, 4, 8)   # extra tables built in memory (nodes per decade)
     table_jobs: int = 1
+    table_repeat: int = 15           # interleaved rounds of the scalar-call timings
 
 
 def _solve_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -207,15 +209,24 @@ def run_factors(cfg: FactorsConfig, log=print) -> dict[str, Any]:
         built = time.perf_counter() - t0
         table_entries.append((f"table, {per_decade} nodes/decade (in memory, built in "
                               f"{built:.0f} s)", tables.HertzTable(doc)))
-    for label, tab in table_entries:
+    # scalar calls: every (table, β) batch timed once per round, rounds interleaved, so a
+    # slow spell of the shared machine lands in one round of all of them, not in one β
+    timers = [[timeit.Timer(lambda s=tab.scalar, b=b: s(b)) for b in betas]
+              for _, tab in table_entries]
+    number = max(1, int(0.01 / max(timers[0][0].timeit(1000) / 1000, 1e-9)))
+    rounds: list[list[list[float]]] = [[[] for _ in betas] for _ in table_entries]
+    for _ in range(cfg.table_repeat):
+        for i, row in enumerate(timers):
+            for j, tm in enumerate(row):
+                rounds[i][j].append(tm.timeit(number) / number)
+    for (label, tab), per_beta in zip(table_entries, rounds):
         per_decade = tab.doc["grid"]["per_decade"]
         info = {"per_decade": per_decade, "n_nodes": tab.doc["grid"]["n_nodes"]}
         mt = _Method("table", f"{label}: P̄_H, δ̄_H", PD, **info)
         ml = _Method("table", f"{label}: φ, Λ", PL, **info)
-        scalar = tab.scalar
-        for b in betas:
-            t = median_call_time(lambda: scalar(b))
-            v = scalar(b)
+        for b, ts in zip(betas, per_beta):
+            t = statistics.median(ts)
+            v = tab.scalar(b)
             mt.add(b, t, {"P_H": v.P_H, "delta_H": v.delta_H})
             ml.add(b, t, {"phi": v.phi, "Lambda": v.Lambda})
         methods += [mt, ml]

@@ -291,7 +291,9 @@ def _factors_md(fac: dict[str, Any], plot: str) -> list[str]:
                   "own error if convergence is monotone)" if ref.get("difference") else "")
              + ".  Time per β: median over repeats at each β, averaged over the grid (max "
                "over the grid in the next column).  Paper scheme φ, Λ: central differences "
-               f"in ln β with step {fac['fd_step']:g} (three solves per β).",
+               f"in ln β with step {fac['fd_step']:g} (three solves per β).  Table scalar "
+               "calls: batches of ~10 ms, timed in interleaved rounds over all tables and β "
+               "(median over the rounds).",
              "", f"![Pareto plot]({plot})", ""]
     for qs, title in ((("P_H", "delta_H"), "P̄_H, δ̄_H"), (("phi", "Lambda"), "φ, Λ")):
         rows = []

@@ -46,7 +46,7 @@ def configs(quick: bool) -> dict[str, Any]:
         return {
             "factors": FactorsConfig(betas=tuple(bench_betas(3, -2.0, 2.0)), paper_n=(10, 20),
                                      accurate_n=(6, 10, 14), reference_n=20, repeat=1,
-                                     table_sizes=()),
+                                     table_sizes=(), table_repeat=5),
             "law": LawCostConfig(steps=400, coarse_steps=520, repeat=3, sweep=(1e-4, 1e-2),
                                  cycle_steps=(300,), cycle_repeat=3, setup_repeat=2),
             "fmu": FMUCostConfig(steps=400, repeat=3, instances=3, cold_steps=400,
