@@ -296,20 +296,22 @@ def _slope(dP: float, dd: float, a: float) -> float:
     return dP / (dd if dd > floor else floor)
 
 
-def _cbrt(x: float) -> float:
-    return math.copysign(abs(x) ** (1.0 / 3.0), x)
-
-
 def _jkr_depth_root(D: float) -> float:
     """Stable root â of 3â² − 4√â = D (D ≥ −3^{2/3}), Ferrari's solution in s = √â.
 
-    s⁴ + p s + q = 0 with p = −4/3, q = −D/3; resolvent m³ + (D/3) m − 2/9 = 0.
+    s⁴ + p s + q = 0 with p = −4/3, q = −D/3; resolvent m³ + (D/3) m − 2/9 = 0, solved by
+    Cardano, m = u + v with u³ = B/2 + √disc, uv = −A/3, in a form free of cancellation:
+    u³ has no cancellation (B > 0), v = −A/(3u) replaces the second cube root
+    ∛(B/2 − √disc), which cancels for small |D| (an error ~eps^{1/3} that one Newton step
+    only squares to ~1e-12); for A > 0, where u + v cancels as D grows (m → B/A → 0, even to
+    exactly 0 for D ≳ 1e11), m = (u³ + v³)/(u² − uv + v²) = B/(u² + A/3 + v²), all terms > 0.
     """
     A, B = D / 3.0, 2.0 / 9.0
     disc = 0.25 * B * B + A * A * A / 27.0
     if disc >= 0.0:
-        r = math.sqrt(disc)
-        m = _cbrt(0.5 * B + r) + _cbrt(0.5 * B - r)
+        u = (0.5 * B + math.sqrt(disc)) ** (1.0 / 3.0)
+        v = -A / (3.0 * u)
+        m = u + v if A <= 0.0 else B / (u * u + v * v + A / 3.0)
     else:
         t = math.sqrt(-A / 3.0)
         m = 2.0 * t * math.cos(math.acos(max(-1.0, min(1.0, 0.5 * B / (t * t * t)))) / 3.0)

@@ -140,6 +140,32 @@ def test_load_mode_is_jkr_at_zero_surface_tension(fast):
     assert out.step_events == (EVENT_PULL_OFF,) and not out.in_contact
 
 
+def test_jkr_depth_root_is_full_precision_over_the_whole_input_range():
+    """The closed-form stable root of (3c), 3â² − 4√â = δ̂, for δ̂ from just above δ̂_c up to the
+    law's input limit: the residual of (3c) at the returned â is rounding of its terms, and â is
+    on the stable side (dδ̂/dâ = 6â − 2/√â ≥ 0).  Regression: Cardano's second cube root
+    cancelled near δ̂ = 0 (residual 2.5e-12 at δ̂ ~ −1e-5) and u + v cancelled for large δ̂
+    (residual 7e-3 at 5e10, ZeroDivisionError from 1e11)."""
+    from contact_fmu.law import _jkr_depth_root
+
+    d_c = theory.JKR_CRITICAL.delta_c
+    Ds = np.concatenate([d_c * (1.0 - np.logspace(-15, -1, 40)), -np.logspace(-16, 0.3, 200),
+                         [0.0], np.logspace(-16, 90, 400)])
+    worst = 0.0
+    for D in map(float, Ds):
+        a = _jkr_depth_root(D)
+        assert 6.0 * a - 2.0 / math.sqrt(a) >= -1e-7, D
+        worst = max(worst, abs(3 * a * a - 4 * math.sqrt(a) - D) / (3 * a * a + 4 * math.sqrt(a)))
+    assert worst <= 5 * 2.2e-16, worst
+    # through the law, far into the substrate (â ≈ (δ̂/3)^{1/2})
+    law = ContactLaw(params(0.0))
+    law.step(0.0)
+    out = law.step(1e12 * law.params.delta_scale)
+    a = out.radius / law.params.a_scale
+    assert a == pytest.approx((1e12 / 3) ** 0.5, rel=1e-8)
+    assert 3 * a * a - 4 * math.sqrt(a) == pytest.approx(1e12, rel=1e-14)
+
+
 def test_stiffness_is_dP_ddelta_along_branch():
     for w in (0.0, 0.5):
         law = law_for(w)

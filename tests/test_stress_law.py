@@ -294,8 +294,7 @@ _JKR_ROOT_BUG = ("bug: the JKR closed form (sigma = 0, displacement control) los
 
 
 @pytest.mark.soak
-@pytest.mark.parametrize("mode", [pytest.param("displacement", marks=pytest.mark.xfail(
-    strict=True, reason=_JKR_ROOT_BUG)), "load", "compliant"])
+@pytest.mark.parametrize("mode", ["displacement", "load", "compliant"])
 def test_soak_many_random_parameters_and_long_walks(mode):
     rng = np.random.default_rng({"displacement": 51, "load": 52, "compliant": 53}[mode])
     for case in range(1500):
@@ -305,7 +304,6 @@ def test_soak_many_random_parameters_and_long_walks(mode):
                                                 f"k={law.support_stiffness!r}")
 
 
-@pytest.mark.xfail(strict=True, reason=_JKR_ROOT_BUG)
 def test_jkr_closed_form_satisfies_3c_to_rounding():
     """With σ = 0 the law's radius and depth must satisfy (3c), δ̂ = 3â² − 4√â, and its force
     (3b), P̂ = â³ − 2â^{3/2}, to rounding (the JKR closed form is exact).  Found by the soak:
