@@ -18,7 +18,8 @@ _EPS = 2.220446049250313e-16
 
 
 def bracketed_root(f: Callable[[float], float], lo: float, hi: float,
-                   *, maxiter: int = 500) -> float:
+                   *, maxiter: int = 500, f_lo: float | None = None,
+                   f_hi: float | None = None) -> float:
     """Root of ``f`` in ``[lo, hi]`` to full double precision, given ``f(lo)·f(hi) ≤ 0``.
 
     Parameters
@@ -29,6 +30,8 @@ def bracketed_root(f: Callable[[float], float], lo: float, hi: float,
         Bracket ends (any order) with a sign change of ``f`` (or a zero at an end).
     maxiter : int
         Bound on function evaluations; ``RuntimeError`` if exceeded.
+    f_lo, f_hi : float, optional
+        ``f(lo)``, ``f(hi)`` if the caller already has them (saves two evaluations).
 
     Returns
     -------
@@ -36,7 +39,8 @@ def bracketed_root(f: Callable[[float], float], lo: float, hi: float,
         ``x`` with ``f(x) == 0`` or a bracket of width ≤ 4·eps·|x| (+ tiny) around the root.
     """
     a, b = float(lo), float(hi)
-    fa, fb = f(a), f(b)
+    fa = f(a) if f_lo is None else f_lo
+    fb = f(b) if f_hi is None else f_hi
     if fa == 0.0:
         return a
     if fb == 0.0:

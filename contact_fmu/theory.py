@@ -177,6 +177,8 @@ def branch(a_hat, omega) -> Branch:
         dP̂/dâ = â²(3P̄_H − βP̄_H') − â^{1/2}Λ^{-1/2}(3 + βΛ'/Λ),
         dδ̂/dâ = 3â(2δ̄_H − βδ̄_H') − 2â^{-1/2}Λ^{-1/2}(φ − 2βφ' + φβΛ'/Λ).
     """
+    if isinstance(a_hat, float):     # (also numpy float64) the critical-point roots' path
+        return _branch_scalar(float(a_hat), _check_omega(omega), a_hat)
     a = _check_a(a_hat)
     w = _check_omega(omega)
     hv, (bP, bD, bphi, bL) = _factors(a, w)
@@ -189,6 +191,28 @@ def branch(a_hat, omega) -> Branch:
     dd = 3.0 * a * (2.0 * hv.delta_H - bD) - 2.0 * iL / sa * (hv.phi - 2.0 * bphi
                                                               + hv.phi * gL)
     return Branch(*(_out(v, a_hat) for v in (P, dP, d, dd)))
+
+
+def _branch_scalar(a: float, w: float, a_hat) -> Branch:
+    """:func:`branch` for one float â in plain floats: the same operations in the same order
+    as the array path (IEEE-identical; the cube through np.power, whose rounding differs from
+    Python's ``**``), so the results are bit for bit those of the array path, ~6x faster."""
+    if not 0.0 < a < math.inf:
+        raise ValueError(f"a_hat must be finite and > 0 (got {a_hat!r})")
+    b = w / a
+    Pb, dPb, Db, dDb, phi, dphi, Lam, dLam = tables.hertz_values(b)
+    if b > 0.0:
+        bP, bD, bphi, bL = b * dPb, b * dDb, b * dphi, b * dLam
+    else:
+        bP = bD = bphi = bL = 0.0
+    sa = math.sqrt(a)
+    iL = 1.0 / math.sqrt(Lam)
+    gL = bL / Lam
+    P = Pb * float(np.power(a, 3)) - 2.0 * a * sa * iL
+    dP = a * a * (3.0 * Pb - bP) - sa * iL * (3.0 + gL)
+    d = 3.0 * a * a * Db - 4.0 * phi * sa * iL
+    dd = 3.0 * a * (2.0 * Db - bD) - 2.0 * iL / sa * (phi - 2.0 * bphi + phi * gL)
+    return Branch(P, dP, d, dd)
 
 
 def load(a_hat, omega):
@@ -376,44 +400,56 @@ JKR_CRITICAL = CriticalPoints(0.0, 4.0 ** (1.0 / 3.0), 1.0, -1.0, 3.0 ** (-2.0 /
                               -8.0 / 9.0)
 
 
-def _root(f, lo, hi):
-    """Full-precision root of f in [lo, hi] (sign change assumed); pure Python, no SciPy."""
-    flo, fhi = f(lo), f(hi)
+def _root(f, lo, hi, flo=None, fhi=None):
+    """Full-precision root of f in [lo, hi] (sign change assumed); pure Python, no SciPy.
+
+    ``flo``, ``fhi``: f(lo), f(hi) when the bracket search already evaluated them.
+    """
+    if flo is None:
+        flo = f(lo)
+    if fhi is None:
+        fhi = f(hi)
     if flo == 0.0:
         return lo
     if fhi == 0.0:
         return hi
-    return bracketed_root(f, lo, hi)
+    return bracketed_root(f, lo, hi, f_lo=flo, f_hi=fhi)
 
 
 def _bracket_up(f, lo, guess):
-    """[x1, x2] with f(x1) < 0 < f(x2), x1 ≥ lo, for f increasing through its root above lo."""
+    """(x1, x2, f(x1), f(x2)) with f(x1) < 0 < f(x2), x1 ≥ lo, for f increasing through its
+    root above lo; f(x1) is None when x1 = lo (not evaluated)."""
     x = max(guess, lo * 1.5 if lo > 0 else guess)
-    x1 = lo
+    x1, f1 = lo, None
     for _ in range(2000):
-        if f(x) > 0.0:
-            return x1, x
-        x1, x = x, 2.0 * x
+        fx = f(x)
+        if fx > 0.0:
+            return x1, x, f1, fx
+        x1, f1, x = x, fx, 2.0 * x
     raise RuntimeError("no sign change found")  # pragma: no cover
 
 
 def _bracket_sign(f, guess):
-    """[x1, x2] with f(x1) < 0 < f(x2) for f negative at small and positive at large x."""
-    lo, hi = guess, guess
+    """(x1, x2, f(x1), f(x2)) with f(x1) < 0 < f(x2) for f negative at small and positive at
+    large x: halving resp. doubling from the guess (each point evaluated once)."""
+    lo = guess
+    flo = f0 = f(guess)
     for _ in range(2000):
-        if f(lo) < 0.0:
+        if flo < 0.0:
             break
         lo *= 0.5
+        flo = f(lo)
     else:  # pragma: no cover
         raise RuntimeError("no negative value found")
+    hi, fhi = guess, f0
     for _ in range(2000):
-        if f(hi) > 0.0:
+        if fhi > 0.0:
             break
         hi *= 2.0
+        fhi = f(hi)
     else:  # pragma: no cover
         raise RuntimeError("no positive value found")
-    # tighten to adjacent points of the geometric search
-    return lo, hi
+    return lo, hi, flo, fhi
 
 
 def _guess(w: float) -> float:
@@ -437,8 +473,8 @@ def pull_off_load_control(omega: float) -> tuple[float, float]:
     w = _check_omega(omega)
     if w == 0.0:
         return JKR_CRITICAL.a_off, JKR_CRITICAL.P_off
-    lo, hi = _bracket_sign(lambda a: branch(a, w).dP, _guess(w))
-    a = _root(lambda a: branch(a, w).dP, lo, hi)
+    f = lambda a: branch(a, w).dP  # noqa: E731
+    a = _root(f, *_bracket_sign(f, _guess(w)))
     return a, branch(a, w).P
 
 
@@ -450,8 +486,8 @@ def pull_off_displacement_control(omega: float) -> tuple[float, float, float]:
     w = _check_omega(omega)
     if w == 0.0:
         return JKR_CRITICAL.a_c, JKR_CRITICAL.delta_c, JKR_CRITICAL.P_c
-    lo, hi = _bracket_sign(lambda a: branch(a, w).ddelta, 0.48 * _guess(w))
-    a = _root(lambda a: branch(a, w).ddelta, lo, hi)
+    f = lambda a: branch(a, w).ddelta  # noqa: E731
+    a = _root(f, *_bracket_sign(f, 0.48 * _guess(w)))
     br = branch(a, w)
     return a, br.delta, br.P
 

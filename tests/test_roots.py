@@ -46,3 +46,17 @@ def test_evaluation_budget_is_bounded():
     x = bracketed_root(f, 4.0, 4.6)
     assert abs(x - 4.493409457909064) < 1e-15
     assert len(calls) < 60
+
+
+def test_known_end_values_are_not_recomputed():
+    calls = []
+
+    def f(x):
+        calls.append(x)
+        return x ** 3 - 2.0
+
+    x0 = bracketed_root(f, 0.0, 3.0)
+    n0 = len(calls)
+    calls.clear()
+    x1 = bracketed_root(f, 0.0, 3.0, f_lo=-2.0, f_hi=25.0)
+    assert x1 == x0 and len(calls) == n0 - 2 and 0.0 not in calls and 3.0 not in calls

@@ -192,6 +192,18 @@ def test_vectorized_equals_scalar():
             assert isinstance(s[k], float)
 
 
+def test_scalar_branch_is_bit_identical_to_the_array_path():
+    """The float fast path of branch() repeats the array path's operations exactly (a 0-d
+    array goes through the array path, with the same scalar table evaluation)."""
+    rng = np.random.default_rng(3)
+    for w in (0.0, 1e-12, 0.3, 7.0, 1e5):
+        for a in np.exp(rng.uniform(-9.0, 9.0, 300)):
+            s, z = theory.branch(float(a), w), theory.branch(np.asarray(float(a)), w)
+            assert tuple(s) == tuple(z), (a, w)
+            assert all(type(v) is float for v in s)
+    assert tuple(theory.branch(np.float64(0.6), 0.7)) == tuple(theory.branch(0.6, 0.7))
+
+
 def test_input_validation():
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match="a_hat"):
