@@ -104,3 +104,18 @@ def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
     assert goals["quick_run"]["seconds"] > 0
     for key in ("table_call", "law_step", "fmu_ratio"):
         assert key in goals and isinstance(goals[key]["met"], bool)
+
+
+@pytest.mark.slow
+def test_report_only_rewrites_the_report_from_results_json(quick_run):
+    res, out = quick_run
+    assert res.returncode == 0, res.stderr[-3000:]
+    before = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    (out / "REPORT.md").unlink()
+    from contact_fmu.cli import main
+    assert main(["bench", "--out", str(out), "--report-only"]) == 0
+    report = (out / "REPORT.md").read_text(encoding="utf-8")
+    after = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert after["law"] == before["law"] and after["factors"] == before["factors"]
+    assert after["goals"]["law_step"]["met"] == before["goals"]["law_step"]["met"]
+    assert "## 2. Contact law" in report and before["command"] in report

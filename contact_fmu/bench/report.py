@@ -261,9 +261,9 @@ def _goals_md(goals: dict[str, Any]) -> list[str]:
         for tag in ("fine", "coarse"):
             s = g.get(tag)
             if s:
-                parts.append(f"h = {s['h_rel']:g} X: {fmt_time(s['law_s'])}, "
-                             f"{s['ratio']:.1f}× JKR ({fmt_time(s['reference_s'])}) "
-                             f"{_met(s['met'])}")
+                parts.append(f"h = {s['h_rel']:g} X: {fmt_time(s['law_s'])} "
+                             f"(≤ 10 µs {_met(s.get('met_time'))}), {s['ratio']:.1f}× JKR "
+                             f"({fmt_time(s['reference_s'])}; ≤ 3× {_met(s.get('met_ratio'))})")
         rows.append([_GOALS_TEXT["law_step"], "; ".join(parts), _met(g["met"])])
     g = goals.get("fmu_ratio")
     if g:

@@ -210,8 +210,8 @@ def evaluate_goals(results: dict[str, Any]) -> dict[str, Any]:
     if law and "summary" in law:
         g = {}
         for tag, s in law["summary"].items():
-            g[tag] = {**s, "met": s["law_s"] <= GOALS["law_step_s"]
-                      and s["ratio"] <= GOALS["law_ratio"]}
+            t_ok, r_ok = s["law_s"] <= GOALS["law_step_s"], s["ratio"] <= GOALS["law_ratio"]
+            g[tag] = {**s, "met_time": t_ok, "met_ratio": r_ok, "met": t_ok and r_ok}
         goals["law_step"] = {**g, "met": all(v["met"] for v in g.values())}
     fmu = results.get("fmu")
     if fmu and "ratios" in fmu:
@@ -333,12 +333,50 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="a previous results.json: adds before/after columns to the report")
     p.add_argument("--baseline-label", metavar="TEXT", default=None,
                    help="what the baseline measured (default: its commit)")
+    p.add_argument("--report-only", action="store_true",
+                   help="do not measure: rewrite REPORT.md and the plots from DIR/results.json")
     p.add_argument("--no-profile", action="store_true",
                    help="skip the cProfile summaries of missed goals (full run only)")
 
 
+def rewrite_report(out: str | os.PathLike, baseline: str | os.PathLike | None = None,
+                   baseline_label: str | None = None) -> list[Path]:
+    """Rewrite REPORT.md and the plots from ``out/results.json`` (no measurement)."""
+    from . import report
+    out = Path(out)
+    try:
+        results = json.loads((out / "results.json").read_text(encoding="utf-8"),
+                             parse_constant=float)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"--report-only: cannot read {out / 'results.json'} ({exc})") from None
+    results = _restore_floats(results)
+    results["goals"] = {**evaluate_goals(results),
+                        "quick_run": results.get("goals", {}).get("quick_run")}
+    base = None
+    if baseline is not None:
+        base = _restore_floats(json.loads(Path(baseline).read_text(encoding="utf-8")))
+        if baseline_label:
+            base["label"] = baseline_label
+    return report.write(results, out, baseline=base)
+
+
+def _restore_floats(obj):
+    """Undo report._jsonable: the strings 'nan', 'inf', '-inf' back to floats."""
+    if isinstance(obj, str) and obj in ("nan", "inf", "-inf"):
+        return float(obj)
+    if isinstance(obj, dict):
+        return {k: _restore_floats(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_restore_floats(v) for v in obj]
+    return obj
+
+
 def run_from_args(args: argparse.Namespace, prog: str = "contact-fmu bench") -> int:
     """Run from parsed :func:`add_arguments` options; return the exit status."""
+    if args.report_only:
+        paths = rewrite_report(args.out, args.baseline, args.baseline_label)
+        print(f"rewrote {', '.join(str(p) for p in paths)}")
+        return 0
     only = tuple(args.only) if args.only else SECTIONS
     command = _command(args.quick, args.out, prog, only, args.baseline)
     if args.baseline_label:
