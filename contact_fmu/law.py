@@ -34,7 +34,9 @@ singularity when σ > 0, is taken from the closed-form potential).  For a load-c
 pull-off the dead load would do unbounded work on the free sphere; the release reported
 is that of the contact itself (separation at the pull-off depth, which can be negative:
 the dead load supplies it), so that over any closed cycle external_work = energy_released
-in every mode.
+in every mode.  Construction computes nothing: the branch end and the touch landing are
+found at the first step that can reach the branch, each jump's energy at the first jump of
+its kind (parameter-only caches, recomputed after set_state, never part of the state).
 
 Numerics.  In contact the stable root is found by safeguarded Newton in â (bracketed by
 the branch end and the evaluated points, bisection or doubling when a step leaves the
@@ -391,6 +393,7 @@ class ContactLaw:
         self._R5 = 0.2 * R                   # small-strain limit a/R <= 0.2
         self._kern: _Kernel | None = None   # built lazily (needs the tables)
         self._crit: dict[str, float] | None = None
+        self._energies: dict[str, tuple[float, float]] = {}   # jump energies (lazy)
         self._mode = ("displacement", "load", "compliant").index(control)
         self._in_scale = 1.0 / (self._F if control == "load" else self._D)
         self._ik = 1.0 / self._k             # 0 unless compliant
@@ -531,7 +534,10 @@ class ContactLaw:
         return self._kern
 
     def _critical(self) -> dict[str, float]:
-        """Branch end (a_lo, X_min), touch landing (a_in) and jump energies (lazy)."""
+        """Branch end (a_lo, X_min, d_end) and touch landing (a_in), computed once (lazily, at
+        the first step that can reach the branch).  The jump energies are not needed for
+        either and are computed apart, at the first jump of each kind (:meth:`_jump_energy`).
+        """
         if self._crit is not None:
             return self._crit
         kern = self._kernel()
@@ -541,12 +547,16 @@ class ContactLaw:
             self._X_min = self._d_end = 0.0
             self._crit = c
             return c
+        control = self.control
+        # â_c, δ̂_c (dδ̂/dâ = 0) in every mode (δ̂_c ends the P(δ) curve: the Hermite rule's
+        # length scale); â_off (dP̂/dâ = 0) only where it bounds the branch
         if kern.jkr:
             J = theory.JKR_CRITICAL
-            a_c, a_off = J.a_c, J.a_off
+            a_c, d_end, a_off = J.a_c, J.delta_c, J.a_off
         else:
-            a_c = theory.pull_off_displacement_control(self._w)[0]
-            a_off = theory.pull_off_load_control(self._w)[0]
+            a_c, d_end, _ = theory.pull_off_displacement_control(self._w)
+            a_off = None if control == "displacement" else \
+                theory.pull_off_load_control(self._w)[0]
 
         def Fp(a):
             return self._FFp(*kern.eval(a))[1]
@@ -554,60 +564,67 @@ class ContactLaw:
         def F(a):
             return self._FFp(*kern.eval(a))[0]
 
-        if self.control == "displacement":
+        if control == "displacement":
             a_lo = a_c
-        elif self.control == "load":
+        elif control == "load":
             a_lo = a_off
         else:  # dz/dâ = 0 lies between â_c (dδ̂/dâ = 0) and â_off (dP̂/dâ = 0)
             # (at extreme k the end values can lose their sign to round-off: use the limit)
-            if Fp(a_c) >= 0.0:
+            f_c = Fp(a_c)
+            if f_c >= 0.0:
                 a_lo = a_c
-            elif Fp(a_off) <= 0.0:
-                a_lo = a_off
             else:
-                a_lo = theory._root(Fp, a_c, a_off)
-        if kern.jkr and self.control == "displacement":
+                f_off = Fp(a_off)
+                a_lo = a_off if f_off <= 0.0 else theory._root(Fp, a_c, a_off, f_c, f_off)
+        if kern.jkr and control == "displacement":
             a_in = theory.JKR_CRITICAL.a_in
-        elif kern.jkr and self.control == "load":
+        elif kern.jkr and control == "load":
             a_in = theory.JKR_CRITICAL.a0
         else:
             a_in = theory._root(F, *theory._bracket_up(F, a_lo, 1.6 * a_lo))
         P_lo, dP_lo, d_lo, dd_lo = kern.eval(a_lo)
         X_min = self._FFp(P_lo, dP_lo, d_lo, dd_lo)[0]
-        if kern.jkr and self.control == "displacement":
+        if kern.jkr and control == "displacement":
             X_min = theory.JKR_CRITICAL.delta_c
-        elif kern.jkr and self.control == "load":
+        elif kern.jkr and control == "load":
             X_min = -1.0
         P_in, dP_in, d_in, dd_in = kern.eval(a_in)
         c.update(a_lo=a_lo, X_min=X_min, P_lo=P_lo, d_lo=d_lo, dP_lo=dP_lo, dd_lo=dd_lo,
                  a_in=a_in, P_in=P_in, d_in=d_in, dP_in=dP_in, dd_in=dd_in)
-        # energies of the two jumps (normalized, E_s units), see the module docstring
-        if self.control == "displacement":
-            c["R_in"] = -self._jump_integral("depth", 0.0, a_in)
-            c["R_off"] = self._jump_integral("depth", d_lo, a_lo)
-            c["W_in"] = c["W_off"] = 0.0
-        elif self.control == "load":
-            c["R_in"] = -self._jump_integral("load", 0.0, a_in)
-            c["R_off"] = self._jump_integral("depth", d_lo, a_lo)
-            c["W_in"] = c["W_off"] = 0.0
-        else:
-            c["R_in"] = -self._jump_integral("support", 0.0, a_in)
-            c["R_off"] = self._jump_integral("support", X_min, a_lo)
-            c["W_in"] = -P_in * P_in / (2.0 * self._k)
-            c["W_off"] = P_lo * P_lo / (2.0 * self._k)
-        # depth where the P(δ) curve ends (δ̂_c): sets the Hermite rule's length scale
-        self._d_end = theory.JKR_CRITICAL.delta_c if kern.jkr else \
-            theory.pull_off_displacement_control(self._w)[1]
+        self._d_end = d_end
         self._X_min = X_min
         self._a_lo = a_lo
         self._crit = c
         return c
 
+    def _jump_energy(self, kind: str) -> tuple[float, float]:
+        """(work, release) of the jump-in (``kind="in"``) or the pull-off (``"off"``) in E_s
+        units, see the module docstring; computed at first use and cached (a function of
+        the parameters only, not state)."""
+        e = self._energies.get(kind)
+        if e is not None:
+            return e
+        c = self._critical()
+        m = self._mode
+        if kind == "in":
+            R = -self._jump_integral(("depth", "load", "support")[m], 0.0, c["a_in"])
+            Wk = -c["P_in"] * c["P_in"] / (2.0 * self._k) if m == 2 else 0.0
+        elif m == 2:
+            R = self._jump_integral("support", c["X_min"], c["a_lo"])
+            Wk = c["P_lo"] * c["P_lo"] / (2.0 * self._k)
+        else:
+            R = self._jump_integral("depth", c["d_lo"], c["a_lo"])
+            Wk = 0.0
+        e = self._energies[kind] = (Wk, R)
+        return e
+
     # --- energies ------------------------------------------------------------------
-    def _jump_path(self, kind: str, X: float, a: np.ndarray):
-        """Along a jump at fixed input: G/W, U_E − W·A and the extra potential term."""
-        kern = self._kernel()
-        Pb, bP, Db, bD, phi, bphi, Lam, bL = kern.factors(a)
+    def _jump_path(self, kind: str, X: float, a: np.ndarray, fac=None):
+        """Along a jump at fixed input: G/W, U_E − W·A and the extra potential term.
+
+        ``fac``: :meth:`_Kernel.factors` at ``a`` if the caller has them.
+        """
+        Pb, bP, Db, bD, phi, bphi, Lam, bL = self._kernel().factors(a) if fac is None else fac
         PH = a ** 3 * Pb
         dH = 3.0 * a * a * Db
         C = 2.0 * phi / a                      # (18a) normalized
@@ -644,16 +661,19 @@ class ContactLaw:
         lo, hi = edges[:-1, None], edges[1:, None]
         nodes = (0.5 * (hi - lo) * gx + 0.5 * (hi + lo)).ravel()
         wts = (0.5 * (hi - lo) * gw).ravel()
-        G, _, _ = self._jump_path(kind, X, nodes)
-        body = float(np.sum(wts * (G - 1.0) * 4.0 * nodes))
-        # tail: closed-form potential at a_t (U_H by quadrature from 0; it is O(a_t⁵))
-        kern = self._kernel()
+        # the body's nodes, the tail's (U_H by quadrature from 0; it is O(a_t⁵)) and a_t, in
+        # one table evaluation (the tables' fixed cost per call dominates at this size)
+        n = nodes.size
         un = 0.5 * a_t * (gx + 1.0)
-        Pb, bP, Db, bD, *_ = kern.factors(un)
+        pts = np.concatenate((nodes, un, (a_t,)))
+        fac = self._kernel().factors(pts)
+        G, UEp, extra = self._jump_path(kind, X, pts, fac)
+        body = float(np.sum(wts * (G[:n] - 1.0) * 4.0 * nodes))
+        # tail: closed-form potential at a_t
+        Pb, Db, bD = fac[0][n:-1], fac[2][n:-1], fac[3][n:-1]
         UH = float(np.sum(0.5 * a_t * gw * un ** 3 * Pb * 3.0 * un * (2.0 * Db - bD)))
-        _, UEp, extra = self._jump_path(kind, X, np.array([a_t]))
-        tail = UH + float(UEp[0]) + float(np.asarray(extra).ravel()[0]
-                                          if np.ndim(extra) else extra) - 2.0 * a_t * a_t
+        tail = UH + float(UEp[-1]) + float(extra[-1] if np.ndim(extra) else extra) \
+            - 2.0 * a_t * a_t
         return body + tail
 
     def _branch_work(self, a1, P1, d1, S1, a2, P2, d2, S2) -> float:
@@ -887,8 +907,9 @@ class ContactLaw:
                     P, d = c["P_in"], c["d_in"]
                     Fp = self._FFp(P, c["dP_in"], d, c["dd_in"])[1]
                     S = c["dP_in"] / c["dd_in"]
-                    work += c["W_in"]
-                    rel += c["R_in"]
+                    w_in, r_in = self._jump_energy("in")
+                    work += w_in
+                    rel += r_in
                     nev += 1
                     last = EVENT_JUMP_IN
                     X0, a1, X1 = 0.0, 0.0, None
@@ -911,8 +932,9 @@ class ContactLaw:
             S2 = _slope(c["dP_lo"], c["dd_lo"], a2)
             work += self._branch_work(a, P, d, S, a2, P2, d2, S2)
             events.append(EVENT_PULL_OFF)
-            work += c["W_off"]
-            rel += c["R_off"]
+            w_off, r_off = self._jump_energy("off")
+            work += w_off
+            rel += r_off
             nev += 1
             last = EVENT_PULL_OFF
             inc, a, P, S, Fp = False, 0.0, 0.0, 0.0, 0.0

@@ -236,8 +236,8 @@ def test_jump_energies_are_converged(w, control, k_hat):
     kinds = {"displacement": ("depth", "depth"), "load": ("load", "depth"),
              "compliant": ("support", "support")}[control]
     X_off = c["d_lo"] if control != "compliant" else c["X_min"]
-    for kind, X, a_end, ref in ((kinds[0], 0.0, c["a_in"], -c["R_in"]),
-                                (kinds[1], X_off, c["a_lo"], c["R_off"])):
+    for kind, X, a_end, ref in ((kinds[0], 0.0, c["a_in"], -law._jump_energy("in")[1]),
+                                (kinds[1], X_off, c["a_lo"], law._jump_energy("off")[1])):
         fine = law._jump_integral(kind, X, a_end, tail=1e-9, order=20, ratio=1.5)
         assert ref == pytest.approx(fine, rel=1e-11, abs=1e-13)
 
@@ -584,6 +584,32 @@ def test_state_round_trip_is_exact(control, k_hat):
     assert [law.step(x).as_dict() for x in xs[60:]] == rest
     law.reset()
     assert law.get_state()["events"] == 0 and law.get_state()["work"] == 0.0
+
+
+@pytest.mark.parametrize("control, k_hat", [("displacement", None), ("load", None),
+                                            ("compliant", 0.5)])
+def test_jump_energies_are_lazy_caches_not_state(control, k_hat):
+    """Construction and critical_inputs() compute no jump energy; the first jump-in computes
+    only its own, the first pull-off the other.  A state restored into a fresh law (empty
+    caches) continues exactly like the law that had them cached."""
+    law = law_for(0.6, control, k_hat)
+    s = scale(law)
+    law.critical_inputs()
+    law.step(-0.5 * s)
+    assert law._energies == {}
+    law.step(0.0)
+    assert set(law._energies) == {"in"}
+    x_off = law.critical_inputs()["pull_off"]
+    law.step(2.0 * x_off)
+    assert set(law._energies) == {"in", "off"}
+    law.step(-0.1 * s)
+    saved = json.loads(json.dumps(law.get_state()))
+    xs = [0.0, 1.0 * s, 0.5 * x_off, 2.0 * x_off, 0.3 * s, 2.0 * x_off]
+    rest = [law.step(x).as_dict() for x in xs]
+    fresh = law_for(0.6, control, k_hat)
+    fresh.set_state(saved)
+    assert fresh._energies == {}
+    assert [fresh.step(x).as_dict() for x in xs] == rest
 
 
 def test_set_state_rejects_foreign_or_broken_state():
