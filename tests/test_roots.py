@@ -60,3 +60,34 @@ def test_known_end_values_are_not_recomputed():
     calls.clear()
     x1 = bracketed_root(f, 0.0, 3.0, f_lo=-2.0, f_hi=25.0)
     assert x1 == x0 and len(calls) == n0 - 2 and 0.0 not in calls and 3.0 not in calls
+
+
+def test_smooth_simple_roots_take_few_evaluations():
+    """Brent's interpolation converges superlinearly on smooth simple roots without stepping
+    the far bracket end (the previous interpolation/bisection alternation took 19–29 here)."""
+    import random
+
+    rng = random.Random(1)
+    worst = 0
+    for _ in range(200):
+        c = rng.uniform(0.5, 2.0)
+        lo, hi = c - rng.uniform(0.01, 5.0), c + rng.uniform(0.01, 5.0)
+        for f in (lambda x: (x - c) * (1 + (x - c) ** 2) + 0.3 * (x - c) ** 2,
+                  lambda x: math.expm1(5 * (x - c))):
+            calls = []
+            x = bracketed_root(lambda t: calls.append(t) or f(t), lo, hi)
+            assert abs(x - c) <= 2 * EPS * c
+            worst = max(worst, len(calls))
+    assert worst <= 20, worst
+
+
+def test_critical_point_roots_take_few_evaluations():
+    from contact_fmu import theory
+
+    for w in (1e-6, 0.05, 1.0, 100.0, 1e5):
+        for f, bracket in ((lambda a: theory.branch(a, w).dP, theory._bracket_sign),
+                           (lambda a: theory.branch(a, w).ddelta, theory._bracket_sign)):
+            lo, hi, flo, fhi = bracket(f, theory._guess(w))
+            calls = []
+            bracketed_root(lambda a: calls.append(a) or f(a), lo, hi, f_lo=flo, f_hi=fhi)
+            assert len(calls) <= 12, (w, len(calls))
