@@ -612,6 +612,30 @@ def test_jump_energies_are_lazy_caches_not_state(control, k_hat):
     assert [fresh.step(x).as_dict() for x in xs] == rest
 
 
+@pytest.mark.parametrize("control, k_hat", [("displacement", None), ("load", None),
+                                            ("compliant", 0.5)])
+def test_lazy_jump_energies_equal_eager_ones(control, k_hat):
+    """Computing both jump energies up front (as construction once did) or at the first jump
+    of each kind gives bit-identical outputs over cycles with several jumps."""
+    eager, lazy = law_for(0.6, control, k_hat), law_for(0.6, control, k_hat)
+    eager._jump_energy("in"), eager._jump_energy("off")
+    lo = -1.2 if control == "load" else -4.0
+    for x in np.concatenate([cycle_inputs(eager, lo, 3.0, 30, 40)] * 2):
+        assert eager.step(x) == lazy.step(x)
+    assert eager.get_state() == lazy.get_state()
+
+
+def test_release_integral_nodes_in_one_table_call_are_elementwise():
+    """The release integral evaluates its body, tail and end nodes in one table call: the
+    vectorized factors must not depend on which other points share the call."""
+    kern = law_for(0.6)._kernel()
+    x = np.geomspace(1e-7, 3.0, 201)
+    y = np.geomspace(1e-9, 1e-6, 11)
+    both = kern.factors(np.concatenate((x, y)))
+    for f_both, f_x, f_y in zip(both, kern.factors(x), kern.factors(y)):
+        assert np.array_equal(f_both[:x.size], f_x) and np.array_equal(f_both[x.size:], f_y)
+
+
 def test_set_state_rejects_foreign_or_broken_state():
     law = law_for(0.6)
     s = law.get_state()
