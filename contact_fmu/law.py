@@ -92,6 +92,8 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(10)
 #: Gauss–Legendre rules as Python floats for the scalar (short-segment) work quadrature
 _GL_RULES = {n: tuple(zip(*(map(float, v) for v in np.polynomial.legendre.leggauss(n))))
              for n in range(2, 13)}
+#: ... and as arrays for the vectorized one (leggauss costs ~0.2 ms a call: not per step)
+_GL_ARRAYS = {n: np.polynomial.legendre.leggauss(n) for n in range(2, 13)}
 #: release integrals: radius fraction below which the closed-form potential is used
 _TAIL = 1e-6
 
@@ -718,7 +720,7 @@ class ContactLaw:
                     total += hw * w * P * dd
                 lo = hi
             return sign * total
-        gx, gw = (_GL_X, _GL_W) if n == 10 else np.polynomial.legendre.leggauss(n)
+        gx, gw = _GL_ARRAYS[n]
         edges = lo_a * q ** np.arange(n_p + 1)
         edges[-1] = hi_a
         lo, hi = edges[:-1, None], edges[1:, None]
