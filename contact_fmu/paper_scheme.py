@@ -11,7 +11,13 @@ Discretisation, as in the text
   k = ∫_0^π ψ(√(t̄² + r̄² − 2 r̄ t̄ cos θ)/β) dθ (S3), ψ = H₀ − Y₀.
   "Standard quadrature rules" is read as Gauss–Legendre rules, graded geometrically towards
   the logarithmic singularity (t̄ = r̄_j, θ = 0) so that M is accurate to ~1e-12 and the
-  scheme's own discretisation error is what is measured.
+  scheme's own discretisation error is what is measured.  No node lies on the singular
+  point, in floating point too: in the self cell the offsets t̄ − r̄_j are carried exactly
+  (recomputing them from t̄ rounds the innermost ones to 0, which made M_jj = inf at
+  β = 1e-4); t̄ is graded to 1e-12 Δ and θ to a tenth of |t̄ − r̄_j|/√(t̄ r̄_j), whatever β
+  (for |t̄ − r̄_j| > β the integrand has no feature at the β scale), so the cost does not
+  grow as β → 0.  The scheme is defined for BETA_MIN ≤ β ≤ BETA_MAX (1e-300, 1e300);
+  beyond, floating point cannot hold ψ(l̄/β) or M, and it refuses with a ValueError.
 * The shooting on δ̄_H (Steps 1–4): δ̄₁ = 1, δ̄₂ = 2δ̄₁; the "divergence" of the pressure at
   the contact line is measured by the edge jump dp̄ = p̄_n − p̄_{n−1}; its sign is the sign of
   the divergence.  While dp̄(δ̄₁) and dp̄(δ̄₂) have the same sign, δ̄₁ ← δ̄₂ and δ̄₂ is doubled
@@ -40,6 +46,9 @@ from .special import psi
 __all__ = ["PaperResult", "matrix", "solve_paper", "edge_jump"]
 
 EDGE_TOL = 1e-12
+#: β range in which the quadrature of ψ(l̄/β) stays within floating point: below it l̄/β
+#: overflows (ψ → 0), above it M ~ ln β/β is subnormal and P̄_H ~ 3πβ/4 soon overflows
+BETA_MIN, BETA_MAX = 1e-300, 1e300
 MAX_SHOOTING_STEPS = 100
 
 _M_T = 16          # Gauss points per (sub)interval in t̄
@@ -71,16 +80,26 @@ def _graded(length, depth, m_nodes, m_weights):
     return np.concatenate(r), np.concatenate(w)
 
 
-def _k(t, r, beta):
+def _k(t, r, beta, u=None):
     """k(t̄, r̄, β) = ∫_0^π ψ(l̄/β) dθ (S3) at an array of t̄ ≠ r̄.
 
     Gauss–Legendre in θ on sub-intervals graded towards θ = 0 down to 0.1 θ*,
-    θ* = |t̄ − r̄|/√(t̄ r̄) (where l̄ is smallest), and to β-scale if β is smaller.
+    θ* = |t̄ − r̄|/√(t̄ r̄) (where l̄ is smallest).  No grading to the β scale: for
+    |t̄ − r̄| < β that is coarser than θ*, and for |t̄ − r̄| > β, l̄/β > 1 for all θ and
+    ψ(l̄/β) has no feature there (grading to β/r̄ cost ~|log β| levels and changed M by
+    < 1e-15).
+
+    ``u`` = t̄ − r̄, if given, is used instead of recomputing the difference: next to the
+    log singularity (t̄ → r̄, θ → 0) the self cell's nodes lie closer to r̄ than the spacing
+    of floats there, so t̄ − r̄ rounds to 0, the θ-grading runs down to 1e-300, l̄ comes out
+    exactly 0 and ψ(0) = inf made M_jj inf (β = 1e-4, n = 20: every r̄_j ≥ 0.5).
     """
     t = np.asarray(t, dtype=float)
+    u = t - r if u is None else np.asarray(u, dtype=float)
+    if np.any(u == 0.0):
+        raise ValueError("k(t, r, beta) is singular at t = r; pass the offsets u = t - r")
     out = np.empty_like(t)
-    scale = np.abs(t - r) / np.sqrt(np.maximum(t * r, 1e-300))
-    scale = np.minimum(scale, beta / math.sqrt(max(r * r, 1e-300)))
+    scale = np.abs(u) / np.sqrt(np.maximum(t * r, 1e-300))
     depth = np.clip(0.1 * scale, 1e-300, math.pi)
     levels = np.maximum(0, np.ceil(np.log(depth / math.pi) / math.log(_RATIO))).astype(int)
     for L in np.unique(levels):
@@ -91,7 +110,7 @@ def _k(t, r, beta):
             th, w = _graded(math.pi, math.pi * _RATIO ** L, _THG, _THW)
         ts = t[sel][:, None]
         # 1 − cos θ = 2 sin²(θ/2) keeps full precision for small θ
-        l2 = (ts - r) ** 2 + 4.0 * r * ts * np.sin(0.5 * th)[None, :] ** 2
+        l2 = u[sel][:, None] ** 2 + 4.0 * r * ts * np.sin(0.5 * th)[None, :] ** 2
         out[sel] = psi(np.sqrt(l2) / beta) @ w
     return out
 
@@ -106,6 +125,10 @@ def matrix(beta: float, n: int) -> np.ndarray:
     n : int
         Number of equal subintervals of [0, 1].
     """
+    if not BETA_MIN <= beta <= BETA_MAX:
+        raise ValueError(f"the paper scheme needs {BETA_MIN:g} <= beta <= {BETA_MAX:g} "
+                         f"(its quadrature of psi(l/beta) under- or overflows beyond), "
+                         f"got beta={beta!r}")
     delta = 1.0 / n
     edges = np.arange(n + 1) * delta
     r = (np.arange(n) + 0.5) * delta
@@ -115,18 +138,21 @@ def matrix(beta: float, n: int) -> np.ndarray:
         for i in range(n):
             a, b = edges[i], edges[i + 1]
             if i == j:
-                # split at r̄_j, graded towards it from both sides
-                depth = 1e-10 * min(0.5 * delta, beta)
-                off, w = _graded(rj - a, depth, _TG, _WG)
-                tl, wl = rj - off, w
-                off, w = _graded(b - rj, depth, _TG, _WG)
-                tt = np.concatenate([tl, rj + off])
-                ww = np.concatenate([wl, w])
+                # split at r̄_j, graded towards it from both sides; the offsets are kept
+                # exact (t̄ − r̄_j would round to 0 at the innermost nodes)
+                depth = 1e-12 * delta
+                offl, wl = _graded(rj - a, depth, _TG, _WG)
+                offr, wr = _graded(b - rj, depth, _TG, _WG)
+                uu = np.concatenate([-offl, offr])
+                tt = rj + uu
+                ww = np.concatenate([wl, wr])
             else:
                 tt = a + delta * _TG
                 ww = delta * _WG
-            M[j, i] = np.dot(ww * tt, _k(tt, rj, beta))
-    return M * (2.0 / (math.pi * beta))
+                uu = tt - rj
+            # k/β before the weights: k ~ β for β ≪ 1, and weights × k would be subnormal
+            M[j, i] = np.dot(ww * tt, _k(tt, rj, beta, uu) / beta)
+    return M * (2.0 / math.pi)
 
 
 def edge_jump(p: np.ndarray) -> float:
@@ -170,6 +196,8 @@ def solve_paper(beta: float, n: int = 20) -> PaperResult:
     if not beta > 0.0:
         raise ValueError(f"solve_paper needs beta > 0, got {beta!r}")
     M = matrix(beta, n)
+    if not np.all(np.isfinite(M)):      # cannot happen in [BETA_MIN, BETA_MAX]; never solve it
+        raise RuntimeError(f"paper scheme: non-finite S3 matrix entries (beta={beta!r}, n={n})")
     r = (np.arange(n) + 0.5) / n
     edges = np.arange(n + 1) / n
     lu = np.linalg.inv(M)      # n ≤ a few hundred: explicit inverse is cheap and reused
