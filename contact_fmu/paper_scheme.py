@@ -27,10 +27,20 @@ Discretisation, as in the text
   text's "positive infinity at δ̄₁"; the bracketing above depends only on a sign change,
   so it follows the text's steps either way.  Step 4 interpolates
   δ̄₃ = (|dp̄₂| δ̄₁ + |dp̄₁| δ̄₂)/(|dp̄₁| + |dp̄₂|) and replaces the end with the same sign.
-* "The pressure converges at the edge" is taken to mean |p̄_n − p̄_{n−1}| ≤ 1e-12 ·
-  max_i |p̄_i| (no jump between the last two cells), checked at δ̄₁, δ̄₂ and δ̄₃; at most
-  100 shooting steps.  Because (S2) is linear in δ̄_H, dp̄ is linear in δ̄_H and Step 4 lands on
-  the root at its first pass; the converged δ̄_H is the one that zeroes the edge jump.
+* "The pressure converges at the edge" is taken to mean that the edge jump is zero to
+  within what floating point can resolve: |dp̄| ≤ max(1e-12 · max_i |p̄_i|, ε_dp), checked at
+  δ̄₁, δ̄₂ and δ̄₃; at most 100 shooting steps.  ε_dp is the rounding bound of the computed
+  jump, ε_dp = γ_n Σ_k (|A_{n,k}| + |A_{n−1,k}|) |b_k| + ε (|p̄_n| + |p̄_{n−1}|) with
+  p̄ = A b, A = M⁻¹, b = δ̄ − r̄²/2, γ_n = nε/(1 − nε) (the standard bound of a length-n
+  dot product; ε the machine epsilon).  A purely relative 1e-12 is below that floor where
+  M is ill-conditioned and the p̄_i are large and nearly equal: at β = 56234, n = 40,
+  dp̄ scatters by ±1e-6 over the floats around the root while 1e-12 max|p̄| = 9e-8, and
+  100 solves ended in a RuntimeError (β = 7208.2, n = 40 and β = 80.878, n = 80 before
+  6c46b91).  Accepting ε_dp ≈ 7e-5 there moves δ̄_H by ε_dp/|∂dp̄/∂δ̄| ≈ 3e-10, far below
+  the scheme's own error.  If Step 4 can no longer shrink the bracket (δ̄₃ equals an end,
+  i.e. the root is located to one float) the end with the smaller |dp̄| is taken.
+  Because (S2) is linear in δ̄_H, dp̄ is linear in δ̄_H and Step 4 lands on the root at its
+  first pass; the converged δ̄_H is the one that zeroes the edge jump.
 * P̄_H = 3 Σ_i p̄_i (t_{i+1}² − t_i²)/2, i.e. (15b) for the piecewise-constant pressure.
 """
 
@@ -188,8 +198,14 @@ def solve_paper(beta: float, n: int = 20) -> PaperResult:
     n : int
         Number of equal subintervals (the paper uses 20).
 
+    The shooting stops when the edge jump p̄_n − p̄_{n−1} is zero to within
+    max(``EDGE_TOL`` · max|p̄|, its rounding bound ε_dp), or when the bracket on δ̄_H is one
+    float wide (see the module docstring).
+
     Raises
     ------
+    ValueError
+        If β is not in [``BETA_MIN``, ``BETA_MAX``].
     RuntimeError
         If the shooting does not converge within ``MAX_SHOOTING_STEPS`` solves.
     """
@@ -203,54 +219,62 @@ def solve_paper(beta: float, n: int = 20) -> PaperResult:
     lu = np.linalg.inv(M)      # n ≤ a few hundred: explicit inverse is cheap and reused
     steps = 0
 
+    eps = np.finfo(float).eps
+    gamma_n = n * eps / (1.0 - n * eps)
+    edge_rows = np.abs(lu[-1]) + np.abs(lu[-2])
+
     def shoot(d):
+        """(p̄, dp̄, ε_dp) at δ̄ = d; ε_dp bounds the rounding of dp̄ (module docstring)."""
         nonlocal steps
         steps += 1
-        p = lu @ (d - 0.5 * r * r)
-        return p, edge_jump(p)
+        b = d - 0.5 * r * r
+        p = lu @ b
+        floor = gamma_n * float(edge_rows @ np.abs(b)) + eps * (abs(p[-1]) + abs(p[-2]))
+        return p, edge_jump(p), floor
 
-    def converged(p, dp):
-        return abs(dp) <= EDGE_TOL * np.max(np.abs(p))
+    def converged(s):
+        p, dp, floor = s
+        return abs(dp) <= max(EDGE_TOL * np.max(np.abs(p)), floor)
 
     d1 = 1.0
-    p1, dp1 = shoot(d1)                               # Step 1
+    s1 = shoot(d1)                                    # Step 1
     d2 = 2.0 * d1
-    p2, dp2 = shoot(d2)                               # Step 2
+    s2 = shoot(d2)                                    # Step 2
     result = None
     for _ in range(MAX_SHOOTING_STEPS):               # Step 3: bracket
-        if converged(p1, dp1):
-            result = (d1, p1)
+        if converged(s1):
+            result = (d1, s1[0])
             break
-        if converged(p2, dp2):
-            result = (d2, p2)
+        if converged(s2):
+            result = (d2, s2[0])
             break
-        if math.copysign(1.0, dp1) != math.copysign(1.0, dp2):
+        if math.copysign(1.0, s1[1]) != math.copysign(1.0, s2[1]):
             break
-        if abs(dp2) < abs(dp1):
-            d1, p1, dp1 = d2, p2, dp2
+        if abs(s2[1]) < abs(s1[1]):
+            d1, s1 = d2, s2
             d2 = 2.0 * d1
-            p2, dp2 = shoot(d2)
+            s2 = shoot(d2)
         else:
-            d2, p2, dp2 = d1, p1, dp1
+            d2, s2 = d1, s1
             d1 = 0.5 * d2
-            p1, dp1 = shoot(d1)
+            s1 = shoot(d1)
     else:
         raise RuntimeError(f"paper scheme: no sign change of the edge jump (beta={beta})")
     while result is None and steps < MAX_SHOOTING_STEPS:   # Step 4
-        a1, a2 = abs(dp1), abs(dp2)
+        a1, a2 = abs(s1[1]), abs(s2[1])
         d3 = (a2 * d1 + a1 * d2) / (a1 + a2)
-        p3, dp3 = shoot(d3)
-        if converged(p3, dp3):
-            result = (d3, p3)
+        if not min(d1, d2) < d3 < max(d1, d2):
+            # the bracket is one float wide: the root is located as well as it can be
+            result = (d1, s1[0]) if a1 <= a2 else (d2, s2[0])
             break
-        if math.copysign(1.0, dp3) == math.copysign(1.0, dp1):
-            d1, p1, dp1 = d3, p3, dp3
+        s3 = shoot(d3)
+        if converged(s3):
+            result = (d3, s3[0])
+            break
+        if math.copysign(1.0, s3[1]) == math.copysign(1.0, s1[1]):
+            d1, s1 = d3, s3
         else:
-            d2, p2, dp2 = d3, p3, dp3
-        if converged(p1, dp1):
-            result = (d1, p1)
-        elif converged(p2, dp2):
-            result = (d2, p2)
+            d2, s2 = d3, s3
     if result is None:
         raise RuntimeError(f"paper scheme: shooting did not converge in "
                            f"{MAX_SHOOTING_STEPS} solves (beta={beta}, n={n})")

@@ -54,8 +54,7 @@ _SHOOTING_BUG = ("bug: paper scheme, beta = 7208.228206505466, n = 40 (also beta
 @pytest.mark.parametrize("beta, n", [
     (1e-2, 10), (1.0, 20), (1e2, 20), (1e4, 10),
     pytest.param(1e-4, 20),
-    pytest.param(7208.228206505466, 40,
-                 marks=pytest.mark.xfail(strict=True, reason=_SHOOTING_BUG)),
+    pytest.param(7208.228206505466, 40),
 ])
 def test_paper_scheme_gives_physical_values_or_a_clear_error(beta, n):
     acc = hertz.solve(beta)
