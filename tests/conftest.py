@@ -12,3 +12,29 @@ def built_fmu(tmp_path_factory):
     from contact_fmu.fmu.build import build_fmu
 
     return build_fmu(tmp_path_factory.mktemp("fmu") / "ContactFMU.fmu")
+
+
+# --- process exit -----------------------------------------------------------------------------
+# pythonfmu 0.7's shared library keeps Python objects that it releases during interpreter
+# finalization; with NumPy and several FMU instances loaded in one process this intermittently
+# corrupts the heap at exit ("corrupted double-linked list", SIGABRT) *after* every test has run
+# and been reported (seen about 1 run in 6 here; the same exit-time fault is documented for C
+# hosts in the README).  Once the session is over we therefore leave without finalization,
+# with pytest's own exit status.  Set CONTACT_FMU_TESTS_FINALIZE=1 to keep the normal exit
+# (e.g. to debug that crash).
+_session_status: list[int] = []
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _session_status.append(int(exitstatus))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    import os
+    import sys
+
+    if _session_status and os.environ.get("CONTACT_FMU_TESTS_FINALIZE") != "1":
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_session_status[-1])
