@@ -532,3 +532,40 @@ def test_cli_build_writes_the_fmu(tmp_path, capsys):
     with zipfile.ZipFile(path) as z:
         binaries = [n for n in z.namelist() if n.startswith("binaries/")]
     assert binaries and all(Path(n).stem == "ContactFMU_cli" for n in binaries)
+
+
+def test_instances_initialised_concurrently_from_threads_all_work(built_fmu):
+    """The bundle import is locked: threads initialising instances at once (a threaded master,
+    a multi-threaded Dask worker) never see a half-imported bundle."""
+    import threading
+
+    md = read_model_description(str(built_fmu))
+    unzip = extract(str(built_fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    results, barrier = [], threading.Barrier(6)
+
+    def run(i):
+        f = FMU2Slave(guid=md.guid, unzipDirectory=unzip, instanceName=f"t{i}",
+                      modelIdentifier=md.coSimulation.modelIdentifier)
+        try:
+            f.instantiate()
+            f.setupExperiment(startTime=0.0)
+            barrier.wait()
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+            f.setReal([vr["delta"]], [1e-7])
+            f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+            results.append(f.getReal([vr["F"]])[0])
+            f.terminate()
+        except Exception as exc:  # collected and asserted below
+            results.append(repr(exc))
+        finally:
+            f.freeInstance()
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    assert len(results) == 6 and len(set(results)) == 1, results
+    assert isinstance(results[0], float) and math.isfinite(results[0])

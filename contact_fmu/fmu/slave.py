@@ -34,6 +34,7 @@ import importlib.util
 import json
 import math
 import sys
+import threading
 import weakref
 from collections import namedtuple
 from pathlib import Path
@@ -149,6 +150,9 @@ def _resources_dir(resources: str) -> Path:
     return path
 
 
+_LOAD_LOCK = threading.RLock()
+
+
 def _load_bundled_law(resources: str | None):
     """Return the law module this slave runs on.
 
@@ -160,6 +164,13 @@ def _load_bundled_law(resources: str | None):
     """
     if not BUILD_TAG:
         return importlib.import_module("contact_fmu.law")
+    # Two instances initialised at once from different threads (a threaded co-simulation
+    # master, a Dask worker with several threads) must not see the bundle half-imported.
+    with _LOAD_LOCK:
+        return _load_bundle(resources)
+
+
+def _load_bundle(resources: str | None):
     if resources is None:
         raise RuntimeError("no resources folder: cannot locate the bundled contact_fmu package")
     bundle = (_resources_dir(resources) / BUNDLE_DIR).resolve()
