@@ -381,6 +381,10 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+_MAX_TAIL_EXPONENT = 64
+_MAX_TAIL_LOG_POWER = 16
+
+
 def _check_term(term, where: str) -> None:
     """A tail term [k, j, c] of c β^k (ln β)^j: k a finite multiple of 1/2, j an integer
     ≥ 0, c finite (a checksum-valid file can still hold such a term if it was made by a
@@ -390,6 +394,11 @@ def _check_term(term, where: str) -> None:
         raise ValueError(f"{where}: exponent k={k!r} is not a finite multiple of 1/2")
     if not (_is_number(j) and j == int(j) and j >= 0):
         raise ValueError(f"{where}: log power j={j!r} is not an integer >= 0")
+    # The generator writes |k| ≤ 7 and j ≤ 3; building a series allocates per power, so an
+    # absurd power (a corrupted file) must be refused before it exhausts memory.
+    if abs(k) > _MAX_TAIL_EXPONENT or j > _MAX_TAIL_LOG_POWER:
+        raise ValueError(f"{where}: term β^{k!r} (ln β)^{j!r} is outside the tails' form "
+                         f"(|k| ≤ {_MAX_TAIL_EXPONENT}, j ≤ {_MAX_TAIL_LOG_POWER})")
     if not (_is_number(c) and math.isfinite(c)):
         raise ValueError(f"{where}: coefficient c={c!r} is not a finite number")
 

@@ -359,7 +359,9 @@ def test_damaged_table_files_give_a_clear_error_and_change_nothing(tmp_path):
 def test_semantically_bad_tail_terms_are_table_file_errors(tmp_path):
     from contact_fmu.generate_tables import dumps
     doc = json.loads(tables.default_table_path().read_text(encoding="utf-8"))
-    for name, term in (("exponent", [0.3, 0, 1.0]), ("coefficient", [1, 0, "x"])):
+    for name, term in (("exponent", [0.3, 0, 1.0]), ("coefficient", [1, 0, "x"]),
+                       # absurd powers are refused before they can exhaust memory
+                       ("log_power", [1, 10 ** 9, 1.0]), ("huge_exponent", [1e6, 0, 1.0])):
         d = copy.deepcopy(doc)
         d["tails"]["small"]["P_H"][1] = term
         p = tmp_path / f"{name}.json"
