@@ -30,10 +30,10 @@ import numpy as np
 
 from .. import theory
 from ..law import ContactLaw, ContactParameters
-from .common import (DEFAULT_MATERIAL, FMUSession, Material, Trace, ensure_fmu, event_rows,
-                     finish_figure, format_si, material_for_omega, new_figure, plot_with_jumps,
-                     print_table, script_main, si_unit, stable_depth_at_load, timed,
-                     trace_columns, write_csv)
+from .common import (DEFAULT_MATERIAL, FMUSession, Material, Trace, event_rows, finish_figure,
+                     format_si, material_for_omega, new_figure, plot_with_jumps, print_table,
+                     si_unit, stable_depth_at_load, demo_main, finish_run, label_axes,
+                     material_summary, start_run, trace_columns, write_csv)
 
 NAME = "afm_cantilever"
 DEFAULT_STIFFNESSES = (0.003, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0)   # [N/m]
@@ -104,10 +104,7 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
         ``load_control_pull_off_force`` (P_off) and ``displacement_control_pull_off_force``
         (P_c) [N], ``files``, ``seconds``.
     """
-    elapsed = timed()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    fmu_path = ensure_fmu(out, fmu, verbose)
+    elapsed, out, fmu_path = start_run(out_dir, fmu, verbose)
     mat = material_for_omega(float(omega), material)
     cp = theory.critical_points(mat.omega)
     runs, traces = [], []
@@ -121,15 +118,12 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
             inst.close()
             runs.append(analyse(trace, mat, k))
             traces.append((k, trace))
-    summary = {"demo": NAME, "fmu": str(fmu_path), "omega": mat.omega, "sigma": mat.sigma,
-               "R": mat.R, "mu": mat.mu, "W": mat.W, "P_s": mat.P_s, "runs": runs,
+    summary = {"demo": NAME, "fmu": str(fmu_path),
+               **material_summary(mat, "omega", "sigma", "R", "mu", "W", "P_s"), "runs": runs,
                "load_control_pull_off_force": cp.P_off * mat.P_s,
                "displacement_control_pull_off_force": cp.P_c * mat.P_s}
-    summary["files"] = [str(f) for f in _write(out, summary, mat, traces, show)]
-    summary["seconds"] = elapsed()
-    if verbose:
-        print_summary(summary)
-    return summary
+    return finish_run(summary, _write(out, summary, mat, traces, show), elapsed, verbose,
+                      print_summary)
 
 
 def print_summary(summary: dict[str, Any]) -> None:
@@ -178,10 +172,8 @@ def _write(out: Path, summary, mat: Material, traces, show: bool) -> list[Path]:
                 label="FMU (fmpy), located pull-off")
     ax.axhline(P_off / sF, color="C3", ls="--", label="load control P_off (k → 0)")
     ax.axhline(P_c / sF, color="C2", ls="--", label="displacement control P_c (k → ∞)")
-    ax.set_xlabel("support stiffness k [N/m]")
-    ax.set_ylabel(f"pull-off force [{uF}]")
-    ax.set_title(f"Cantilever pull-off force between the control limits (ω = {mat.omega:g})")
-    ax.legend(fontsize=8)
+    label_axes(ax, "support stiffness k [N/m]", f"pull-off force [{uF}]",
+               f"Cantilever pull-off force between the control limits (ω = {mat.omega:g})", True)
     files.append(finish_figure(fig, out / f"{NAME}_pull_off.png", show))
 
     # three cantilevers of moderate to high stiffness (k δ_s/P_s near 0.5, 5, 50), whose
@@ -206,19 +198,16 @@ def _write(out: Path, summary, mat: Material, traces, show: bool) -> list[Path]:
         axis.axhline(0.0, color="k", lw=0.5)
         axis.axhline(P_off / sF, color="C3", ls="--", lw=1, label="P_off (load control)")
         axis.axhline(P_c / sF, color="C2", ls="--", lw=1, label="P_c (displacement control)")
-        axis.set_ylabel(f"force F = k (z − δ) [{uF}]")
-        axis.legend(fontsize=8)
-    ax.set_xlabel(f"support displacement z [{uz}]")
-    ax.set_title("Force–distance curves (dotted: jumps)")
-    bx.set_xlabel(f"indentation depth δ [{ud}]")
-    bx.set_title("The same contact states on the F–δ branch (▼ pull-off)")
+        label_axes(axis, ylabel=f"force F = k (z − δ) [{uF}]", legend=True)
+    label_axes(ax, xlabel=f"support displacement z [{uz}]",
+               title="Force–distance curves (dotted: jumps)")
+    label_axes(bx, xlabel=f"indentation depth δ [{ud}]",
+               title="The same contact states on the F–δ branch (▼ pull-off)")
     files.append(finish_figure(fig, out / f"{NAME}_F_z.png", show))
     return files
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    return script_main(run, f"python -m contact_fmu.demos.{NAME}", __doc__.splitlines()[0], True,
-                       argv)
+main = demo_main(run, NAME, __doc__)
 
 
 if __name__ == "__main__":  # pragma: no cover

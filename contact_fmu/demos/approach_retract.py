@@ -27,10 +27,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from .. import theory
-from .common import (DEFAULT_MATERIAL, FMUSession, Material, Trace, ensure_fmu, event_rows,
-                     finish_figure, format_si, material_for_omega, new_figure, plot_with_jumps,
-                     print_table, script_main, cycle_energies, si_unit,
-                     stable_depth_at_load, timed, trace_columns, write_csv)
+from .common import (DEFAULT_MATERIAL, Material, Trace, event_rows, finish_figure, format_si,
+                     material_for_omega, new_figure, plot_with_jumps, print_table, cycle_energies,
+                     si_unit, cycle_rows, demo_main, finish_run, run_cases, start_run, label_axes,
+                     material_summary, stable_depth_at_load, trace_columns, write_csv)
 
 NAME = "approach_retract"
 DEFAULT_OMEGAS = (0.0, 0.1, 1.0, 10.0)
@@ -121,39 +121,24 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
     """
     if cycles < 1:
         raise ValueError(f"cycles must be >= 1 (got {cycles})")
-    elapsed = timed()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    fmu_path = ensure_fmu(out, fmu, verbose)
-    runs, traces = [], []
-    with FMUSession(fmu_path) as session:
-        for w in omegas:
-            mat = material_for_omega(float(w), material)
-            inst = session.instance(mat, control="displacement")
-            xs = displacement_path(mat, P_max_hat, cycles, steps_per_leg)
-            trace = inst.run_path(xs, locate_tol=1e-12 * mat.delta_s, watch="k_contact")
-            inst.close()
-            runs.append(analyse(trace, mat))
-            traces.append((mat, trace))
-    files = _write(out, runs, traces, show)
-    summary = {"demo": NAME, "fmu": str(fmu_path), "runs": runs, "files": [str(f) for f in files],
-               "R": material.R, "mu": material.mu, "W": material.W, "P_s": material.P_s,
-               "delta_s": material.delta_s, "a_s": material.a_s,
-               "seconds": elapsed()}
-    if verbose:
-        print_summary(summary)
-    return summary
+    elapsed, out, fmu_path = start_run(out_dir, fmu, verbose)
+    mats = [material_for_omega(float(w), material) for w in omegas]
+    runs, traces = run_cases(
+        fmu_path, "displacement",
+        ((mat, displacement_path(mat, P_max_hat, cycles, steps_per_leg),
+          {"locate_tol": 1e-12 * mat.delta_s, "watch": "k_contact"}) for mat in mats),
+        analyse)
+    summary = {"demo": NAME, "fmu": str(fmu_path), "runs": runs,
+               **material_summary(material, "R", "mu", "W", "P_s", "delta_s", "a_s")}
+    return finish_run(summary, _write(out, runs, traces, show), elapsed, verbose, print_summary)
 
 
 def print_summary(summary: dict[str, Any]) -> None:
-    rows = []
-    for r in summary["runs"]:
-        c = r["cycles"][0]
-        rows.append([f"{r['omega']:g}", format_si(r["sigma"], "N/m"),
-                     format_si(r["most_tensile_force"], "N"),
-                     format_si(r["pull_off_force"], "N"), format_si(r["pull_off_depth"], "m"),
-                     format_si(c["E_released"], "J"), format_si(c["W_ext"], "J"),
-                     format_si(c["loop_area_samples"], "J"), f"{r['events']}"])
+    rows = cycle_rows(summary, lambda r, c: [
+        f"{r['omega']:g}", format_si(r["sigma"], "N/m"), format_si(r["most_tensile_force"], "N"),
+        format_si(r["pull_off_force"], "N"), format_si(r["pull_off_depth"], "m"),
+        format_si(c["E_released"], "J"), format_si(c["W_ext"], "J"),
+        format_si(c["loop_area_samples"], "J"), f"{r['events']}"])
     print_table(
         f"approach-retract in displacement control: R = {format_si(summary['R'], 'm')}, "
         f"μ = {format_si(summary['mu'], 'Pa')}, W = {summary['W']:g} J/m², σ set by ω "
@@ -203,27 +188,21 @@ def _write(out: Path, runs, traces, show: bool) -> list[Path]:
     ax.axhline(-np.pi * m0.W * m0.R / sF, color="0.5", ls="--", lw=1,
                label="−πRW (liquid P_off)")
     ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel(f"indentation δ [{ux}]")
-    ax.set_ylabel(f"force F [{uF}]")
-    ax.set_title("Approach–retract in displacement control\n(▼ pull-off; dotted: jumps)")
-    ax.legend(fontsize=8)
+    label_axes(ax, f"indentation δ [{ux}]", f"force F [{uF}]",
+               "Approach–retract in displacement control\n(▼ pull-off; dotted: jumps)", True)
     files.append(finish_figure(fig, out / f"{NAME}_P_delta.png", show))
 
     fig, ax = new_figure(show)
     for mat, tr in traces:
         plot_with_jumps(ax, tr.column("F") / sF, tr.column("a") / sa, tr.column("new_events"),
                         lw=1.2, label=f"ω = {mat.omega:g}")
-    ax.set_xlabel(f"force F [{uF}]")
-    ax.set_ylabel(f"contact radius a [{ua}]")
-    ax.set_title("Contact radius vs force, displacement control (dotted: jumps)")
-    ax.legend(fontsize=8)
+    label_axes(ax, f"force F [{uF}]", f"contact radius a [{ua}]",
+               "Contact radius vs force, displacement control (dotted: jumps)", True)
     files.append(finish_figure(fig, out / f"{NAME}_a_P.png", show))
     return files
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    return script_main(run, f"python -m contact_fmu.demos.{NAME}", __doc__.splitlines()[0], True,
-                       argv)
+main = demo_main(run, NAME, __doc__)
 
 
 if __name__ == "__main__":  # pragma: no cover

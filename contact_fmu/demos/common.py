@@ -37,6 +37,8 @@ __all__ = [
     "finish_figure", "plot_with_jumps", "stable_radius_at_load", "stable_depth_at_load",
     "segment_loop_area", "cycle_energies", "event_rows", "script_main",
     "si_unit", "format_si", "print_table", "demo_argument_parser", "timed",
+    "label_axes", "material_summary", "cycle_rows", "finish_run", "demo_main", "start_run",
+    "run_cases",
 ]
 
 #: Real outputs of the FMU read after every step, in CSV column order.
@@ -501,6 +503,20 @@ def finish_figure(fig, path: str | os.PathLike, show: bool) -> Path:
     return path
 
 
+def label_axes(ax, xlabel: str | None = None, ylabel: str | None = None,
+               title: str | None = None, legend: bool = False) -> None:
+    """Set the given axis labels and title of a demo axes; ``legend`` adds the legend in the
+    demos' common small font (fontsize 8)."""
+    if xlabel is not None:
+        ax.set_xlabel(xlabel)
+    if ylabel is not None:
+        ax.set_ylabel(ylabel)
+    if title is not None:
+        ax.set_title(title)
+    if legend:
+        ax.legend(fontsize=8)
+
+
 def plot_with_jumps(ax, x, y, new_events, **kw):
     """Plot y(x) solid along continuous segments and dotted across jumps (rows with
     ``new_events`` > 0 start a new segment); returns the first line (for its colour)."""
@@ -560,6 +576,56 @@ def timed() -> Callable[[], float]:
     return lambda: time.perf_counter() - t0
 
 
+def material_summary(material: Material, *fields: str) -> dict[str, Any]:
+    """The named attributes of ``material`` (SI units, as :class:`Material` holds them), for a
+    demo's summary dict."""
+    return {f: getattr(material, f) for f in fields}
+
+
+def cycle_rows(summary: Mapping[str, Any],
+               row: Callable[[Mapping[str, Any], Mapping[str, Any]], list]) -> list[list]:
+    """Table rows of a multi-run demo summary: ``row(run, first_cycle)`` for each run."""
+    return [row(r, r["cycles"][0]) for r in summary["runs"]]
+
+
+def start_run(out_dir: str | os.PathLike, fmu: str | os.PathLike | None,
+              verbose: bool) -> tuple[Callable[[], float], Path, Path]:
+    """Common start of an FMU demo: a wall-clock timer (:func:`timed`), the output folder
+    (created) and the FMU to drive (:func:`ensure_fmu`)."""
+    elapsed = timed()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return elapsed, out, ensure_fmu(out, fmu, verbose)
+
+
+def run_cases(fmu_path: str | os.PathLike, control: str,
+              cases: Iterable[tuple[Material, np.ndarray, Mapping[str, Any]]],
+              analyse: Callable[[Trace, Material], dict]) -> tuple[list[dict], list]:
+    """Drive one fresh FMU instance per ``(material, input path, run_path options)`` case in
+    ``control`` mode; return the ``analyse(trace, material)`` results and the
+    ``(material, trace)`` pairs, in case order."""
+    runs, traces = [], []
+    with FMUSession(fmu_path) as session:
+        for mat, xs, kw in cases:
+            inst = session.instance(mat, control=control)
+            trace = inst.run_path(xs, **kw)
+            inst.close()
+            runs.append(analyse(trace, mat))
+            traces.append((mat, trace))
+    return runs, traces
+
+
+def finish_run(summary: dict[str, Any], files: Iterable[Path], elapsed: Callable[[], float],
+               verbose: bool, printer: Callable[[dict[str, Any]], None]) -> dict[str, Any]:
+    """Complete a demo's summary with the files it wrote and its wall time [s] (from
+    :func:`timed`), print it with ``printer`` if ``verbose``, and return it."""
+    summary["files"] = [str(f) for f in files]
+    summary["seconds"] = elapsed()
+    if verbose:
+        printer(summary)
+    return summary
+
+
 def demo_argument_parser(prog: str, description: str) -> argparse.ArgumentParser:
     """Common command line of the demo scripts: --out, --show, --fmu."""
     p = argparse.ArgumentParser(prog=prog, description=description)
@@ -584,3 +650,13 @@ def script_main(run: Callable[..., dict], prog: str, description: str,
     return 0
 
 
+def demo_main(run: Callable[..., dict], name: str, doc: str | None,
+              needs_fmu: bool = True) -> Callable[[Sequence[str] | None], int]:
+    """The ``main(argv)`` of demo module ``contact_fmu.demos.<name>``: :func:`script_main`
+    with the module's program name and the first line of its docstring as description."""
+    def main(argv: Sequence[str] | None = None) -> int:
+        return script_main(run, f"python -m contact_fmu.demos.{name}",
+                           doc.splitlines()[0] if doc else "", needs_fmu, argv)
+
+    main.__doc__ = f"Command line of ``python -m contact_fmu.demos.{name}``."
+    return main

@@ -32,15 +32,15 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from .. import theory
 from ..law import ContactLaw, ContactParameters
-from .common import (DEFAULT_MATERIAL, FMUSession, Material, ensure_fmu, finish_figure,
-                     format_si, material_for_omega, new_figure, print_table, script_main,
-                     si_unit, stable_depth_at_load, timed, write_csv)
+from .common import (DEFAULT_MATERIAL, FMUSession, Material, finish_figure, format_si,
+                     material_for_omega, new_figure, print_table, demo_main, finish_run, label_axes,
+                     material_summary, start_run, si_unit, stable_depth_at_load, write_csv)
 
 NAME = "dynamic_cosim"
 
@@ -98,10 +98,7 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
         raise ValueError("k_spring, density, drive_periods must be > 0, damping_ratio >= 0, "
                          f"steps_per_period >= 4 (got {k_spring}, {density}, {drive_periods}, "
                          f"{damping_ratio}, {steps_per_period})")
-    elapsed = timed()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    fmu_path = ensure_fmu(out, fmu, verbose)
+    elapsed, out, fmu_path = start_run(out_dir, fmu, verbose)
     mat = material_for_omega(float(omega), material)
     cp = theory.critical_points(mat.omega)
     m = sphere_mass(mat.R, density)
@@ -180,14 +177,11 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
     cols = dict(zip(("t", "z_s", "x", "v", "F", "a", "k_contact", "in_contact", "events",
                      "W_ext", "E_released"), map(np.array, zip(*rows))))
     summary = _analyse(cols, mat, ks, c, m, h, T_n, T_d, zdot, qs, cp)
-    summary.update(fmu=str(fmu_path), omega=mat.omega, sigma=mat.sigma, R=mat.R, mu=mat.mu,
-                   W=mat.W, P_s=mat.P_s, amplitude=amp, z_min=z_lo, z_max=z_hi,
-                   steps=n_steps, cycles=cycles)
-    summary["files"] = [str(f) for f in _write(out, cols, summary, mat, show)]
-    summary["seconds"] = elapsed()
-    if verbose:
-        print_summary(summary)
-    return summary
+    summary.update(fmu=str(fmu_path),
+                   **material_summary(mat, "omega", "sigma", "R", "mu", "W", "P_s"),
+                   amplitude=amp, z_min=z_lo, z_max=z_hi, steps=n_steps, cycles=cycles)
+    return finish_run(summary, _write(out, cols, summary, mat, show), elapsed, verbose,
+                      print_summary)
 
 
 def _analyse(cols, mat, ks, c, m, h, T_n, T_d, zdot, qs, cp) -> dict[str, Any]:
@@ -290,12 +284,10 @@ def _write(out: Path, cols, s, mat: Material, show: bool) -> list[Path]:
         for j, e in enumerate(items):
             ax.plot([e["t"] / st], [e["x"] / sx], mk, color="k", label=kind if j == 0 else None)
             bx.axvline(e["t"] / st, color="k", ls=":", lw=0.8)
-    ax.set_ylabel(f"position [{ux}] (> 0 into the substrate)")
-    ax.set_title(f"Mass–spring–damper + contact FMU: snap-in and snap-out (ω = {s['omega']:g})")
-    ax.legend(fontsize=8)
-    bx.set_xlabel(f"time t [{ut}]")
-    bx.set_ylabel(f"force [{uF}]")
-    bx.legend(fontsize=8)
+    label_axes(ax, ylabel=f"position [{ux}] (> 0 into the substrate)",
+               title=f"Mass–spring–damper + contact FMU: snap-in and snap-out "
+                     f"(ω = {s['omega']:g})", legend=True)
+    label_axes(bx, f"time t [{ut}]", f"force [{uF}]", legend=True)
     files.append(finish_figure(fig, out / f"{NAME}_time.png", show))
 
     fig, ax = new_figure(show)
@@ -310,17 +302,13 @@ def _write(out: Path, cols, s, mat: Material, show: bool) -> list[Path]:
     ax.plot(cols["x"] / sx, spring / sF, color="C2", lw=0.6, alpha=0.7,
             label="spring force k_s(z_s − x)")
     ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel(f"sphere position x = δ [{ux}]")
-    ax.set_ylabel(f"force [{uF}]")
-    ax.set_title("Contact load along the dynamic path vs the static branch")
-    ax.legend(fontsize=8)
+    label_axes(ax, f"sphere position x = δ [{ux}]", f"force [{uF}]",
+               "Contact load along the dynamic path vs the static branch", True)
     files.append(finish_figure(fig, out / f"{NAME}_F_delta.png", show))
     return files
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    return script_main(run, f"python -m contact_fmu.demos.{NAME}", __doc__.splitlines()[0], True,
-                       argv)
+main = demo_main(run, NAME, __doc__)
 
 
 if __name__ == "__main__":  # pragma: no cover

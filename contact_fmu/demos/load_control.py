@@ -19,10 +19,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from .. import theory
-from .common import (DEFAULT_MATERIAL, FMUSession, Material, Trace, ensure_fmu, event_rows,
-                     finish_figure, format_si, material_for_omega, new_figure, plot_with_jumps,
-                     print_table, script_main, si_unit, timed, cycle_energies,
-                     trace_columns, write_csv)
+from .common import (DEFAULT_MATERIAL, Material, Trace, event_rows, finish_figure, format_si,
+                     material_for_omega, new_figure, plot_with_jumps, print_table, si_unit,
+                     cycle_energies, cycle_rows, demo_main, finish_run, label_axes,
+                     material_summary, run_cases, start_run, trace_columns, write_csv)
 
 NAME = "load_control"
 DEFAULT_OMEGAS = (0.0, 0.1, 1.0, 10.0)
@@ -88,40 +88,25 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
     """
     if cycles < 1:
         raise ValueError(f"cycles must be >= 1 (got {cycles})")
-    elapsed = timed()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    fmu_path = ensure_fmu(out, fmu, verbose)
+    elapsed, out, fmu_path = start_run(out_dir, fmu, verbose)
     mats = [material_for_omega(float(w), material) for w in omegas]
     P_min_hat = 1.2 * min(theory.critical_points(m.omega).P_off for m in mats)
-    runs, traces = [], []
-    with FMUSession(fmu_path) as session:
-        for mat in mats:
-            inst = session.instance(mat, control="load")
-            xs = load_path(mat.P_s, P_min_hat, P_max_hat, cycles, steps_per_leg)
-            trace = inst.run_path(xs, locate_tol=1e-12 * mat.P_s)
-            inst.close()
-            runs.append(analyse(trace, mat))
-            traces.append((mat, trace))
-    files = _write(out, runs, traces, show)
+    runs, traces = run_cases(
+        fmu_path, "load",
+        ((mat, load_path(mat.P_s, P_min_hat, P_max_hat, cycles, steps_per_leg),
+          {"locate_tol": 1e-12 * mat.P_s}) for mat in mats),
+        analyse)
     summary = {"demo": NAME, "fmu": str(fmu_path), "runs": runs,
-               "files": [str(f) for f in files], "R": material.R, "mu": material.mu,
-               "W": material.W, "P_s": material.P_s, "a_s": material.a_s,
-               "seconds": elapsed()}
-    if verbose:
-        print_summary(summary)
-    return summary
+               **material_summary(material, "R", "mu", "W", "P_s", "a_s")}
+    return finish_run(summary, _write(out, runs, traces, show), elapsed, verbose, print_summary)
 
 
 def print_summary(summary: dict[str, Any]) -> None:
-    rows = []
-    for r in summary["runs"]:
-        c = r["cycles"][0]
-        rows.append([f"{r['omega']:g}", format_si(r["jump_in_radius"], "m"),
-                     format_si(r["pull_off_force"], "N"),
-                     format_si(r["theory_pull_off_force"], "N"),
-                     format_si(r["pull_off_radius"], "m"),
-                     format_si(c["E_released"], "J"), format_si(c["W_ext"], "J")])
+    rows = cycle_rows(summary, lambda r, c: [
+        f"{r['omega']:g}", format_si(r["jump_in_radius"], "m"),
+        format_si(r["pull_off_force"], "N"), format_si(r["theory_pull_off_force"], "N"),
+        format_si(r["pull_off_radius"], "m"),
+        format_si(c["E_released"], "J"), format_si(c["W_ext"], "J")])
     print_table(
         f"load control: R = {format_si(summary['R'], 'm')}, μ = {format_si(summary['mu'], 'Pa')}, "
         f"W = {summary['W']:g} J/m²; limits −3πRW/2 = {format_si(-summary['P_s'], 'N')} (JKR), "
@@ -162,19 +147,15 @@ def _write(out: Path, runs, traces, show: bool) -> list[Path]:
         axis.axvline(-m0.P_s / sF, color="0.5", ls=":", lw=1, label="−3πRW/2 (JKR)")
         axis.axvline(-np.pi * m0.R * m0.W / sF, color="0.5", ls="--", lw=1,
                      label="−πRW (liquid)")
-        axis.set_xlabel(f"applied load F_applied [{uF}]")
-        axis.legend(fontsize=8)
-    ax.set_ylabel(f"contact radius a [{ua}]")
-    ax.set_title("Load control: a–P hysteresis (▼ pull-off, dotted: jumps)")
-    bx.set_ylabel(f"indentation depth [{ud}]")
-    bx.set_title("Load control: depth vs load")
+        label_axes(axis, xlabel=f"applied load F_applied [{uF}]", legend=True)
+    label_axes(ax, ylabel=f"contact radius a [{ua}]",
+               title="Load control: a–P hysteresis (▼ pull-off, dotted: jumps)")
+    label_axes(bx, ylabel=f"indentation depth [{ud}]", title="Load control: depth vs load")
     files.append(finish_figure(fig, out / f"{NAME}_a_P.png", show))
     return files
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    return script_main(run, f"python -m contact_fmu.demos.{NAME}", __doc__.splitlines()[0], True,
-                       argv)
+main = demo_main(run, NAME, __doc__)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -29,7 +29,7 @@ import numpy as np
 
 from .. import theory
 from .common import (DEFAULT_MATERIAL, Material, finish_figure, new_figure, print_table,
-                     script_main, stable_radius_at_load, timed, write_csv)
+                     demo_main, stable_radius_at_load, timed, write_csv)
 
 NAME = "paper_figures"
 DEFAULT_OMEGAS = (0.001, 0.1, 1.0, 10.0)
@@ -220,9 +220,7 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
     return summary
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    return script_main(run, f"python -m contact_fmu.demos.{NAME}", __doc__.splitlines()[0],
-                       False, argv)
+main = demo_main(run, NAME, __doc__, needs_fmu=False)
 
 
 if __name__ == "__main__":  # pragma: no cover
