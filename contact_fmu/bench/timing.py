@@ -39,6 +39,23 @@ def median_call_time(fn: Callable[[], object], *, number: int | None = None,
     return statistics.median(times) / number
 
 
+def _per_item_pass(items: Sequence, fn: Callable[[object], object]) -> float:
+    """One timed pass of ``fn(x)`` over ``items`` with the garbage collector off: time per
+    item [s].  The single timing loop of :func:`median_loop_time` and
+    :func:`interleaved_loop_times`, so both measure alike."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        start = time.perf_counter()
+        for x in items:
+            fn(x)
+        elapsed = time.perf_counter() - start
+    finally:
+        if enabled:
+            gc.enable()
+    return elapsed / len(items)
+
+
 def median_loop_time(make_items: Callable[[], Sequence], step: Callable[[object], object], *,
                      repeat: int = 7, setup: Callable[[], Callable[[object], object]] | None = None
                      ) -> tuple[float, list[float]]:
@@ -50,18 +67,7 @@ def median_loop_time(make_items: Callable[[], Sequence], step: Callable[[object]
     per_item = []
     for _ in range(repeat):
         items = make_items()
-        fn = setup() if setup is not None else step
-        enabled = gc.isenabled()
-        gc.disable()
-        try:
-            start = time.perf_counter()
-            for x in items:
-                fn(x)
-            elapsed = time.perf_counter() - start
-        finally:
-            if enabled:
-                gc.enable()
-        per_item.append(elapsed / len(items))
+        per_item.append(_per_item_pass(items, setup() if setup is not None else step))
     return statistics.median(per_item), per_item
 
 
@@ -78,18 +84,7 @@ def interleaved_loop_times(cases: Sequence[tuple], repeat: int) -> list[list[flo
     for r in range(repeat):
         for i in [(r + j) % n for j in range(n)]:
             items, step, setup = cases[i]
-            fn = setup() if setup is not None else step
-            enabled = gc.isenabled()
-            gc.disable()
-            try:
-                start = time.perf_counter()
-                for x in items:
-                    fn(x)
-                elapsed = time.perf_counter() - start
-            finally:
-                if enabled:
-                    gc.enable()
-            out[i].append(elapsed / len(items))
+            out[i].append(_per_item_pass(items, setup() if setup is not None else step))
     return out
 
 
