@@ -14,6 +14,21 @@ def built_fmu(tmp_path_factory):
     return build_fmu(tmp_path_factory.mktemp("fmu") / "ContactFMU.fmu")
 
 
+def reference_law(control: str = "displacement", **params):
+    """The ContactLaw that an FMU instance should reproduce: FMU parameter values by variable
+    name (R [m], mu [Pa], sigma [N/m], W [J/m^2], nu, k_support [N/m], jkr_fast_path), the
+    others at their start values.  Shared by test_fmu_build.py and test_fmu_slave.py."""
+    from contact_fmu.fmu import slave as fmu_slave
+    from contact_fmu.law import ContactLaw, ContactParameters
+
+    p = {**{v.name: v.start for v in fmu_slave.PARAMETERS}, **params}
+    cp = ContactParameters(radius=p["R"], shear_modulus=p["mu"], surface_tension=p["sigma"],
+                           work_of_adhesion=p["W"], poisson_ratio=p["nu"])
+    return ContactLaw(cp, control=control,
+                      support_stiffness=p["k_support"] if control == "compliant" else None,
+                      jkr_fast_path=p["jkr_fast_path"])
+
+
 # --- process exit -----------------------------------------------------------------------------
 # pythonfmu 0.7's shared library keeps Python objects that it releases during interpreter
 # finalization; with NumPy and several FMU instances loaded in one process this intermittently

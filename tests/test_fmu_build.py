@@ -33,22 +33,14 @@ from fmpy.validation import validate_fmu  # noqa: E402
 
 from contact_fmu.fmu import build as fmu_build  # noqa: E402
 from contact_fmu.fmu import slave as fmu_slave  # noqa: E402
-from contact_fmu.law import ContactLaw, ContactParameters  # noqa: E402
+from contact_fmu.law import ContactParameters  # noqa: E402
+from conftest import reference_law  # noqa: E402  (tests/ is on sys.path)
 
 REALS = ("F", "a", "depth", "k_contact", "W_ext", "E_released", "omega")
 BOOLS = ("in_contact", "small_strain_ok")
 ATTR = {v.name: attr for v, attr in fmu_slave.OUTPUTS}
 DEFAULTS = {v.name: v.start for v in fmu_slave.PARAMETERS}
 INPUT_OF = fmu_slave.CONTROL_INPUT
-
-
-def reference_law(control="displacement", **params):
-    p = {**DEFAULTS, **params}
-    cp = ContactParameters(radius=p["R"], shear_modulus=p["mu"], surface_tension=p["sigma"],
-                           work_of_adhesion=p["W"], poisson_ratio=p["nu"])
-    return ContactLaw(cp, control=control,
-                      support_stiffness=p["k_support"] if control == "compliant" else None,
-                      jkr_fast_path=p["jkr_fast_path"])
 
 
 def law_row(o) -> tuple:

@@ -20,6 +20,7 @@ from contact_fmu.fmu import build as fmu_build  # noqa: E402
 from contact_fmu.fmu import slave as fmu_slave  # noqa: E402
 from contact_fmu.fmu.slave import ContactFMUSlave  # noqa: E402
 from contact_fmu.law import ContactLaw, ContactParameters  # noqa: E402
+from conftest import reference_law  # noqa: E402  (tests/ is on sys.path)
 
 REALS = ("F", "a", "depth", "k_contact", "W_ext", "E_released", "omega")
 DISCRETE = ("in_contact", "events", "small_strain_ok")
@@ -58,15 +59,6 @@ def outputs(s) -> dict:
 def law_outputs(o) -> dict:
     return {n: (float(getattr(o, ATTR[n])) if n in REALS else getattr(o, ATTR[n]))
             for n in REALS + DISCRETE}
-
-
-def reference_law(control="displacement", **params):
-    p = {**DEFAULTS, **params}
-    cp = ContactParameters(radius=p["R"], shear_modulus=p["mu"], surface_tension=p["sigma"],
-                           work_of_adhesion=p["W"], poisson_ratio=p["nu"])
-    return ContactLaw(cp, control=control,
-                      support_stiffness=p["k_support"] if control == "compliant" else None,
-                      jkr_fast_path=p["jkr_fast_path"])
 
 
 def displacement_cycle(law, n=25):
