@@ -288,9 +288,6 @@ def test_stiffness_sign_at_the_exact_pull_off_depth():
     assert not bad, f"{len(bad)} cases, first: {bad[0]}"
 
 
-_JKR_ROOT_BUG = ("bug: the JKR closed form (sigma = 0, displacement control) loses accuracy near "
-                 "delta = 0: the radius is off by up to 3e-12 relative (worst near delta/delta_s "
-                 "= -1.2e-5), the force by 5e-12, see test_jkr_closed_form_satisfies_3c_to_rounding")
 
 
 @pytest.mark.soak

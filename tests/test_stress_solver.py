@@ -42,13 +42,6 @@ def test_accurate_solver_at_tiny_beta_is_hertz_plus_the_boundary_layer():
     assert 0.0 < s.delta_H - 1.0 <= 2.0 * L
 
 
-_SMALL_BETA_BUG = ("bug: paper scheme at beta = 1e-4: the self-cell entries of the S3 matrix "
-                   "are inf (the quadrature reaches the log singularity), the pressure comes out "
-                   "0 near the edge and the 'converged' result is P_H = 0.678 (< 1), "
-                   "delta_H = 1.0 exactly, silently (n = 10: P_H = 0.272)")
-_SHOOTING_BUG = ("bug: paper scheme, beta = 7208.228206505466, n = 40 (also beta = 80.878, "
-                 "n = 80): RuntimeError 'shooting did not converge in 100 solves' — the edge "
-                 "test |p_n - p_n-1| <= 1e-12 max|p| is below the rounding of the solve")
 
 
 @pytest.mark.parametrize("beta, n", [
