@@ -12,6 +12,8 @@ import argparse
 import json
 import math
 
+from ..generate_tables import positive_int
+
 KEYS = ("beta", "P_H", "delta_H", "phi", "Lambda")
 
 
@@ -23,16 +25,6 @@ def _beta(text: str) -> float:
         raise argparse.ArgumentTypeError(f"BETA must be a number, got {text!r}") from None
     if not math.isfinite(value) or value < 0.0:
         raise argparse.ArgumentTypeError(f"BETA must be finite and >= 0, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
     return value
 
 
@@ -50,7 +42,7 @@ def register(subparsers) -> None:
                    help="solver method: the project's accurate one or the paper's scheme "
                         "S1–S3 (default accurate; with 'paper', φ and Λ use central "
                         "differences of the scheme in ln β, 5 solves per β)")
-    p.add_argument("--n", type=_positive_int, default=None,
+    p.add_argument("--n", type=positive_int, default=None,
                    help="solver resolution (for 'paper': number of subintervals; "
                         "default: the method's own)")
     p.add_argument("--source", choices=("solver", "table"), default="solver",
