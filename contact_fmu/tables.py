@@ -43,11 +43,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any, NamedTuple
-
-import numpy as np
 
 #: Name of the table file inside the ``contact_fmu.data`` package (top-level ``tables/``).
 TABLE_FILE = "hertz_tables.json"
@@ -140,17 +139,44 @@ def compliance_from_derivatives(beta, P, D):
 # Interpolation on the uniform x = ln β grid
 # ----------------------------------------------------------------------------------------
 
-def _basis_inverse(conditions) -> np.ndarray:
+def _basis_inverse(conditions) -> tuple[tuple[float, ...], ...]:
     """Inverse of the matrix mapping the coefficients of Σ c_k t^k (k ≤ 7) to the data.
 
-    ``conditions`` lists (node offset t, derivative order) pairs, eight of them.
+    ``conditions`` lists (node offset t, derivative order) pairs, eight of them, with
+    integer t: the matrix, entries k!/(k − m)! t^{k−m}, is then an integer matrix.
+
+    Returns
+    -------
+    tuple of tuples of float
+        The rows of the inverse, each entry the correctly rounded float of the exact
+        rational (the denominators are small, ≤ 216 here, so many entries are exact).
+
+    Notes
+    -----
+    Gauss–Jordan elimination in Python integers, without division (a row is replaced by
+    pivot·row − factor·pivot_row and reduced by its gcd), so every step is exact; each row
+    ends as d_r·e_r | d_r·(row r of the inverse) and the last step is one int/int true
+    division, which Python rounds correctly.  Exact rather than floating-point elimination
+    so that the result does not depend on a LAPACK build, and in integers rather than
+    :class:`fractions.Fraction` because it is ~10× cheaper (this runs at import).
     """
-    deg = len(conditions) - 1
-    m = np.zeros((deg + 1, deg + 1))
-    for row, (t, order) in enumerate(conditions):
-        for k in range(order, deg + 1):
-            m[row, k] = math.perm(k, order) * float(t) ** (k - order)
-    return np.linalg.inv(m)
+    n = len(conditions)
+    aug = [[math.perm(k, m) * t ** (k - m) if k >= m else 0 for k in range(n)]
+           + [int(r == c) for c in range(n)] for r, (t, m) in enumerate(conditions)]
+    for col in range(n):
+        p = next((r for r in range(col, n) if aug[r][col]), None)
+        if p is None:
+            raise ValueError(f"interpolation conditions {conditions!r} are not unisolvent")
+        aug[col], aug[p] = aug[p], aug[col]
+        prow = aug[col]
+        piv = prow[col]
+        for r in range(n):
+            f = aug[r][col]
+            if r != col and f:
+                row = [piv * x - f * y for x, y in zip(aug[r], prow)]
+                g = math.gcd(*row)
+                aug[r] = [x // g for x in row]
+    return tuple(tuple(x / aug[r][r] for x in aug[r][n:]) for r in range(n))
 
 
 # Local interpolation patterns on [x_i, x_{i+1}] (t = (x − x_i)/h): (node offset, d^m/dt^m).
@@ -172,12 +198,64 @@ _INVERSES = {name: tuple(_basis_inverse(p) for p in pats) for name, pats in PATT
 DEGREE = 7
 
 
-def local_coefficients(derivs, h: float, pattern: str) -> np.ndarray:
+def _local_columns(derivs, h: float, pattern: str) -> list[list[float]]:
+    """:func:`local_coefficients` in plain Python floats, by coefficient.
+
+    Returns eight lists (c_0 … c_7), each with one float per interval (n − 1 of them).
+    Worked by coefficient (one comprehension per row of the inverse, over all intervals at
+    once) because that keeps the per-element Python overhead of the load small; each c_r
+    is Σ_k inv[r][k]·data_k summed in the order k = 1 … 7 (the datum k = 0 is 0, below).
+    """
+    scaled = [[float(v) * h ** m for v in d] for m, d in enumerate(derivs)]
+    n = len(scaled[0])
+    if n < 4:
+        raise ValueError(f"the table needs at least 4 nodes, got {n}")
+    if any(len(d) != n for d in scaled):
+        raise ValueError("the derivative columns differ in length")
+    mid, first, last = PATTERNS[pattern]
+    inv_mid, inv_first, inv_last = _INVERSES[pattern]
+
+    # The constant f(x_i) is taken out of the value data before the solve and put back into
+    # c_0: constants map to (1, 0, …, 0) exactly, and this keeps the roundoff of the large
+    # entries of the inverse from swamping small derivatives (e.g. P̄_H − 1 ~ β ln β).
+    # The first condition is always f(x_i) itself, whose datum is then exactly 0: it is
+    # left out of the sums, and each c_r is one comprehension over the other seven data.
+    def solve(inverse, pattern, lo, hi):       # the intervals lo … hi − 1 (bases)
+        if len(pattern) != DEGREE + 1 or tuple(pattern[0]) != (0, 0):
+            raise ValueError(f"pattern {pattern!r} must be 8 conditions starting with (0, 0)")
+        f0 = scaled[0][lo:hi]
+        data = []
+        for off, m in pattern[1:]:
+            col = scaled[m][lo + off:hi + off]
+            data.append([v - c for v, c in zip(col, f0)] if m == 0 else col)
+        out = []
+        for r, weights in enumerate(inverse):
+            w1, w2, w3, w4, w5, w6, w7 = w = weights[1:]
+            nonzero = [k for k in range(7) if w[k] != 0.0]
+            if not nonzero:
+                acc = [0.0] * (hi - lo)
+            elif len(nonzero) == 1:     # the rows of f, f', f''/2 at t = 0
+                wk, col = w[nonzero[0]], data[nonzero[0]]
+                acc = [wk * v for v in col]
+            else:
+                acc = [w1 * v1 + w2 * v2 + w3 * v3 + w4 * v4 + w5 * v5 + w6 * v6 + w7 * v7
+                       for v1, v2, v3, v4, v5, v6, v7 in zip(*data)]
+            if r == 0:
+                acc = [a + c for a, c in zip(acc, f0)]
+            out.append(acc)
+        return out
+
+    parts = (solve(inv_first, first, 0, 1), solve(inv_mid, mid, 1, n - 2),
+             solve(inv_last, last, n - 2, n - 1))
+    return [a + b + c for a, b, c in zip(*parts)]
+
+
+def local_coefficients(derivs, h: float, pattern: str):
     """Per-interval coefficients c_k of Σ_{k≤7} c_k t^k, t = (x − x_i)/h ∈ [0, 1].
 
     Parameters
     ----------
-    derivs : sequence of arrays
+    derivs : sequence of sequences of float
         (g, dg/dx, d²g/dx²) at the n uniform nodes (the last is not used by "C1").
     h : float
         Node spacing in x.
@@ -187,29 +265,11 @@ def local_coefficients(derivs, h: float, pattern: str) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n − 1, 8)
+        The same floats as the evaluator's plain-Python rows (:func:`_local_columns`);
+        NumPy is imported only here, for the array.
     """
-    scaled = [np.asarray(d, float) * h ** m for m, d in enumerate(derivs)]
-    n = len(scaled[0])
-    if n < 4:
-        raise ValueError(f"the table needs at least 4 nodes, got {n}")
-    mid, first, last = PATTERNS[pattern]
-    inv_mid, inv_first, inv_last = _INVERSES[pattern]
-    # The constant f(x_i) is taken out of the value data before the solve and put back into
-    # c_0: constants map to (1, 0, …, 0) exactly, and this keeps the roundoff of the large
-    # entries of the inverse from swamping small derivatives (e.g. P̄_H − 1 ~ β ln β).
-    def solve(inverse, pattern, base):
-        f0 = scaled[0][base]
-        data = np.stack([scaled[m][base + off] - (f0 if m == 0 else 0.0)
-                         for off, m in pattern], axis=-1)
-        c = data @ inverse.T
-        c[..., 0] += f0
-        return c
-
-    out = np.empty((n - 1, DEGREE + 1))
-    out[1:-1] = solve(inv_mid, mid, np.arange(1, n - 2))
-    out[0] = solve(inv_first, first, 0)
-    out[-1] = solve(inv_last, last, n - 2)
-    return out
+    import numpy as np
+    return np.array(list(zip(*_local_columns(derivs, h, pattern))), dtype=float)
 
 
 # ----------------------------------------------------------------------------------------
@@ -277,6 +337,27 @@ class _Series:
             s = 0.0
             for k, j, c in d:
                 s = s + c * bp[k] * lp[j]
+            out.append(s)
+        return out
+
+
+    def at_points(self, betas, logs):
+        """:meth:`__call__` at many β (lists of floats β and ln β), by term over all points.
+
+        The same operations in the same order as :meth:`__call__` at each point (so the
+        results are bit for bit those of the per-point calls), arranged as one comprehension
+        per term because the table load tabulates the tails at ~200 points.
+        """
+        n = len(betas)
+        bp = {k: [b ** k for b in betas] for k in self.exponents}
+        lp = [[1.0] * n]
+        for _ in range(self.jmax):
+            lp.append([p * g for p, g in zip(lp[-1], logs)])
+        out = []
+        for d in self.scaled:
+            s = [0.0] * n
+            for k, j, c in d:
+                s = [a + c * p * q for a, p, q in zip(s, bp[k], lp[j])]
             out.append(s)
         return out
 
@@ -355,14 +436,18 @@ def _validate(doc: dict) -> None:
     grid = doc["grid"]
     if tuple(doc["node_columns"]) != NODE_COLUMNS:
         raise ValueError(f"node columns {doc['node_columns']!r}")
-    nodes = np.array(doc["nodes"], dtype=float)
     n = int(grid["n_nodes"])
-    if nodes.shape != (n, len(NODE_COLUMNS)) or n < 4:
-        raise ValueError(f"node array of shape {nodes.shape}, expected ({n}, {len(NODE_COLUMNS)})")
-    if not np.all(np.isfinite(nodes)):
+    nodes = _node_rows(doc["nodes"])
+    width = len(NODE_COLUMNS)
+    if len(nodes) != n or n < 4 or any(len(row) != width for row in nodes):
+        bad = next((len(row) for row in nodes if len(row) != width), width)
+        raise ValueError(f"node array of {len(nodes)} rows of {bad} values, "
+                         f"expected ({n}, {width})")
+    if not all(map(math.isfinite, (v for row in nodes for v in row))):
         raise ValueError("non-finite node value")
-    x = float(grid["x_min"]) + float(grid["h"]) * np.arange(n)
-    if not np.allclose(np.log(nodes[:, 0]), x, rtol=0.0, atol=1e-12):
+    x_min, h = float(grid["x_min"]), float(grid["h"])
+    if not all(row[0] > 0.0 and abs(math.log(row[0]) - (x_min + h * i)) <= 1e-12
+               for i, row in enumerate(nodes)):
         raise ValueError("node β values do not lie on the grid x_min + i h")
     for side in ("small", "large"):
         t = doc["tails"][side]
@@ -375,6 +460,11 @@ def _validate(doc: dict) -> None:
             _Series(terms)      # what the evaluator will build must build
     if not any(float(k) == 1.0 and int(j) == 0 for k, j, _ in doc["tails"]["large"]["P_H"]):
         raise ValueError("tail large/P_H has no 3πβ/4 term (k = 1, j = 0)")
+
+
+def _node_rows(nodes) -> list[tuple[float, ...]]:
+    """The node array of the file as rows of Python floats (what ``float`` accepts)."""
+    return [tuple(map(float, row)) for row in nodes]
 
 
 def _is_number(v) -> bool:
@@ -407,6 +497,20 @@ def _check_term(term, where: str) -> None:
 # The evaluator
 # ----------------------------------------------------------------------------------------
 
+def _is_scalar(x) -> bool:
+    """Whether :meth:`HertzTable.values` treats x as one number (``np.ndim(x) == 0`` and x
+    not an ndarray), decided without importing NumPy for Python numbers.
+
+    Only objects that look like arrays (``__len__`` or ``__array__``: sequences, arrays,
+    NumPy scalars, strings) are asked of NumPy, which is then loaded already or needed by
+    the vector path anyway; ints and floats (NumPy's float64 is one) never are.
+    """
+    if isinstance(x, (float, int)) or not (hasattr(x, "__len__") or hasattr(x, "__array__")):
+        return True
+    import numpy as np
+    return np.ndim(x) == 0 and not isinstance(x, np.ndarray)
+
+
 def _bad_beta(value) -> ValueError:
     return ValueError(
         f"beta must be a finite number >= 0 (beta = σ/(2μa)); got beta={value!r}")
@@ -423,17 +527,22 @@ class HertzTable:
     """
 
     def __init__(self, doc: dict[str, Any], path: str | Path | None = None):
+        # Everything here is plain Python (lists of floats): the FMU's run time has no
+        # NumPy, and the scalar evaluator only needs the rows ``_coef_rows``.  The arrays of
+        # the vector path (``coef``, ``_coef_cols``) and ``nodes`` are made from the same
+        # floats on first use, so that both paths see bit-identical coefficients.
         self.path = path
         self.doc = doc
         grid = doc["grid"]
-        nodes = np.array(doc["nodes"], dtype=float)
-        self.nodes = nodes
-        b = nodes[:, 0]
+        rows = _node_rows(doc["nodes"])
+        self._node_rows = rows
+        cols = list(zip(*rows))
+        b = cols[0]
         h = float(grid["h"])
         self.x_min, self.h = float(grid["x_min"]), h
         self.n_int = len(b) - 1
         self.beta_min, self.beta_max = float(b[0]), float(b[-1])
-        col = lambda name: nodes[:, _COL[name]]  # noqa: E731
+        col = lambda name: cols[_COL[name]]  # noqa: E731
 
         tails = doc["tails"]
         self.small = (_Series(tails["small"]["P_H"]), _Series(tails["small"]["delta_H"]))
@@ -447,11 +556,13 @@ class HertzTable:
         # x-derivatives from the exact β-derivatives (chain rule, x = ln β):
         # f_x = βf',  f_xx = βf' + β²f'',  f_xxx = βf' + 3β²f'' + β³f'''.
         def xd(f, d1, d2, d3=None):
-            fx = b * col(d1)
-            fxx = fx + b * b * col(d2)
+            fx = [bi * g1 for bi, g1 in zip(b, col(d1))]
+            fxx = [u + bi * bi * g2 for u, bi, g2 in zip(fx, b, col(d2))]
             if d3 is None:
-                return [col(f), fx, fxx]
-            return [col(f), fx, fxx, fx + 3.0 * b * b * col(d2) + b ** 3 * col(d3)]
+                return [list(col(f)), fx, fxx]
+            fxxx = [u + 3.0 * bi * bi * g2 + bi ** 3 * g3
+                    for u, bi, g2, g3 in zip(fx, b, col(d2), col(d3))]
+            return [list(col(f)), fx, fxx, fxxx]
 
         P = xd("P_H", "dP_H", "d2P_H", "d3P_H")
         D = xd("delta_H", "ddelta_H", "d2delta_H", "d3delta_H")
@@ -459,15 +570,15 @@ class HertzTable:
         # tabulated tails: the same x-derivatives from the series
         n_ext = TAIL_GRID_DECADES * int(grid.get("per_decade") or round(math.log(10) / h))
         pad = 2   # extra nodes so that the outermost used intervals have centred stencils
-        x_lo = self.x_min + h * np.arange(-n_ext - pad, 0)
-        x_hi = self.x_min + h * np.arange(len(b), len(b) + n_ext + pad)
+        x_lo = [self.x_min + h * k for k in range(-n_ext - pad, 0)]
+        x_hi = [self.x_min + h * k for k in range(len(b), len(b) + n_ext + pad)]
         lo, hi = self._series_xderivs(self.small, x_lo), self._series_xderivs(self.large, x_hi)
-        P, D, F = ([np.concatenate([lo[i][k], mid[k], hi[i][k]]) for k in range(len(mid))]
+        P, D, F = ([lo[i][k] + mid[k] + hi[i][k] for k in range(len(mid))]
                    for i, mid in enumerate((P, D, F)))
-        self._x0 = float(x_lo[pad])
+        self._x0 = x_lo[pad]
         self._n_int_eval = len(P[0]) - 1 - 2 * pad
-        self.eval_beta_min = float(np.exp(x_lo[pad]))
-        self.eval_beta_max = float(np.exp(x_hi[-1 - pad]))
+        self.eval_beta_min = math.exp(x_lo[pad])
+        self.eval_beta_max = math.exp(x_hi[-1 - pad])
 
         # Values and first derivatives are interpolated separately, each from the exact
         # data for it: the slope of a value interpolant carries the solver's value noise
@@ -475,29 +586,56 @@ class HertzTable:
         # the solver's own derivatives.  Λ = φ + φ_x and Λ_x = φ_x + φ_xx exactly (28b),
         # with φ_xx from the derivative of the φ_x interpolant.
         blocks = [
-            local_coefficients(P[:3], h, "C2"), local_coefficients(P[1:], h, "C2"),
-            local_coefficients(D[:3], h, "C2"), local_coefficients(D[1:], h, "C2"),
-            local_coefficients(F, h, "C2"), local_coefficients(F[1:], h, "C1"),
+            _local_columns(P[:3], h, "C2"), _local_columns(P[1:], h, "C2"),
+            _local_columns(D[:3], h, "C2"), _local_columns(D[1:], h, "C2"),
+            _local_columns(F, h, "C2"), _local_columns(F[1:], h, "C1"),
         ]
         phix = blocks[-1]
-        dphix = phix[:, 1:] * np.arange(1, DEGREE + 1) / h     # d(φ_x)/dx, degree 6
-        self.coef = np.concatenate(blocks + [dphix], axis=1)[pad:-pad]   # (n_int_eval, 55)
-        self._coef_rows = [tuple(r) for r in self.coef.tolist()]
-        self._coef_cols = np.ascontiguousarray(self.coef.T)   # gathered per coefficient
+        dphix = [[c * k / h for c in phix[k]] for k in range(1, DEGREE + 1)]  # d(φ_x)/dx
+        # the 55 coefficient columns of the intervals in use (n_int_eval of them)
+        self._coef_columns = [c[pad:-pad] for block in blocks + [dphix] for c in block]
+        self._coef_rows = list(zip(*self._coef_columns))
         self.scalar = self._make_scalar()
 
+    @cached_property
+    def nodes(self):
+        """The solver-made node array (n_nodes, 14) of the file, columns ``NODE_COLUMNS``."""
+        import numpy as np
+        return np.array(self._node_rows, dtype=float)
+
+    @cached_property
+    def coef(self):
+        """Per-interval coefficients (n_int_eval, 55): the scalar path's rows as an array."""
+        import numpy as np
+        return np.array(self._coef_rows, dtype=float)
+
+    @cached_property
+    def _coef_cols(self):
+        """The coefficients by column (55, n_int_eval), contiguous, for the vector path."""
+        import numpy as np
+        return np.array(self._coef_columns, dtype=float)
+
     @staticmethod
-    def _series_xderivs(series, x):
-        """(f, f_x, f_xx, f_xxx) of P̄_H, δ̄_H and (φ, φ_x, φ_xx) from tail series at x."""
-        beta = np.exp(x)
+    def _series_xderivs(series, xs):
+        """(f, f_x, f_xx, f_xxx) of P̄_H, δ̄_H and (φ, φ_x, φ_xx) from tail series at each x.
+
+        Returns the nesting of the node data: three lists (for P̄_H, δ̄_H, φ) of 4, 4 and 3
+        lists of floats, one value per x.
+        """
+        betas = [math.exp(x) for x in xs]
+        gs = [s.at_points(betas, xs) for s in series]        # (f, f', βf'', β²f''') each
         out = []
-        gs = [s(beta, x) for s in series]          # (f, f', βf'', β²f''') each
-        for g in gs:
-            fx = beta * g[1]
-            out.append([g[0], fx, fx + beta * g[2], fx + 3.0 * beta * g[2] + beta * g[3]])
-        phi, dphi, bd2phi, _, _ = compliance_scaled(beta, gs[0], gs[1])
-        phix = beta * dphi
-        out.append([phi, phix, phix + beta * bd2phi])
+        for g0, g1, g2, g3 in gs:
+            fx = [b * d1 for b, d1 in zip(betas, g1)]
+            out.append([g0, fx, [u + b * d2 for u, b, d2 in zip(fx, betas, g2)],
+                        [u + 3.0 * b * d2 + b * d3 for u, b, d2, d3 in zip(fx, betas, g2, g3)]])
+        phi, phix, phixx = [], [], []
+        for b, P, D in zip(betas, zip(*gs[0]), zip(*gs[1])):
+            f, df, bd2f, _, _ = compliance_scaled(b, P, D)
+            phi.append(f)
+            phix.append(b * df)
+            phixx.append(b * df + b * bd2f)
+        out.append([phi, phix, phixx])
         return out
 
     # -- β = 0 ---------------------------------------------------------------------------
@@ -602,7 +740,7 @@ class HertzTable:
         """Evaluate at β (float → HertzValues of floats; array → HertzValues of arrays)."""
         if type(beta) is float:
             return self.scalar(beta)
-        if np.ndim(beta) == 0 and not isinstance(beta, np.ndarray):
+        if _is_scalar(beta):
             try:
                 b = float(beta)
             except (TypeError, ValueError):
@@ -612,6 +750,7 @@ class HertzTable:
 
     def vector(self, beta) -> HertzValues:
         """Vectorized evaluation for array-like β (any shape); returns arrays."""
+        import numpy as np
         try:
             b = np.array(beta, dtype=float)
         except (TypeError, ValueError):
