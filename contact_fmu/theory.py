@@ -29,15 +29,16 @@ though dP̄_H/dβ diverges there like ln β (the contact-edge boundary layer); a
 exactly those products are taken as their limit 0.
 
 Everything here is stateless and accepts floats or numpy arrays for â (critical-point
-functions take a float ω, or an array which is handled element by element).
+functions take a float ω, or an array which is handled element by element).  Floats are
+computed in plain Python: NumPy is imported only when an array comes in, so the FMU runs
+on a Python without NumPy (and a C host's Py_Finalize, which aborts once NumPy was
+imported, is not hit).
 """
 
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
-
-import numpy as np
 
 from . import tables
 from ._roots import bracketed_root
@@ -124,7 +125,55 @@ class Branch(NamedTuple):
     ddelta: float
 
 
+def _plain(*xs) -> bool:
+    """Whether every x is a Python float or int (NumPy's float64 is a float): the float path."""
+    return all(isinstance(x, (float, int)) for x in xs)
+
+
+def _is_scalar(x) -> bool:
+    """``np.ndim(x) == 0``, decided without importing NumPy for Python numbers.
+
+    Only objects that look like arrays (``__len__`` or ``__array__``: sequences, arrays,
+    NumPy scalars, strings) are asked of NumPy, which is then loaded already or needed by
+    the array path anyway.
+    """
+    if isinstance(x, (float, int)) or not (hasattr(x, "__len__") or hasattr(x, "__array__")):
+        return True
+    import numpy as np
+    return np.ndim(x) == 0
+
+
+def _finite(thunk):
+    """``thunk()`` if that is a finite float, else None (the caller then takes its array path).
+
+    The float paths compute in plain Python.  Where Python's float arithmetic raises
+    (division by zero, overflow of ``**``, ``math.sqrt`` of a negative) or gives inf, nan
+    or a complex number, the array path reproduces NumPy's IEEE result and warning
+    exactly as before, instead of a different exception or a silent value.
+    """
+    try:
+        v = thunk()
+    except (ArithmeticError, ValueError):
+        return None
+    return v if type(v) is float and math.isfinite(v) else None
+
+
+def _float_path(formula, *args):
+    """``formula(*floats)`` by :func:`_finite` when every arg is a Python number, else None."""
+    if not _plain(*args):
+        return None
+    return _finite(lambda: formula(*map(float, args)))
+
+
+def _check_a_float(a_hat) -> float:
+    a = float(a_hat)
+    if not 0.0 < a < math.inf:
+        raise ValueError(f"a_hat must be finite and > 0 (got {a_hat!r})")
+    return a
+
+
 def _check_a(a_hat):
+    import numpy as np
     a = np.asarray(a_hat, dtype=float)
     if not np.all(np.isfinite(a)) or np.any(a <= 0.0):
         raise ValueError(f"a_hat must be finite and > 0 (got {a_hat!r})")
@@ -139,7 +188,8 @@ def _check_omega(omega) -> float:
 
 
 def _factors(a, w):
-    """β = ω/â and the table factors, with β·dF/dβ products finite at β = 0."""
+    """β = ω/â and the table factors, with β·dF/dβ products finite at β = 0 (array â)."""
+    import numpy as np
     b = w / a
     if np.ndim(b) == 0:
         b = float(b)
@@ -157,7 +207,7 @@ def _factors(a, w):
 
 
 def _out(x, like):
-    return float(x) if np.ndim(like) == 0 else x
+    return float(x) if _is_scalar(like) else x
 
 
 def branch(a_hat, omega) -> Branch:
@@ -177,15 +227,16 @@ def branch(a_hat, omega) -> Branch:
         dP̂/dâ = â²(3P̄_H − βP̄_H') − â^{1/2}Λ^{-1/2}(3 + βΛ'/Λ),
         dδ̂/dâ = 3â(2δ̄_H − βδ̄_H') − 2â^{-1/2}Λ^{-1/2}(φ − 2βφ' + φβΛ'/Λ).
     """
-    if isinstance(a_hat, float):     # (also numpy float64) the critical-point roots' path
+    if isinstance(a_hat, (float, int)):   # (also numpy float64) the law's and the roots' path
         return _branch_scalar(float(a_hat), _check_omega(omega), a_hat)
+    import numpy as np
     a = _check_a(a_hat)
     w = _check_omega(omega)
     hv, (bP, bD, bphi, bL) = _factors(a, w)
     sa = np.sqrt(a)
     iL = 1.0 / np.sqrt(hv.Lambda)
     gL = bL / hv.Lambda
-    P = hv.P_H * a ** 3 - 2.0 * a * sa * iL
+    P = hv.P_H * (a * a * a) - 2.0 * a * sa * iL
     dP = a * a * (3.0 * hv.P_H - bP) - sa * iL * (3.0 + gL)
     d = 3.0 * a * a * hv.delta_H - 4.0 * hv.phi * sa * iL
     dd = 3.0 * a * (2.0 * hv.delta_H - bD) - 2.0 * iL / sa * (hv.phi - 2.0 * bphi
@@ -195,8 +246,9 @@ def branch(a_hat, omega) -> Branch:
 
 def _branch_scalar(a: float, w: float, a_hat) -> Branch:
     """:func:`branch` for one float â in plain floats: the same operations in the same order
-    as the array path (IEEE-identical; the cube through np.power, whose rounding differs from
-    Python's ``**``), so the results are bit for bit those of the array path, ~6x faster."""
+    as the array path (IEEE-identical; the cube as a·a·a in both, because ``**`` and
+    ``np.power`` round differently on some builds and ``**`` raises OverflowError), so the
+    results are bit for bit those of the array path, ~6x faster, and need no NumPy."""
     if not 0.0 < a < math.inf:
         raise ValueError(f"a_hat must be finite and > 0 (got {a_hat!r})")
     b = w / a
@@ -208,7 +260,7 @@ def _branch_scalar(a: float, w: float, a_hat) -> Branch:
     sa = math.sqrt(a)
     iL = 1.0 / math.sqrt(Lam)
     gL = bL / Lam
-    P = Pb * float(np.power(a, 3)) - 2.0 * a * sa * iL
+    P = Pb * (a * a * a) - 2.0 * a * sa * iL
     dP = a * a * (3.0 * Pb - bP) - sa * iL * (3.0 + gL)
     d = 3.0 * a * a * Db - 4.0 * phi * sa * iL
     dd = 3.0 * a * (2.0 * Db - bD) - 2.0 * iL / sa * (phi - 2.0 * bphi + phi * gL)
@@ -237,6 +289,12 @@ def depth_derivative(a_hat, omega):
 
 def compliance(a_hat, omega):
     """Normalized Hertz-like compliance Ĉ = dδ̂_H/dP̂_H = 2φ(β)/â, eq. (18a) [δ_s/P_s]."""
+    if _plain(a_hat):
+        a = _check_a_float(a_hat)
+        phi = tables.hertz_values(_check_omega(omega) / a).phi
+        c = _finite(lambda: 2.0 * phi / a)
+        if c is not None:
+            return c
     a = _check_a(a_hat)
     w = _check_omega(omega)
     hv, _ = _factors(a, w)
@@ -248,6 +306,14 @@ def energy_release_rate_fixed_depth(a_hat, delta_hat, omega):
 
     G/W = Λ (δ̂ − 3â²δ̄_H)² / (16 â φ²); â [1], δ̂ [1], ω [1].
     """
+    if _plain(a_hat, delta_hat):
+        a = _check_a_float(a_hat)
+        hv = tables.hertz_values(_check_omega(omega) / a)
+        e = float(delta_hat) - 3.0 * a * a * hv.delta_H
+        g = _finite(lambda: hv.Lambda * e * e / (16.0 * a * hv.phi ** 2))
+        if g is not None:
+            return g
+    import numpy as np
     a = _check_a(a_hat)
     hv, _ = _factors(a, _check_omega(omega))
     e = np.asarray(delta_hat, float) - 3.0 * a * a * hv.delta_H
@@ -257,12 +323,23 @@ def energy_release_rate_fixed_depth(a_hat, delta_hat, omega):
 def energy_release_rate_fixed_load(a_hat, P_hat, omega):
     """G/W at contact radius â and imposed load P̂, eq. (2a) [1].
 
-    G/W = Λ (P̂ − â³P̄_H)² / (4 â³); â [1], P̂ [1], ω [1].
+    G/W = Λ (P̂ − â³P̄_H)² / (4 â³); â [1], P̂ [1], ω [1].  (â³ as â·â·â, as in
+    :func:`branch`, so that G/W = 1 holds to rounding on the branch (28a).)
     """
+    if _plain(a_hat, P_hat):
+        a = _check_a_float(a_hat)
+        hv = tables.hertz_values(_check_omega(omega) / a)
+        a3 = a * a * a
+        e = float(P_hat) - a3 * hv.P_H
+        g = _finite(lambda: hv.Lambda * e * e / (4.0 * a3))
+        if g is not None:
+            return g
+    import numpy as np
     a = _check_a(a_hat)
     hv, _ = _factors(a, _check_omega(omega))
-    e = np.asarray(P_hat, float) - a ** 3 * hv.P_H
-    return _out(hv.Lambda * e * e / (4.0 * a ** 3), a_hat)
+    a3 = a * a * a
+    e = np.asarray(P_hat, float) - a3 * hv.P_H
+    return _out(hv.Lambda * e * e / (4.0 * a3), a_hat)
 
 
 # ----------------------------------------------------------------------------------------
@@ -271,12 +348,20 @@ def energy_release_rate_fixed_load(a_hat, P_hat, omega):
 
 def jkr_load(a_hat):
     """JKR load (3b) in the normalization (27): P̂ = â³ − 2â^{3/2} [1]; â [1]."""
+    v = _float_path(lambda a: a ** 3 - 2.0 * a ** 1.5, a_hat)
+    if v is not None:
+        return v
+    import numpy as np
     a = np.asarray(a_hat, float)
     return _out(a ** 3 - 2.0 * a ** 1.5, a_hat)
 
 
 def jkr_depth(a_hat):
     """JKR depth (3c) in the normalization of (33): δ̂ = 3â² − 4√â [1]; â [1]."""
+    v = _float_path(lambda a: 3.0 * a * a - 4.0 * math.sqrt(a), a_hat)
+    if v is not None:
+        return v
+    import numpy as np
     a = np.asarray(a_hat, float)
     return _out(3.0 * a * a - 4.0 * np.sqrt(a), a_hat)
 
@@ -287,16 +372,24 @@ def jkr_load_si(a, radius, shear_modulus, work_of_adhesion):
     ``a`` contact radius [m], ``radius`` R [m], ``shear_modulus`` μ [Pa],
     ``work_of_adhesion`` W [J/m²].
     """
-    a = np.asarray(a, float)
-    return _out(16.0 * shear_modulus * a ** 3 / (3.0 * radius)
-                - 4.0 * np.sqrt(2.0 * math.pi * shear_modulus * a ** 3 * work_of_adhesion), a)
+    def P(a, R, mu, W, sqrt=math.sqrt):
+        return 16.0 * mu * a ** 3 / (3.0 * R) - 4.0 * sqrt(2.0 * math.pi * mu * a ** 3 * W)
+    v = _float_path(P, a, radius, shear_modulus, work_of_adhesion)
+    if v is not None:
+        return v
+    import numpy as np
+    return _out(P(np.asarray(a, float), radius, shear_modulus, work_of_adhesion, np.sqrt), a)
 
 
 def jkr_depth_si(a, radius, shear_modulus, work_of_adhesion):
     """JKR depth δ = a²/R − √(πaW/(2μ)) [m], eq. (3c); a [m], R [m], μ [Pa], W [J/m²]."""
-    a = np.asarray(a, float)
-    return _out(a * a / radius - np.sqrt(math.pi * a * work_of_adhesion
-                                         / (2.0 * shear_modulus)), a)
+    def d(a, R, mu, W, sqrt=math.sqrt):
+        return a * a / R - sqrt(math.pi * a * W / (2.0 * mu))
+    v = _float_path(d, a, radius, shear_modulus, work_of_adhesion)
+    if v is not None:
+        return v
+    import numpy as np
+    return _out(d(np.asarray(a, float), radius, shear_modulus, work_of_adhesion, np.sqrt), a)
 
 
 def jkr_pull_off_radius_si(radius, shear_modulus, work_of_adhesion):
@@ -314,9 +407,13 @@ def liquid_load_si(a, radius, surface_tension, work_of_adhesion):
 
     ``a`` [m], ``radius`` R [m], ``surface_tension`` σ [N/m], ``work_of_adhesion`` W [J/m²].
     """
-    a = np.asarray(a, float)
-    return _out(2.0 * math.pi * surface_tension * a * a / radius
-                - 2.0 * math.pi * a * math.sqrt(2.0 * surface_tension * work_of_adhesion), a)
+    def P(a, R, s, W):
+        return 2.0 * math.pi * s * a * a / R - 2.0 * math.pi * a * math.sqrt(2.0 * s * W)
+    v = _float_path(P, a, radius, surface_tension, work_of_adhesion)
+    if v is not None:
+        return v
+    import numpy as np
+    return _out(P(np.asarray(a, float), radius, surface_tension, work_of_adhesion), a)
 
 
 def liquid_zero_load_radius_si(radius, surface_tension, work_of_adhesion):
@@ -336,8 +433,13 @@ def liquid_pull_off_load_si(radius, work_of_adhesion):
 
 def liquid_load(a_hat, omega):
     """Eq. (8) in the normalization (27): P̂ = (3π/4)ω â² − √(2πω) â [1]."""
-    a = np.asarray(a_hat, float)
-    return _out(0.75 * math.pi * omega * a * a - math.sqrt(2.0 * math.pi * omega) * a, a_hat)
+    def P(a, w):
+        return 0.75 * math.pi * w * a * a - math.sqrt(2.0 * math.pi * w) * a
+    v = _float_path(P, a_hat, omega)
+    if v is not None:
+        return v
+    import numpy as np
+    return _out(P(np.asarray(a_hat, float), omega), a_hat)
 
 
 def liquid_zero_load_radius(omega):
@@ -360,10 +462,13 @@ def large_deformation_liquid_load(a_over_R, W_over_sigma):
 
     P/(2πσR) = x² − x [x w + √(1 − x²) √(1 − (1 − w)²)],  x = a/R ∈ [0, 1], w = W/σ ∈ [0, 2].
     """
-    x = np.asarray(a_over_R, float)
-    w = float(W_over_sigma)
-    return _out(x * x - x * (x * w + np.sqrt(1.0 - x * x) * math.sqrt(1.0 - (1.0 - w) ** 2)),
-                a_over_R)
+    def P(x, w, sqrt=math.sqrt):
+        return x * x - x * (x * w + sqrt(1.0 - x * x) * math.sqrt(1.0 - (1.0 - w) ** 2))
+    v = _float_path(P, a_over_R, W_over_sigma)
+    if v is not None:
+        return v
+    import numpy as np
+    return _out(P(np.asarray(a_over_R, float), float(W_over_sigma), np.sqrt), a_over_R)
 
 
 def large_deformation_liquid_zero_load_radius(W_over_sigma):
@@ -542,8 +647,9 @@ def critical_points(omega):
     jump-in â_in, P̂_in (δ̂ = 0).  Each is a full-precision root of the table-based
     expressions (Brent's method on the analytic derivative).  ``omega`` ω [1] ≥ 0.
     """
-    if np.ndim(omega) == 0:
+    if _is_scalar(omega):
         return _critical_one(_check_omega(omega))
+    import numpy as np
     return [_critical_one(_check_omega(w)) for w in np.ravel(omega)]
 
 
@@ -587,8 +693,9 @@ def radius_at_load(P_hat, omega):
     ``P_hat`` P̂ [1] (float or array, ≥ P̂_off), ``omega`` ω [1].  Returns â [1].
     """
     w = _check_omega(omega)
-    if np.ndim(P_hat) == 0:
+    if _is_scalar(P_hat):
         return _inverse(float(P_hat), w, "P")
+    import numpy as np
     return np.array([_inverse(float(p), w, "P") for p in np.ravel(P_hat)]).reshape(
         np.shape(P_hat))
 
@@ -599,7 +706,8 @@ def radius_at_depth(delta_hat, omega):
     ``delta_hat`` δ̂ [1] (float or array, ≥ δ̂_c), ``omega`` ω [1].  Returns â [1].
     """
     w = _check_omega(omega)
-    if np.ndim(delta_hat) == 0:
+    if _is_scalar(delta_hat):
         return _inverse(float(delta_hat), w, "delta")
+    import numpy as np
     return np.array([_inverse(float(d), w, "delta") for d in np.ravel(delta_hat)]).reshape(
         np.shape(delta_hat))
