@@ -11,8 +11,11 @@ import pytest
 from hypothesis import example, given, settings, strategies as st
 
 from contact_fmu import theory
-from contact_fmu.law import (_S_TOL, EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, ContactLaw,
+from contact_fmu.law import (EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, ContactLaw,
                              ContactParameters, LawOutput)
+from contact_fmu.law import energy
+from contact_fmu.law.kernel import COMPLIANT, DISPLACEMENT, LOAD, jkr_depth_root
+from contact_fmu.law.solve import S_TOL as _S_TOL
 
 R, MU, W = 1e-3, 1e5, 0.05
 
@@ -146,14 +149,12 @@ def test_jkr_depth_root_is_full_precision_over_the_whole_input_range():
     on the stable side (dδ̂/dâ = 6â − 2/√â ≥ 0).  Regression: Cardano's second cube root
     cancelled near δ̂ = 0 (residual 2.5e-12 at δ̂ ~ −1e-5) and u + v cancelled for large δ̂
     (residual 7e-3 at 5e10, ZeroDivisionError from 1e11)."""
-    from contact_fmu.law import _jkr_depth_root
-
     d_c = theory.JKR_CRITICAL.delta_c
     Ds = np.concatenate([d_c * (1.0 - np.logspace(-15, -1, 40)), -np.logspace(-16, 0.3, 200),
                          [0.0], np.logspace(-16, 90, 400)])
     worst = 0.0
     for D in map(float, Ds):
-        a = _jkr_depth_root(D)
+        a = jkr_depth_root(D)
         assert 6.0 * a - 2.0 / math.sqrt(a) >= -1e-7, D
         worst = max(worst, abs(3 * a * a - 4 * math.sqrt(a) - D) / (3 * a * a + 4 * math.sqrt(a)))
     assert worst <= 5 * 2.2e-16, worst
@@ -232,24 +233,38 @@ def test_energy_released_is_drop_of_potential_at_jump_in():
 def test_jump_energies_are_converged(w, control, k_hat):
     # convergence study of the release quadrature: tail cut-off, Gauss order, panel size
     law = law_for(w, control, k_hat)
-    c = law._critical()
-    kinds = {"displacement": ("depth", "depth"), "load": ("load", "depth"),
-             "compliant": ("support", "support")}[control]
-    X_off = c["d_lo"] if control != "compliant" else c["X_min"]
-    for kind, X, a_end, ref in ((kinds[0], 0.0, c["a_in"], -law._jump_energy("in")[1]),
-                                (kinds[1], X_off, c["a_lo"], law._jump_energy("off")[1])):
-        fine = law._jump_integral(kind, X, a_end, tail=1e-9, order=20, ratio=1.5)
+    e = law._prepare()
+    kern, k = law._kernel(), law._k
+    kinds = {"displacement": (DISPLACEMENT, DISPLACEMENT), "load": (LOAD, DISPLACEMENT),
+             "compliant": (COMPLIANT, COMPLIANT)}[control]
+    X_off = e.d_lo if control != "compliant" else e.X_min
+    for kind, X, a_end, ref in ((kinds[0], 0.0, e.a_in, -law._jump_energy("in")[1]),
+                                (kinds[1], X_off, e.a_lo, law._jump_energy("off")[1])):
+        fine = energy.jump_integral(kern, kind, X, a_end, k, tail=1e-9, order=20, ratio=1.5)
         assert ref == pytest.approx(fine, rel=1e-11, abs=1e-13)
+
+
+def test_gauss_legendre_rule_is_exact_for_polynomials():
+    # the plain-Python rule (no NumPy at FMU run time): nodes and weights against NumPy's to
+    # the rounding of an n-term recurrence (either may be the one off), and exactness for
+    # x^k, k < 2n
+    for n in (2, 5, 10, 12, 20):
+        x, wt = energy.gauss_legendre(n)
+        xr, wr = np.polynomial.legendre.leggauss(n)
+        tol = 4 * n * 2.2e-16
+        assert np.allclose(x, xr, rtol=0, atol=tol) and np.allclose(wt, wr, rtol=0, atol=tol)
+        for k in range(2 * n):
+            exact = 0.0 if k % 2 else 2.0 / (k + 1)
+            assert sum(w_ * x_ ** k for x_, w_ in zip(x, wt)) == pytest.approx(exact, abs=1e-14)
 
 
 @pytest.mark.parametrize("w", [0.0, 0.3, 30.0])
 def test_branch_work_quadrature_is_converged(w):
-    # short segments take the node-by-node rule, long ones the vectorized one; both must
-    # match a much finer composite Gauss–Legendre quadrature of P dδ/dâ (away from â_c,
-    # where dδ̂/dâ → 0 is a cancelling difference and its rounding dominates)
+    # the composite rule must match a much finer composite Gauss–Legendre quadrature of
+    # P dδ/dâ (away from â_c, where dδ̂/dâ → 0 is a cancelling difference and its rounding
+    # dominates)
     law = law_for(w)
-    law._critical()
-    a_c = law._crit["a_lo"]
+    a_c = law._prepare().a_lo
     kern = law._kernel()
     x, wt = np.polynomial.legendre.leggauss(30)
     for a1, a2 in ((1.3 * a_c, 1.31 * a_c), (1.05 * a_c, 1.2 * a_c), (a_c, 4 * a_c),
@@ -258,14 +273,16 @@ def test_branch_work_quadrature_is_converged(w):
         ref = size = 0.0
         for lo, hi in zip(edges[:-1], edges[1:]):
             nodes = 0.5 * (hi - lo) * x + 0.5 * (hi + lo)
-            P, _, _, dd = kern.eval_vec(nodes)
+            vals = [kern.eval(float(a)) for a in nodes]
+            P = np.array([v[0] for v in vals])
+            dd = np.array([v[3] for v in vals])
             ref += 0.5 * (hi - lo) * np.sum(wt * P * dd)
             size += 0.5 * (hi - lo) * np.sum(wt * np.abs(P * dd))   # ∫|P dδ|: rounding scale
         ref *= 1.0 if a2 > a1 else -1.0
         # floor: the tables are piecewise polynomials in ln β with finite smoothness at the
         # joins, so Gauss rules converge only algebraically there (measured: ~1e-13 of
         # ∫|P dδ| whatever the order); the law's own rule choice must not add to it
-        assert abs(law._gl_work(a1, a2) - ref) <= 1e-12 * size
+        assert abs(energy.branch_work(kern, a1, a2) - ref) <= 1e-12 * size
 
 
 def test_partial_cycle_work_matches_quadrature_of_force():
@@ -623,17 +640,6 @@ def test_lazy_jump_energies_equal_eager_ones(control, k_hat):
     for x in np.concatenate([cycle_inputs(eager, lo, 3.0, 30, 40)] * 2):
         assert eager.step(x) == lazy.step(x)
     assert eager.get_state() == lazy.get_state()
-
-
-def test_release_integral_nodes_in_one_table_call_are_elementwise():
-    """The release integral evaluates its body, tail and end nodes in one table call: the
-    vectorized factors must not depend on which other points share the call."""
-    kern = law_for(0.6)._kernel()
-    x = np.geomspace(1e-7, 3.0, 201)
-    y = np.geomspace(1e-9, 1e-6, 11)
-    both = kern.factors(np.concatenate((x, y)))
-    for f_both, f_x, f_y in zip(both, kern.factors(x), kern.factors(y)):
-        assert np.array_equal(f_both[:x.size], f_x) and np.array_equal(f_both[x.size:], f_y)
 
 
 def test_set_state_rejects_foreign_or_broken_state():

@@ -1,0 +1,405 @@
+"""Per-parameter branch tables: an in-contact step of the law is one interpolation.
+
+Hui et al. (2015), (28a) and (33), in the units of :mod:`.kernel`.  For fixed parameters
+(ω or σ/(2μR), the control mode and the support stiffness k̃) the stable branch of a mode is
+a fixed curve: the input X (δ̃, P̃ or z̃ = δ̃ + P̃/k̃) increases with the radius ã from the
+branch end X_end (the pull-off, where dX/dã = 0 and ã − ã_lo ~ √(X − X_end)) to infinity.
+In the variable
+
+    u = √(X − X_end)
+
+every quantity on the branch is a smooth (analytic) function of u, including at the end.  A
+:class:`BranchTable` stores, on panels in u, polynomials for
+
+* ã(u), the contact radius;
+* the conjugate output: P̃(u) (displacement), δ̃(u) (load); under compliant control P̃(u)
+  for a stiff support (k̃ ≥ 1) and δ̃(u) for a soft one, the other following from
+  P̃ = k̃(z̃ − δ̃) without cancellation;
+* its u-derivative, from which the stiffness dP/dδ follows without differencing:
+  (dP̃/du)/(2u) (displacement, → −∞ at the end as it should), 2u/(dδ̃/du) (load, → 0),
+  (dP̃/du)/(dδ̃/du) (compliant, → −k̃);
+* the branch work Π(u) = ∫ P̃ dδ̃ from the branch end, so that the work of any step along the
+  branch telescopes exactly: Π(u₂) − Π(u₁).
+
+A lookup is one square root, one ``bisect`` (C) and a few Horner evaluations: no root
+finding, no quadrature, no table call.
+
+Panels.  The β-tables (:mod:`contact_fmu.tables`) are piecewise polynomials in ln β with
+nodes every h = ln 10 / 16; β = w/ã, so their nodes sit at radii ã_j = w·e^{−x_j} in a
+geometric sequence of ratio e^h.  The panel edges here are that sequence refined
+``SUBPANELS`` times, e^{h/SUBPANELS} apart and anchored on the table nodes, so that on every
+panel the branch is analytic (the tables' own C² joins fall on panel edges) and
+``NODES``-point Chebyshev interpolation converges geometrically.  The first panel starts at
+the branch end.  The error was measured against the iterative solution of the same equations
+(tests/test_law_branch.py): ≤ 1e-14 relative in ã, P̃, δ̃ and 1e-12 in their u-derivatives.
+
+Range.  Panels are built in chunks of ``CHUNK_PANELS`` on demand, in a fixed order
+(outwards from the first chunk), so the table — and every output — is a function of the
+parameters alone, never of the path that made the law extend it.  Adhesive contact starts
+at the branch end and extends upwards; adhesionless contact (W = 0, no end: X = 0 at ã = 0)
+starts near ã = ``ADHESIONLESS_START`` (a = 10⁻⁴ R) and extends upwards; below it (tiny
+inputs) the law uses the iterative solution.  At most ``MAX_CHUNKS``
+chunks are built (about eight decades of radius); beyond them the caller falls back to the
+iterative solution (:meth:`BranchTable.covers` says where).
+
+Tables are shared: :func:`branch_table` caches them by their normalized parameters, so
+instances with equal parameters (sweeps, multi-contact models) build one table.
+Plain Python floats throughout (the FMU runtime imports no NumPy).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from bisect import bisect_right
+
+from .. import tables
+from .energy import branch_work
+from .kernel import COMPLIANT, DISPLACEMENT, LOAD, BranchEnd, Kernel, control
+
+__all__ = ["BranchTable", "branch_table", "NODES", "SUBPANELS", "CHUNK_PANELS",
+           "MAX_CHUNKS", "cache_clear", "cache_info"]
+
+#: Chebyshev nodes per panel (polynomial degree NODES − 1; the work column has one more)
+NODES = 8
+#: panels per interval of the β-table grid (ratio e^{h/SUBPANELS} ≈ 1.075 in radius)
+SUBPANELS = 2
+#: panels built at a time when the table is extended
+CHUNK_PANELS = 16
+#: most chunks one table builds (one chunk spans e^{32 h / 2} ≈ 10^{1.0} in radius)
+MAX_CHUNKS = 16
+#: W = 0: radius ã (in units of R) about where the table starts (below: iterative path)
+ADHESIONLESS_START = 1e-4
+
+_H = math.log(10.0) / 16.0          # the β-tables' node spacing in ln β
+
+
+def _cheb_nodes(n: int) -> tuple[float, ...]:
+    """Chebyshev points of the first kind on [−1, 1] (no end point: u = 0 is never a node)."""
+    return tuple(math.cos((2 * j + 1) * math.pi / (2 * n)) for j in range(n))
+
+
+def _lagrange_monomials(t: tuple[float, ...]) -> tuple[tuple[float, ...], ...]:
+    """M[k][j] = coefficient of t^k in the Lagrange basis polynomial of node j."""
+    n = len(t)
+    M = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        poly = [1.0]                       # Π_{m≠j} (t − t_m)/(t_j − t_m), low order first
+        for m in range(n):
+            if m == j:
+                continue
+            den = t[j] - t[m]
+            nxt = [0.0] * (len(poly) + 1)
+            for k, c in enumerate(poly):
+                nxt[k + 1] += c / den
+                nxt[k] -= c * t[m] / den
+            poly = nxt
+        for k in range(n):
+            M[k][j] = poly[k]
+    return tuple(tuple(r) for r in M)
+
+
+_T = _cheb_nodes(NODES)
+_M = _lagrange_monomials(_T)
+
+
+def _fit(values) -> tuple[float, ...]:
+    """Monomial coefficients (in t ∈ [−1, 1]) of the interpolant through ``values`` at _T.
+
+    The mean is taken out before the product and put back into c₀ (constants then map
+    exactly, and the rounding scales with the variation over the panel, not the value).
+    """
+    mean = sum(values) / len(values)
+    dev = [v - mean for v in values]
+    c = [sum(m * d for m, d in zip(row, dev)) for row in _M]
+    c[0] += mean
+    return tuple(c)
+
+
+def _integral(coef: tuple[float, ...], half: float, left: float) -> tuple[float, ...]:
+    """Coefficients of F(t) = left + ∫_{−1}^{t} f(τ) half dτ for f = Σ c_k τ^k (degree + 1)."""
+    up = [0.0] + [half * c / (k + 1) for k, c in enumerate(coef)]
+    up[0] = left - sum(c * (-1.0) ** k for k, c in enumerate(up))
+    return tuple(up)
+
+
+class BranchTable:
+    """Tabulated stable branch of one control mode for one parameter set (module docstring).
+
+    Parameters
+    ----------
+    kern : Kernel
+        Branch values at one radius.
+    mode : int
+        :data:`~.kernel.DISPLACEMENT`, :data:`~.kernel.LOAD` or :data:`~.kernel.COMPLIANT`.
+    ik : float
+        1/k̃ (compliant; 0 otherwise) [1].
+    end : BranchEnd
+        Branch end and touch landing (adhesive), from :func:`~.kernel.branch_end`.
+
+    Attributes
+    ----------
+    X_end : float
+        Input at the branch end (0 for W = 0) [1].
+    ncol : int
+        Columns per panel: ã, then the conjugate outputs and their u-derivatives, then Π.
+    """
+
+    def __init__(self, kern: Kernel, mode: int, ik: float, end: BranchEnd):
+        self.kern, self.mode, self.ik = kern, mode, ik
+        self.adhesive = kern.adhesive
+        self.X_end = end.X_min if kern.adhesive else 0.0
+        self.a_end = end.a_lo if kern.adhesive else 0.0
+        self._lock = threading.Lock()
+        # panel edges in ã, geometric and anchored on the β-table nodes (ratio q)
+        q_log = _H / SUBPANELS
+        self._q = math.exp(q_log)
+        if kern.jkr or kern.w == 0.0:
+            anchor = self.a_end if kern.adhesive else ADHESIONLESS_START
+        else:
+            # a radius with β = w/ã on a node of the tables' grid x₀ + j·h (x = ln β); for
+            # W = 0 the one just below ADHESIONLESS_START
+            anchor = kern.w * math.exp(-_x0())
+            if not kern.adhesive:
+                k = math.floor((math.log(ADHESIONLESS_START) - math.log(anchor)) / q_log)
+                anchor *= math.exp(k * q_log)
+        self._anchor_log = math.log(anchor)
+        self._q_log = q_log
+        # u-edges, rows (one tuple per panel: g, o, then the columns' coefficients), chunks
+        self.u_edges: list[float] = []
+        self.a_edges: list[float] = []
+        self.rows: list[tuple] = []
+        self._chunks = 0
+        #: compliant: the table holds P̃ (stiff support, k̃ ≥ 1) or δ̃ (soft), the other follows
+        #: from P̃ = k̃(z̃ − δ̃) without cancellation, and the two are consistent by construction
+        self.stiff = mode == COMPLIANT and ik <= 1.0
+        self.ncol = 4
+        self._grow_up()
+
+    # -- building ---------------------------------------------------------------------
+    def _edge(self, k: int) -> float:
+        """k-th anchored radius edge: exp(anchor_log + k·h/SUBPANELS)."""
+        return math.exp(self._anchor_log + k * self._q_log)
+
+    def _X(self, a: float):
+        vals = self.kern.eval(a)
+        return vals, control(self.mode, self.ik, *vals)
+
+    def _solve(self, X: float, lo: float, hi: float, a: float):
+        """ã on [lo, hi] with X(ã) = X and the branch values (P, dP, δ, dδ) there.
+
+        Newton, bisection when a step leaves the bracket.  Accepted when the correction is
+        below 1e-13·ã: the values are then moved along by it (first order; what is left is
+        ~1e-26), the derivatives are those at the last evaluation (off by ~1e-13 of
+        themselves).  A tighter test would chase the equations' own rounding noise (~1e-16
+        in X), where Newton steps of a few ulps no longer converge.
+        """
+        for _ in range(200):
+            vals, (F, Fp) = self._X(a)
+            r = F - X
+            if r > 0.0:
+                hi = a
+            elif r < 0.0:
+                lo = a
+            else:
+                return a, vals
+            step = -r / Fp if Fp > 0.0 else math.inf
+            if abs(step) <= 1e-13 * a:
+                P, dP, d, dd = vals
+                return a + step, (P + dP * step, dP, d + dd * step, dd)
+            an = a + step
+            if not lo < an < hi:
+                an = 0.5 * (lo + hi)
+                if hi - lo <= 1e-15 * hi:
+                    return a, vals
+            a = an
+        return a, vals                          # pragma: no cover - bisection terminates
+
+    def _panel(self, a0: float, a1: float, W0: float, u0: float):
+        """Row (g, o, coefficients…) of the panel [a0, a1] in ã whose left edge has work W0
+        and u = u0; returns the row, the work and u at its right edge."""
+        X_end, mode, ik = self.X_end, self.mode, self.ik
+        u1 = math.sqrt(max(0.0, control(mode, ik, *self.kern.eval(a1))[0] - X_end))
+        half = 0.5 * (u1 - u0)
+        mid = 0.5 * (u1 + u0)
+        cols = [[] for _ in range(self.ncol - 1)]
+        integrand = []
+        pred = self._pred
+        for j in range(NODES - 1, -1, -1):          # nodes from left to right in u
+            u = mid + half * _T[j]
+            X = X_end + u * u
+            # predictor: second-order Taylor from the last two nodes (linear in the edges
+            # for the very first); then Newton to rounding, ~2-3 evaluations a node
+            if pred is None:
+                a = a0 + (a1 - a0) * (u - u0) / (u1 - u0)
+            else:
+                (ap, up, sp), (_, upp, spp) = pred
+                du = u - up
+                a = ap + sp * du + 0.5 * (sp - spp) / (up - upp) * du * du
+            a, (P, dP, d, dd) = self._solve(X, a0, a1, min(max(a, a0), a1))
+            Xp = control(mode, ik, P, dP, d, dd)[1]
+            da_du = 2.0 * u / Xp                    # dã/du = 2u / (dX/dã)
+            if pred is None:
+                pred = ((a, u, da_du), (a0, u0, da_du * 0.999999))
+            else:
+                pred = ((a, u, da_du), pred[0])
+            if mode == DISPLACEMENT:
+                c = (a, P, dP * da_du)
+                dd_du = 2.0 * u
+            elif mode == LOAD:
+                c = (a, d, dd * da_du)
+                dd_du = dd * da_du
+                P = X
+            elif self.stiff:                        # δ, dδ/du follow from z = δ + P/k̃
+                c = (a, P, dP * da_du)
+                dd_du = dd * da_du
+            else:                                   # P, dP/du follow from P = k̃(z − δ)
+                c = (a, d, dd * da_du)
+                dd_du = dd * da_du
+            for col, v in zip(cols, c):
+                col.append(v)
+            integrand.append(P * dd_du)
+        self._pred = pred
+        # the node loop ran right-to-left in j (left-to-right in u): restore _T's order
+        for col in cols:
+            col.reverse()
+        integrand.reverse()
+        g = 1.0 / half
+        row = [g, mid * g]
+        for col in cols:
+            row.extend(_fit(col))
+        Wc = _integral(_fit(integrand), half, W0)
+        row.extend(Wc)
+        return tuple(row), sum(Wc), u1
+
+    def _grow_up(self) -> None:
+        """Build the next chunk of CHUNK_PANELS panels above the present range."""
+        if not self.rows:
+            # first chunk: from the branch end (adhesive) or from ADHESIONLESS_START (W = 0)
+            if self.adhesive:
+                a0 = self.a_end
+                k = math.floor((math.log(a0) - self._anchor_log) / self._q_log) + 1
+                if self._edge(k) < a0 * math.exp(0.5 * self._q_log):
+                    k += 1                     # no sliver panel at the branch end
+                W0 = 0.0
+            else:
+                k = 1
+                a0 = self._edge(0)
+                W0 = branch_work(self.kern, 0.0, a0)
+            self.a_edges.append(a0)
+        else:
+            a0, W0, k = self.a_edges[-1], self._W_top, self._k_next
+        if not self.u_edges:
+            u0 = 0.0 if self.adhesive else math.sqrt(max(0.0, control(
+                self.mode, self.ik, *self.kern.eval(a0))[0]))
+            self.u_edges.append(u0)
+            self._pred = None
+        for _ in range(CHUNK_PANELS):
+            a1 = self._edge(k)
+            row, W1, u1 = self._panel(a0, a1, W0, self.u_edges[-1])
+            self.rows.append(row)
+            self.u_edges.append(u1)
+            self.a_edges.append(a1)
+            a0, W0, k = a1, W1, k + 1
+        self._W_top, self._k_next = W0, k
+        self._chunks += 1
+
+    def covers(self, u: float) -> bool:
+        """Whether u lies in the table, extending it upwards (within MAX_CHUNKS) if need be.
+
+        Below the first edge (only for W = 0, under ADHESIONLESS_START) it never covers."""
+        edges = self.u_edges
+        if edges[0] <= u <= edges[-1]:
+            return True
+        if not u > edges[-1] or self._chunks >= MAX_CHUNKS:
+            return False
+        with self._lock:
+            while u > self.u_edges[-1] and self._chunks < MAX_CHUNKS:
+                self._grow_up()
+        return self.u_edges[0] <= u <= self.u_edges[-1]
+
+    def top_potential(self) -> float:
+        """Π at the top edge of the built table (the iterative fallback continues it)."""
+        return self._W_top
+
+    # -- evaluation -------------------------------------------------------------------
+    def locate(self, u: float):
+        """(row, t) of the panel holding u (u must be covered)."""
+        edges = self.u_edges
+        i = bisect_right(edges, u) - 1
+        if i >= len(self.rows):
+            i = len(self.rows) - 1
+        row = self.rows[i]
+        return row, u * row[0] - row[1]
+
+    def values(self, u: float) -> tuple[float, ...]:
+        """All columns at u: ã, the conjugate outputs, their u-derivatives, Π."""
+        row, t = self.locate(u)
+        out = []
+        n = NODES
+        for c in range(self.ncol - 1):
+            base = 2 + c * n
+            v = row[base + n - 1]
+            for k in range(base + n - 2, base - 1, -1):
+                v = v * t + row[k]
+            out.append(v)
+        base = 2 + (self.ncol - 1) * n
+        v = row[base + n]
+        for k in range(base + n - 1, base - 1, -1):
+            v = v * t + row[k]
+        out.append(v)
+        return tuple(out)
+
+    def nbytes(self) -> int:
+        """Approximate memory held by the panels [bytes] (floats and tuples)."""
+        import sys
+        return sum(sys.getsizeof(r) + 24 * len(r) for r in self.rows) + \
+            32 * (len(self.u_edges) + len(self.a_edges))
+
+
+def _x0() -> float:
+    """ln β of the tables' first evaluation node (their grid is x₀ + j·h)."""
+    tab = tables.default_table()
+    return float(getattr(tab, "_x0", math.log(getattr(tab, "eval_beta_min", 1e-12))))
+
+
+# ----------------------------------------------------------------------------------------
+# The shared cache
+# ----------------------------------------------------------------------------------------
+
+_CACHE: dict[tuple, BranchTable] = {}
+_CACHE_LOCK = threading.Lock()
+#: distinct parameter sets kept (oldest dropped first)
+CACHE_SIZE = 256
+
+
+def branch_table(kern: Kernel, mode: int, ik: float, end: BranchEnd) -> BranchTable:
+    """The branch table of these normalized parameters, built once and shared.
+
+    The key is (w, adhesive, jkr, mode, 1/k̃): everything the branch depends on.
+    """
+    key = (kern.w, kern.adhesive, kern.jkr, mode, ik if mode == COMPLIANT else 0.0)
+    tab = _CACHE.get(key)
+    if tab is not None:
+        return tab
+    with _CACHE_LOCK:
+        tab = _CACHE.get(key)
+        if tab is None:
+            tab = BranchTable(kern, mode, ik, end)
+            if len(_CACHE) >= CACHE_SIZE:
+                _CACHE.pop(next(iter(_CACHE)))
+            _CACHE[key] = tab
+    return tab
+
+
+def cache_clear() -> None:
+    """Forget all shared branch tables (tests, benchmarks of the build cost)."""
+    with _CACHE_LOCK:
+        _CACHE.clear()
+
+
+def cache_info() -> dict:
+    """Number of tables held and their approximate memory [bytes]."""
+    with _CACHE_LOCK:
+        tabs = list(_CACHE.values())
+    return {"tables": len(tabs), "bytes": sum(t.nbytes() for t in tabs)}

@@ -1,0 +1,581 @@
+"""The contact law's state machine: control modes, jump-in / pull-off events, state.
+
+Hui et al. (2015), sections 2–3.7 and 5.  In contact the state lies on the adhesive
+equilibrium branch G = W, (28a) and (33) (normalization (27), (29a): see
+:mod:`contact_fmu.theory`); the law adds the control modes and their stability:
+
+* ``"displacement"`` — input δ [m].  Out of contact while δ < 0 on approach; at δ ≥ 0 it
+  jumps in to the stable root of (33); in contact it follows the stable branch
+  dδ̂/dâ > 0 down to δ_c, where it pulls off (P → 0, a → 0).  Out of contact the depth
+  output is the input δ (a gap when negative).
+* ``"load"`` — input P [N].  Out of contact until P ≥ 0 (touch), then it jumps in to the
+  stable root of (28a) (dP̂/dâ > 0, â₀ at P = 0); it pulls off when P < P_off.  A free
+  sphere's position is not fixed by a dead load, so out of contact the law reports
+  force 0 (no contact force; the applied load is ``input``), radius 0 and depth 0, the
+  touch level at which the next approach starts.
+* ``"compliant"`` — input z [m], the displacement of a support of stiffness k:
+  P = k (z − δ).  Out of contact the sphere follows the support (δ = z, P = 0); at z ≥ 0 it
+  jumps in to the stable root of z(â) = δ(â) + P(â)/k; it is stable while dz/dâ > 0 and
+  pulls off where dz/dâ = 0, between the load- and displacement-controlled limits.
+
+σ = 0 is exactly JKR, W = 0 the adhesionless Hertz-like contact (no hysteresis, no jumps,
+contact for positive input), both zero Hertz.
+
+How a step on the branch is computed (``branch_tables``):
+
+* ``True`` (default): the per-parameter branch table of :mod:`.branch` — one interpolation,
+  whatever the step size, with the work telescoping exactly along the branch
+  (W_ext += Π(x₂) − Π(x₁)).  σ = 0 in displacement or load control needs no table: the
+  JKR closed forms (Ferrari's quartic for (3c), a quadratic for (3b)) and the closed-form
+  branch potential Π = 6â⁵/5 − 4â^{7/2} + 2â² are exact.  Beyond the table's reach (see
+  :mod:`.branch`) the iterative path answers.
+* ``False``: the iterative path of :mod:`.solve` (warm-started Newton, work by quadrature) —
+  the exact reference the tables are tested against.
+
+Energies: :mod:`.energy` (release at jumps, independent of the work, so that over any closed
+cycle external_work = energy_released is a real check).
+
+Construction computes nothing: the branch end, the touch landing and the table are made at
+the first step that can reach the branch, each jump's energy at the first jump of its kind
+(parameter-only caches, never part of the state; the tables shared between laws).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from bisect import bisect_right
+from typing import Any, NamedTuple
+
+from .. import theory
+from . import branch as _branch
+from .branch import NODES, BranchTable
+from .energy import branch_work, jump_energy
+from .kernel import (COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, branch_end,
+                     control, slope)
+from .parameters import ContactParameters, finite
+from .solve import solve, step_work
+
+__all__ = ["ContactLaw", "LawOutput", "LawState", "EVENT_NONE", "EVENT_JUMP_IN",
+           "EVENT_PULL_OFF", "JKR_TOLERANCE", "STATE_VERSION", "X_MAX"]
+
+EVENT_NONE = "none"
+EVENT_JUMP_IN = "jump_in"
+EVENT_PULL_OFF = "pull_off"
+_EVENTS = (EVENT_NONE, EVENT_JUMP_IN, EVENT_PULL_OFF)
+
+#: The JKR closed form replaces the tables when every β-factor (and β·d/dβ of it) differs
+#: from its JKR value by at most this on the whole branch (â ≥ 0.25, below every critical
+#: radius of the JKR branch), i.e. when the two differ by less than the law's own accuracy.
+JKR_TOLERANCE = 1e-13
+_JKR_A_MIN = 0.25
+
+#: inputs beyond this many load/depth scales are rejected (â³ would overflow)
+X_MAX = 1e90
+
+#: version of the dict written by :meth:`ContactLaw.get_state`
+STATE_VERSION = 2
+
+
+class LawState(NamedTuple):
+    """Everything that changes as the law is stepped (normalized units of :mod:`.kernel`)."""
+
+    in_contact: bool
+    a: float                # contact radius ã
+    x: float | None         # input X of this state (None: never stepped)
+    P: float                # force P̃
+    d: float                # depth δ̃
+    S: float                # stiffness dP̃/dδ̃ along the branch
+    Fp: float               # dX/dã (the iterative path's predictor; 0 from the tables)
+    work: float             # accumulated ∫P dδ
+    released: float         # accumulated energy released at jumps
+    events: int             # jump-ins + pull-offs
+    last_event: str
+    a_prev: float           # the state before on the branch (iterative predictor) ...
+    x_prev: float | None    # ... and its input
+    potential: float        # branch potential Π(X) of the table / closed-form paths
+
+
+_INITIAL = LawState(False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE, 0.0, None,
+                    0.0)
+_new_state = tuple.__new__
+
+_FIELDS = ("force", "radius", "depth", "in_contact", "events", "last_event", "step_events",
+           "stiffness", "external_work", "energy_released", "omega", "small_strain_ok",
+           "input")
+
+
+class LawOutput(tuple):
+    """Response of the law to one input (SI units); immutable, attributes by name.
+
+    force [N] (> 0 pushes the sphere into the substrate), radius [m], depth [m] (δ > 0 into
+    the substrate), in_contact, events (jump-ins + pull-offs so far), last_event,
+    step_events (this step's events, in order), stiffness [N/m] (dP/dδ along the branch),
+    external_work [J] (accumulated ∫P dδ), energy_released [J] (accumulated at jumps),
+    omega [1], small_strain_ok (a/R ≤ 0.2), input (the x it responds to).
+    """
+
+    __slots__ = ()
+    _fields = _FIELDS
+
+    def __new__(cls, *values):
+        if len(values) != len(_FIELDS):
+            raise TypeError(f"LawOutput takes {len(_FIELDS)} values")
+        return tuple.__new__(cls, values)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(zip(_FIELDS, self))
+
+    def __repr__(self) -> str:
+        return "LawOutput(" + ", ".join(f"{k}={v!r}" for k, v in zip(_FIELDS, self)) + ")"
+
+
+for _i, _name in enumerate(_FIELDS):
+    setattr(LawOutput, _name, property(operator.itemgetter(_i)))
+del _i, _name
+_new_out = tuple.__new__
+
+
+def _jkr_potential(a: float, adhesive: bool) -> float:
+    """Closed-form branch potential Π(ã) with dΠ = P̃ dδ̃ on the JKR / Hertz branch [E_s].
+
+    Adhesive (3b,c) normalized: P̂ = â³ − 2â^{3/2}, δ̂ = 3â² − 4â^{1/2}, so
+    P̂ dδ̂/dâ = 6â⁴ − 14â^{5/2} + 4â and Π = 6â⁵/5 − 4â^{7/2} + 2â².
+    Hertz (W = 0, lengths by R): P̃ = ã³, δ̃ = ã², Π = 2ã⁵/5.
+    """
+    if adhesive:
+        return 1.2 * a ** 5 - 4.0 * a ** 3.5 + 2.0 * a * a
+    return 0.4 * a ** 5
+
+
+class ContactLaw:
+    """Stateful adhesive contact law (SI units) with hysteresis; see the module docstring.
+
+    Parameters
+    ----------
+    params : ContactParameters
+        Material and geometry.
+    control : {"displacement", "load", "compliant"}
+        Input x is δ [m], P [N] or the support displacement z [m].
+    support_stiffness : float, optional
+        Support stiffness k [N/m], required (finite, > 0) for ``"compliant"``; ignored
+        otherwise.
+    jkr_fast_path : bool
+        Use the exact JKR closed forms when ω is so small that the tables differ from JKR
+        by less than :data:`JKR_TOLERANCE` (always the case for σ = 0).
+    cache : bool
+        Return cached results for an unchanged input (and commit a peeked step without
+        recomputing it).
+    out_of_contact_fast_path : bool
+        Skip all branch computations while out of contact below the touch point.
+    branch_tables : bool
+        In contact, interpolate the per-parameter branch table (O(1) per step); False
+        selects the iterative reference path.
+    """
+
+    def __init__(self, params: ContactParameters, control: str = "displacement",
+                 support_stiffness: float | None = None, jkr_fast_path: bool = True,
+                 cache: bool = True, out_of_contact_fast_path: bool = True,
+                 branch_tables: bool = True):
+        if not isinstance(params, ContactParameters):
+            raise ValueError(f"params must be ContactParameters (got {type(params).__name__})")
+        if control not in MODES:
+            raise ValueError("control must be 'displacement', 'load' or 'compliant' "
+                             f"(got {control!r})")
+        self.params = params
+        self.control = control
+        self.jkr_fast_path = bool(jkr_fast_path)
+        self.cache = bool(cache)
+        self.out_of_contact_fast_path = bool(out_of_contact_fast_path)
+        self.branch_tables = bool(branch_tables)
+        k = None
+        if control == "compliant":
+            if support_stiffness is None:
+                raise ValueError("support_stiffness is required for control='compliant'")
+            k = finite("support_stiffness", support_stiffness, "N/m")
+            if k <= 0.0:
+                raise ValueError(f"support_stiffness must be > 0 (got {k} N/m)")
+        self.support_stiffness = k
+        p = params
+        mu = p.effective_shear_modulus
+        R, s, W = p.radius, p.surface_tension, p.work_of_adhesion
+        self._adhesive = W > 0.0
+        if self._adhesive:
+            self._L, self._F, self._D = p.a_scale, p.P_scale, p.delta_scale
+            self._w = p.omega
+        else:   # lengths by R, so β = (σ/2μR)/ã; Hertz scales for load and depth
+            self._L, self._D = R, R
+            self._w = s / (2.0 * mu * R)
+            self._F = 16.0 * mu * R * R / 3.0
+        self._E = self._F * self._D
+        self._S = self._F / self._D
+        for name, v in (("length", self._L), ("force", self._F), ("depth", self._D),
+                        ("energy", self._E), ("stiffness", self._S), ("omega", self._w)):
+            if not (math.isfinite(v) and (v >= 1e-290 or (name == "omega" and v == 0.0))):
+                raise ValueError(f"parameters out of the representable range: the {name} "
+                                 f"scale is {v!r} for {params!r}")
+        self._k = k * self._D / self._F if k is not None else math.inf
+        self._k_si = k if k is not None else math.inf
+        self._omega = p.omega
+        self._R5 = 0.2 * R                   # small-strain limit a/R <= 0.2
+        self._mode = MODES.index(control)
+        self._in_scale = 1.0 / (self._F if control == "load" else self._D)
+        self._ik = 1.0 / self._k             # 0 unless compliant
+        # parameter-only caches, built lazily (never part of the state)
+        self._kern: Kernel | None = None
+        self._end: BranchEnd | None = None
+        self._tab: BranchTable | None = None
+        self._closed = False                 # JKR closed forms (σ = 0, not compliant)
+        self._energies: dict[str, tuple[float, float]] = {}
+        self._X_min = 0.0                    # branch end input (set with _end)
+        self.reset()
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def omega(self) -> float:
+        """ω (29a) [1]."""
+        return self._omega
+
+    @property
+    def uses_jkr_closed_form(self) -> bool:
+        """Whether the exact JKR closed form replaces the tables for these parameters."""
+        return self._kernel().jkr
+
+    def reset(self) -> None:
+        """Back to the initial state: out of contact, approaching from far away, no work."""
+        self._st = _INITIAL
+        self._peeked = None
+
+    def peek(self, x: float) -> LawOutput:
+        """Response to input x without committing (cached for a repeated x)."""
+        X = self._normalize(x)
+        pk = self._peeked
+        if pk is not None and pk[0] == X and self.cache:
+            return pk[2]
+        new, ev = self._advance(self._st, X)
+        out = self._output(new, ev, x)
+        self._peeked = (X, new, out)
+        return out
+
+    def step(self, x: float) -> LawOutput:
+        """Advance the hysteresis state to input x (δ [m], P [N] or z [m]) and return it."""
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if not -X_MAX <= X <= X_MAX:        # NaN, inf or out of range
+            X = self._normalize(x)          # raises the right error
+        pk = self._peeked
+        if pk is not None:
+            self._peeked = None
+            if pk[0] == X and self.cache:
+                self._st = pk[1]
+                return pk[2]
+        st, ev = self._advance(self._st, X)
+        self._st = st
+        return self._output(st, ev, x)
+
+    _STATE_KEYS = LawState._fields
+
+    def get_state(self) -> dict[str, Any]:
+        """All mutable state as a JSON-serializable dict (exact round trip)."""
+        d = {"version": STATE_VERSION, "fingerprint": self._fingerprint()}
+        d.update(zip(self._STATE_KEYS, self._st))
+        return d
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a state from :meth:`get_state` (same parameters and control mode)."""
+        try:
+            if state["version"] != STATE_VERSION:
+                raise ValueError(f"state version must be {STATE_VERSION} "
+                                 f"(got {state['version']!r})")
+            if state["fingerprint"] != self._fingerprint():
+                raise ValueError("state belongs to a law with other parameters or control "
+                                 f"(got {state['fingerprint']!r})")
+            x, x1 = state["x"], state["x_prev"]
+            st = LawState(
+                bool(state["in_contact"]), float(state["a"]), None if x is None else float(x),
+                float(state["P"]), float(state["d"]), float(state["S"]), float(state["Fp"]),
+                float(state["work"]), float(state["released"]), int(state["events"]),
+                str(state["last_event"]), float(state["a_prev"]),
+                None if x1 is None else float(x1), float(state["potential"]))
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"state is not a ContactLaw state ({exc!r})") from None
+        numbers = (st.a, st.P, st.d, st.S, st.Fp, st.work, st.released, st.a_prev,
+                   st.potential)
+        if st.last_event not in _EVENTS or st.events < 0 or not all(
+                math.isfinite(v) for v in numbers):
+            raise ValueError(f"state has invalid values (got {state!r})")
+        if st.in_contact:
+            self._prepare()       # the in-contact hot path needs the branch end
+        self._st = st
+        self._peeked = None
+
+    def critical_inputs(self) -> dict[str, float]:
+        """SI inputs and radii of this law's critical points (touch, jump-in, pull-off)."""
+        e = self._prepare()
+        xs = self._D if self.control != "load" else self._F
+        return {"touch": 0.0, "jump_in_radius": e.a_in * self._L,
+                "pull_off": e.X_min * xs, "pull_off_radius": e.a_lo * self._L,
+                "pull_off_force": e.P_lo * self._F}
+
+    # ------------------------------------------------------------------ internals
+    def _fingerprint(self) -> list:
+        p = self.params
+        return [self.control, p.radius, p.shear_modulus, p.surface_tension,
+                p.work_of_adhesion, p.poisson_ratio, self.support_stiffness]
+
+    def _normalize(self, x) -> float:
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if -X_MAX <= X <= X_MAX:       # also false for NaN
+            return X
+        v = float(x)
+        if not math.isfinite(v):
+            raise ValueError(f"input must be finite (got {v})")
+        unit = "N" if self.control == "load" else "m"
+        raise ValueError(f"input out of range: |x| must be <= {X_MAX:g} times the scale "
+                         f"{1.0 / self._in_scale:.6g} {unit} (got {v} {unit})")
+
+    @staticmethod
+    def _to_float(x) -> float:
+        try:
+            return float(x)
+        except (TypeError, ValueError):
+            raise ValueError(f"input must be a real number (got {x!r})") from None
+
+    def _kernel(self) -> Kernel:
+        if self._kern is None:
+            w = self._w
+            jkr = self.jkr_fast_path and (
+                w == 0.0 or (self._adhesive
+                             and theory.jkr_deviation(w, _JKR_A_MIN) <= JKR_TOLERANCE))
+            self._kern = Kernel(w, self._adhesive, jkr)
+        return self._kern
+
+    def _prepare(self) -> BranchEnd:
+        """Branch end, touch landing and (with ``branch_tables``) the branch table, made once
+        at the first step that can reach the branch."""
+        if self._end is not None:
+            return self._end
+        kern = self._kernel()
+        end = branch_end(kern, self._mode, self._ik)
+        self._closed = kern.jkr and self._mode != COMPLIANT
+        if self.branch_tables and not self._closed:
+            self._tab = _branch.branch_table(kern, self._mode, self._ik, end)
+        self._X_min = end.X_min
+        self._end = end
+        return end
+
+    def _jump_energy(self, kind: str) -> tuple[float, float]:
+        """(work, release) of the jump-in (``"in"``) or the pull-off (``"off"``) [E_s],
+        computed at first use and cached (a function of the parameters only)."""
+        e = self._energies.get(kind)
+        if e is None:
+            e = self._energies[kind] = jump_energy(self._kernel(), self._mode, self._k,
+                                                    self._prepare(), kind)
+        return e
+
+    # --- points of the branch ---------------------------------------------------------
+    def _follow(self, st: LawState, X: float) -> LawState:
+        """The state on the stable branch at input X, reached along the branch from st
+        (in contact, or for W = 0 possibly from out of contact at X = 0)."""
+        tab = self._tab
+        if tab is not None:
+            u2 = X - tab.X_end
+            u = math.sqrt(u2) if u2 > 0.0 else 0.0
+            edges = tab.u_edges
+            if edges[0] <= u <= edges[-1] or tab.covers(u):
+                return self._from_table(tab, st, X, u)
+        elif self._closed:
+            return self._from_closed_form(st, X)
+        return self._from_iteration(st, X)
+
+    def _from_table(self, tab: BranchTable, st: LawState, X: float, u: float) -> LawState:
+        edges = tab.u_edges
+        i = bisect_right(edges, u) - 1
+        rows = tab.rows
+        if i >= len(rows):
+            i = len(rows) - 1
+        r = rows[i]
+        t = u * r[0] - r[1]
+        a = r[2] + t * (r[3] + t * (r[4] + t * (r[5] + t * (r[6] + t * (r[7] + t * (
+            r[8] + t * r[9]))))))
+        y = r[10] + t * (r[11] + t * (r[12] + t * (r[13] + t * (r[14] + t * (r[15] + t * (
+            r[16] + t * r[17]))))))
+        yu = r[18] + t * (r[19] + t * (r[20] + t * (r[21] + t * (r[22] + t * (r[23] + t * (
+            r[24] + t * r[25]))))))
+        Pi = r[26] + t * (r[27] + t * (r[28] + t * (r[29] + t * (r[30] + t * (r[31] + t * (
+            r[32] + t * (r[33] + t * r[34])))))))
+        m = self._mode
+        if m == DISPLACEMENT:
+            P, d = y, X
+            S = yu / (2.0 * u) if u > 0.0 else self._end_slope()
+        elif m == LOAD:
+            P, d = X, y
+            S = 2.0 * u / yu
+        elif tab.stiff:                 # P̃ tabulated; z̃ = δ̃ + P̃/k̃, dz̃/du = 2u
+            ik = self._ik
+            P, d = y, X - ik * y
+            S = yu / (2.0 * u - ik * yu)
+        else:                           # δ̃ tabulated; P̃ = k̃(z̃ − δ̃)
+            k = self._k
+            P, d = k * (X - y), y
+            S = k * (2.0 * u - yu) / yu
+        return _new_state(LawState, (
+            True, a, X, P, d, S, 0.0, st.work + (Pi - st.potential), st.released, st.events,
+            st.last_event, 0.0, None, Pi))
+
+    def _end_slope(self) -> float:
+        e = self._end
+        return slope(e.dP_lo, e.dd_lo, e.a_lo)
+
+    def _from_closed_form(self, st: LawState, X: float) -> LawState:
+        kern = self._kern
+        a, P, dP, d, dd, S = solve(kern, self._mode, 0.0, X, 0.0, 0.0, None, 0.0, 0.0, None,
+                                   0.0)
+        if self._mode == DISPLACEMENT:
+            d = X
+        else:
+            P = X
+        Pi = _jkr_potential(a, kern.adhesive)
+        return _new_state(LawState, (
+            True, a, X, P, d, S, 0.0, st.work + (Pi - st.potential), st.released, st.events,
+            st.last_event, 0.0, None, Pi))
+
+    def _from_iteration(self, st: LawState, X: float) -> LawState:
+        """Warm-started Newton from st (:mod:`.solve`): the reference path, and the
+        tables' fallback beyond their reach (then the potential continues the table's)."""
+        kern, m, ik = self._kern, self._mode, self._ik
+        end = self._end
+        a_lo = end.a_lo
+        inc = st.in_contact
+        a2, P2, dP2, d2, dd2, S2 = solve(kern, m, ik, X, st.a if inc else 0.0,
+                                         st.Fp if inc else 0.0, st.x if inc else None,
+                                         st.S, st.a_prev, st.x_prev, a_lo)
+        if m == DISPLACEMENT:
+            d2 = X
+        elif m == LOAD:
+            P2 = X
+        Fp2 = control(m, ik, P2, dP2, d2, dd2)[1]
+        tab = self._tab
+        if tab is None:
+            work = st.work + step_work(kern, end.d_end, st.a, st.P, st.d, st.S, a2, P2, d2, S2) \
+                if inc else st.work + branch_work(kern, 0.0, a2)
+            Pi = 0.0
+        else:
+            if a2 >= tab.a_edges[-1]:       # beyond the table: continue its potential
+                Pi = tab.top_potential() + branch_work(kern, tab.a_edges[-1], a2)
+            else:                           # W = 0 below the table: from ã = 0
+                Pi = branch_work(kern, 0.0, a2)
+            work = st.work + (Pi - st.potential)
+        return _new_state(LawState, (
+            True, a2, X, P2, d2, S2, Fp2, work, st.released, st.events, st.last_event,
+            st.a if inc else 0.0, st.x if inc else None, Pi))
+
+    def _at_end(self, st: LawState) -> LawState:
+        """The state moved along the branch to its end (about to pull off)."""
+        e = self._end
+        X = e.X_min
+        if self._tab is not None:
+            return self._from_table(self._tab, st, X, 0.0)
+        if self._closed:
+            Pi = _jkr_potential(e.a_lo, True)
+            work = st.work + (Pi - st.potential)
+        else:
+            work = st.work + step_work(self._kern, e.d_end, st.a, st.P, st.d, st.S, e.a_lo,
+                                       e.P_lo, e.d_lo, slope(e.dP_lo, e.dd_lo, e.a_lo))
+            Pi = 0.0
+        return st._replace(a=e.a_lo, x=X, P=e.P_lo, d=e.d_lo, work=work, potential=Pi)
+
+    def _landing(self, st: LawState) -> LawState:
+        """The state just after the jump-in at the touch input X = 0 (adhesive)."""
+        e = self._end
+        if self._tab is not None:
+            tab = self._tab
+            u = math.sqrt(max(0.0, -tab.X_end))
+            Pi = self._from_table(tab, _INITIAL, 0.0, u).potential if tab.covers(u) else 0.0
+        elif self._closed:
+            Pi = _jkr_potential(e.a_in, True)
+        else:
+            Pi = 0.0
+        Fp = control(self._mode, self._ik, e.P_in, e.dP_in, e.d_in, e.dd_in)[1]
+        return _new_state(LawState, (
+            True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp, st.work, st.released,
+            st.events, st.last_event, 0.0, None, Pi))
+
+    # --- the state machine ------------------------------------------------------------
+    def _advance(self, st: LawState, X: float):
+        """New state and this step's events for input X (a pure function of st and X)."""
+        inc = st.in_contact
+        if X == st.x and self.cache:
+            return st, ()
+        adh = self._adhesive
+        if inc and adh and X >= self._X_min:          # the hot path: stay on the branch
+            return self._follow(st, X), ()
+        if not inc and self.out_of_contact_fast_path and (X < 0.0 if adh else X <= 0.0):
+            return self._out_of_contact(st, X), ()
+        self._prepare()
+        if not adh:
+            if X <= 0.0:
+                if inc:   # back to ã = 0 along the branch
+                    st = self._to_zero(st)
+                return self._out_of_contact(st, X), ()
+            return self._follow(st, X), ()
+        e = self._end
+        events: list[str] = []
+        for _ in range(8):
+            if not st.in_contact:
+                if X >= 0.0:      # touch: jump in at the input 0
+                    w_in, r_in = self._jump_energy("in")
+                    st = self._landing(st._replace(
+                        work=st.work + w_in, released=st.released + r_in,
+                        events=st.events + 1, last_event=EVENT_JUMP_IN))
+                    events.append(EVENT_JUMP_IN)
+                    if X == 0.0:
+                        return st, tuple(events)
+                    continue
+                return self._out_of_contact(st, X), tuple(events)
+            if X >= e.X_min:
+                return self._follow(st, X), tuple(events)
+            # the step passes the branch end: move there, then pull off
+            st = self._at_end(st)
+            w_off, r_off = self._jump_energy("off")
+            events.append(EVENT_PULL_OFF)
+            st = _new_state(LawState, (
+                False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, st.work + w_off,
+                st.released + r_off, st.events + 1, EVENT_PULL_OFF, 0.0, None, 0.0))
+        raise RuntimeError("event loop did not settle")  # pragma: no cover
+
+    def _to_zero(self, st: LawState) -> LawState:
+        """W = 0: the state moved along the branch back to ã = 0 (X = 0)."""
+        if self._tab is None and not self._closed:
+            work = st.work + step_work(self._kern, 0.0, st.a, st.P, st.d, st.S, 0.0, 0.0, 0.0,
+                                       0.0)
+        else:
+            work = st.work - st.potential     # Π(0) = 0
+        return st._replace(work=work)
+
+    @staticmethod
+    def _out_of_contact(st: LawState, X: float) -> LawState:
+        return _new_state(LawState, (
+            False, 0.0, X, 0.0, 0.0, 0.0, 0.0, st.work, st.released, st.events,
+            st.last_event, 0.0, None, 0.0))
+
+    def _output(self, st: LawState, events, x) -> LawOutput:
+        inc = st[0]
+        radius = st[1] * self._L
+        m = self._mode
+        xf = x if type(x) is float else float(x)
+        if m == DISPLACEMENT:             # the controlled variable exactly as given
+            force, depth = st[3] * self._F, xf
+        elif m == LOAD:
+            force, depth = (xf, st[4] * self._D) if inc else (0.0, 0.0)
+        elif not inc:                     # out of contact the sphere follows the support
+            force, depth = 0.0, xf
+        elif self._ik <= 1.0:             # F = k (z − depth) to rounding, each computed
+            force = st[3] * self._F       # from the better-conditioned side: the force
+            depth = xf - force / self._k_si   # for a stiff support, the depth for a soft one
+        else:
+            depth = st[4] * self._D
+            force = self._k_si * (xf - depth)
+        return _new_out(LawOutput, (
+            force, radius, depth, inc, st[9], st[10], events,
+            st[5] * self._S if inc else 0.0, st[7] * self._E, st[8] * self._E,
+            self._omega, radius <= self._R5, x))

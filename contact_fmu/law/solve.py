@@ -1,0 +1,126 @@
+"""The iterative path: the stable branch point of an input by safeguarded Newton.
+
+The reference against which the branch tables (:mod:`.branch`) are tested, and the
+fallback where they do not reach (inputs beyond about eight decades of radius, and for
+W = 0 radii below 10⁻⁴ R).  Hui et al. (2015), (28a), (33) in the units of :mod:`.kernel`.
+
+Numerics: safeguarded Newton in ã (bracketed by the branch end and the evaluated points,
+bisection or doubling when a step leaves the bracket), warm-started by a quadratic predictor
+through the last two states, so that a smooth drive costs about one table evaluation per
+step.  ã, P and δ are accurate to ~1e-14 relative, the stiffness to ~1e-9 of its scale
+(:data:`S_TOL`).  The work of a step is the two-point Hermite rule for short steps and
+composite Gauss–Legendre in ã (:func:`.energy.branch_work`) otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .energy import branch_work
+from .kernel import DISPLACEMENT, LOAD, Kernel, jkr_depth_root, jkr_load_root, slope
+
+__all__ = ["solve", "step_work", "NEWTON_TOL", "S_TOL", "HERMITE_FRAC"]
+
+#: Newton accepts when the last correction is below this fraction of ã; the outputs are
+#: then Taylor-corrected to the new root, leaving an error of order (1e-7)².
+NEWTON_TOL = 1e-7
+#: ... and when |correction|·|ã − ã_prev| < this·ã², so that the secant-corrected
+#: stiffness is good to ~this fraction of its scale (errors ~ ½ S''·|ã − ã_prev|·|corr|).
+S_TOL = 1e-9
+#: Two-point Hermite rule for ∫P dδ is used when the step h is below this fraction of the
+#: distance ℓ to the end of the P(δ) curve (δ̂_c, where P ~ √(δ − δ_c)); its truncation
+#: error scales like (h/ℓ)⁴ and was measured ≤ 4e-11 of |h|·max|P| at h/ℓ = 1e-2 for
+#: ω = 0…100 against an mpmath quadrature (2e-8 at 5e-2).
+HERMITE_FRAC = 1e-2
+
+
+def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
+          X0: float | None, S0: float, a1: float, X1: float | None, a_lo: float):
+    """Stable root of X(ã) = X on (a_lo, ∞); returns (ã, P, dP/dã, δ, dδ/dã, S = dP/dδ).
+
+    Warm start from the previous state (a0, X'(a0), X0, S0) and the one before it
+    (a1, X1): a quadratic predictor in X, then safeguarded Newton in ã.  The last Newton
+    correction is applied to the outputs to first order; S is corrected with the secant
+    slope dS/dã between the last two evaluations (or the previous state).  X0 = None: no
+    warm start (bracketed search from ã = 1, or 1.5 a_lo).  ``ik`` = 1/k̃ (compliant).
+    """
+    if kern.jkr and mode != 2:
+        if mode == DISPLACEMENT:
+            a = jkr_depth_root(X) if kern.adhesive else math.sqrt(X)
+        else:
+            a = jkr_load_root(X) if kern.adhesive else X ** (1.0 / 3.0)
+        P, dP, d, dd = kern.eval(a)
+        return a, P, dP, d, dd, slope(dP, dd, a)
+    lo, hi = a_lo, math.inf
+    if X0 is not None and a0 > a_lo and Fp0 > 0.0:
+        dx = X - X0
+        a = a0 + dx / Fp0
+        if X1 is not None and a1 > 0.0:
+            dx1 = X1 - X0
+            if dx1 != 0.0 and abs(dx) <= 4.0 * abs(dx1):
+                q = dx / dx1     # (dx/dx1)² does not underflow like dx1²
+                corr = (a1 - a0 - dx1 / Fp0) * q * q
+                if abs(corr) < 0.5 * abs(a - a0):
+                    a += corr
+        if not a > lo:
+            a = 0.5 * (lo + a0)
+        prev = (a0, S0) if abs(S0) < math.inf else None
+    else:
+        a = a0 if a0 > a_lo else (1.5 * a_lo if a_lo > 0.0 else 1.0)
+        prev = None
+    ev = kern.eval
+    for _ in range(3000):
+        P, dP, d, dd = ev(a)
+        if mode == DISPLACEMENT:
+            F, Fp = d, dd
+        elif mode == LOAD:
+            F, Fp = P, dP
+        else:
+            F, Fp = d + P * ik, dd + dP * ik
+        r = F - X
+        if r > 0.0:
+            hi = a
+        elif r < 0.0:
+            lo = a
+        else:
+            return a, P, dP, d, dd, slope(dP, dd, a)
+        if Fp > 0.0:
+            step = -r / Fp
+            an = a + step
+            # accept when the first-order update is accurate: ã, P, δ to O(step²), S to
+            # O(step·|ã − ã_prev|) through the secant slope dS/dã (checked before the
+            # bracket: a correction below one ulp leaves ã unchanged)
+            st = abs(step)
+            if st <= NEWTON_TOL * a and st * (
+                    abs(a - prev[0]) if prev is not None else a) <= S_TOL * a * a:
+                S = dP / dd
+                if prev is not None and prev[0] != a:   # secant dS/dã
+                    S += (S - prev[1]) / (a - prev[0]) * step
+                return an, P + dP * step, dP, d + dd * step, dd, S
+            if lo < an < hi:
+                prev = (a, slope(dP, dd, a))
+                a = an
+                continue
+        prev = (a, dP / dd) if dd != 0.0 else None
+        if hi == math.inf:
+            a = 2.0 * a
+        else:       # (W = 0, lo = 0: halving, ~3.3 steps a decade towards tiny radii)
+            a = 0.5 * (lo + hi)
+            if hi - lo <= 4e-16 * hi:
+                P, dP, d, dd = ev(a)
+                return a, P, dP, d, dd, slope(dP, dd, a)
+    P, dP, d, dd = ev(a)   # pragma: no cover - bisection always terminates
+    return a, P, dP, d, dd, slope(dP, dd, a)
+
+
+def step_work(kern: Kernel, d_end: float, a1, P1, d1, S1, a2, P2, d2, S2) -> float:
+    """∫P dδ along the branch between two states (normalized): the two-point Hermite rule
+    when the step is short against the distance to the end δ̃ = d_end of the P(δ) curve,
+    composite Gauss–Legendre in ã otherwise."""
+    h = d2 - d1
+    if h == 0.0 and a1 == a2:
+        return 0.0
+    if a1 > 0.0 and a2 > 0.0 and abs(h) <= HERMITE_FRAC * (min(d1, d2) - d_end) \
+            and abs(S1) < math.inf and abs(S2) < math.inf:
+        return 0.5 * h * (P1 + P2) + h * h * (S1 - S2) / 12.0
+    return branch_work(kern, a1, a2)
