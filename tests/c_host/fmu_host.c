@@ -1,0 +1,329 @@
+/* fmu_host.c -- a small FMI 2.0 co-simulation host in C99 for the contact FMU.
+ *
+ * Why it exists: a host that is not Python must be able to load the pythonfmu-built FMU, run
+ * it, and then leave the way any C program does -- by returning from main -- with status 0.
+ * This host does exactly that and nothing clever: no _exit(), no signal handlers.  Whatever
+ * happens after main returns (library destructors, pythonfmu's Py_Finalize) shows up in the
+ * exit status that the test and the benchmark count.
+ *
+ * Usage
+ *   fmu_host FMU_DIR MODEL_IDENTIFIER GUID name=value...
+ *
+ *   FMU_DIR            an extracted FMU: binaries/linux64/<MODEL_IDENTIFIER>.so, resources/
+ *   vr.R vr.mu vr.sigma vr.W vr.delta vr.F vr.E_released vr.events
+ *                      value references from modelDescription.xml (required: read them there,
+ *                      they are not hard-coded here so that a rebuilt FMU cannot go stale)
+ *   R mu sigma W       parameter values [m, Pa, N/m, J/m^2]; default: the FMU's start values
+ *   start turn end     displacement cycle [m]: delta goes start -> turn -> end
+ *   steps              communication steps per leg (total 2*steps + 1); default 20
+ *   h                  communication step size [s]; default 1e-3
+ *   dlclose            1 (default) to dlclose the FMU binary before returning, 0 to leave it
+ *                      to the dynamic linker at exit
+ *
+ *   pythonfmu's binary does not link libpython: run with
+ *     LD_PRELOAD=/path/to/libpython3.X.so.1.0 PYTHONHOME=<sys.base_prefix> fmu_host ...
+ *
+ * Output on stdout, one "name value" line each, reals with %.17g so that they read back as
+ * the same doubles:  steps, F_min (the most tensile force, F < 0 pulls the sphere),
+ * E_released (last value), events (last value).  FMU log messages go to stderr.
+ *
+ * Exit status: 0 done; 2 usage; 3 dlopen/dlsym failed; 4 fmi2Instantiate failed;
+ * 5 an FMI call returned fmi2Error/fmi2Fatal (or fmi2Discard from doStep).
+ */
+#define _XOPEN_SOURCE 700 /* realpath() (XSI), PATH_MAX */
+
+#include <dlfcn.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- the FMI 2.0 declarations this host needs (FMI 2.0 standard, section 2.1) ---------- */
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef const char *fmi2String;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef unsigned int fmi2ValueReference;
+#define fmi2True 1
+#define fmi2False 0
+
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+
+typedef struct {
+    void (*logger)(fmi2ComponentEnvironment, fmi2String instanceName, fmi2Status,
+                   fmi2String category, fmi2String message, ...);
+    void *(*allocateMemory)(size_t nobj, size_t size);
+    void (*freeMemory)(void *obj);
+    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+typedef fmi2Component (*fmi2InstantiateTYPE)(fmi2String instanceName, fmi2Type,
+                                             fmi2String guid, fmi2String resourceLocation,
+                                             const fmi2CallbackFunctions *,
+                                             fmi2Boolean visible, fmi2Boolean loggingOn);
+typedef fmi2Status (*fmi2SetupExperimentTYPE)(fmi2Component, fmi2Boolean toleranceDefined,
+                                              fmi2Real tolerance, fmi2Real startTime,
+                                              fmi2Boolean stopTimeDefined, fmi2Real stopTime);
+typedef fmi2Status (*fmi2ModeTYPE)(fmi2Component);  /* Enter/ExitInitializationMode, Terminate */
+typedef fmi2Status (*fmi2SetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                      const fmi2Real[]);
+typedef fmi2Status (*fmi2GetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                      fmi2Real[]);
+typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                         fmi2Integer[]);
+typedef fmi2Status (*fmi2DoStepTYPE)(fmi2Component, fmi2Real currentCommunicationPoint,
+                                     fmi2Real communicationStepSize,
+                                     fmi2Boolean noSetFMUStatePriorToCurrentPoint);
+typedef void (*fmi2FreeInstanceTYPE)(fmi2Component);
+
+typedef struct {
+    fmi2InstantiateTYPE instantiate;
+    fmi2SetupExperimentTYPE setupExperiment;
+    fmi2ModeTYPE enterInitializationMode, exitInitializationMode, terminate;
+    fmi2SetRealTYPE setReal;
+    fmi2GetRealTYPE getReal;
+    fmi2GetIntegerTYPE getInteger;
+    fmi2DoStepTYPE doStep;
+    fmi2FreeInstanceTYPE freeInstance;
+} Fmi2Api;
+
+/* ---- logger ---------------------------------------------------------------------------- */
+static const char *status_name(fmi2Status s)
+{
+    static const char *names[] = {"OK", "Warning", "Discard", "Error", "Fatal", "Pending"};
+    return (s >= fmi2OK && s <= fmi2Pending) ? names[s] : "?";
+}
+
+/* FMI 2.0 says the message is a printf format with the variadic arguments; pythonfmu passes
+ * the already formatted Python text as the format and no arguments.  Printing it verbatim is
+ * right for pythonfmu and keeps a '%' in a Python message from being read as a conversion. */
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    (void)env;
+    fprintf(stderr, "[%s] %s%s%s: %s\n", status_name(status), instance ? instance : "",
+            category ? " " : "", category ? category : "", message ? message : "");
+}
+
+/* ---- command line ---------------------------------------------------------------------- */
+typedef struct {
+    const char *name;
+    double value;
+    int required, given;
+} Option;
+
+enum {
+    VR_R, VR_MU, VR_SIGMA, VR_W, VR_DELTA, VR_F, VR_E_RELEASED, VR_EVENTS,
+    P_R, P_MU, P_SIGMA, P_W, C_START, C_TURN, C_END, C_STEPS, C_H, DO_DLCLOSE, N_OPTIONS
+};
+
+/* Defaults: the FMU's start values, and the approach-retract cycle of tests/test_fmu_cosim.py
+ * (-2 -> +3 -> -4 depth scales) for them (depth scale 3.0693071269607267e-07 m). */
+static Option options[N_OPTIONS] = {
+    [VR_R] = {"vr.R", 0, 1, 0},         [VR_MU] = {"vr.mu", 0, 1, 0},
+    [VR_SIGMA] = {"vr.sigma", 0, 1, 0}, [VR_W] = {"vr.W", 0, 1, 0},
+    [VR_DELTA] = {"vr.delta", 0, 1, 0}, [VR_F] = {"vr.F", 0, 1, 0},
+    [VR_E_RELEASED] = {"vr.E_released", 0, 1, 0}, [VR_EVENTS] = {"vr.events", 0, 1, 0},
+    [P_R] = {"R", 1.0e-4, 0, 0},        [P_MU] = {"mu", 1.0e3, 0, 0},
+    [P_SIGMA] = {"sigma", 0.02, 0, 0},  [P_W] = {"W", 1.0e-4, 0, 0},
+    [C_START] = {"start", -6.1386142539214534e-07, 0, 0},
+    [C_TURN] = {"turn", 9.2079213808821806e-07, 0, 0},
+    [C_END] = {"end", -1.2277228507842907e-06, 0, 0},
+    [C_STEPS] = {"steps", 20, 0, 0},    [C_H] = {"h", 1.0e-3, 0, 0},
+    [DO_DLCLOSE] = {"dlclose", 1, 0, 0},
+};
+
+static int parse_options(int argc, char **argv)
+{
+    for (int i = 4; i < argc; i++) {
+        const char *eq = strchr(argv[i], '=');
+        char *tail = NULL;
+        int k = 0;
+        if (eq) {
+            for (k = 0; k < N_OPTIONS; k++) {
+                size_t n = strlen(options[k].name);
+                if ((size_t)(eq - argv[i]) == n && strncmp(argv[i], options[k].name, n) == 0)
+                    break;
+            }
+        }
+        if (!eq || k == N_OPTIONS) {
+            fprintf(stderr, "fmu_host: unknown argument '%s'\n", argv[i]);
+            return 0;
+        }
+        options[k].value = strtod(eq + 1, &tail); /* strtod reads %.17g/repr() exactly */
+        if (tail == eq + 1 || *tail != '\0') {
+            fprintf(stderr, "fmu_host: not a number in '%s'\n", argv[i]);
+            return 0;
+        }
+        options[k].given = 1;
+    }
+    for (int k = 0; k < N_OPTIONS; k++) {
+        if (options[k].required && !options[k].given) {
+            fprintf(stderr, "fmu_host: missing %s=...\n", options[k].name);
+            return 0;
+        }
+    }
+    if (options[C_STEPS].value < 1) {
+        fprintf(stderr, "fmu_host: steps must be >= 1\n");
+        return 0;
+    }
+    return 1;
+}
+
+static fmi2ValueReference vr(int k) { return (fmi2ValueReference)options[k].value; }
+
+/* ---- loading the binary ---------------------------------------------------------------- */
+static int load_api(void *lib, Fmi2Api *api)
+{
+    /* POSIX guarantees that a dlsym() result can be used as a function pointer; ISO C has no
+     * cast between the two, so copy the bits (clean under -pedantic). */
+#define LOAD(field, type, symbol)                                                    \
+    do {                                                                             \
+        void *sym = dlsym(lib, symbol);                                              \
+        if (!sym) {                                                                  \
+            fprintf(stderr, "fmu_host: dlsym(%s): %s\n", symbol, dlerror());         \
+            return 0;                                                                \
+        }                                                                            \
+        type fn;                                                                     \
+        memcpy(&fn, &sym, sizeof fn);                                                \
+        api->field = fn;                                                             \
+    } while (0)
+    LOAD(instantiate, fmi2InstantiateTYPE, "fmi2Instantiate");
+    LOAD(setupExperiment, fmi2SetupExperimentTYPE, "fmi2SetupExperiment");
+    LOAD(enterInitializationMode, fmi2ModeTYPE, "fmi2EnterInitializationMode");
+    LOAD(exitInitializationMode, fmi2ModeTYPE, "fmi2ExitInitializationMode");
+    LOAD(terminate, fmi2ModeTYPE, "fmi2Terminate");
+    LOAD(setReal, fmi2SetRealTYPE, "fmi2SetReal");
+    LOAD(getReal, fmi2GetRealTYPE, "fmi2GetReal");
+    LOAD(getInteger, fmi2GetIntegerTYPE, "fmi2GetInteger");
+    LOAD(doStep, fmi2DoStepTYPE, "fmi2DoStep");
+    LOAD(freeInstance, fmi2FreeInstanceTYPE, "fmi2FreeInstance");
+#undef LOAD
+    return 1;
+}
+
+/* fmi2Status from a call: go on after OK and Warning, stop after anything else. */
+static int ok(fmi2Status s, const char *call)
+{
+    if (s == fmi2OK || s == fmi2Warning) return 1;
+    fprintf(stderr, "fmu_host: %s returned fmi2%s\n", call, status_name(s));
+    return 0;
+}
+
+/* The displacement input at communication step i of the cycle start -> turn -> end with
+ * `steps` steps per leg.  tests/test_c_host_exit.py repeats this arithmetic operation for
+ * operation in Python, so that fmpy is fed the very same doubles. */
+static double delta_at(int i, int steps, double start, double turn, double end)
+{
+    if (i <= steps) return start + (turn - start) * i / steps;
+    return turn + (end - turn) * (i - steps) / steps;
+}
+
+/* The whole FMI session on one instance; returns the exit status. */
+static int run(const Fmi2Api *api, const char *guid, const char *resource_uri)
+{
+    /* pythonfmu keeps a pointer to the callbacks for the life of the instance: static. */
+    static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = api->instantiate("fmu_host", fmi2CoSimulation, guid, resource_uri,
+                                       &callbacks, fmi2False, fmi2True);
+    if (!c) {
+        fprintf(stderr, "fmu_host: fmi2Instantiate failed\n");
+        return 4;
+    }
+    int status = 5;
+    const int steps = (int)options[C_STEPS].value;
+    const double h = options[C_H].value;
+    const fmi2ValueReference param_vr[4] = {vr(VR_R), vr(VR_MU), vr(VR_SIGMA), vr(VR_W)};
+    const fmi2Real param[4] = {options[P_R].value, options[P_MU].value,
+                               options[P_SIGMA].value, options[P_W].value};
+    const fmi2ValueReference in_vr = vr(VR_DELTA);
+    const fmi2ValueReference out_vr[2] = {vr(VR_F), vr(VR_E_RELEASED)};
+    const fmi2ValueReference events_vr = vr(VR_EVENTS);
+    double F_min = 0.0, out[2] = {0.0, 0.0};
+    fmi2Integer events = 0;
+
+    /* The parameters have variability "fixed": set them in initialization mode. */
+    if (!ok(api->setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment")
+        || !ok(api->enterInitializationMode(c), "fmi2EnterInitializationMode")
+        || !ok(api->setReal(c, param_vr, 4, param), "fmi2SetReal(parameters)")
+        || !ok(api->exitInitializationMode(c), "fmi2ExitInitializationMode"))
+        goto done;
+
+    for (int i = 0; i <= 2 * steps; i++) {
+        const double delta = delta_at(i, steps, options[C_START].value, options[C_TURN].value,
+                                      options[C_END].value);
+        /* doStep's fmi2Discard means "could not complete the step": a master stops there. */
+        if (!ok(api->setReal(c, &in_vr, 1, &delta), "fmi2SetReal(delta)")
+            || api->doStep(c, i * h, h, fmi2True) != fmi2OK
+            || !ok(api->getReal(c, out_vr, 2, out), "fmi2GetReal(F, E_released)")
+            || !ok(api->getInteger(c, &events_vr, 1, &events), "fmi2GetInteger(events)")) {
+            fprintf(stderr, "fmu_host: stopped at step %d\n", i);
+            goto done;
+        }
+        if (i == 0 || out[0] < F_min) F_min = out[0];
+    }
+    if (!ok(api->terminate(c), "fmi2Terminate")) goto done;
+
+    printf("steps %d\n", 2 * steps + 1);
+    printf("F_min %.17g\n", F_min);
+    printf("E_released %.17g\n", out[1]);
+    printf("events %d\n", (int)events);
+    status = 0;
+done:
+    api->freeInstance(c);
+    return status;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 4 || !parse_options(argc, argv)) {
+        fprintf(stderr, "usage: fmu_host FMU_DIR MODEL_IDENTIFIER GUID vr.R=.. vr.mu=.. "
+                        "vr.sigma=.. vr.W=.. vr.delta=.. vr.F=.. vr.E_released=.. "
+                        "vr.events=.. [R= mu= sigma= W= start= turn= end= steps= h= "
+                        "dlclose=0|1]\n");
+        return 2;
+    }
+    char dir[PATH_MAX], so[PATH_MAX + 64], uri[3 * PATH_MAX + 32];
+    if (!realpath(argv[1], dir)) {
+        perror(argv[1]);
+        return 2;
+    }
+    snprintf(so, sizeof so, "%s/binaries/linux64/%s.so", dir, argv[2]);
+
+    /* The resource location is a file URI.  pythonfmu turns it back into a path by dropping
+     * "file://" and decoding "%20" only, so encode spaces and nothing else. */
+    size_t n = (size_t)snprintf(uri, sizeof uri, "file://");
+    for (const char *p = dir; *p && n + 4 < sizeof uri; p++) {
+        if (*p == ' ') n += (size_t)snprintf(uri + n, sizeof uri - n, "%%20");
+        else uri[n++] = *p;
+    }
+    uri[n] = '\0';
+    snprintf(uri + n, sizeof uri - n, "/resources");
+
+    void *lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        /* Without libpython preloaded this says "undefined symbol: Py...". */
+        fprintf(stderr, "fmu_host: dlopen: %s\n", dlerror());
+        return 3;
+    }
+    Fmi2Api api;
+    int status = load_api(lib, &api) ? run(&api, argv[3], uri) : 3;
+
+    /* stdout is a pipe under the test, hence fully buffered: flush the results now, so that
+     * they are out even if something at process exit (below) kills the process. */
+    fflush(stdout);
+
+    /* pythonfmu 0.7 starts the interpreter (if the process has none) on a thread of its own
+     * and finalizes it at unload.  dlclose does not unload its binary (it has STB_GNU_UNIQUE
+     * symbols, so glibc keeps it loaded), hence both steps run during exit() after main
+     * returns, whether or not we dlclose: first the static destructor of pythonfmu's
+     * std::shared_ptr<PyState> (Py_Finalize), then its __attribute__((destructor)), which
+     * assigns to that already destroyed shared_ptr.  This host does nothing about either. */
+    if (options[DO_DLCLOSE].value != 0 && dlclose(lib) != 0)
+        fprintf(stderr, "fmu_host: dlclose: %s\n", dlerror());
+    return status;
+}
