@@ -180,7 +180,10 @@ def test_fmu_is_self_contained_with_unique_names(built_fmu):
                    if n.startswith("resources/contact_fmu-bundle/") and n.endswith(".py")}
     assert module.startswith("contact_fmu_slave_") and len(module) > len("contact_fmu_slave_")
     assert f"resources/{module}.py" in names
-    assert "resources/contact_fmu-bundle/law.py" in names
+    assert "resources/contact_fmu-bundle/law/machine.py" in names
+    # only the run-time modules (no solver, generator or paper scheme: they import NumPy)
+    assert {n.split("/")[2] for n in bundled} == {"__init__.py", "_roots.py", "tables.py",
+                                                   "theory.py", "law", "data"}
     assert any(n.startswith("resources/contact_fmu-bundle/data/") for n in names)
     assert not any(n.startswith("resources/contact_fmu/") for n in names)
     tools = ("cli", "fmu", "demos", "sweep", "bench")
@@ -408,7 +411,7 @@ def test_two_builds_in_one_process_run_their_own_code(built_fmu, tmp_path):
     package_dir, data_dir = fmu_build.default_sources()
     patched = tmp_path / "src" / "contact_fmu"
     shutil.copytree(package_dir, patched, ignore=shutil.ignore_patterns("__pycache__"))
-    with open(patched / "law.py", "a", encoding="utf-8") as f:
+    with open(patched / "law" / "__init__.py", "a", encoding="utf-8") as f:
         f.write(DOUBLING)
     other = fmu_build.build_fmu(tmp_path / "Doubled.fmu", name="ContactFMUDoubled",
                                 package_dir=patched, data_dir=data_dir)

@@ -339,7 +339,7 @@ def test_rendered_slave_runs_the_bundled_copy(tmp_path):
     s = make_slave(cls, resources=str(tmp_path))
     s.exit_initialization_mode()
     law_module = type(s._law).__module__
-    assert law_module.startswith(f"_contact_fmu_{tag}_") and law_module.endswith(".law")
+    assert law_module.startswith(f"_contact_fmu_{tag}_") and law_module.endswith(".law.machine")
     assert sys.modules[law_module].__file__.startswith(str(bundle.resolve()))
     assert type(s._law) is not ContactLaw
     ref = reference_law()

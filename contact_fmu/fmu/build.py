@@ -2,9 +2,11 @@
 
 The build
 
-1. stages a copy of the ``contact_fmu`` package (minus the subpackages that only build,
-   drive or benchmark the FMU: ``cli``, ``fmu``, ``demos``, ``sweep``, ``bench``) with its
-   tables as ``data/`` — the bundle the FMU runs on;
+1. stages a copy of the run-time part of the ``contact_fmu`` package — the law
+   (``law/``), the tables' evaluator and the theory it uses (``tables.py``, ``theory.py``,
+   ``_roots.py``), none of which imports NumPy — with its tables as ``data/``: the bundle
+   the FMU runs on (the solver, the generator and the tools that build, drive or
+   benchmark the FMU stay out);
 2. rewrites the bundle's absolute references to ``contact_fmu`` into relative ones, so that
    it works when loaded under a private module name (the host may have another
    ``contact_fmu`` installed);
@@ -46,8 +48,9 @@ UNITS = {
     "1": {},
 }
 
-# Subpackages that build, drive or benchmark the FMU; the law never imports them at run time.
-_EXCLUDED_SUBPACKAGES = {"cli", "fmu", "demos", "sweep", "bench"}
+# What the law imports at run time (plain Python: the FMU's host needs no NumPy); the solver,
+# the table generator and the tools that build, drive or benchmark the FMU stay out.
+RUNTIME_MODULES = ("__init__.py", "_roots.py", "tables.py", "theory.py", "law")
 # Files of the tables folder the package reads (as its package data in pyproject.toml).
 _DATA_FILES = ("*.json", "*.npz", "*.py")
 _NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
@@ -106,9 +109,15 @@ def stage_bundle(dest: Path, package_dir: Path | None = None, data_dir: Path | N
         raise BuildError(f"tables folder not found: {data_dir}")
     bundle = Path(dest) / BUNDLE_DIR
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.pyo")
-    shutil.copytree(package_dir, bundle, ignore=ignore)
-    for sub in _EXCLUDED_SUBPACKAGES | {"data"}:
-        shutil.rmtree(bundle / sub, ignore_errors=True)
+    bundle.mkdir()
+    for name in RUNTIME_MODULES:
+        src = package_dir / name
+        if src.is_dir():
+            shutil.copytree(src, bundle / name, ignore=ignore)
+        elif src.is_file():
+            shutil.copy2(src, bundle / name)
+        else:
+            raise BuildError(f"run-time module {name} missing from {package_dir}")
     shutil.copytree(data_dir, bundle / "data", ignore=_keep_only(_DATA_FILES))
     if not (bundle / "data" / "__init__.py").exists():
         (bundle / "data" / "__init__.py").write_text('"""Tables bundled with the FMU."""\n')

@@ -481,7 +481,7 @@ class ContactFMUSlave(Fmi2Slave):
     def _exit_initialization_mode(self):
         law = self._law or self._make_law()
         self._initialized = True
-        package = sys.modules.get(law.__class__.__module__.rpartition(".")[0])
+        package = sys.modules.get(law.__class__.__module__.split(".")[0])
         version = getattr(package, "__version__", "?")
         where = getattr(package, "__path__", ["?"])[0]
         self.log(f"{MODEL_NAME}: contact_fmu {version} loaded as "
