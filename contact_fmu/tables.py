@@ -36,6 +36,11 @@ evaluated directly, and above ``HUGE_BETA`` only the leading terms are kept.
 At β = 0 the factors are exactly 1 (Hertz); the derivatives returned there are the
 limits β → 0⁺, which are infinite because of the β ln β terms: dP̄_H/dβ = dδ̄_H/dβ = +∞,
 dφ/dβ = dΛ/dβ = −∞ (all grow like |ln β|; β·d/dβ → 0).
+
+Loading the file and evaluating at a float β are plain Python: the FMU runs inside the
+host's Python, which need not have NumPy (and a C host's Py_Finalize aborts once NumPy was
+imported).  NumPy is imported only for array β, and the vector path's coefficient arrays
+are made from the scalar path's rows, float for float.
 """
 
 from __future__ import annotations
@@ -339,7 +344,6 @@ class _Series:
                 s = s + c * bp[k] * lp[j]
             out.append(s)
         return out
-
 
     def at_points(self, betas, logs):
         """:meth:`__call__` at many β (lists of floats β and ln β), by term over all points.
