@@ -59,6 +59,12 @@ from .solve import solve, step_work
 __all__ = ["ContactLaw", "LawOutput", "LawState", "EVENT_NONE", "EVENT_JUMP_IN",
            "EVENT_PULL_OFF", "JKR_TOLERANCE", "STATE_VERSION", "X_MAX"]
 
+# The in-contact step evaluates the table rows with Horner's rule written out for 8-point
+# panels (degree 7; the potential column degree 8): keep the two in step.
+if NODES != 8:  # pragma: no cover
+    raise ImportError(f"machine.py's inlined panel evaluation is written for NODES = 8 "
+                      f"(branch.NODES = {NODES})")
+
 EVENT_NONE = "none"
 EVENT_JUMP_IN = "jump_in"
 EVENT_PULL_OFF = "pull_off"
@@ -93,7 +99,9 @@ class LawState(NamedTuple):
     last_event: str
     a_prev: float           # the state before on the branch (iterative predictor) ...
     x_prev: float | None    # ... and its input
-    potential: float        # branch potential Π(X) of the table / closed-form paths
+    base: float             # work − Π(X), Π the branch potential: constant along the branch
+    #                         (table / closed-form paths: W_ext = base + Π(X) without
+    #                         accumulated rounding); = work out of contact
 
 
 _INITIAL = LawState(False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE, 0.0, None,
@@ -268,7 +276,11 @@ class ContactLaw:
             if pk[0] == X and self.cache:
                 self._st = pk[1]
                 return pk[2]
-        st, ev = self._advance(self._st, X)
+        st = self._st
+        if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
+            st, ev = self._follow(st, X), ()      # the hot path: stay on the branch
+        else:
+            st, ev = self._advance(st, X)
         self._st = st
         return self._output(st, ev, x)
 
@@ -295,11 +307,11 @@ class ContactLaw:
                 float(state["P"]), float(state["d"]), float(state["S"]), float(state["Fp"]),
                 float(state["work"]), float(state["released"]), int(state["events"]),
                 str(state["last_event"]), float(state["a_prev"]),
-                None if x1 is None else float(x1), float(state["potential"]))
+                None if x1 is None else float(x1), float(state["base"]))
         except (KeyError, TypeError) as exc:
             raise ValueError(f"state is not a ContactLaw state ({exc!r})") from None
         numbers = (st.a, st.P, st.d, st.S, st.Fp, st.work, st.released, st.a_prev,
-                   st.potential)
+                   st.base)
         if st.last_event not in _EVENTS or st.events < 0 or not all(
                 math.isfinite(v) for v in numbers):
             raise ValueError(f"state has invalid values (got {state!r})")
@@ -382,7 +394,37 @@ class ContactLaw:
             u = math.sqrt(u2) if u2 > 0.0 else 0.0
             edges = tab.u_edges
             if edges[0] <= u <= edges[-1] or tab.covers(u):
-                return self._from_table(tab, st, X, u)
+                # (= self._from_table(tab, st, X, u), inlined: the hot path)
+                i = bisect_right(edges, u) - 1
+                rows = tab.rows
+                r = rows[i] if i < len(rows) else rows[-1]
+                t = u * r[0] - r[1]
+                a = r[2] + t * (r[3] + t * (r[4] + t * (r[5] + t * (r[6] + t * (r[7] + t * (
+                    r[8] + t * r[9]))))))
+                y = r[10] + t * (r[11] + t * (r[12] + t * (r[13] + t * (r[14] + t * (
+                    r[15] + t * (r[16] + t * r[17]))))))
+                yu = r[18] + t * (r[19] + t * (r[20] + t * (r[21] + t * (r[22] + t * (
+                    r[23] + t * (r[24] + t * r[25]))))))
+                Pi = r[26] + t * (r[27] + t * (r[28] + t * (r[29] + t * (r[30] + t * (
+                    r[31] + t * (r[32] + t * (r[33] + t * r[34])))))))
+                m = self._mode
+                if m == DISPLACEMENT:
+                    P, d = y, X
+                    S = yu / (2.0 * u) if u > 0.0 else self._end_slope()
+                elif m == LOAD:
+                    P, d = X, y
+                    S = 2.0 * u / yu
+                elif tab.stiff:
+                    ik = self._ik
+                    P, d = y, X - ik * y
+                    S = yu / (2.0 * u - ik * yu)
+                else:
+                    k = self._k
+                    P, d = k * (X - y), y
+                    S = k * (2.0 * u - yu) / yu
+                return _new_state(LawState, (
+                    True, a, X, P, d, S, 0.0, st[13] + Pi, st[8], st[9], st[10], 0.0,
+                    None, st[13]))
         elif self._closed:
             return self._from_closed_form(st, X)
         return self._from_iteration(st, X)
@@ -419,8 +461,8 @@ class ContactLaw:
             P, d = k * (X - y), y
             S = k * (2.0 * u - yu) / yu
         return _new_state(LawState, (
-            True, a, X, P, d, S, 0.0, st.work + (Pi - st.potential), st.released, st.events,
-            st.last_event, 0.0, None, Pi))
+            True, a, X, P, d, S, 0.0, st.base + Pi, st.released, st.events, st.last_event,
+            0.0, None, st.base))
 
     def _end_slope(self) -> float:
         e = self._end
@@ -436,8 +478,8 @@ class ContactLaw:
             P = X
         Pi = _jkr_potential(a, kern.adhesive)
         return _new_state(LawState, (
-            True, a, X, P, d, S, 0.0, st.work + (Pi - st.potential), st.released, st.events,
-            st.last_event, 0.0, None, Pi))
+            True, a, X, P, d, S, 0.0, st.base + Pi, st.released, st.events, st.last_event,
+            0.0, None, st.base))
 
     def _from_iteration(self, st: LawState, X: float) -> LawState:
         """Warm-started Newton from st (:mod:`.solve`): the reference path, and the
@@ -458,16 +500,17 @@ class ContactLaw:
         if tab is None:
             work = st.work + step_work(kern, end.d_end, st.a, st.P, st.d, st.S, a2, P2, d2, S2) \
                 if inc else st.work + branch_work(kern, 0.0, a2)
-            Pi = 0.0
+            base = 0.0                      # (accumulated: no potential on this path)
         else:
             if a2 >= tab.a_edges[-1]:       # beyond the table: continue its potential
                 Pi = tab.top_potential() + branch_work(kern, tab.a_edges[-1], a2)
             else:                           # W = 0 below the table: from ã = 0
                 Pi = branch_work(kern, 0.0, a2)
-            work = st.work + (Pi - st.potential)
+            base = st.base
+            work = base + Pi
         return _new_state(LawState, (
             True, a2, X, P2, d2, S2, Fp2, work, st.released, st.events, st.last_event,
-            st.a if inc else 0.0, st.x if inc else None, Pi))
+            st.a if inc else 0.0, st.x if inc else None, base))
 
     def _at_end(self, st: LawState) -> LawState:
         """The state moved along the branch to its end (about to pull off)."""
@@ -476,13 +519,11 @@ class ContactLaw:
         if self._tab is not None:
             return self._from_table(self._tab, st, X, 0.0)
         if self._closed:
-            Pi = _jkr_potential(e.a_lo, True)
-            work = st.work + (Pi - st.potential)
+            work = st.base + _jkr_potential(e.a_lo, True)
         else:
             work = st.work + step_work(self._kern, e.d_end, st.a, st.P, st.d, st.S, e.a_lo,
                                        e.P_lo, e.d_lo, slope(e.dP_lo, e.dd_lo, e.a_lo))
-            Pi = 0.0
-        return st._replace(a=e.a_lo, x=X, P=e.P_lo, d=e.d_lo, work=work, potential=Pi)
+        return st._replace(a=e.a_lo, x=X, P=e.P_lo, d=e.d_lo, work=work)
 
     def _landing(self, st: LawState) -> LawState:
         """The state just after the jump-in at the touch input X = 0 (adhesive)."""
@@ -490,15 +531,16 @@ class ContactLaw:
         if self._tab is not None:
             tab = self._tab
             u = math.sqrt(max(0.0, -tab.X_end))
-            Pi = self._from_table(tab, _INITIAL, 0.0, u).potential if tab.covers(u) else 0.0
+            # Π at the landing as the table has it (its work then telescopes exactly)
+            Pi = self._from_table(tab, _INITIAL, 0.0, u).work if tab.covers(u) else 0.0
         elif self._closed:
             Pi = _jkr_potential(e.a_in, True)
         else:
-            Pi = 0.0
+            Pi = st.work                    # (iterative path: base unused, 0)
         Fp = control(self._mode, self._ik, e.P_in, e.dP_in, e.d_in, e.dd_in)[1]
         return _new_state(LawState, (
             True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp, st.work, st.released,
-            st.events, st.last_event, 0.0, None, Pi))
+            st.events, st.last_event, 0.0, None, st.work - Pi))
 
     # --- the state machine ------------------------------------------------------------
     def _advance(self, st: LawState, X: float):
@@ -540,7 +582,8 @@ class ContactLaw:
             events.append(EVENT_PULL_OFF)
             st = _new_state(LawState, (
                 False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, st.work + w_off,
-                st.released + r_off, st.events + 1, EVENT_PULL_OFF, 0.0, None, 0.0))
+                st.released + r_off, st.events + 1, EVENT_PULL_OFF, 0.0, None,
+                st.work + w_off))
         raise RuntimeError("event loop did not settle")  # pragma: no cover
 
     def _to_zero(self, st: LawState) -> LawState:
@@ -549,14 +592,14 @@ class ContactLaw:
             work = st.work + step_work(self._kern, 0.0, st.a, st.P, st.d, st.S, 0.0, 0.0, 0.0,
                                        0.0)
         else:
-            work = st.work - st.potential     # Π(0) = 0
+            work = st.base                    # Π(0) = 0
         return st._replace(work=work)
 
     @staticmethod
     def _out_of_contact(st: LawState, X: float) -> LawState:
         return _new_state(LawState, (
             False, 0.0, X, 0.0, 0.0, 0.0, 0.0, st.work, st.released, st.events,
-            st.last_event, 0.0, None, 0.0))
+            st.last_event, 0.0, None, st.work))
 
     def _output(self, st: LawState, events, x) -> LawOutput:
         inc = st[0]
