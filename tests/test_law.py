@@ -609,6 +609,9 @@ def test_jump_energies_are_lazy_caches_not_state(control, k_hat):
     """Construction and critical_inputs() compute no jump energy; the first jump-in computes
     only its own, the first pull-off the other.  A state restored into a fresh law (empty
     caches) continues exactly like the law that had them cached."""
+    from contact_fmu.law import branch
+
+    branch.cache_clear()     # (the energies are cached with the shared branch record)
     law = law_for(0.6, control, k_hat)
     s = scale(law)
     law.critical_inputs()
@@ -623,6 +626,7 @@ def test_jump_energies_are_lazy_caches_not_state(control, k_hat):
     saved = json.loads(json.dumps(law.get_state()))
     xs = [0.0, 1.0 * s, 0.5 * x_off, 2.0 * x_off, 0.3 * s, 2.0 * x_off]
     rest = [law.step(x).as_dict() for x in xs]
+    branch.cache_clear()
     fresh = law_for(0.6, control, k_hat)
     fresh.set_state(saved)
     assert fresh._energies == {}
@@ -634,11 +638,18 @@ def test_jump_energies_are_lazy_caches_not_state(control, k_hat):
 def test_lazy_jump_energies_equal_eager_ones(control, k_hat):
     """Computing both jump energies up front (as construction once did) or at the first jump
     of each kind gives bit-identical outputs over cycles with several jumps."""
-    eager, lazy = law_for(0.6, control, k_hat), law_for(0.6, control, k_hat)
+    from contact_fmu.law import branch
+
+    branch.cache_clear()     # each law makes its own (shared) branch record
+    eager = law_for(0.6, control, k_hat)
     eager._jump_energy("in"), eager._jump_energy("off")
     lo = -1.2 if control == "load" else -4.0
-    for x in np.concatenate([cycle_inputs(eager, lo, 3.0, 30, 40)] * 2):
-        assert eager.step(x) == lazy.step(x)
+    xs = np.concatenate([cycle_inputs(eager, lo, 3.0, 30, 40)] * 2)
+    outs = [eager.step(x) for x in xs]
+    branch.cache_clear()
+    lazy = law_for(0.6, control, k_hat)
+    assert lazy._energies == {}
+    assert [lazy.step(x) for x in xs] == outs
     assert eager.get_state() == lazy.get_state()
 
 

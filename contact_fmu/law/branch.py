@@ -42,8 +42,9 @@ inputs) the law uses the iterative solution.  At most ``MAX_CHUNKS``
 chunks are built (about eight decades of radius); beyond them the caller falls back to the
 iterative solution (:meth:`BranchTable.covers` says where).
 
-Tables are shared: :func:`branch_table` caches them by their normalized parameters, so
-instances with equal parameters (sweeps, multi-contact models) build one table.
+Tables are shared: :func:`branch_record` caches them, with the branch end and the jump
+energies, by their normalized parameters, so instances with equal parameters (sweeps,
+multi-contact models) build them once.
 Plain Python floats throughout (the FMU runtime imports no NumPy).
 """
 
@@ -55,9 +56,9 @@ from bisect import bisect_right
 
 from .. import tables
 from .energy import branch_work
-from .kernel import COMPLIANT, DISPLACEMENT, LOAD, BranchEnd, Kernel, control
+from .kernel import COMPLIANT, DISPLACEMENT, LOAD, BranchEnd, Kernel, branch_end, control
 
-__all__ = ["BranchTable", "branch_table", "NODES", "SUBPANELS", "CHUNK_PANELS",
+__all__ = ["BranchTable", "BranchRecord", "branch_record", "NODES", "SUBPANELS", "CHUNK_PANELS",
            "MAX_CHUNKS", "cache_clear", "cache_info"]
 
 #: Chebyshev nodes per panel (polynomial degree NODES − 1; the work column has one more)
@@ -367,33 +368,47 @@ def _x0() -> float:
 # The shared cache
 # ----------------------------------------------------------------------------------------
 
-_CACHE: dict[tuple, BranchTable] = {}
+class BranchRecord:
+    """What a law needs of its branch that depends on the normalized parameters only: the
+    end and touch landing, the table (None where closed forms serve) and the jump energies
+    (filled in at the first jump of each kind).  Shared by laws with equal parameters."""
+
+    __slots__ = ("end", "table", "energies")
+
+    def __init__(self, end: BranchEnd, table: BranchTable | None):
+        self.end = end
+        self.table = table
+        self.energies: dict[str, tuple[float, float]] = {}
+
+
+_CACHE: dict[tuple, BranchRecord] = {}
 _CACHE_LOCK = threading.Lock()
 #: distinct parameter sets kept (oldest dropped first)
 CACHE_SIZE = 256
 
 
-def branch_table(kern: Kernel, mode: int, ik: float, end: BranchEnd) -> BranchTable:
-    """The branch table of these normalized parameters, built once and shared.
-
-    The key is (w, adhesive, jkr, mode, 1/k̃): everything the branch depends on.
+def branch_record(kern: Kernel, mode: int, ik: float, with_table: bool) -> BranchRecord:
+    """The branch end and (``with_table``) table of these normalized parameters, made once
+    and shared.  The key is (w, adhesive, jkr, mode, 1/k̃, with_table): all they depend on.
     """
-    key = (kern.w, kern.adhesive, kern.jkr, mode, ik if mode == COMPLIANT else 0.0)
-    tab = _CACHE.get(key)
-    if tab is not None:
-        return tab
+    key = (kern.w, kern.adhesive, kern.jkr, mode, ik if mode == COMPLIANT else 0.0,
+           with_table)
+    rec = _CACHE.get(key)
+    if rec is not None:
+        return rec
     with _CACHE_LOCK:
-        tab = _CACHE.get(key)
-        if tab is None:
-            tab = BranchTable(kern, mode, ik, end)
+        rec = _CACHE.get(key)
+        if rec is None:
+            end = branch_end(kern, mode, ik)
+            rec = BranchRecord(end, BranchTable(kern, mode, ik, end) if with_table else None)
             if len(_CACHE) >= CACHE_SIZE:
                 _CACHE.pop(next(iter(_CACHE)))
-            _CACHE[key] = tab
-    return tab
+            _CACHE[key] = rec
+    return rec
 
 
 def cache_clear() -> None:
-    """Forget all shared branch tables (tests, benchmarks of the build cost)."""
+    """Forget all shared branch records (tests, benchmarks of the build cost)."""
     with _CACHE_LOCK:
         _CACHE.clear()
 
@@ -401,5 +416,5 @@ def cache_clear() -> None:
 def cache_info() -> dict:
     """Number of tables held and their approximate memory [bytes]."""
     with _CACHE_LOCK:
-        tabs = list(_CACHE.values())
+        tabs = [r.table for r in _CACHE.values() if r.table is not None]
     return {"tables": len(tabs), "bytes": sum(t.nbytes() for t in tabs)}

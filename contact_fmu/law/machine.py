@@ -51,8 +51,7 @@ from .. import theory
 from . import branch as _branch
 from .branch import NODES, BranchTable
 from .energy import branch_work, jump_energy
-from .kernel import (COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, branch_end,
-                     control, slope)
+from .kernel import COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, control, slope
 from .parameters import ContactParameters, finite
 from .solve import solve, step_work
 
@@ -363,25 +362,29 @@ class ContactLaw:
 
     def _prepare(self) -> BranchEnd:
         """Branch end, touch landing and (with ``branch_tables``) the branch table, made once
-        at the first step that can reach the branch."""
+        per parameter set at the first step that can reach the branch (shared by all laws
+        with equal normalized parameters: :func:`.branch.branch_record`)."""
         if self._end is not None:
             return self._end
         kern = self._kernel()
-        end = branch_end(kern, self._mode, self._ik)
         self._closed = kern.jkr and self._mode != COMPLIANT
-        if self.branch_tables and not self._closed:
-            self._tab = _branch.branch_table(kern, self._mode, self._ik, end)
-        self._X_min = end.X_min
-        self._end = end
-        return end
+        rec = _branch.branch_record(kern, self._mode, self._ik,
+                                    self.branch_tables and not self._closed)
+        self._tab = rec.table
+        self._energies = rec.energies
+        self._X_min = rec.end.X_min
+        self._end = rec.end
+        return rec.end
 
     def _jump_energy(self, kind: str) -> tuple[float, float]:
         """(work, release) of the jump-in (``"in"``) or the pull-off (``"off"``) [E_s],
-        computed at first use and cached (a function of the parameters only)."""
+        computed at first use and cached with the branch (a function of the parameters
+        only)."""
+        self._prepare()
         e = self._energies.get(kind)
         if e is None:
             e = self._energies[kind] = jump_energy(self._kernel(), self._mode, self._k,
-                                                    self._prepare(), kind)
+                                                    self._end, kind)
         return e
 
     # --- points of the branch ---------------------------------------------------------
