@@ -1,8 +1,12 @@
 """``contact-fmu bench --quick --out DIR`` end to end (as CI runs it).
 
-Checks that the report, results.json and the three plots are written and that every number
-in them is finite and meaningful (errors of the right size for each method, two events per
-cycle, positive times) — never the timings themselves, which depend on the machine.
+Checks that the report, results.json and the three plots are written, that the report's goals
+table has a row for every goal (generated from the results: it follows them when they
+change), and that every number is finite and meaningful (errors of the right size for each
+method, two events per cycle, every mode, input set and call order present, positive times)
+— never the timings themselves, which depend on the machine.  A few fast tests check the
+bench's own pieces: the JKR references against the law at σ = 0, and that ``branch_tables``
+is passed only to a ContactLaw that takes it.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ import sys
 
 import pytest
 
-from contact_fmu.bench.report import PLOTS
+from contact_fmu.bench.report import _GOALS_TEXT, PLOTS
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -48,6 +52,19 @@ def quick_run(tmp_path_factory):
     return res, out
 
 
+MODES = {"displacement", "load", "compliant"}
+#: the goals every quick run reports (full_run only in a full run)
+QUICK_GOALS = [k for k in _GOALS_TEXT if k != "full_run"]
+
+
+def _goal_row(report: str, key: str) -> str:
+    """The goals-table row of goal ``key`` (its text as the report escapes it)."""
+    text = _GOALS_TEXT[key].replace("|", "\\|")
+    rows = [ln for ln in report.splitlines() if ln.startswith(f"| {text} |")]
+    assert len(rows) == 1, (key, rows)
+    return rows[0]
+
+
 @pytest.mark.slow
 def test_quick_bench_writes_report_results_and_plots(quick_run):
     res, out = quick_run
@@ -55,13 +72,31 @@ def test_quick_bench_writes_report_results_and_plots(quick_run):
     assert "Traceback" not in res.stderr
     report = (out / "REPORT.md").read_text(encoding="utf-8")
     for heading in ("## Goals", "## 1. Hertz-like factors", "## 2. Contact law",
-                    "## 3. FMU"):
-        assert heading in report
+                    "### In contact: every mode and input set", "### Set-up",
+                    "### Accuracy", "## 3. FMU", "### Every mode, input set and call order"):
+        assert heading in report, heading
     assert "## Sections that failed" not in report
     for name in PLOTS.values():
         data = (out / name).read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000, name
         assert f"]({name})" in report
+    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    supported = results["law"]["branch_tables_supported"]
+    for key in QUICK_GOALS:
+        row = _goal_row(report, key)
+        cells = [c.strip() for c in row.strip("|").split(" | ")]
+        status = cells[-2]
+        if key.startswith("accuracy_") and not supported:
+            assert status == "n/a" and "n/a" in cells[-3], row
+        else:
+            assert status in ("**met**", "**missed**"), row
+            met = results["goals"][key]["met"]
+            assert status == ("**met**" if met else "**missed**"), row
+        # each figure names the command and the machine that produced it
+        assert results["command"] in row and results["machine"]["cpu"] in row, row
+        assert "cores" in row and "load" in row, row
+    assert results["machine"]["load_average_end"] is not None
+    assert f"| {_GOALS_TEXT['full_run']} |" not in report
 
 
 @pytest.mark.slow
@@ -89,24 +124,60 @@ def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
         assert v["P_H"] > 1 and v["delta_H"] > 1 and 0 < v["Lambda"] < v["phi"] < 1, b
 
     law = results["law"]
-    assert {r["mode"] for r in law["rows"]} == {"displacement", "load", "compliant"}
+    supported = law["branch_tables_supported"]
+    # the grid: every mode × every step size 1e-6 … 1 and random input, the reference and
+    # the law (branch tables on and off when the law has them) timed on each
+    inputs = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, "random"]
+    variants = {True, False} if supported else {None}
+    for mode in MODES:
+        for spec in inputs:
+            sel = [r for r in law["grid"] if r["mode"] == mode and r["input"] == spec]
+            assert sum(r["reference"] for r in sel) == 1, (mode, spec)
+            laws = [r for r in sel if not r["reference"]]
+            assert {r["branch_tables"] for r in laws} == variants, (mode, spec)
+            assert all(r["per_step_s"] > 0 and r["steps"] >= 4 for r in sel)
+            assert all(r["ratio_to_reference"] > 0 for r in laws)
+    assert {r["mode"] for r in law["rows"]} == MODES
     assert all(c["events"] == 2 for c in law["cycles"])
-    assert all(r["per_step_s"] > 0 for r in law["rows"] + law["sweep"])
-    for tag in ("fine", "coarse"):
-        assert law["summary"][tag]["ratio"] > 0
+    assert all(r["per_step_s"] > 0 for r in law["rows"] + law["grid"])
+    setup = law["setup"]
+    assert {s["mode"] for s in setup["modes"]} == MODES
+    assert all(0 < s["seen_median_s"] and 0 < s["new_median_s"] for s in setup["modes"])
+    assert setup["memory"]["sets"] >= 3 and setup["memory"]["per_set_bytes"] > 0
+    acc = law["accuracy"]
+    assert acc["supported"] is supported
+    if supported:
+        assert {m["mode"] for m in acc["modes"]} == MODES
+        for m in acc["modes"]:
+            assert m["steps"] == 10_000 and all(v >= 0 for v in m["max_rel"].values())
+            assert m["events"][0] == m["events"][1] > 2   # the walks pull off and jump in
 
     fmu = results["fmu"]
+    for mode in MODES:
+        for spec in inputs:
+            for order in fmu["orders"]:
+                sel = {r["fmu"]: r for r in fmu["grid"] if r["mode"] == mode
+                       and r["input"] == spec and r["order"] == order}
+                assert set(sel) == {"trivial", "contact"}, (mode, spec, order)
+                assert sel["contact"]["ratio_to_trivial"] > 0
+    assert len(fmu["orders"]) == 2
     assert {r["fmu"] for r in fmu["steady"]} == {"trivial", "contact"}
-    assert all(v > 0 for k, v in fmu["ratios"].items() if k not in ("fine", "coarse"))
     assert fmu["instances"]["contact"]["count"] >= 1
+
     goals = results["goals"]
-    assert goals["quick_run"]["seconds"] > 0
-    for key in ("table_call", "law_step", "fmu_ratio"):
-        assert key in goals and isinstance(goals[key]["met"], bool)
+    assert goals["quick_run"]["seconds"] > 0 and goals["full_run"] is None
+    for key in QUICK_GOALS:
+        g = goals[key]
+        if key.startswith("accuracy_") and not supported:
+            assert g["met"] is None and g["value"] is None
+        else:
+            assert isinstance(g["met"], bool), key
+    assert goals["law_ratio"]["cases"] == 3 * len(inputs)
+    assert goals["fmu_ratio"]["cases"] == 3 * len(inputs) * 2
 
 
 @pytest.mark.slow
-def test_report_only_rewrites_the_report_from_results_json(quick_run):
+def test_report_only_rewrites_the_report_from_results_json(quick_run, tmp_path):
     res, out = quick_run
     assert res.returncode == 0, res.stderr[-3000:]
     before = json.loads((out / "results.json").read_text(encoding="utf-8"))
@@ -116,5 +187,72 @@ def test_report_only_rewrites_the_report_from_results_json(quick_run):
     report = (out / "REPORT.md").read_text(encoding="utf-8")
     after = json.loads((out / "results.json").read_text(encoding="utf-8"))
     assert after["law"] == before["law"] and after["factors"] == before["factors"]
-    assert after["goals"]["law_step"]["met"] == before["goals"]["law_step"]["met"]
+    assert after["goals"]["law_ratio"]["met"] == before["goals"]["law_ratio"]["met"]
     assert "## 2. Contact law" in report and before["command"] in report
+
+    # the goals table follows the results: make the law 100× faster than measured
+    fast = dict(before)
+    for r in fast["law"]["grid"]:
+        if not r["reference"]:
+            r["per_step_s"] *= 1e-6
+            r["ratio_to_reference"] = 0.5
+    (tmp_path / "results.json").write_text(json.dumps(fast), encoding="utf-8")
+    assert main(["bench", "--out", str(tmp_path), "--report-only"]) == 0
+    rewritten = (tmp_path / "REPORT.md").read_text(encoding="utf-8")
+    for key in ("law_ratio", "law_time"):
+        assert "| **met** |" in _goal_row(rewritten, key)
+    assert "worst 0.50×" in _goal_row(rewritten, "law_ratio")
+
+
+# ------------------------------------------------------------------- the bench's own parts
+@pytest.mark.parametrize("mode", sorted(MODES))
+def test_jkr_reference_matches_the_law_at_sigma_zero(mode):
+    """The yardstick is the law's own JKR limit (σ = 0) in every control mode."""
+    from contact_fmu.bench.law_cost import make_law, random_inputs, reference_law
+
+    ref, law = reference_law(mode), make_law(mode, sigma=0.0)
+    x_off = law.critical_inputs()["pull_off"]
+    assert ref.pull_off_input == pytest.approx(x_off, rel=1e-12)
+    p = law.params
+    for x in [0.0] + random_inputs(x_off, 50, 1) + [-0.99 * abs(x_off)]:
+        P, a = ref.step(x)
+        out = law.step(x)
+        assert abs(P - out.force) <= 1e-12 * p.P_scale and abs(a - out.radius) <= 1e-12 * p.a_scale
+    # and pull-off where the law pulls off
+    assert ref.step(1.01 * x_off) == (0.0, 0.0) and not law.step(1.01 * x_off).in_contact
+
+
+def test_branch_tables_is_passed_only_if_the_law_takes_it(monkeypatch):
+    import contact_fmu.law as law_module
+    from contact_fmu.bench import law_cost
+
+    real = law_module.ContactLaw
+    seen = {}
+
+    class WithTables(real):
+        def __init__(self, params, control="displacement", support_stiffness=None,
+                     jkr_fast_path=True, cache=True, out_of_contact_fast_path=True,
+                     branch_tables=True):
+            seen["branch_tables"] = branch_tables
+            super().__init__(params, control, support_stiffness, jkr_fast_path, cache,
+                             out_of_contact_fast_path)
+
+    class Without(real):
+        def __init__(self, params, control="displacement", support_stiffness=None,
+                     jkr_fast_path=True, cache=True, out_of_contact_fast_path=True):
+            seen["called"] = True
+            super().__init__(params, control, support_stiffness, jkr_fast_path, cache,
+                             out_of_contact_fast_path)
+
+    monkeypatch.setattr(law_module, "ContactLaw", WithTables)
+    assert law_cost.supports_branch_tables()
+    law_cost.make_law("load", branch_tables=False)
+    assert seen["branch_tables"] is False
+    assert [bt for _, bt in law_cost._law_variants()] == [True, False]
+
+    monkeypatch.setattr(law_module, "ContactLaw", Without)
+    assert not law_cost.supports_branch_tables()
+    law_cost.make_law("compliant")                 # no keyword asked for: works
+    with pytest.raises(ValueError, match="branch_tables"):
+        law_cost.make_law("compliant", branch_tables=False)
+    assert [bt for _, bt in law_cost._law_variants()] == [None]

@@ -1,19 +1,25 @@
 """Step cost, instantiate time and memory of the FMU in an fmpy ``FMU2Slave`` loop.
 
 The contact FMU (``contact_fmu.fmu.build.build_fmu``) and the trivial pythonfmu FMU of
-:mod:`contact_fmu.fmu.bench` (one input fed through to seven outputs, y = k·x with k = 1)
-are built into a temporary folder in the same run and driven by the same loop:
-``setReal([input]); doStep(t, h); getReal(outputs)``.
+:mod:`contact_fmu.fmu.bench` (one input fed through to seven outputs, y = x) are built into
+a temporary folder in the same run and driven by the same loop, as users write it:
+``setReal([vr_in], [x]); doStep(t, h); getReal([vr_out])``.
 
-Two kinds of figures:
+Figures:
 
-* **steady state** (the ratio of issue 5): each FMU is extracted once; every repeat makes a
-  fresh instance, initializes it, runs a few untimed warm-up steps (the contact FMU's first
-  jump-in computes its critical points; the first use in the process loads the tables)
-  and then times the loop; the loops of all cases are interleaved repeat by repeat, the
-  median over repeats is reported and ratios are medians of the pairwise ratios;
-* **cold** — :func:`contact_fmu.fmu.bench._loop` as its author wrote it (a fresh extraction per
-  call, so the bundled package and its tables are loaded inside the timed loop; best of
+* **grid** (the ratio of issue 5) — for each control mode (the contact FMU's ``control``
+  parameter; input ``delta``, ``F_applied`` or ``z``, output ``F``), each input set of the
+  law benchmark (:mod:`.law_cost`: triangle walks with step h = 10⁻⁶ X … X on the stable
+  branch, and seeded uniform random inputs over [0.6 x_off, 2X]) and both call orders
+  (set, doStep, get) and (set, get, doStep): the contact FMU against the trivial FMU fed the
+  same inputs in the same order.  Each loop runs on its own instance (instantiated,
+  initialized, jumped into contact and warmed up untimed); the four loops of one (mode,
+  input set) are timed interleaved repeat by repeat, the median over repeats is reported
+  and a ratio is the median of the pairwise ratios;
+* **further loops** — displacement control at the fine step: all seven reals read, σ = 0
+  (JKR closed form), and the law alone on the same inputs;
+* **cold** — :func:`contact_fmu.fmu.bench._loop` as its author wrote it (a fresh extraction
+  per call, so the bundled package and its tables are loaded inside the timed loop; best of
   ``repeat``), on that module's approach–retract cycle, for comparison with its own output.
 
 Instantiate time is FMU2Slave + instantiate + setupExperiment + enter/exitInitializationMode
@@ -33,23 +39,28 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .law_cost import BENCH_PARAMS, contact_walk, make_law
+from .law_cost import (BENCH_PARAMS, MODES, RANDOM, SEED, contact_walk, input_set, make_law)
 from .timing import interleaved_loop_times, median_loop_time, median_ratio
 
-__all__ = ["FMUCostConfig", "run_fmu_cost", "rss_bytes"]
+__all__ = ["FMUCostConfig", "run_fmu_cost", "rss_bytes", "ORDERS", "summarize_fmu"]
 
 CONTACT_REALS = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "omega"]
 TRIVIAL_REALS = ["y"] + [f"y{k}" for k in range(6)]
+#: The two call orders of a co-simulation step.
+ORDERS = ("set, doStep, get", "set, get, doStep")
 
 
 class FMUCostConfig:
-    def __init__(self, steps: int = 4000, repeat: int = 9, instances: int = 20,
-                 fine: float = 1e-4, coarse: float = 1e-2, cold_steps: int = 4000,
-                 cold_repeat: int = 3, data_dir: str | None = None):
+    def __init__(self, steps: int = 2000, coarse_steps: int = 2080, repeat: int = 7,
+                 instances: int = 20, sweep: tuple = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
+                 random_input: bool = True, fine: float = 1e-4, cold_steps: int = 4000,
+                 cold_repeat: int = 3, seed: int = SEED, data_dir: str | None = None):
         self.data_dir = data_dir   # tables folder to bundle (default: this installation's)
-        self.steps, self.repeat, self.instances = steps, repeat, instances
-        self.fine, self.coarse = fine, coarse
+        self.steps, self.coarse_steps, self.repeat = steps, coarse_steps, repeat
+        self.instances = instances
+        self.sweep, self.random_input, self.fine = tuple(sweep), random_input, fine
         self.cold_steps, self.cold_repeat = cold_steps, cold_repeat
+        self.seed = seed
 
 
 def rss_bytes() -> int:
@@ -88,7 +99,8 @@ class _FMU:
         self.unzip = extract(str(path), unzipdir=str(unzip_root / path.stem))
         self._count = 0
 
-    def instance(self, params: dict[str, float] | None = None):
+    def instance(self, params: dict[str, Any] | None = None):
+        """A fresh, initialized instance; string parameters (control) by setString."""
         from fmpy.fmi2 import FMU2Slave
 
         self._count += 1
@@ -99,7 +111,10 @@ class _FMU:
         f.setupExperiment(startTime=0.0)
         f.enterInitializationMode()
         for name, value in (params or {}).items():
-            f.setReal([self.vr[name]], [value])
+            if isinstance(value, str):
+                f.setString([self.vr[name]], [value])
+            else:
+                f.setReal([self.vr[name]], [value])
         f.exitInitializationMode()
         return f
 
@@ -109,34 +124,45 @@ def _free(f) -> None:
     f.freeInstance()
 
 
-class _SteadyCase:
-    """One FMU loop for :func:`interleaved_loop_times`: each repeat (``setup``) frees the
-    previous instance, makes a fresh one, runs the untimed warm-up inputs and returns the
-    timed step setReal + doStep + getReal."""
+class _Loop:
+    """One FMU loop for :func:`interleaved_loop_times`: its own instance, opened once
+    (instantiated, initialized, warm-up inputs untimed); the timed step is setReal +
+    doStep + getReal in the given order, the simulation time going on across repeats."""
 
-    def __init__(self, fmu: _FMU, params, input_name: str, outputs, warmup, xs):
-        self.fmu, self.params, self.warmup, self.xs = fmu, params, warmup, xs
+    def __init__(self, fmu: _FMU, params, input_name: str, outputs, warmup, xs,
+                 order: str = ORDERS[0]):
+        self.fmu, self.params, self.warmup, self.xs, self.order = fmu, params, warmup, xs, order
         self.vin, self.vout = [fmu.vr[input_name]], [fmu.vr[n] for n in outputs]
         self.f = None
+        self.step = None
 
-    def setup(self):
-        self.close()
+    def open(self):
         f = self.f = self.fmu.instance(self.params)
         set_real, do_step, get_real = f.setReal, f.doStep, f.getReal
         vin, vout, h = self.vin, self.vout, 1e-3
         t = [0.0]
 
-        def one(x):
-            set_real(vin, [x])
-            do_step(t[0], h)
-            get_real(vout)
-            t[0] += h
+        if self.order == ORDERS[0]:
+            def one(x):
+                set_real(vin, [x])
+                do_step(t[0], h)
+                get_real(vout)
+                t[0] += h
+        else:
+            def one(x):
+                set_real(vin, [x])
+                get_real(vout)
+                do_step(t[0], h)
+                t[0] += h
         for x in self.warmup:
             one(x)
-        return one
+        if "in_contact" in self.fmu.vr and not f.getBoolean([self.fmu.vr["in_contact"]])[0]:
+            raise RuntimeError(f"contact FMU not in contact after its warm-up ({self.params})")
+        self.step = one
+        return self
 
     def case(self):
-        return (self.xs, None, self.setup)
+        return (self.xs, self.step, None)
 
     def close(self):
         if self.f is not None:
@@ -144,8 +170,19 @@ class _SteadyCase:
             self.f = None
 
 
-def _law_alone(xs_warm, xs, repeat: int, sigma=None) -> float:
-    law = make_law("displacement", sigma=sigma)
+def _timed_loops(loops, repeat: int) -> list[list[float]]:
+    """Open the loops, time them interleaved, close them (also on failure)."""
+    try:
+        for lp in loops:
+            lp.open()
+        return interleaved_loop_times([lp.case() for lp in loops], repeat)
+    finally:
+        for lp in loops:
+            lp.close()
+
+
+def _law_alone(mode: str, xs_warm, xs, repeat: int, sigma=None) -> float:
+    law = make_law(mode, sigma=sigma)
     for x in xs_warm:
         law.step(x)
     return median_loop_time(lambda: xs, law.step, repeat=repeat)[0]
@@ -170,6 +207,84 @@ def _instances(fmu: _FMU, params, count: int) -> dict[str, Any]:
             "rss_per_instance_bytes": (rss1 - rss0) / count, "count": count}
 
 
+def _grid(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> list[dict]:
+    from ..fmu.slave import CONTROL_INPUT
+
+    specs = list(cfg.sweep) + ([RANDOM] if cfg.random_input else [])
+    rows: list[dict[str, Any]] = []
+    for i, mode in enumerate(MODES):
+        x_off = make_law(mode).critical_inputs()["pull_off"]
+        fmu_params = dict(params, control=mode)
+        parts = []
+        for spec in specs:
+            n = cfg.coarse_steps if spec == RANDOM or spec >= 1e-3 else cfg.steps
+            xs = input_set(x_off, spec, n, cfg.seed + i)
+            warm = [0.0, xs[-1]]     # jump-in, then where the walk comes from
+            loops, fields = [], []
+            for order in ORDERS:
+                loops.append(_Loop(trivial, None, "x", ["y"], warm, xs, order))
+                fields.append({"fmu": "trivial", "order": order})
+                loops.append(_Loop(contact, fmu_params, CONTROL_INPUT[mode], ["F"], warm, xs,
+                                   order))
+                fields.append({"fmu": "contact", "order": order})
+            reps = _timed_loops(loops, cfg.repeat)
+            base = {"mode": mode, "input": spec if spec == RANDOM else float(spec),
+                    "steps": len(xs)}
+            by_order = {}
+            for f, r in zip(fields, reps):
+                row = {**base, **f, "per_step_s": statistics.median(r), "repeats_s": r}
+                by_order.setdefault(f["order"], {})[f["fmu"]] = row
+                rows.append(row)
+            for order, pair in by_order.items():
+                pair["contact"]["ratio_to_trivial"] = median_ratio(
+                    pair["contact"]["repeats_s"], pair["trivial"]["repeats_s"])
+            parts.append(f"{'rnd' if spec == RANDOM else f'{spec:g}'} " + "/".join(
+                f"{by_order[o]['contact']['ratio_to_trivial']:.2f}" for o in ORDERS))
+        log(f"  {mode} (contact/trivial, both orders): " + ", ".join(parts))
+    return rows
+
+
+def _further(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> list[dict]:
+    """Displacement control at the fine step: 1 and 7 outputs, σ = 0, the law alone."""
+    specs = []   # (row fields, loop, law-alone (warm, xs, sigma) or None)
+    lin = [float(k) / cfg.steps for k in range(cfg.steps)]
+    for label, outputs in (("getReal(y)", ["y"]), ("getReal(7 outputs)", TRIVIAL_REALS)):
+        specs.append(({"fmu": "trivial", "case": label},
+                      _Loop(trivial, None, "x", outputs, lin[:10], lin), None))
+    x_off = make_law("displacement").critical_inputs()["pull_off"]
+    walk = contact_walk(x_off, cfg.fine, cfg.steps)
+    warm = [0.0, walk[0]]
+    p = dict(params, control="displacement")
+    for label, outputs in (("getReal(F)", ["F"]), ("getReal(7 reals)", CONTACT_REALS)):
+        specs.append(({"fmu": "contact", "case": label, "h_rel": cfg.fine, "omega": None},
+                      _Loop(contact, p, "delta", outputs, warm, walk), (warm, walk, None)))
+    jkr_walk = contact_walk(make_law("displacement", sigma=0.0).critical_inputs()["pull_off"],
+                            cfg.fine, cfg.steps)
+    jkr_warm = [0.0, jkr_walk[0]]
+    specs.append(({"fmu": "contact", "case": "getReal(F), JKR (sigma=0)", "h_rel": cfg.fine,
+                   "omega": 0.0},
+                  _Loop(contact, dict(p, sigma=0.0), "delta", ["F"], jkr_warm, jkr_walk),
+                  (jkr_warm, jkr_walk, 0.0)))
+    reps = _timed_loops([lp for _, lp, _ in specs], cfg.repeat)
+    rows, alone_cache = [], {}
+    for (fields, _, alone), r in zip(specs, reps):
+        row = dict(fields, per_step_s=statistics.median(r), repeats_s=r)
+        if alone is not None:
+            if alone[2] not in alone_cache:
+                alone_cache[alone[2]] = _law_alone("displacement", alone[0], alone[1],
+                                                   cfg.repeat, alone[2])
+            row["law_alone_s"] = alone_cache[alone[2]]
+        rows.append(row)
+    triv = {r["case"]: r for r in rows if r["fmu"] == "trivial"}
+    for r in rows:
+        if r["fmu"] == "contact":
+            t = triv["getReal(7 outputs)" if "7" in r["case"] else "getReal(y)"]
+            r["ratio_to_trivial"] = median_ratio(r["repeats_s"], t["repeats_s"])
+    log("  further loops: " + ", ".join(f"{r['fmu']} {r['case']} {r['per_step_s'] * 1e6:.1f} µs"
+                                        for r in rows))
+    return rows
+
+
 def run_fmu_cost(cfg: FMUCostConfig, log=print) -> dict[str, Any]:
     """Build both FMUs and run all FMU-cost cases; return the results (times in seconds)."""
     from pythonfmu import FmuBuilder
@@ -180,8 +295,10 @@ def run_fmu_cost(cfg: FMUCostConfig, log=print) -> dict[str, Any]:
 
     starts = {v.name: v.start for v in PARAMETERS if isinstance(v.start, float)}
     mismatch = {k: (v, starts.get(k)) for k, v in BENCH_PARAMS.items() if starts.get(k) != v}
-    params = {k: BENCH_PARAMS[k] for k in ("R", "mu", "sigma", "W")}
-    out: dict[str, Any] = {"params": params, "param_mismatch": mismatch}
+    params = {k: BENCH_PARAMS[k] for k in ("R", "mu", "sigma", "W", "k_support")}
+    out: dict[str, Any] = {"params": params, "param_mismatch": mismatch,
+                           "orders": list(ORDERS), "sweep": list(cfg.sweep),
+                           "random_input": cfg.random_input, "repeat": cfg.repeat}
     with tempfile.TemporaryDirectory(prefix="contact_fmu_bench_") as tmp:
         tmp = Path(tmp)
         (tmp / "x").mkdir()
@@ -205,89 +322,42 @@ def run_fmu_cost(cfg: FMUCostConfig, log=print) -> dict[str, Any]:
                 "trivial": _instances(trivial, None, cfg.instances),
                 "contact": _instances(contact, params, cfg.instances),
             }
-
-            law = make_law("displacement")
-            x_off = law.critical_inputs()["pull_off"]
-            # -- steady state: every loop interleaved with the others, repeat by repeat
-            lin = [float(k) / cfg.steps for k in range(cfg.steps)]
-            specs = []   # (row fields, case, law-alone inputs or None)
-            for label, outputs in (("getReal(y)", ["y"]), ("getReal(7 outputs)", TRIVIAL_REALS)):
-                specs.append(({"fmu": "trivial", "case": label},
-                              _SteadyCase(trivial, None, "x", outputs, lin[:10], lin), None))
-            for h in (cfg.fine, cfg.coarse):
-                walk = contact_walk(x_off, h, cfg.steps)
-                warm = [0.0, walk[0]]
-                for label, outputs in (("getReal(F)", ["F"]), ("getReal(7 reals)", CONTACT_REALS)):
-                    specs.append(({"fmu": "contact", "case": label, "h_rel": h,
-                                   "omega": law.omega},
-                                  _SteadyCase(contact, params, "delta", outputs, warm, walk),
-                                  (warm, walk, None)))
-            jkr = make_law("displacement", sigma=0.0)
-            walk = contact_walk(jkr.critical_inputs()["pull_off"], cfg.fine, cfg.steps)
-            warm = [0.0, walk[0]]
-            specs.append(({"fmu": "contact", "case": "getReal(F), JKR (sigma=0)",
-                           "h_rel": cfg.fine, "omega": 0.0},
-                          _SteadyCase(contact, dict(params, sigma=0.0), "delta", ["F"], warm,
-                                      walk), (warm, walk, 0.0)))
-            try:
-                reps = interleaved_loop_times([c.case() for _, c, _ in specs], cfg.repeat)
-            finally:
-                for _, c, _ in specs:
-                    c.close()
-            rows, alone_cache = [], {}
-            for (fields, _, alone), r in zip(specs, reps):
-                row = dict(fields, per_step_s=statistics.median(r), repeats_s=r)
-                if alone is not None:
-                    key = (fields["h_rel"], alone[2])
-                    if key not in alone_cache:
-                        alone_cache[key] = _law_alone(alone[0], alone[1], cfg.repeat, alone[2])
-                    row["law_alone_s"] = alone_cache[key]
-                rows.append(row)
-            out["steady"] = rows
-            for r in rows:
-                log(f"  {r['fmu']:8s} {r['case']:28s} h={r.get('h_rel', '-')}: "
-                    f"{r['per_step_s'] * 1e6:8.2f} µs/step")
+            out["grid"] = _grid(cfg, trivial, contact, params, log)
+            out["steady"] = _further(cfg, trivial, contact, params, log)
 
             # -- cold: contact_fmu.fmu.bench._loop as written (its cycle, best of repeat)
-            cycle = _cycle(cfg.cold_steps, law.params.delta_scale).tolist()
+            delta_scale = make_law("displacement").params.delta_scale
+            cycle = _cycle(cfg.cold_steps, delta_scale).tolist()
+            cold_params = {k: params[k] for k in ("R", "mu", "sigma", "W")}
             out["cold"] = {
                 "steps": cfg.cold_steps, "repeat": cfg.cold_repeat,
                 "trivial_s": _loop(trivial_path, [k / cfg.cold_steps for k in
                                                   range(cfg.cold_steps)], "x", ["y"],
                                    repeat=cfg.cold_repeat),
-                "contact_s": _loop(contact_path, cycle, "delta", ["F"], params,
+                "contact_s": _loop(contact_path, cycle, "delta", ["F"], cold_params,
                                    repeat=cfg.cold_repeat),
             }
-    out["ratios"] = _ratios(out["steady"])
+    out["ratios"] = summarize_fmu(out)
     return out
 
 
-def _ratios(rows) -> dict[str, float]:
-    """Contact / trivial per-step ratios: medians of the pairwise ratios of the interleaved
-    repeats (robust against the shared machine's slow spells)."""
-    class _T:
-        def __init__(self, r):
-            self.r = r
-
-        def __truediv__(self, other):
-            if self.r is None or other.r is None:
-                return math.nan
-            return median_ratio(self.r["repeats_s"], other.r["repeats_s"])
-
-    def t(fmu, case, h=None):
-        for r in rows:
-            if r["fmu"] == fmu and r["case"] == case and (h is None or r.get("h_rel") == h):
-                return _T(r)
-        return _T(None)
-
-    hs = sorted({r["h_rel"] for r in rows if "h_rel" in r})
-    fine, coarse = hs[0], hs[-1]
-    return {
-        "F_fine": t("contact", "getReal(F)", fine) / t("trivial", "getReal(y)"),
-        "all_fine": t("contact", "getReal(7 reals)", fine) / t("trivial", "getReal(7 outputs)"),
-        "F_coarse": t("contact", "getReal(F)", coarse) / t("trivial", "getReal(y)"),
-        "all_coarse": t("contact", "getReal(7 reals)", coarse) / t("trivial",
-                                                                   "getReal(7 outputs)"),
-        "F_jkr_fine": t("contact", "getReal(F), JKR (sigma=0)") / t("trivial", "getReal(y)"),
-        "fine": fine, "coarse": coarse,
-    }
+def summarize_fmu(res: dict[str, Any]) -> dict[str, Any]:
+    """Worst contact/trivial ratios of the grid: overall, per call order and per mode."""
+    out: dict[str, Any] = {"worst": -math.inf, "orders": {}, "modes": {}, "cases": 0}
+    for r in res.get("grid", []):
+        if r["fmu"] != "contact":
+            continue
+        q = r["ratio_to_trivial"]
+        out["cases"] += 1
+        if q > out["worst"]:
+            out["worst"], out["worst_at"] = q, {"mode": r["mode"], "input": r["input"],
+                                                "order": r["order"]}
+        out["orders"][r["order"]] = max(out["orders"].get(r["order"], -math.inf), q)
+        out["modes"][r["mode"]] = max(out["modes"].get(r["mode"], -math.inf), q)
+    for r in res.get("steady", []):
+        if r["fmu"] == "contact":
+            key = {"getReal(F)": "F_fine", "getReal(7 reals)": "all_fine",
+                   "getReal(F), JKR (sigma=0)": "F_jkr_fine"}.get(r["case"])
+            if key:
+                out[key] = r["ratio_to_trivial"]
+    return out

@@ -15,11 +15,24 @@ _GOALS_TEXT = {
     "solver": "accurate solver ≤ 0.2 s per β at ≤ 1e-9 relative error (issue 2)",
     "table_call": "table scalar call ≤ 2 µs (issue 2)",
     "table_load": "loading the table ≤ 50 ms (issue 2)",
-    "law_step": "law step in contact, displacement control, ≤ 10 µs median and ≤ 3× "
-                "closed-form JKR (issue 3)",
-    "fmu_ratio": "FMU setReal+doStep+getReal ≤ 1.3× a trivial pythonfmu FMU (issue 4/5)",
+    "law_ratio": "law step in contact ≤ 3× the closed-form JKR law of the same mode, every "
+                 "mode, every step h = 1e-6 … 1 X and random input (branch tables on)",
+    "law_time": "law step in contact ≤ 10 µs median, every mode and input set (branch "
+                "tables on)",
+    "fmu_ratio": "FMU loop setReal, doStep, getReal (fmpy FMU2Slave) ≤ 1.3× the same loop on "
+                 "a trivial pythonfmu FMU, every mode, input set and both call orders",
+    "setup_new": "new parameter set to its first in-contact step ≤ 20 ms (median)",
+    "setup_seen": "already-seen parameter set to its first in-contact step ≤ 1 ms (median)",
+    "memory": "memory per distinct parameter set ≤ 300 KiB (tracemalloc)",
+    "accuracy_F": "fast path vs iterative path: max |ΔF| ≤ 1e-12 P_s",
+    "accuracy_a": "fast path vs iterative path: max |Δa| ≤ 1e-12 a_s",
+    "accuracy_stiffness": "fast path vs iterative path: max |Δ stiffness| ≤ 1e-9 P_s/δ_s",
+    "accuracy_work": "fast path vs iterative path: max |Δ external work| ≤ 1e-12 P_s δ_s",
     "quick_run": "`contact-fmu bench --quick` under a minute",
+    "full_run": "`contact-fmu bench` (full run) under 6 minutes",
 }
+#: The order of the goals table.
+GOAL_ORDER = tuple(_GOALS_TEXT)
 
 
 def fmt_time(s: float | None) -> str:
@@ -139,75 +152,108 @@ def _plot_factors(fac: dict[str, Any], path: Path) -> Path:
     return _save(fig, path)
 
 
+def _input_tick(spec) -> str:
+    return "random" if spec == "random" else f"{float(spec):g}"
+
+
+def _grid_inputs(rows) -> list:
+    """Input sets of a grid in their order of appearance (step sizes, then random)."""
+    out = []
+    for r in rows:
+        if r["input"] not in out:
+            out.append(r["input"])
+    return out
+
+
+_VARIANT_LABEL = {True: "law, branch tables", False: "law, iterative (branch_tables=False)",
+                  None: "law (default)"}
+
+
 def _plot_law(law: dict[str, Any], path: Path) -> Path:
     plt = _plt()
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12.5, 4.8))
-    for label, marker in (("closed-form JKR reference", "^"), ("table law, omega~1", "o"),
-                          ("table law, JKR (sigma=0)", "s")):
-        rows = sorted((r for r in law["sweep"] if r["law"] == label), key=lambda r: r["h_rel"])
-        if rows:
-            ax.loglog([r["h_rel"] for r in rows], [r["per_step_s"] * 1e6 for r in rows],
-                      marker=marker, label=label.replace("omega~1", "ω ≈ 1")
-                      .replace("sigma=0", "σ = 0"))
-    ax.axhline(10.0, color="k", lw=0.6, ls=":")
-    _plain_log_ticks(ax)
-    ax.set_xlabel("input step h / |pull-off input|")
-    ax.set_ylabel("median time per step [µs]")
-    ax.set_title("Displacement control, in contact: cost vs step size")
-    ax.grid(True, which="major", alpha=0.3)
-    ax.legend(fontsize=8)
-    rows = [r for r in law["rows"] if r["case"] == "in contact" and not r.get("reference")]
-    hs = sorted({r["h_rel"] for r in rows})
-    labels = []
-    for r in rows:
-        name = f"{r['mode']}{' σ=0' if 'sigma=0' in r['law'] else ''}"
-        if name not in labels:
-            labels.append(name)
-    width = 0.2
-    for j, (h, fast) in enumerate([(h, f) for h in hs for f in (True, False)]):
-        vals = []
-        for name in labels:
-            mode, jkr = name.split(" ")[0], "σ=0" in name
-            v = next((r["per_step_s"] * 1e6 for r in rows if r["h_rel"] == h
-                      and r["fast_paths"] is fast and r["mode"] == mode
-                      and ("sigma=0" in r["law"]) == jkr), math.nan)
-            vals.append(v)
-        bx.bar([i + (j - 1.5) * width for i in range(len(labels))], vals, width,
-               label=f"h = {h:g}|x_off|, fast paths {'on' if fast else 'off'}")
-    bx.set_yscale("log")
-    _plain_log_ticks(bx)
-    bx.set_xticks(range(len(labels)))
-    bx.set_xticklabels(labels, fontsize=8)
-    bx.axhline(10.0, color="k", lw=0.6, ls=":")
-    bx.set_ylabel("median time per step [µs]")
-    bx.set_title("Every control mode, fast paths on/off")
-    bx.legend(fontsize=7)
+    grid = law["grid"]
+    modes = [m for m in ("displacement", "load", "compliant") if any(r["mode"] == m
+                                                                     for r in grid)]
+    specs = _grid_inputs(grid)
+    fig, axes = plt.subplots(2, len(modes), figsize=(4.6 * len(modes), 7.2), squeeze=False,
+                             sharex=True)
+    x = list(range(len(specs)))
+    for j, mode in enumerate(modes):
+        ax, bx = axes[0][j], axes[1][j]
+        rows = [r for r in grid if r["mode"] == mode]
+        variants = [("reference", None)] + [("law", bt) for bt in (True, None, False)
+                                            if any(not r["reference"] and r["branch_tables"]
+                                                   is bt for r in rows)]
+        for kind, bt in variants:
+            sel = [next((r for r in rows if r["input"] == s and (
+                r["reference"] if kind == "reference" else
+                (not r["reference"] and r["branch_tables"] is bt))), None) for s in specs]
+            label = "closed-form JKR reference" if kind == "reference" else _VARIANT_LABEL[bt]
+            style = {"reference": ("^", "C2", "-"), True: ("o", "C0", "-"),
+                     None: ("o", "C0", "-"), False: ("s", "C1", "--")}[
+                "reference" if kind == "reference" else bt]
+            ax.semilogy(x, [r["per_step_s"] * 1e6 if r else math.nan for r in sel],
+                        marker=style[0], color=style[1], ls=style[2], label=label)
+            if kind != "reference":
+                bx.semilogy(x, [r["ratio_to_reference"] if r else math.nan for r in sel],
+                            marker=style[0], color=style[1], ls=style[2], label=label)
+        ax.axhline(10.0, color="k", lw=0.6, ls=":")
+        bx.axhline(3.0, color="k", lw=0.6, ls=":")
+        bx.set_ylim(bottom=min(bx.get_ylim()[0], 1.0))     # the goal line always shows
+        _plain_log_ticks(ax)
+        _plain_log_ticks(bx)
+        ax.set_title(f"{mode} control, in contact", fontsize=10)
+        ax.grid(True, which="major", alpha=0.3)
+        bx.grid(True, which="major", alpha=0.3)
+        bx.set_xticks(x)
+        bx.set_xticklabels([_input_tick(s) for s in specs], fontsize=8)
+        bx.set_xlabel("input set: step h / X, or random")
+        if j == 0:
+            ax.set_ylabel("median time per step [µs] (goal 10)")
+            bx.set_ylabel("ratio to the JKR reference (goal 3)")
+            ax.legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
 
 
 def _plot_fmu(fmu: dict[str, Any], path: Path) -> Path:
     plt = _plt()
-    rows = fmu["steady"]
-    fig, ax = plt.subplots(figsize=(10.5, 4.8))
-    names, totals, laws = [], [], []
-    for r in rows:
-        h = f", h={r['h_rel']:g}" if "h_rel" in r else ""
-        names.append(f"{r['fmu']}\n{r['case']}\n{h.lstrip(', ')}".replace(
-            ", JKR (sigma=0)", ", σ = 0").replace("h=", "h = "))
-        totals.append(r["per_step_s"] * 1e6)
-        laws.append(r.get("law_alone_s", 0.0) * 1e6)
-    x = range(len(rows))
-    ax.bar(x, totals, 0.6, color="C0", label="FMU loop (setReal + doStep + getReal)")
-    ax.bar(x, laws, 0.3, color="C1", label="the law alone, same inputs")
-    ax.set_yscale("log")
-    _plain_log_ticks(ax)
-    ax.set_xticks(list(x))
-    ax.set_xticklabels(names, fontsize=7)
-    ax.set_ylabel("median time per step [µs]")
-    ax.set_title("FMU step cost in an fmpy FMU2Slave loop")
-    ax.grid(True, axis="y", which="major", alpha=0.3)
-    ax.legend(fontsize=8)
+    grid = fmu["grid"]
+    orders = fmu.get("orders") or sorted({r["order"] for r in grid})
+    modes = [m for m in ("displacement", "load", "compliant") if any(r["mode"] == m
+                                                                     for r in grid)]
+    specs = _grid_inputs(grid)
+    fig, axes = plt.subplots(2, len(modes), figsize=(4.6 * len(modes), 7.2), squeeze=False,
+                             sharex=True)
+    x = list(range(len(specs)))
+    for j, mode in enumerate(modes):
+        ax, bx = axes[0][j], axes[1][j]
+        for k, order in enumerate(orders):
+            for fmu_kind, marker in (("contact", "o"), ("trivial", "^")):
+                sel = [next((r for r in grid if r["mode"] == mode and r["input"] == s
+                             and r["order"] == order and r["fmu"] == fmu_kind), None)
+                       for s in specs]
+                ax.semilogy(x, [r["per_step_s"] * 1e6 if r else math.nan for r in sel],
+                            marker=marker, color=f"C{k}", ls="-" if fmu_kind == "contact"
+                            else ":", label=f"{fmu_kind}: {order}")
+                if fmu_kind == "contact":
+                    bx.semilogy(x, [r["ratio_to_trivial"] if r else math.nan for r in sel],
+                                marker=marker, color=f"C{k}", label=order)
+        bx.axhline(1.3, color="k", lw=0.6, ls=":")
+        bx.set_ylim(bottom=min(bx.get_ylim()[0], 1.0))
+        _plain_log_ticks(ax)
+        _plain_log_ticks(bx)
+        ax.set_title(f"FMU, {mode} control", fontsize=10)
+        ax.grid(True, which="major", alpha=0.3)
+        bx.grid(True, which="major", alpha=0.3)
+        bx.set_xticks(x)
+        bx.set_xticklabels([_input_tick(s) for s in specs], fontsize=8)
+        bx.set_xlabel("input set: step h / X, or random")
+        if j == 0:
+            ax.set_ylabel("median time per step [µs]")
+            bx.set_ylabel("contact / trivial FMU (goal 1.3)")
+            ax.legend(fontsize=7)
+            bx.legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -222,9 +268,13 @@ def _save(fig, path: Path) -> Path:
 
 
 # ------------------------------------------------------------------------------- markdown
+def _cell(c) -> str:
+    return str(c).replace("|", "\\|")      # a literal | (as in |ΔF|) would split the cell
+
+
 def _table(head, rows) -> list[str]:
-    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    out = ["| " + " | ".join(_cell(c) for c in head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
     return out
 
 
@@ -232,49 +282,123 @@ def _met(flag) -> str:
     return {True: "**met**", False: "**missed**"}.get(flag, "–")
 
 
-def _goals_md(goals: dict[str, Any]) -> list[str]:
+def _where(at: dict | None) -> str:
+    """'displacement, h = 0.001 X' from a goal's location."""
+    if not at:
+        return "?"
+    parts = [at["mode"]]
+    if "input" in at:
+        parts.append(_input_label(at["input"]))
+    if "order" in at:
+        parts.append(f"order {at['order']}")
+    return ", ".join(parts)
+
+
+def _input_label(spec) -> str:
+    return "random input" if spec == "random" else f"h = {float(spec):g} X"
+
+
+def _per_mode(values: dict, fmt) -> str:
+    return ", ".join(f"{m} {fmt(v)}" for m, v in values.items())
+
+
+def _machine_text(m: dict[str, Any]) -> str:
+    cpu = m.get("cpu_model") or m.get("cpu") or "?"
+    proc = m.get("processor")
+    extra = [p for p in (proc if proc and proc != cpu else None, m.get("arch")) if p]
+    text = cpu + (f" ({', '.join(dict.fromkeys(extra))})" if extra else "")
+    return text + f", {m.get('cores', '?')} cores"
+
+
+def _load_text(start, end) -> str:
+    def one(v):
+        return f"{v[0]:.2f}" if v else "?"
+    return f"load {one(start)} → {one(end)}"
+
+
+def _produced_by(results: dict[str, Any], section: str) -> str:
+    """The command, section, machine and load average behind a goal's figure."""
+    m = results.get("machine", {})
+    if section == "run":
+        secs = results.get("total_s")
+        load = _load_text(m.get("load_average"), m.get("load_average_end"))
+        what = "whole run"
+    else:
+        res = results.get(section) or {}
+        secs = res.get("seconds")
+        la = res.get("load_average") or {}
+        load = _load_text(la.get("start"), la.get("end"))
+        what = f"section {section}"
+    return (f"`{results.get('command', '?')}` ({what}, {fmt_time(secs)}); "
+            f"{_machine_text(m)}; {load}")
+
+
+def _goal_cells(key: str, g: dict[str, Any]) -> tuple[str, str]:
+    """(measured figure, status) of one goal."""
+    if key == "solver":
+        if "mean_s" not in g:
+            return g.get("note", ""), _met(False)
+        o3 = g.get("order3") or {}
+        return (f"n = {g['n']}: max error {fmt_err(g['max_error'])}, "
+                f"{fmt_time(g['mean_s'])} mean / {fmt_time(g['max_s'])} max per β "
+                f"(order 0; at β = {g['slowest_beta']:.3g}); a table node "
+                f"(default n = {o3.get('n', '?')}, order 3): "
+                f"{fmt_time(o3.get('mean_s'))} mean / {fmt_time(o3.get('max_s'))} max",
+                _met(g["met"]))
+    if key == "table_call":
+        return (f"{fmt_time(g['mean_s'])} mean, {fmt_time(g['max_s'])} max over the β grid "
+                f"(error {fmt_err(g['max_error'])})", _met(g["met"]))
+    if key == "table_load":
+        return fmt_time(g["median_s"]), _met(g["met"])
+    if key in ("law_ratio", "law_time"):
+        ratio = key == "law_ratio"
+        fmt = (lambda v: f"{v:.2f}×") if ratio else fmt_time
+        field = "ratio" if ratio else "time_s"
+        text = (f"worst {fmt(g['value'])} ({_where(g.get('at'))}) over {g['cases']} cases; "
+                f"per mode: {_per_mode({m: v[field] for m, v in g['modes'].items()}, fmt)}")
+        off = g.get("iterative")
+        if off:
+            text += (f"; iterative path (branch_tables=False), for reference: worst "
+                     f"{fmt(off[field])} ({_where(off.get('ratio_at' if ratio else 'time_at'))})")
+        elif g.get("law") == "default":
+            text += "; ContactLaw has no branch_tables keyword: its default path was timed"
+        return text, _met(g["met"])
+    if key == "fmu_ratio":
+        return (f"worst {g['value']:.2f}× ({_where(g.get('at'))}) over {g['cases']} cases; "
+                f"per order: {_per_mode(g['orders'], lambda v: f'{v:.2f}×')}; per mode: "
+                f"{_per_mode(g['modes'], lambda v: f'{v:.2f}×')}", _met(g["met"]))
+    if key in ("setup_new", "setup_seen"):
+        return (f"{fmt_time(g['value'])} ({g['at']['mode']}, the slowest mode; median of "
+                f"{g['sets']} sets per mode); per mode: {_per_mode(g['modes'], fmt_time)}; "
+                f"slowest single set {fmt_time(g['max_s'])}", _met(g["met"]))
+    if key == "memory":
+        return (f"{g['value'] / 1024:.1f} KiB per set ({g['sets']} distinct sets, modes in "
+                "turn, each stepped into contact and kept alive)", _met(g["met"]))
+    if key.startswith("accuracy_"):
+        if g.get("value") is None:
+            return ("n/a: ContactLaw has no branch_tables keyword (no second path to "
+                    "compare)", "n/a")
+        return (f"{g['value']:.1e} of the scale ({g['at']['mode']}, the worst mode; "
+                f"{g['steps']}-step random walks); per mode: "
+                f"{_per_mode(g['modes'], lambda v: f'{v:.1e}')}", _met(g["met"]))
+    if key in ("quick_run", "full_run"):
+        return fmt_time(g["seconds"]), _met(g["met"])
+    return "", _met(g.get("met"))
+
+
+def _goals_md(results: dict[str, Any]) -> list[str]:
+    from .runner import GOAL_SECTIONS
+    goals = results.get("goals", {})
     rows = []
-    g = goals.get("solver")
-    if g:
-        if "mean_s" in g:
-            o3 = g.get("order3") or {}
-            rows.append([_GOALS_TEXT["solver"],
-                         f"n = {g['n']}: max error {fmt_err(g['max_error'])}, "
-                         f"{fmt_time(g['mean_s'])} mean / {fmt_time(g['max_s'])} max per β "
-                         f"(order 0; at β = {g['slowest_beta']:.3g}); a table node "
-                         f"(default n = {o3.get('n', '?')}, order 3): "
-                         f"{fmt_time(o3.get('mean_s'))} mean / {fmt_time(o3.get('max_s'))} max",
-                         _met(g["met"])])
-        else:
-            rows.append([_GOALS_TEXT["solver"], g.get("note", ""), _met(False)])
-    g = goals.get("table_call")
-    if g:
-        rows.append([_GOALS_TEXT["table_call"], f"{fmt_time(g['mean_s'])} mean, "
-                     f"{fmt_time(g['max_s'])} max over the β grid (error "
-                     f"{fmt_err(g['max_error'])})", _met(g["met"])])
-    g = goals.get("table_load")
-    if g:
-        rows.append([_GOALS_TEXT["table_load"], fmt_time(g["median_s"]), _met(g["met"])])
-    g = goals.get("law_step")
-    if g:
-        parts = []
-        for tag in ("fine", "coarse"):
-            s = g.get(tag)
-            if s:
-                parts.append(f"h = {s['h_rel']:g} X: {fmt_time(s['law_s'])} "
-                             f"(≤ 10 µs {_met(s.get('met_time'))}), {s['ratio']:.1f}× JKR "
-                             f"({fmt_time(s['reference_s'])}; ≤ 3× {_met(s.get('met_ratio'))})")
-        rows.append([_GOALS_TEXT["law_step"], "; ".join(parts), _met(g["met"])])
-    g = goals.get("fmu_ratio")
-    if g:
-        rows.append([_GOALS_TEXT["fmu_ratio"],
-                     f"getReal(F): {g['F_fine']:.2f}× at h = {g['fine']:g} X, "
-                     f"{g['F_coarse']:.2f}× at h = {g['coarse']:g} X; "
-                     f"7 reals: {g['all_fine']:.2f}× (fine)", _met(g["met"])])
-    g = goals.get("quick_run")
-    if g:
-        rows.append([_GOALS_TEXT["quick_run"], fmt_time(g["seconds"]), _met(g["met"])])
-    return _table(["goal", "measured", ""], rows)
+    for key in GOAL_ORDER:
+        g = goals.get(key)
+        if not g:
+            continue
+        measured, status = _goal_cells(key, g)
+        rows.append([_GOALS_TEXT[key], measured, status,
+                     _produced_by(results, GOAL_SECTIONS.get(key, "run"))])
+    return _table(["goal", "measured", "", "produced by (command; machine; load average "
+                                          "at the start → end)"], rows)
 
 
 def _factors_md(fac: dict[str, Any], plot: str) -> list[str]:
@@ -329,41 +453,114 @@ def _factors_md(fac: dict[str, Any], plot: str) -> list[str]:
 
 def _law_md(law: dict[str, Any], plot: str) -> list[str]:
     p = law["params"]
-    lines = ["## 2. Contact law: step cost", "",
+    supported = law.get("branch_tables_supported")
+    lines = ["## 2. Contact law: step cost, set-up, memory, accuracy", "",
              f"Parameters (the FMU's start values): R = {p['R']:g} m, μ = {p['mu']:g} Pa, "
              f"σ = {p['sigma']:g} N/m, W = {p['W']:g} J/m², support k = {p['k_support']:g} N/m "
-             "(ω ≈ 1.04), and σ = 0 (JKR).  In-contact walks are triangles on the stable branch "
-             "centred at 0.7 X with a fixed input step h, X = |x_off| being the magnitude of "
-             "the mode's pull-off input x_off (δ_c, P_off or z_off); median over repeats of the per-step mean "
-             "(p50/p99 from one pass timing each step: the tail is the shared machine's "
-             "scheduling).  The closed-form JKR reference "
-             "(`contact_fmu.bench.jkr_reference`) solves (3c) by warm-started Newton and "
-             "returns P and a only; the table law also returns stiffness, work and energies.",
-             "", f"![law step cost]({plot})", "", "### Step size sweep (displacement control)",
-             ""]
-    hs = sorted({r["h_rel"] for r in law["sweep"]})
-    names = []
-    for r in law["sweep"]:
-        if r["law"] not in names:
-            names.append(r["law"])
-    rows = []
-    for h in hs:
-        row = [f"{h:g}"]
-        for n in names:
-            r = next((r for r in law["sweep"] if r["h_rel"] == h and r["law"] == n), None)
-            row.append(fmt_time(r["per_step_s"]) if r else "–")
-        rows.append(row)
-    lines += _table(["h / X"] + names, rows) + [""]
-    lines += ["### Every control mode, fast paths on and off", ""]
+             "(ω ≈ 1.04).  X = |x_off| is the magnitude of the mode's pull-off input x_off "
+             "(δ_c, P_off or z_off).  Input sets: triangle walks on the stable branch centred "
+             "at 0.7 X with a fixed input step h (half-amplitude min(1.3 X, steps·h/4), so "
+             "inside [0.6 x_off, 2X]), and uniform random inputs over [0.6 x_off, 2X] "
+             f"(seed {law.get('seed', '?')} + mode index).  The reference "
+             "(`contact_fmu.bench.jkr_reference`) is a minimal closed-form JKR law of the "
+             "same control mode (σ = 0, (3b), (3c), ẑ = δ̂ + P̂/k̂) solved by warm-started "
+             "Newton for â, returning P and a only; it is walked over the same relative "
+             "inputs on its own JKR pull-off input.  Laws compared are timed interleaved, "
+             f"repeat by repeat ({law.get('repeat', '?')} repeats, median of the per-step "
+             "mean); a ratio is the median of the pairwise ratios; p99 from one pass timing "
+             "each step (the tail is the shared machine's scheduling).  "
+             + ("The law runs with `branch_tables=True` and, as reference, "
+                "`branch_tables=False` (the iterative path)." if supported else
+                "This ContactLaw has no `branch_tables` keyword: its default path is "
+                "timed, and the branch-tables columns are n/a."),
+             "", f"![law step cost]({plot})", ""]
+    grid = law.get("grid") or []
+    if grid:
+        lines += ["### In contact: every mode and input set", ""]
+        variants = [bt for bt in (True, None, False)
+                    if any(not r["reference"] and r["branch_tables"] is bt for r in grid)]
+        head = ["mode", "input set", "JKR reference"]
+        for bt in variants:
+            name = {True: "branch tables", None: "law (default)", False: "iterative"}[bt]
+            head += [name, "ratio", "p99"]
+        rows = []
+        for mode in dict.fromkeys(r["mode"] for r in grid):
+            for spec in _grid_inputs([r for r in grid if r["mode"] == mode]):
+                sel = [r for r in grid if r["mode"] == mode and r["input"] == spec]
+                ref = next(r for r in sel if r["reference"])
+                row = [mode, _input_label(spec), fmt_time(ref["per_step_s"])]
+                for bt in variants:
+                    r = next((r for r in sel if not r["reference"]
+                              and r["branch_tables"] is bt), None)
+                    row += ([fmt_time(r["per_step_s"]), f"{r['ratio_to_reference']:.2f}×",
+                             fmt_time(r.get("p99_s"))] if r else ["–"] * 3)
+                rows.append(row)
+        lines += _table(head, rows) + [""]
+    setup = law.get("setup")
+    if isinstance(setup, dict) and setup.get("modes"):
+        lines += ["### Set-up: parameter set to its first in-contact step; memory", "",
+                  "ContactParameters + ContactLaw + jump-in (input 0) + one step on the "
+                  "branch (input +0.5 P_s or δ_s); *new*: a parameter set not seen before in "
+                  "the process (σ varied on a golden-ratio sequence, ω ≈ 0.26 … 1.8); "
+                  "*seen*: a second law with equal parameters right after it.  One-off "
+                  "process costs (tables, imports) are paid before the timing.  Single "
+                  "timings, garbage collector off.", ""]
+        rows = [[s["mode"], s["sets"], fmt_time(s["new_median_s"]), fmt_time(s["new_max_s"]),
+                 fmt_time(s["seen_median_s"]), fmt_time(s["seen_max_s"])]
+                for s in setup["modes"]]
+        lines += _table(["mode", "sets", "new: median", "new: max", "seen: median",
+                         "seen: max"], rows) + [""]
+        mem = setup["memory"]
+        lines += [f"Memory: `tracemalloc` traced-memory growth over building laws for "
+                  f"{mem['sets']} distinct parameter sets (modes in turn), each stepped into "
+                  f"contact and kept alive: {mem['growth_bytes'] / 1024:.1f} KiB, i.e. "
+                  f"{mem['per_set_bytes'] / 1024:.1f} KiB per set (peak growth "
+                  f"{mem['peak_growth_bytes'] / 1024:.1f} KiB).", ""]
+    elif isinstance(setup, list):     # results of an older bench
+        lines += ["One-off cost of a new law up to its first contact: " + ", ".join(
+            f"{s['mode']} {fmt_time(s['seconds'])}" for s in setup) + ".", ""]
+    acc = law.get("accuracy")
+    if isinstance(acc, dict):
+        lines += ["### Accuracy: branch tables against the iterative path", ""]
+        if not acc.get("supported"):
+            lines += ["n/a: this ContactLaw has no `branch_tables` keyword, so there is no "
+                      "second path to compare.", ""]
+        else:
+            lines += [f"Seeded random walks of {acc['steps']} steps per mode, steps ±10^u X "
+                      "with u uniform in [−6, 0], reflected into [1.3 x_off, 2X] (so the law "
+                      "pulls off and jumps in again); the largest difference over the walk as "
+                      "a fraction of the scale: P_s, a_s, P_s/δ_s (stiffness), E_s = P_s δ_s "
+                      "(external work), δ_s (depth, no goal).  Time per step of both paths "
+                      "on the walk (one pass).", ""]
+            rows = []
+            for m in acc["modes"]:
+                e = m["max_rel"]
+                rows.append([m["mode"], m["steps"], m["events"][0], m["contact_mismatches"],
+                             fmt_err(e["F"]), fmt_err(e["a"]), fmt_err(e["stiffness"]),
+                             fmt_err(e["work"]), fmt_err(e["depth"]),
+                             fmt_time(m["fast_per_step_s"]),
+                             fmt_time(m["iterative_per_step_s"]),
+                             f"{m['at_input']['stiffness']:.4g}; "
+                             f"{m['at_input']['work']:.4g}"])
+            lines += _table(["mode", "steps", "events", "contact-state mismatches",
+                             "max |ΔF|/P_s", "max |Δa|/a_s", "max |ΔS|/(P_s/δ_s)",
+                             "max |ΔW_ext|/E_s", "max |Δδ|/δ_s", "per step (tables)",
+                             "per step (iterative)", "x/X of the max: S; W_ext"], rows) + [""]
+    lines += ["### Fast paths on and off", "",
+              "`jkr_fast_path`, `cache` and `out_of_contact_fast_path` all on (defaults) or "
+              "all off, and σ = 0 (JKR closed form), at a fine and a coarse step; ratio to "
+              "the JKR reference of the same mode.", ""]
     rows = []
     for r in law["rows"]:
         if r["case"] != "in contact":
             continue
         fast = "–" if r["fast_paths"] is None else ("on" if r["fast_paths"] else "off")
+        ratio = r.get("ratio_to_reference")
         rows.append([r["law"], r["mode"], fast, f"{r['h_rel']:g}", fmt_time(r["per_step_s"]),
-                     fmt_time(r.get("p50_s")), fmt_time(r.get("p99_s"))])
-    lines += _table(["law", "mode", "fast paths", "h / X", "median per step", "p50",
-                     "p99"], rows) + [""]
+                     f"{ratio:.2f}×" if ratio else "–", fmt_time(r.get("p50_s")),
+                     fmt_time(r.get("p99_s"))])
+    lines += _table(["law", "mode", "fast paths", "h / X", "median per step", "ratio",
+                     "p50", "p99"], rows) + [""]
     rows = []
     for r in law["rows"]:
         if r["case"] == "in contact":
@@ -384,35 +581,58 @@ def _law_md(law: dict[str, Any], plot: str) -> list[str]:
                      f"{c['events']:g}"])
     lines += _table(["law", "mode", "fast paths", "law state", "steps", "per cycle",
                      "per step", "events per cycle"], rows) + [""]
-    lines += ["One-off cost of a new law up to its first contact (construction, critical "
-              "points, jump energies): " + ", ".join(
-                  f"{s['mode']} {fmt_time(s['seconds'])}" for s in law["setup"]) + ".", ""]
     return lines
 
 
 def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
+    orders = fmu.get("orders") or []
     lines = ["## 3. FMU: step cost, instantiate time, memory", "",
-             "fmpy `FMU2Slave` loop `setReal([input]); doStep(t, h); getReal(outputs)`; the "
-             "trivial FMU is `contact_fmu.fmu.bench`'s pythonfmu slave (y = x fed through to "
-             "seven outputs), built in the same run.  Steady state: one extraction per FMU, a "
-             "fresh instance per repeat, untimed warm-up (jump-in) before the timed loop, "
-             "median of the per-step mean over repeats, all loops interleaved repeat by repeat; "
-             "ratios are medians of the pairwise ratios.  Contact inputs: the in-contact "
-             "triangle walk of section 2 at the given step h over the whole branch "
-             "[0.6 x_off, 2X].",
+             "fmpy `FMU2Slave` loop as users write it, `setReal([vr_in], [x])`, "
+             "`doStep(t, h)`, `getReal([vr_out])`, in both call orders "
+             + " and ".join(f"({o})" for o in orders)
+             + "; the trivial FMU is `contact_fmu.fmu.bench`'s pythonfmu slave (y = x), "
+             "built in the same run and fed the same inputs in the same order.  The contact "
+             "FMU runs in each control mode (parameter `control`; input `delta`, "
+             "`F_applied` or `z`; output `F`) on the input sets of section 2.  Each loop has "
+             "its own instance, initialized, jumped into contact and warmed up untimed; the "
+             "four loops of a (mode, input set) are timed interleaved repeat by repeat "
+             f"({fmu.get('repeat', '?')} repeats, median of the per-step mean); a ratio is "
+             "the median of the pairwise ratios.",
              f"Builds: trivial {fmt_time(fmu['build_trivial_s'])}, contact "
              f"{fmt_time(fmu['build_contact_s'])}.", "", f"![FMU step cost]({plot})", ""]
+    grid = fmu.get("grid") or []
+    if grid:
+        lines += ["### Every mode, input set and call order", ""]
+        head = ["mode", "input set"]
+        for o in orders:
+            head += [f"trivial ({o})", f"contact ({o})", "ratio"]
+        rows = []
+        for mode in dict.fromkeys(r["mode"] for r in grid):
+            for spec in _grid_inputs([r for r in grid if r["mode"] == mode]):
+                row = [mode, _input_label(spec)]
+                for o in orders:
+                    sel = {r["fmu"]: r for r in grid if r["mode"] == mode
+                           and r["input"] == spec and r["order"] == o}
+                    t, c = sel.get("trivial"), sel.get("contact")
+                    row += [fmt_time(t["per_step_s"]) if t else "–",
+                            fmt_time(c["per_step_s"]) if c else "–",
+                            f"{c['ratio_to_trivial']:.2f}×" if c else "–"]
+                rows.append(row)
+        lines += _table(head, rows) + [""]
     rows = []
-    for r in fmu["steady"]:
+    for r in fmu.get("steady", []):
         law = r.get("law_alone_s")
+        ratio = r.get("ratio_to_trivial")
         rows.append([r["fmu"], r["case"], f"{r['h_rel']:g}" if "h_rel" in r else "–",
-                     fmt_time(r["per_step_s"]), fmt_time(law) if law else "–"])
-    lines += _table(["FMU", "outputs read", "h / X", "median per step",
-                     "law alone (same inputs)"], rows) + [""]
-    r = fmu["ratios"]
-    lines += [f"Ratios contact / trivial: getReal(F) {r['F_fine']:.2f}× at h = {r['fine']:g}, "
-              f"{r['F_coarse']:.2f}× at h = {r['coarse']:g}; all 7 reals {r['all_fine']:.2f}× "
-              f"and {r['all_coarse']:.2f}×; σ = 0 (JKR closed form) {r['F_jkr_fine']:.2f}×.", ""]
+                     fmt_time(r["per_step_s"]), f"{ratio:.2f}×" if ratio else "–",
+                     fmt_time(law) if law else "–"])
+    if rows:
+        lines += ["### Further loops (displacement control, order set, doStep, get)", "",
+                  "Reading all seven reals (the trivial FMU: seven feedthrough outputs), "
+                  "σ = 0 (the law's JKR closed form), and the law alone on the same inputs "
+                  "(the FMU layer's share is the rest).", ""]
+        lines += _table(["FMU", "outputs read", "h / X", "median per step",
+                         "ratio to trivial", "law alone (same inputs)"], rows) + [""]
     ins = fmu["instances"]
     rows = [[k, fmt_time(v["first_s"]), fmt_time(v["median_s"]),
              f"{v['rss_per_instance_bytes'] / 1024:.0f} KiB", v["count"]]
@@ -436,20 +656,48 @@ def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
 
 def _baseline_md(results, base) -> list[str]:
     def heads(r):
-        g = r.get("goals", {}) if r else {}
+        r = r or {}
+        g = r.get("goals", {})
         out = {}
         if g.get("solver", {}).get("mean_s") is not None:
             out["solver time per β (cheapest n at 1e-9)"] = (g["solver"]["mean_s"], "t")
         if g.get("table_call"):
             out["table scalar call"] = (g["table_call"]["mean_s"], "t")
-        for tag in ("fine", "coarse"):
-            s = g.get("law_step", {}).get(tag)
-            if s:
-                out[f"law step, displacement, h = {s['h_rel']:g}"] = (s["law_s"], "t")
-                out[f"law / JKR ratio, h = {s['h_rel']:g}"] = (s["ratio"], "x")
-        if g.get("fmu_ratio"):
-            out["FMU ratio getReal(F), fine"] = (g["fmu_ratio"]["F_fine"], "x")
-            out["FMU ratio getReal(F), coarse"] = (g["fmu_ratio"]["F_coarse"], "x")
+        grid = (r.get("law") or {}).get("grid")
+        if grid:
+            for row in grid:
+                if (not row["reference"] and row["branch_tables"] is not False
+                        and row["input"] in (1e-4, 1e-2, "random")):
+                    where = f"{row['mode']}, {_input_label(row['input'])}"
+                    out[f"law step, {where}"] = (row["per_step_s"], "t")
+                    out[f"law / JKR ratio, {where}"] = (row["ratio_to_reference"], "x")
+        else:       # an older bench: displacement control, fine and coarse step
+            for tag in ("fine", "coarse"):
+                s = g.get("law_step", {}).get(tag)
+                if s:
+                    where = f"displacement, {_input_label(s['h_rel'])}"
+                    out[f"law step, {where}"] = (s["law_s"], "t")
+                    out[f"law / JKR ratio, {where}"] = (s["ratio"], "x")
+        fgrid = (r.get("fmu") or {}).get("grid")
+        if fgrid:
+            for row in fgrid:
+                if (row["fmu"] == "contact" and row["mode"] == "displacement"
+                        and row["order"] == "set, doStep, get"
+                        and row["input"] in (1e-4, 1e-2, "random")):
+                    out[f"FMU ratio getReal(F), displacement, {_input_label(row['input'])}"] = (
+                        row["ratio_to_trivial"], "x")
+        else:
+            fr = (r.get("fmu") or {}).get("ratios") or {}
+            for tag, h in (("F_fine", fr.get("fine")), ("F_coarse", fr.get("coarse"))):
+                if tag in fr and h is not None:
+                    out[f"FMU ratio getReal(F), displacement, {_input_label(h)}"] = (
+                        fr[tag], "x")
+        for key, label in (("law_ratio", "law / JKR ratio, worst case"),
+                           ("fmu_ratio", "FMU ratio, worst case")):
+            if g.get(key, {}).get("value") is not None:
+                out[label] = (g[key]["value"], "x")
+        if g.get("law_time", {}).get("value") is not None:
+            out["law step, worst case"] = (g["law_time"]["value"], "t")
         return out
 
     now, before = heads(results), heads(base)
@@ -469,17 +717,28 @@ def _baseline_md(results, base) -> list[str]:
         ["figure", "before", "after", "after / before"], rows) + [""]
 
 
-def write(results: dict[str, Any], out: Path, baseline: dict | None = None) -> list[Path]:
-    """Write results.json, REPORT.md and the plots of the sections that ran into ``out``."""
+def _loads(v) -> str:
+    return ", ".join(f"{x:.2f}" for x in v) if v else "?"
+
+
+def write(results: dict[str, Any], out: Path, baseline: dict | None = None,
+          after_plots=None) -> list[Path]:
+    """Write results.json, REPORT.md and the plots of the sections that ran into ``out``.
+
+    ``after_plots(results)``, if given, runs between the plots and the text (the runner
+    stops its clock there, so that the run time reported includes the plotting)."""
     out = Path(out)
     paths = []
     for section, name in PLOTS.items():
-        if section in results:
+        # (results of an older bench have no grid to plot)
+        if section in results and (section == "factors" or results[section].get("grid")):
             fn = {"factors": _plot_factors, "law": _plot_law, "fmu": _plot_fmu}[section]
             try:
                 paths.append(fn(results[section], out / name))
             except Exception as exc:  # noqa: BLE001 - a plot failure is reported, not fatal
                 results.setdefault("errors", {})[f"plot {name}"] = f"{type(exc).__name__}: {exc}"
+    if after_plots is not None:
+        after_plots(results)
     m = results["machine"]
     v = m["versions"]
     lines = ["# contact_fmu benchmarks" + (" (quick run)" if results["quick"] else ""), "",
@@ -487,20 +746,23 @@ def write(results: dict[str, Any], out: Path, baseline: dict | None = None) -> l
              "edit by hand.", "",
              f"- command: `{results['command']}` ({fmt_time(results['total_s'])} in total, "
              f"started {results['started']})",
-             f"- machine: {m['cpu']}, {m['cores']} cores ({m['affinity']} usable), "
-             f"{m['os']}; load average at the start "
-             + (", ".join(f"{x:.2f}" for x in m["load_average"]) if m["load_average"] else "?")
+             f"- machine: {_machine_text(m)} ({m['affinity']} usable), {m['os']}; load "
+             "average (1, 5, 15 min) at the start " + _loads(m.get("load_average"))
+             + ", at the end " + _loads(m.get("load_average_end"))
              + " (the cores are shared: figures are medians, ratios are measured in the same "
-               "run)",
+               "run, interleaved)",
              f"- software: Python {m['python']}, numpy {v['numpy']}, scipy {v['scipy']}, "
              f"fmpy {v['fmpy']}, pythonfmu {v['pythonfmu']}; contact_fmu {m['contact_fmu']} "
              f"at commit {m['git_commit']}" + (" (with uncommitted changes)" if m["git_dirty"]
                                                else ""),
              "- timing: `time.perf_counter` / `timeit`, garbage collector off inside timed "
-             "batches (as timeit does)", ""]
+             "batches (as timeit does); memory: `tracemalloc`", ""]
     lines += ["## Goals", "",
-              "h is the input step of the in-contact walk as a fraction of X, the magnitude of "
-              "the pull-off input (section 2).", ""] + _goals_md(results["goals"]) + [""]
+              "Generated from the results of this run.  h is the input step of the in-contact "
+              "walk as a fraction of X, the magnitude of the control mode's pull-off input; "
+              "random input is uniform over [0.6 x_off, 2X] (section 2).  Times are medians "
+              "over repeats, ratios medians of pairwise ratios of interleaved repeats.", ""]
+    lines += _goals_md(results) + [""]
     if baseline is not None:
         lines += _baseline_md(results, baseline)
     if "factors" in results:

@@ -3,15 +3,21 @@
 Sections (all by default, or ``--only``):
 
 ``factors``  error vs run time of P̄_H, δ̄_H, φ, Λ (:mod:`contact_fmu.bench.factors`);
-``law``      step cost of the contact law vs a closed-form JKR law (:mod:`.law_cost`);
-``fmu``      FMU step cost vs a trivial pythonfmu FMU, instantiate time, memory
-             (:mod:`.fmu_cost`).
+``law``      the contact law (:mod:`.law_cost`): in-contact step cost in every control mode
+             for step sizes 1e-6 … 1 of the pull-off input and random input, against a
+             closed-form JKR law of the same mode; set-up cost of new and already-seen
+             parameter sets, memory per parameter set; accuracy of the fast path (branch
+             tables) against the iterative path;
+``fmu``      FMU step cost vs a trivial pythonfmu FMU for the same input sets, in every
+             control mode and both call orders; instantiate time, memory (:mod:`.fmu_cost`).
 
-Output in DIR: ``REPORT.md``, ``results.json`` (every number, times in seconds) and the PNG
-plots.  ``--quick`` runs fewer β, repeats and resolutions (it finishes in well under a
-minute; CI runs it and does not look at its timings).  Where a goal of issue 5 is missed,
-the report carries a cProfile summary of the hot path.  ``--baseline FILE`` (a previous
-``results.json``) adds before/after columns for the headline figures.
+Output in DIR: ``REPORT.md`` (its goals table is generated from the results: each goal, the
+measured figure, met or missed, and the command and machine that produced it),
+``results.json`` (every number, times in seconds) and the PNG plots.  ``--quick`` runs fewer
+β, repeats, steps and resolutions (it finishes in well under a minute; CI runs it and does
+not look at its timings).  Where a speed goal is missed, the report of a full run carries a
+cProfile summary of the hot path.  ``--baseline FILE`` (a previous ``results.json``) adds
+before/after columns for the headline figures.
 """
 
 from __future__ import annotations
@@ -35,9 +41,19 @@ __all__ = ["SECTIONS", "configs", "run", "main", "add_arguments", "run_from_args
 
 SECTIONS = ("factors", "law", "fmu")
 
-#: Speed and accuracy goals of issues 2–5.
+#: Speed, memory and accuracy goals of issues 2–5 (times in s, memory in bytes, errors as
+#: fractions of the law's scales).
 GOALS = {"solver_s": 0.2, "solver_err": 1e-9, "table_call_s": 2e-6, "table_load_s": 0.05,
-         "law_step_s": 10e-6, "law_ratio": 3.0, "fmu_ratio": 1.3, "quick_s": 60.0}
+         "law_step_s": 10e-6, "law_ratio": 3.0, "fmu_ratio": 1.3, "setup_new_s": 20e-3,
+         "setup_seen_s": 1e-3, "memory_bytes": 300 * 1024, "acc_F": 1e-12, "acc_a": 1e-12,
+         "acc_stiffness": 1e-9, "acc_work": 1e-12, "quick_s": 60.0, "full_s": 360.0}
+
+#: Which section produces each goal's figure ("run": the whole run).
+GOAL_SECTIONS = {"solver": "factors", "table_call": "factors", "table_load": "factors",
+                 "law_ratio": "law", "law_time": "law", "setup_new": "law",
+                 "setup_seen": "law", "memory": "law", "accuracy_F": "law",
+                 "accuracy_a": "law", "accuracy_stiffness": "law", "accuracy_work": "law",
+                 "fmu_ratio": "fmu", "quick_run": "run", "full_run": "run"}
 
 
 def configs(quick: bool) -> dict[str, Any]:
@@ -47,10 +63,11 @@ def configs(quick: bool) -> dict[str, Any]:
             "factors": FactorsConfig(betas=tuple(bench_betas(3, -2.0, 2.0)), paper_n=(10, 20),
                                      accurate_n=(6, 10, 14), reference_n=20, repeat=1,
                                      table_sizes=(), table_repeat=5),
-            "law": LawCostConfig(steps=400, coarse_steps=520, repeat=3, sweep=(1e-4, 1e-2),
-                                 cycle_steps=(300,), cycle_repeat=3, setup_repeat=2),
-            "fmu": FMUCostConfig(steps=400, repeat=3, instances=3, cold_steps=400,
-                                 cold_repeat=1),
+            "law": LawCostConfig(steps=400, coarse_steps=520, repeat=3, cycle_steps=(300,),
+                                 cycle_repeat=3, setup_sets=5, memory_sets=9,
+                                 accuracy_steps=10_000),
+            "fmu": FMUCostConfig(steps=300, coarse_steps=520, repeat=3, instances=3,
+                                 cold_steps=400, cold_repeat=1),
         }
     return {"factors": FactorsConfig(), "law": LawCostConfig(), "fmu": FMUCostConfig()}
 
@@ -65,14 +82,23 @@ def _git(*args: str) -> str | None:
     return res.stdout.strip() if res.returncode == 0 else None
 
 
+def load_average() -> list[float] | None:
+    """The 1, 5 and 15 minute load averages (None where the OS has none)."""
+    try:
+        return list(os.getloadavg())
+    except (AttributeError, OSError):
+        return None
+
+
 def machine_info() -> dict[str, Any]:
-    """CPU model, core count, OS, interpreter and library versions, git commit."""
-    cpu = platform.processor() or "?"
+    """CPU model, core count, OS, interpreter and library versions, git commit, load."""
+    processor = platform.processor()
+    cpu_model = None
     try:
         with open("/proc/cpuinfo", encoding="ascii", errors="replace") as fh:
             for line in fh:
                 if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
+                    cpu_model = line.split(":", 1)[1].strip()
                     break
     except OSError:
         pass
@@ -84,13 +110,15 @@ def machine_info() -> dict[str, Any]:
             versions[mod] = None
     from .. import __version__
     dirty = _git("status", "--porcelain", "--untracked-files=no")
-    return {"cpu": cpu, "cores": os.cpu_count(), "affinity": len(os.sched_getaffinity(0))
+    return {"cpu": cpu_model or processor or platform.machine() or "?",
+            "cpu_model": cpu_model, "processor": processor, "arch": platform.machine(),
+            "cores": os.cpu_count(), "affinity": len(os.sched_getaffinity(0))
             if hasattr(os, "sched_getaffinity") else None,
             "os": platform.platform(), "python": platform.python_version(),
             "contact_fmu": __version__, "versions": versions,
             "git_commit": _git("rev-parse", "--short", "HEAD"),
             "git_dirty": bool(dirty) if dirty is not None else None,
-            "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None}
+            "load_average": load_average()}
 
 
 def _table_load(repeat: int) -> dict[str, Any]:
@@ -121,51 +149,58 @@ def _profiles(results: dict[str, Any], quick: bool) -> dict[str, str]:
         from ..tables import hertz_values
         prof["table scalar call, hertz_values(0.37) × 2e5"] = profile_call(
             lambda: [hertz_values(0.37) for _ in range(200_000)])
-    law_goal = goals.get("law_step", {})
-    if law_goal.get("met") is False:
-        from .law_cost import contact_walk, make_law
-        for tag in ("fine", "coarse"):
-            g = law_goal.get(tag, {})
-            if g.get("met") is False:
-                law = make_law("displacement")
-                x_off = law.critical_inputs()["pull_off"]
-                walk = contact_walk(x_off, g["h_rel"], 400 if quick else 2000)
-                law.step(0.0)
-                prof[f"law.step, displacement, in contact, h = {g['h_rel']:g}|x_off| × "
-                     f"{len(walk)}"] = profile_call(lambda: [law.step(x) for x in walk])
-    if goals.get("fmu_ratio", {}).get("met") is False:
-        prof["FMU step (profiled in-process: setReal+doStep+getReal(F), h = 1e-4|x_off|)"] = \
-            _profile_fmu(400 if quick else 4000)
+    from .law_cost import RANDOM, input_label, input_set, make_law
+    seen = set()
+    for key in ("law_ratio", "law_time"):
+        g = goals.get(key, {})
+        at = g.get("at")
+        if g.get("met") is False and at and (at["mode"], at["input"]) not in seen:
+            seen.add((at["mode"], at["input"]))
+            law = make_law(at["mode"])
+            x_off = law.critical_inputs()["pull_off"]
+            xs = input_set(x_off, at["input"], 400 if quick else 4000, 1)
+            law.step(0.0)
+            law.step(xs[-1])
+            prof[f"law.step, {at['mode']}, in contact, {input_label(at['input'])} × "
+                 f"{len(xs)}"] = profile_call(lambda: [law.step(x) for x in xs])
+    g = goals.get("fmu_ratio", {})
+    if g.get("met") is False:
+        at = g.get("at") or {"mode": "displacement", "input": RANDOM}
+        prof[f"FMU step (profiled in-process: setReal+doStep+getReal(F), {at['mode']}, "
+             f"{input_label(at['input'])})"] = _profile_fmu(400 if quick else 4000,
+                                                            at["mode"], at["input"])
     return prof
 
 
-def _profile_fmu(steps: int) -> str:
+def _profile_fmu(steps: int, mode: str = "displacement", spec=1e-4) -> str:
     """Profile the slave's Python code as driven by fmpy through pythonfmu's binary."""
     import tempfile
 
     from pythonfmu import FmuBuilder  # noqa: F401 - fails early if the FMU tools are missing
 
     from ..fmu.build import build_fmu
+    from ..fmu.slave import CONTROL_INPUT
     from .fmu_cost import _FMU, _free, _temporary_tempdir
-    from .law_cost import BENCH_PARAMS, contact_walk, make_law
+    from .law_cost import BENCH_PARAMS, input_set, make_law
     from .profiling import profile_call
 
-    params = {k: BENCH_PARAMS[k] for k in ("R", "mu", "sigma", "W")}
-    x_off = make_law("displacement").critical_inputs()["pull_off"]
-    walk = contact_walk(x_off, 1e-4, steps)
+    params = {k: BENCH_PARAMS[k] for k in ("R", "mu", "sigma", "W", "k_support")}
+    x_off = make_law(mode).critical_inputs()["pull_off"]
+    xs = input_set(x_off, spec, steps, 1)
     with tempfile.TemporaryDirectory(prefix="contact_fmu_prof_") as tmp:
         tmp = Path(tmp)
         (tmp / "x").mkdir()
         with _temporary_tempdir(tmp / "x"):
             fmu = _FMU(build_fmu(tmp / "ContactFMU.fmu"), tmp)
-            f = fmu.instance(params)
-            vin, vout = [fmu.vr["delta"]], [fmu.vr["F"]]
-            f.setReal(vin, [0.0])
-            f.doStep(0.0, 1e-3)
+            f = fmu.instance(dict(params, control=mode))
+            vin, vout = [fmu.vr[CONTROL_INPUT[mode]]], [fmu.vr["F"]]
+            for x in (0.0, xs[-1]):
+                f.setReal(vin, [x])
+                f.doStep(0.0, 1e-3)
 
             def loop():
                 t = 1e-3
-                for x in walk:
+                for x in xs:
                     f.setReal(vin, [x])
                     f.doStep(t, 1e-3)
                     f.getReal(vout)
@@ -207,20 +242,50 @@ def evaluate_goals(results: dict[str, Any]) -> dict[str, Any]:
             goals["table_load"] = {"median_s": fac["table_load"]["median_s"],
                                    "met": fac["table_load"]["median_s"] <= GOALS["table_load_s"]}
     law = results.get("law")
-    if law and "summary" in law:
-        g = {}
-        for tag, s in law["summary"].items():
-            t_ok, r_ok = s["law_s"] <= GOALS["law_step_s"], s["ratio"] <= GOALS["law_ratio"]
-            g[tag] = {**s, "met_time": t_ok, "met_ratio": r_ok, "met": t_ok and r_ok}
-        goals["law_step"] = {**g, "met": all(v["met"] for v in g.values())}
+    if law and law.get("grid"):
+        from .law_cost import summarize
+        summ = summarize(law)
+        key = "branch_tables" if "branch_tables" in summ else "default"
+        s, off = summ[key], summ.get("iterative")
+        common = {"law": key, "cases": s["cases"], "modes": s["modes"],
+                  "iterative": off}
+        goals["law_ratio"] = {**common, "value": s["ratio"], "at": s["ratio_at"],
+                              "met": s["ratio"] <= GOALS["law_ratio"]}
+        goals["law_time"] = {**common, "value": s["time_s"], "at": s["time_at"],
+                             "met": s["time_s"] <= GOALS["law_step_s"]}
+    setup = (law or {}).get("setup")
+    if isinstance(setup, dict) and setup.get("modes"):
+        for key, field, goal in (("setup_new", "new_median_s", "setup_new_s"),
+                                 ("setup_seen", "seen_median_s", "setup_seen_s")):
+            worst = max(setup["modes"], key=lambda m: m[field])
+            goals[key] = {"value": worst[field], "at": {"mode": worst["mode"]},
+                          "modes": {m["mode"]: m[field] for m in setup["modes"]},
+                          "max_s": max(m[field.replace("median", "max")]
+                                       for m in setup["modes"]),
+                          "sets": worst["sets"], "met": worst[field] <= GOALS[goal]}
+        mem = setup["memory"]
+        goals["memory"] = {"value": mem["per_set_bytes"], "sets": mem["sets"],
+                           "met": mem["per_set_bytes"] <= GOALS["memory_bytes"]}
+    acc = (law or {}).get("accuracy")
+    if isinstance(acc, dict):
+        for q in ("F", "a", "stiffness", "work"):
+            if not acc.get("supported"):
+                goals[f"accuracy_{q}"] = {"value": None, "steps": acc.get("steps"),
+                                          "met": None, "note": "n/a"}
+                continue
+            worst = max(acc["modes"], key=lambda m: m["max_rel"][q])
+            v = worst["max_rel"][q]
+            goals[f"accuracy_{q}"] = {"value": v, "at": {"mode": worst["mode"]},
+                                      "modes": {m["mode"]: m["max_rel"][q]
+                                                for m in acc["modes"]},
+                                      "steps": acc["steps"], "met": v <= GOALS[f"acc_{q}"]}
     fmu = results.get("fmu")
-    if fmu and "ratios" in fmu:
-        r = fmu["ratios"]
-        goals["fmu_ratio"] = {"F_fine": r["F_fine"], "all_fine": r["all_fine"],
-                              "F_coarse": r["F_coarse"], "fine": r["fine"],
-                              "coarse": r["coarse"],
-                              "met": max(r["F_fine"], r["all_fine"], r["F_coarse"],
-                                         r["all_coarse"]) <= GOALS["fmu_ratio"]}
+    if fmu and fmu.get("grid"):
+        from .fmu_cost import summarize_fmu
+        r = summarize_fmu(fmu)
+        goals["fmu_ratio"] = {"value": r["worst"], "at": r["worst_at"], "orders": r["orders"],
+                              "modes": r["modes"], "cases": r["cases"],
+                              "met": r["worst"] <= GOALS["fmu_ratio"]}
     return goals
 
 
@@ -260,6 +325,7 @@ def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SEC
     for section in only:
         log(f"[{section}]")
         t0 = time.perf_counter()
+        load0 = load_average()
         try:
             if section == "factors":
                 res = run_factors(cfg["factors"], log)
@@ -277,6 +343,7 @@ def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SEC
             log(f"  FAILED: {type(exc).__name__}: {exc}")
             continue
         res["seconds"] = time.perf_counter() - t0
+        res["load_average"] = {"start": load0, "end": load_average()}
         results[section] = res
     results["goals"] = evaluate_goals(results)
     if profile and not quick:
@@ -284,14 +351,31 @@ def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SEC
             results["profiles"] = _profiles(results, quick)
         except Exception as exc:  # noqa: BLE001
             results["errors"]["profiles"] = "".join(traceback.format_exception(exc))
-    results["total_s"] = time.perf_counter() - t_start
-    results["goals"]["quick_run"] = ({"seconds": results["total_s"],
-                                      "met": results["total_s"] <= GOALS["quick_s"]}
-                                     if quick else None)
-    paths = report.write(results, out, baseline=base)
+    results["only"] = list(only)
+
+    def finish(res):            # after the plots, before the text: the whole run's time
+        res["total_s"] = time.perf_counter() - t_start
+        res["machine"]["load_average_end"] = load_average()
+        res["goals"].update(_run_time_goals(res))
+
+    paths = report.write(results, out, baseline=base, after_plots=finish)
     results["written"] = [str(p) for p in paths]
     log(f"wrote {', '.join(str(p) for p in paths)} in {results['total_s']:.1f} s")
     return results
+
+
+def _run_time_goals(results: dict[str, Any]) -> dict[str, Any]:
+    """The run-time goal of a quick run (≤ 60 s) or of a full run of every section (≤ 6 min)."""
+    total = results.get("total_s")
+    if total is None:
+        return {}
+    if results.get("quick"):
+        return {"quick_run": {"seconds": total, "met": total <= GOALS["quick_s"]},
+                "full_run": None}
+    complete = tuple(results.get("only") or SECTIONS) == SECTIONS
+    return {"quick_run": None,
+            "full_run": {"seconds": total, "met": total <= GOALS["full_s"]} if complete
+            else None}
 
 
 def _default_order3(betas, repeat: int) -> dict[str, Any]:
@@ -350,8 +434,7 @@ def rewrite_report(out: str | os.PathLike, baseline: str | os.PathLike | None = 
     except (OSError, ValueError) as exc:
         raise ValueError(f"--report-only: cannot read {out / 'results.json'} ({exc})") from None
     results = _restore_floats(results)
-    results["goals"] = {**evaluate_goals(results),
-                        "quick_run": results.get("goals", {}).get("quick_run")}
+    results["goals"] = {**evaluate_goals(results), **_run_time_goals(results)}
     base = None
     if baseline is not None:
         base = _restore_floats(json.loads(Path(baseline).read_text(encoding="utf-8")))
