@@ -397,7 +397,7 @@ class ContactLaw:
             u = math.sqrt(u2) if u2 > 0.0 else 0.0
             edges = tab.u_edges
             if edges[0] <= u <= edges[-1] or tab.covers(u):
-                # (= self._from_table(tab, st, X, u), inlined: the hot path)
+                # the hot path, written out: one bisect and four Horner evaluations
                 i = bisect_right(edges, u) - 1
                 rows = tab.rows
                 r = rows[i] if i < len(rows) else rows[-1]
@@ -431,41 +431,6 @@ class ContactLaw:
         elif self._closed:
             return self._from_closed_form(st, X)
         return self._from_iteration(st, X)
-
-    def _from_table(self, tab: BranchTable, st: LawState, X: float, u: float) -> LawState:
-        edges = tab.u_edges
-        i = bisect_right(edges, u) - 1
-        rows = tab.rows
-        if i >= len(rows):
-            i = len(rows) - 1
-        r = rows[i]
-        t = u * r[0] - r[1]
-        a = r[2] + t * (r[3] + t * (r[4] + t * (r[5] + t * (r[6] + t * (r[7] + t * (
-            r[8] + t * r[9]))))))
-        y = r[10] + t * (r[11] + t * (r[12] + t * (r[13] + t * (r[14] + t * (r[15] + t * (
-            r[16] + t * r[17]))))))
-        yu = r[18] + t * (r[19] + t * (r[20] + t * (r[21] + t * (r[22] + t * (r[23] + t * (
-            r[24] + t * r[25]))))))
-        Pi = r[26] + t * (r[27] + t * (r[28] + t * (r[29] + t * (r[30] + t * (r[31] + t * (
-            r[32] + t * (r[33] + t * r[34])))))))
-        m = self._mode
-        if m == DISPLACEMENT:
-            P, d = y, X
-            S = yu / (2.0 * u) if u > 0.0 else self._end_slope()
-        elif m == LOAD:
-            P, d = X, y
-            S = 2.0 * u / yu
-        elif tab.stiff:                 # P̃ tabulated; z̃ = δ̃ + P̃/k̃, dz̃/du = 2u
-            ik = self._ik
-            P, d = y, X - ik * y
-            S = yu / (2.0 * u - ik * yu)
-        else:                           # δ̃ tabulated; P̃ = k̃(z̃ − δ̃)
-            k = self._k
-            P, d = k * (X - y), y
-            S = k * (2.0 * u - yu) / yu
-        return _new_state(LawState, (
-            True, a, X, P, d, S, 0.0, st.base + Pi, st.released, st.events, st.last_event,
-            0.0, None, st.base))
 
     def _end_slope(self) -> float:
         e = self._end
@@ -520,7 +485,7 @@ class ContactLaw:
         e = self._end
         X = e.X_min
         if self._tab is not None:
-            return self._from_table(self._tab, st, X, 0.0)
+            return self._follow(st, X)          # (u = 0: always in the table)
         if self._closed:
             work = st.base + _jkr_potential(e.a_lo, True)
         else:
@@ -532,10 +497,8 @@ class ContactLaw:
         """The state just after the jump-in at the touch input X = 0 (adhesive)."""
         e = self._end
         if self._tab is not None:
-            tab = self._tab
-            u = math.sqrt(max(0.0, -tab.X_end))
             # Π at the landing as the table has it (its work then telescopes exactly)
-            Pi = self._from_table(tab, _INITIAL, 0.0, u).work if tab.covers(u) else 0.0
+            Pi = self._follow(_INITIAL, 0.0).work
         elif self._closed:
             Pi = _jkr_potential(e.a_in, True)
         else:
