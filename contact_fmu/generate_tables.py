@@ -1,4 +1,4 @@
-"""Generator of the β-tables ``tables/hertz_tables.json`` (issue 2, item 5).
+"""Generator of the β-tables ``tables/hertz_tables.json`` that the package embeds.
 
 Hui et al. (2015), section 3: P̄_H(β), δ̄_H(β) of (15b,c)/(16) with β = σ/(2μa) (15d),
 and φ (18b), Λ (28b).  For every node of a uniform grid in x = ln β the accurate solver
@@ -12,6 +12,11 @@ content, so that the same inputs give the same bytes; it is written to a tempora
 and renamed.  Run ``contact-fmu tables`` (or ``python -m contact_fmu.generate_tables``);
 ``--check`` recomputes a sample with the solver, ``--report`` draws the comparison with the
 paper's fits (30a,b), (31a,b).
+
+Files are written into ``--out DIR``, by default ``./tables`` under the current working
+directory, not the package's own folder (site-packages in a non-editable install): run
+from the repository root to update the committed ``tables/``; an installed package keeps
+reading its own table until it is reinstalled.
 """
 
 from __future__ import annotations
@@ -389,9 +394,19 @@ def write_document(doc: dict[str, Any], path: str | Path) -> Path:
     return path
 
 
+#: default output folder of ``contact-fmu tables`` (and ``--report``), relative to the
+#: current working directory: the repository's tables/ when run from its root
+DEFAULT_OUT = Path("tables")
+
+
 def default_out_dir() -> Path:
-    """The source tree's ``tables/`` directory (where the committed table lives)."""
-    return Path(__file__).resolve().parent.parent / "tables"
+    """``./tables`` in the current working directory (``DEFAULT_OUT``).
+
+    Not the package's own folder: in a non-editable install that is site-packages, which
+    a user's command must not rewrite (and the installed table is replaced only by
+    reinstalling).  From the repository root this is the committed ``tables/``.
+    """
+    return Path.cwd() / DEFAULT_OUT
 
 
 # ----------------------------------------------------------------------------------------
@@ -569,7 +584,7 @@ def make_report(out_dir: str | Path, table_path: str | Path | None = None,
 
 
 # ----------------------------------------------------------------------------------------
-# Benchmark (speed goals of issue 2, item 6: scalar call ≤ 2 µs, loading ≤ 50 ms)
+# Benchmark (the tables' speed goals: a scalar call ≤ 2 µs, loading the table ≤ 50 ms)
 # ----------------------------------------------------------------------------------------
 
 _LOAD_SNIPPET = """
@@ -645,7 +660,10 @@ def positive_float(text: str) -> float:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``contact-fmu tables`` (shared with ``python -m contact_fmu.generate_tables``)."""
     p.add_argument("--out", metavar="DIR", type=Path, default=None,
-                   help="directory to write the table into (default: the source tree's tables/)")
+                   help="directory to write the table (and the --report plot) into; "
+                        f"default: ./{DEFAULT_OUT} in the current working directory, created "
+                        "if needed, not the installed package's folder (run from the "
+                        "repository root, this is the committed tables/)")
     p.add_argument("-j", "--jobs", type=positive_int, default=1, metavar="N",
                    help="worker processes for the solver runs (default 1)")
     p.add_argument("--per-decade", type=int, default=DEFAULT_PER_DECADE, metavar="K",
@@ -679,7 +697,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="measure the table's load time and the per-call evaluation times")
     g.add_argument("--report", action="store_true",
                    help="write the comparison plot with the paper's fits (30), (31) and "
-                        "print the deviations (into --out, default tables/)")
+                        f"print the deviations (into --out, default ./{DEFAULT_OUT})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -716,6 +734,7 @@ def run(args: argparse.Namespace) -> int:
             print(line)
         return 0
     out = args.out if args.out is not None else default_out_dir()
+    out.mkdir(parents=True, exist_ok=True)      # before the solver runs: fail early
     command = "contact-fmu tables" + _command_suffix(args)
     doc = build_document(args.decades[0], args.decades[1], args.per_decade, "accurate",
                          args.n, args.jobs, progress, tail_points=args.tail_points,
@@ -723,7 +742,20 @@ def run(args: argparse.Namespace) -> int:
     path = write_document(doc, out / TABLE_FILE)
     size = path.stat().st_size
     print(f"wrote {path} ({doc['grid']['n_nodes']} nodes, {size / 1024:.0f} KiB)")
+    installed = _installed_table()
+    if installed is not None and installed != path.resolve():
+        print(f"  the package reads {installed}; check the new file with "
+              f"`{REGENERATE_COMMAND} --check --table {path}`")
     return 0
+
+
+def _installed_table() -> Path | None:
+    """Resolved path of the table the package reads, or None if it cannot be located."""
+    from .tables import default_table_path
+    try:
+        return default_table_path().resolve()
+    except (ModuleNotFoundError, OSError):
+        return None
 
 
 def _command_suffix(args) -> str:

@@ -1,14 +1,17 @@
-"""Tests of ``contact-fmu hertz`` and ``contact-fmu tables`` (issue 2, items 5 and 7)."""
+"""Tests of ``contact-fmu hertz`` and ``contact-fmu tables``: values, errors, help, and where
+``tables`` writes (the working directory's ``tables/`` or ``--out``, never the package)."""
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
-from contact_fmu import tables
+from contact_fmu import generate_tables, tables
 from contact_fmu.cli import main
 from contact_fmu.tables import hertz_values
 
@@ -105,3 +108,76 @@ def test_cli_runs_in_a_fresh_interpreter():
                        timeout=60)
     assert r.returncode == 0, r.stderr
     assert len(json.loads(r.stdout)) == 3
+
+
+# --- where `contact-fmu tables` writes --------------------------------------------------------
+# In a non-editable install the package's folder is site-packages: generated files go to
+# ./tables under the working directory, or to --out DIR.
+
+def _package_files():
+    """(name, size, mtime) of every file next to the table the package reads, and of the
+    package's own folder: what a command must not touch."""
+    folders = {tables.default_table_path().resolve().parent,
+               Path(generate_tables.__file__).resolve().parent}
+    return {(str(f), f.stat().st_size, f.stat().st_mtime_ns)
+            for d in folders for f in d.iterdir() if f.is_file()}
+
+
+@pytest.fixture
+def quick_report(monkeypatch):
+    """--report without its 12 solver markers (the plot and the table part are the same)."""
+    pytest.importorskip("matplotlib")
+    monkeypatch.setattr(generate_tables, "make_report",
+                        functools.partial(generate_tables.make_report, solver_points=0))
+
+
+def test_tables_default_out_is_the_working_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert generate_tables.default_out_dir() == tmp_path / "tables"
+
+
+def test_tables_report_writes_into_the_working_directory(capsys, tmp_path, monkeypatch,
+                                                         quick_report):
+    before = _package_files()
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "tables", "--report")
+    assert code == 0, err
+    png = tmp_path / "tables" / generate_tables.REPORT_PNG
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"wrote {png}" in out and "| φ (31a) |" in out
+    assert [p.name for p in tmp_path.rglob("*") if p.is_file()] == [png.name]
+    assert _package_files() == before
+
+
+def test_tables_report_out_dir(capsys, tmp_path, monkeypatch, quick_report):
+    before = _package_files()
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, "tables", "--report", "--out", str(tmp_path / "a" / "b"))
+    assert code == 0, err
+    assert (tmp_path / "a" / "b" / generate_tables.REPORT_PNG).is_file()
+    assert not (tmp_path / "tables").exists()
+    assert _package_files() == before
+
+
+@pytest.mark.parametrize("use_out", [False, True])
+def test_tables_regeneration_writes_a_valid_table_outside_the_package(capsys, tmp_path,
+                                                                     monkeypatch, use_out):
+    """A small grid (4 nodes, 1 tail point) through the CLI: the file is where it was asked
+    for, reads back as a valid table, and the installed table is unchanged."""
+    before = _package_files()
+    monkeypatch.chdir(tmp_path)
+    argv = ["tables", "--decades", "0", "1", "--per-decade", "3", "--tail-points", "1",
+            "--no-progress"]
+    target = tmp_path / "tables"
+    if use_out:
+        target = tmp_path / "elsewhere"
+        argv += ["--out", "elsewhere"]
+    code, out, err = run(capsys, *argv)
+    assert code == 0, err
+    path = target / tables.TABLE_FILE
+    doc = tables.read_table(path)                      # checksum and layout checks
+    assert doc["grid"]["n_nodes"] == 4
+    assert out.startswith("wrote ") and str(path.name) in out
+    assert "--check --table" in out                    # how to check the new file
+    assert [p for p in tmp_path.rglob("*") if p.is_file()] == [path]
+    assert _package_files() == before

@@ -3,7 +3,8 @@
 ``hertz`` prints β, P̄_H, δ̄_H, φ (18b) and Λ (28b) of Hui et al. (2015) for each BETA =
 σ/(2μa) (dimensionless), from the solver (default) or from the committed table.
 ``tables`` regenerates, checks or reports on the β-tables (see
-:mod:`contact_fmu.generate_tables`).
+:mod:`contact_fmu.generate_tables`); what it writes goes into ``--out DIR``, by default
+``./tables`` in the current working directory, never into the installed package.
 """
 
 from __future__ import annotations
@@ -55,9 +56,12 @@ def register(subparsers) -> None:
     t = subparsers.add_parser(
         "tables",
         help="regenerate, check or report on the β-tables",
-        description="Regenerate tables/hertz_tables.json from the accurate solver "
-                    "(deterministic bytes), or --check it against the solver, or --report "
-                    "its comparison with the paper's fits (30), (31).",
+        description="Regenerate the β-table hertz_tables.json from the accurate solver "
+                    "(deterministic bytes), or --check the installed table (or --table FILE) "
+                    "against the solver, or --report its comparison with the paper's fits "
+                    "(30), (31) as a PNG.  Files are written into --out DIR, by default "
+                    "./tables in the current working directory (from the repository root: "
+                    "the committed tables/); the installed package is not modified.",
     )
     add_arguments(t)
     t.set_defaults(func=run)
