@@ -10,8 +10,9 @@ def register(subparsers) -> None:
         "build",
         help="write the co-simulation FMU (FMI 2.0, pythonfmu)",
         description="Write a self-contained FMI 2.0 co-simulation FMU of the contact law. "
-        "It bundles this contact_fmu package and its tables; the importing host needs "
-        "Python with numpy (the FMU's binary runs the bundled code in the host's Python).",
+        "It bundles the run-time part of this contact_fmu package (law, tables, theory) "
+        "and pythonfmu's run-time; the FMU's binary runs that code in the importing "
+        "host's Python, which needs no NumPy or other package.",
     )
     p.add_argument("-o", "--output", metavar="PATH", default=None,
                    help="FMU file to write, or an existing folder (default: ./NAME.fmu)")
