@@ -595,9 +595,34 @@ def test_cli_sweep(cluster, tmp_path, built_fmu, capsys):
     rc = main(["sweep", str(spec), "--out", str(out), "--scheduler", lc.scheduler_address,
                "--fmu", str(built_fmu), "--no-progress", "--no-plots"])
     text = capsys.readouterr().out
-    assert rc == 0
+    assert rc == 1                                      # 4 cases failed
     assert "8/8 cases, 4 ok, 4 error" in text and "error c000000: invalid parameter mu" in text
     assert "4 of 4 ok cases have a0/R > 0.2" in text
     bad = write_spec(tmp_path, MIXED.replace("approach", "aproach"), "bad.toml")
     assert main(["sweep", str(bad), "--serial", "--out", str(out)]) == 2
     assert "unknown key cycle.aproach" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("mu, status", [("[-5.0, 1e3]", 1), ("1e3", 0)])
+def test_cli_sweep_exit_status_says_whether_every_case_ran_ok(tmp_path, built_fmu, capsys,
+                                                              mu, status):
+    """A sweep is a batch job: failed cases exit 1 after the summary; all ok exits 0."""
+    from contact_fmu.cli import main
+
+    spec = write_spec(tmp_path, KILL_SPEC.replace("{ logspace = [3e-6, 30e-6, 20] }", "30e-6")
+                      .replace("[1e3, 30e3, 167e3]", mu))
+    out = tmp_path / "o"
+    rc = main(["sweep", str(spec), "--serial", "--out", str(out), "--fmu", str(built_fmu),
+               "--no-progress", "--no-plots"])
+    captured = capsys.readouterr()
+    assert rc == status
+    rows = read_table_rows(out / "results.csv")
+    n_error = sum(r["status"] == "error" for r in rows)
+    assert n_error == status and len(rows) == 1 + status
+    assert f"{len(rows)}/{len(rows)} cases, 1 ok, {n_error} error" in captured.out  # summary
+    assert "complete" in captured.out
+    if status:
+        assert "error c000000: invalid parameter mu" in captured.out
+        assert "1 of 2 cases failed" in captured.err and "exit status 1" in captured.err
+    else:
+        assert "failed" not in captured.err

@@ -16,7 +16,11 @@ def register(subparsers) -> None:
         "(+ results.csv.meta.json), appended as cases finish, then PNG plots.  An "
         "interrupted sweep resumes where it stopped when rerun with the same spec and "
         "--out.  By default the cases run on a local Dask cluster; --scheduler runs them "
-        "on an existing one (start it with `dask scheduler` and `dask worker ADDRESS`).")
+        "on an existing one (start it with `dask scheduler` and `dask worker ADDRESS`); "
+        "both need the sweep extra (pip install \"contact_fmu[sweep]\"), --serial does not.",
+        epilog="Exit status: 0 when every case ran ok; 1 when some case failed (status = "
+        "error in the table; the summary names them) or the sweep is incomplete; 2 on a "
+        "bad spec or argument, or when Dask is not installed; 130 when interrupted.")
     p.add_argument("spec", metavar="SPEC", help="sweep spec (.toml, .yaml)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="output folder (default: out/<sweep name>)")
@@ -49,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
     if args.batch < 1:
         raise ValueError(f"--batch must be >= 1 (got {args.batch})")
+    if not args.serial:
+        _require_dask()
     out = Path(args.out) if args.out else Path("out") / spec.name
     where = ("serially" if args.serial else f"on {args.scheduler}" if args.scheduler
              else f"on a local Dask cluster of {args.workers} workers")
@@ -65,7 +71,22 @@ def run(args: argparse.Namespace) -> int:
         return 130
     print(res.summary())
     _report(res)
-    return 0 if res.complete else 1
+    # a sweep is a batch job: a script or CI must see failed cases without parsing the table
+    if res.n_error:
+        print(f"contact-fmu sweep: {res.n_error} of {res.n_cases} cases failed (status = "
+              f"error in {res.table}); exit status 1", file=sys.stderr)
+    return 0 if res.complete and res.n_error == 0 else 1
+
+
+def _require_dask() -> None:
+    """Fail before any work (FMU build, table) when the Dask path cannot run."""
+    from . import MissingDependencyError
+    try:
+        import distributed  # noqa: F401
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"running a sweep on Dask needs dask.distributed, which is not installed "
+            f'({exc}): pip install "contact_fmu[sweep]", or run with --serial') from None
 
 
 def _report(res) -> None:

@@ -54,9 +54,11 @@ def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
     """
     try:
         from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise RuntimeError("the dask path needs dask.distributed: pip install "
-                           "'contact_fmu[sweep]' (or run with --serial)") from None
+    except ImportError as exc:
+        raise ModuleNotFoundError(
+            f"the dask path needs dask.distributed, which is not installed ({exc}): "
+            'pip install "contact_fmu[sweep]" (or run serially)',
+            name=getattr(exc, "name", None) or "distributed") from None
     own_client = own_cluster = None
     if client is None:
         if scheduler:
