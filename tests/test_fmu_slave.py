@@ -167,6 +167,67 @@ def test_reading_never_changes_state():
         assert outputs(s) == law_outputs(ref.step(float(x)))
 
 
+
+@pytest.mark.parametrize("order", ["set,step,get", "set,get,step"])
+@pytest.mark.parametrize("control,name", [("displacement", "delta"), ("load", "F_applied")])
+def test_single_value_accessors_match_the_general_path(control, name, order):
+    """setReal of one input and getReal of one output (the hot paths, taken from the second
+    such call on) give what the many-value calls give, in both call orders, also when the
+    output read changes, another input is set in between, or the vr list is not a list."""
+    s, ref = make_slave(control=control), reference_law(control)
+    s.exit_initialization_mode()
+    scale = law_scale(ref) if control == "displacement" else 3 * math.pi * DEFAULTS["R"] \
+        * DEFAULTS["W"] / 2
+    xs = displacement_cycle(ref) / law_scale(ref) * scale
+    vin, other = s.vr[name], s.vr["z"]
+    for k, x in enumerate(xs):
+        read = REALS[k % 3] if k > len(xs) // 2 else "F"     # later: change the output read
+        s.set_real([vin], [float(x)])
+        if order == "set,get,step":
+            assert s.get_real([s.vr[read]]) == [float(getattr(ref.peek(float(x)), ATTR[read]))]
+        assert s.do_step(k * 1e-3, 1e-3)
+        want = law_outputs(ref.step(float(x)))
+        assert s.get_real([s.vr[read]]) == [want[read]]
+        assert s.get_real([s.vr[read]]) == [want[read]]      # the hot path, cached response
+        assert outputs(s) == want                           # many values: the general path
+        if k % 7 == 3:                                      # another input: not the law's
+            s.set_real([other], [1.0])
+            assert s.get_real([other]) == [1.0] and s.get_real([s.vr[read]]) == [want[read]]
+    x = float(xs[-1])
+    for vrs in ((vin,), np.array([vin]), [vin]):            # not-a-list vrs: general path
+        s.set_real(vrs, np.array([2 * x]))
+        assert s.get_real(type(vrs)([s.vr["F"]]) if not isinstance(vrs, np.ndarray)
+                          else np.array([s.vr["F"]])) == [ref.peek(2 * x).force]
+    s.set_real([vin], [])                                   # zip semantics: nothing set
+    s.set_real([vin], [3 * x, 99.0])                        # ... or the first value only
+    assert s.get_real([vin]) == [3 * x]
+    assert s.get_real(np.array([vin, s.vr["F"]])) == [3 * x, ref.peek(3 * x).force]
+    with pytest.raises(KeyError):                           # still reported as before
+        s.get_real([s.vr["F"] + 1000])
+    assert "value references" in s.log_queue[-1].msg
+
+
+def test_single_value_reads_follow_rebuilt_law_and_restored_state():
+    """The hot getReal path sees a law rebuilt from new parameters and a restored state."""
+    s = make_slave()
+    vF, vd = s.vr["F"], s.vr["delta"]
+    d = law_scale(reference_law())
+    s.set_real([vd], [d])
+    s.get_real([vF])
+    f0 = s.get_real([vF])[0]                                # hot path, law built in init
+    s.set_real([s.vr["W"]], [2 * DEFAULTS["W"]])             # rebuilds the law on next use
+    assert s.get_real([vF]) == [reference_law(W=2 * DEFAULTS["W"]).peek(d).force] != [f0]
+    s.exit_initialization_mode()
+    assert s.do_step(0.0, 1e-3)
+    state = s._get_fmu_state()
+    s.set_real([vd], [-3 * d])
+    assert s.do_step(1e-3, 1e-3)
+    s.get_real([vF])
+    s._set_fmu_state(state)
+    ref = reference_law(W=2 * DEFAULTS["W"])
+    ref.step(d)
+    assert s.get_real([vF]) == [ref.peek(d).force]
+
 class CountingLaw:
     """Forwards to a law, counting peek and step calls."""
 

@@ -112,6 +112,8 @@ OUTPUTS = (
 
 #: Which input drives the law in each control mode.
 CONTROL_INPUT = {"displacement": "delta", "load": "F_applied", "compliant": "z"}
+#: Position of each input's value in ``ContactFMUSlave._inputs`` (INPUTS order).
+INPUT_INDEX = {v.name: i for i, v in enumerate(INPUTS)}
 #: Law keyword (as named in its ValueError messages) -> FMU parameter name.
 LAW_NAMES = {
     "radius": "R", "shear_modulus": "mu", "poisson_ratio": "nu", "surface_tension": "sigma",
@@ -218,9 +220,13 @@ def _parameter_setter(me, name: str):
     return set_parameter
 
 
-def _input_setter(me, name: str):
+def _input_getter(me, index: int):
+    return lambda: float(me._inputs[index])
+
+
+def _input_setter(me, index: int):
     def set_input(value):
-        setattr(me, name, value)
+        me._inputs[index] = value
     return set_input
 
 
@@ -263,14 +269,21 @@ class ContactFMUSlave(Fmi2Slave):
         self.modelName = MODEL_NAME
         self._law = None            # ContactLaw, built from the parameters on first need
         self._initialized = False   # parameters are fixed once initialization mode is left
-        self._xname = None          # name of the active input
+        self._xname = None          # name of the active input ...
+        self._xi = None             # ... and its position in _inputs
+        self._inputs = [float(v.start) for v in INPUTS]   # input values, INPUTS order
         self._cx = None             # input of the cached response ...
         self._co = None             # ... and the response (LawOutput)
         self._last_x = None         # last committed input
         self._get = {t: {} for t in _TYPES}   # type -> value reference -> getter
         self._set = {t: {} for t in _TYPES}   # type -> value reference -> setter
-        self._real_inputs = {}                # value reference -> input name
+        self._real_inputs = {}                # value reference -> position in _inputs
         self._real_outputs = {}               # value reference -> LawOutput attribute
+        # Hot paths: the last one-element setReal of an input and getReal of a law output,
+        # as [vr] lists (pythonfmu passes a fresh list each call; list == list is one C
+        # compare) with the input position / LawOutput attribute they stand for.
+        self._hot_set = self._hot_get = None
+        self._hot_index = self._hot_attr = None
         # The accessors reach the instance through a weak proxy: no reference cycle, so the
         # instance is freed as soon as the importer frees it, not at some later collection.
         me = weakref.proxy(self)
@@ -278,11 +291,9 @@ class ContactFMUSlave(Fmi2Slave):
             setattr(self, v.name, v.start)
             self._register(v, getter=_attribute_getter(me, v.name, v.type),
                            setter=_parameter_setter(me, v.name))
-        for v in INPUTS:
-            setattr(self, v.name, v.start)
-            vr = self._register(v, getter=_attribute_getter(me, v.name, v.type),
-                                setter=_input_setter(me, v.name))
-            self._real_inputs[vr] = v.name
+        for i, v in enumerate(INPUTS):
+            vr = self._register(v, getter=_input_getter(me, i), setter=_input_setter(me, i))
+            self._real_inputs[vr] = i
         for v, attr in OUTPUTS:
             getter = (lambda: me._omega()) if attr == "omega" else _output_getter(me, attr, v.type)
             vr = self._register(v, getter=getter)
@@ -311,8 +322,16 @@ class ContactFMUSlave(Fmi2Slave):
     # reported by _raised() and propagates (pythonfmu turns it into fmi2Fatal).
     def get_real(self, vrs):
         try:
-            # Law outputs share one response per call (hot path); others use their getter.
-            outputs, out = self._real_outputs, _UNSET
+            # Hot path: the one law output read last time.  Only for a list (what pythonfmu
+            # passes): an array's == would compare element-wise.
+            if type(vrs) is list and vrs == self._hot_get:
+                # _hot_get is set only once the law exists, so _xname is set; _cx is None
+                # whenever the law is (re)built, so a stale _xname cannot match the cache.
+                x = self._inputs[self._xi]
+                out = self._co if x == self._cx else self._response()
+                return [math.nan if out is None else getattr(out, self._hot_attr)]
+            # Law outputs share one response per call; others use their getter.
+            outputs, out, attr = self._real_outputs, _UNSET, None
             values = []
             for vr in vrs:
                 attr = outputs.get(vr)
@@ -322,6 +341,8 @@ class ContactFMUSlave(Fmi2Slave):
                     if out is _UNSET:
                         out = self._response()
                     values.append(math.nan if out is None else getattr(out, attr))
+            if len(vrs) == 1 and attr is not None:
+                self._hot_get, self._hot_attr = list(vrs), attr
             return values
         except BaseException as exc:
             self._raised(exc, "Real", vrs)
@@ -353,13 +374,20 @@ class ContactFMUSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         try:
-            inputs = self._real_inputs
+            if type(vrs) is list and vrs == self._hot_set:   # the input set last time
+                for value in values:   # zip semantics: at most the first value
+                    self._inputs[self._hot_index] = float(value)
+                    break
+                return
+            inputs, i = self._real_inputs, None
             for vr, value in zip(vrs, values):
-                name = inputs.get(vr)
-                if name is None:                  # a parameter (guarded setter)
+                i = inputs.get(vr)
+                if i is None:                     # a parameter (guarded setter)
                     self._set["Real"][vr](float(value))
-                else:                             # an input (hot path)
-                    setattr(self, name, float(value))
+                else:                             # an input
+                    self._inputs[i] = float(value)
+            if len(vrs) == 1 and i is not None:
+                self._hot_set, self._hot_index = list(vrs), i
         except BaseException as exc:
             self._raised(exc, "Real", vrs, "set")
             raise
@@ -441,13 +469,14 @@ class ContactFMUSlave(Fmi2Slave):
             self._fail(f"invalid {where}: {text}")
         self._law = law
         self._xname = CONTROL_INPUT[control]
+        self._xi = INPUT_INDEX[self._xname]
         self._cx = self._co = None
         return law
 
     def _response(self):
         """LawOutput for the current input (None if it is not finite); cached per input."""
         law = self._law or self._make_law()
-        x = getattr(self, self._xname)
+        x = self._inputs[self._xi]
         if x == self._cx:
             return self._co
         if not math.isfinite(x):
@@ -498,7 +527,7 @@ class ContactFMUSlave(Fmi2Slave):
     def _do_step(self, current_time: float) -> bool:
         law = self._law or self._make_law()
         name = self._xname
-        x = getattr(self, name)
+        x = self._inputs[self._xi]
         if not math.isfinite(x):
             self.log(f"doStep at t = {current_time:g}: input {name} must be finite (got {x}); "
                      "state unchanged", Fmi2Status.discard)
@@ -520,7 +549,7 @@ class ContactFMUSlave(Fmi2Slave):
         return self._guard(lambda: {
             "format": _STATE_FORMAT,
             "parameters": {v.name: getattr(self, v.name) for v in PARAMETERS},
-            "inputs": {v.name: getattr(self, v.name) for v in INPUTS},
+            "inputs": {v.name: self._inputs[i] for i, v in enumerate(INPUTS)},
             "initialized": self._initialized,
             "last_input": self._last_x,
             "law": None if self._law is None else copy.deepcopy(self._law.get_state()),
@@ -538,7 +567,7 @@ class ContactFMUSlave(Fmi2Slave):
                 setattr(self, k, v)
             self._law = None
         for k, v in state["inputs"].items():
-            setattr(self, k, v)
+            self._inputs[INPUT_INDEX[k]] = v
         if state["law"] is None:
             self._law = None    # captured before the law was built: rebuild lazily
         else:
