@@ -308,6 +308,52 @@ def test_paper_fig6_limits_and_fig3_scalings(figures):
     np.testing.assert_allclose(X, Y - math.sqrt(2.0 * M.W / M.sigma), rtol=0, atol=1e-12)
 
 
+# --- how jumps are drawn --------------------------------------------------------------------
+def test_jumps_are_dashed_arrows_in_the_case_colour_interleaved_between_cases():
+    """plot_with_jumps: solid branch pieces, one dashed shaft + solid head per jump in the
+    curve's colour; cases sharing a jump line dash at different phases; the legend explains."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.patches import FancyArrowPatch
+
+    from contact_fmu.demos.common import JUMP_GID, label_axes, new_figure, plot_with_jumps
+
+    fig, ax = new_figure(False)
+    # two cases with the same jump-in line (x = 0, F from 0 down) and their own pull-off
+    x = [-1.0, -0.001, 0.0, 1.0, 0.0, -0.5, -0.6, -1.0]
+    ev = [0, 0, 1, 0, 0, 0, 1, 0]
+    F0 = [0.0, 0.0, -0.5, 1.0, -0.5, -0.7, 0.0, 0.0]
+    F1 = [0.0, 0.0, -0.3, 1.5, -0.3, -0.6, 0.0, 0.0]
+    lines = [plot_with_jumps(ax, x, F, ev, label=f"case {k}", case=k, cases=2)
+             for k, F in enumerate((F0, F1))]
+    label_axes(ax, "x", "F", "t", legend=True)
+    shafts = [a for a in ax.get_lines() if a.get_gid() == JUMP_GID]
+    heads = [a for a in ax.get_children()
+             if isinstance(a, FancyArrowPatch) and a.get_gid() == JUMP_GID]
+    assert len(shafts) == len(heads) == 4                     # two jumps per case
+    for k, line in enumerate(lines):
+        colour = to_rgba(line.get_color())
+        mine = [s for s in shafts if to_rgba(s.get_color()) == colour]
+        assert len(mine) == 2 and all(s.get_linestyle() == "--" for s in mine)
+        assert sum(to_rgba(h.get_facecolor()) == colour for h in heads) == 2
+        assert line.get_linestyle() == "-"
+    # the two jump-ins lie on one line: their dash patterns are offset against each other
+    # (matplotlib keeps the pattern privately; skip where it is not there)
+    patterns = [getattr(s, "_unscaled_dash_pattern", None) for s in shafts]
+    if all(isinstance(pat, tuple) and len(pat) == 2 for pat in patterns):
+        assert len({pat[0] for pat in patterns}) == 2
+    # each shaft runs from the last state before the jump to the landing state
+    ends = {(tuple(s.get_xdata()), tuple(s.get_ydata())) for s in shafts}
+    assert ((-0.001, 0.0), (0.0, -0.5)) in ends and ((-0.001, 0.0), (0.0, -0.3)) in ends
+    assert ((-0.5, -0.6), (-0.7, 0.0)) in ends and ((-0.5, -0.6), (-0.6, 0.0)) in ends
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["case 0", "case 1", "dashed arrow: jump"]
+    # no jump, no legend entry for jumps
+    fig, ax = new_figure(False)
+    plot_with_jumps(ax, [0.0, 1.0], [0.0, 1.0], [0, 0], label="smooth")
+    label_axes(ax, legend=True)
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["smooth"]
+
+
 # --- the command line ---------------------------------------------------------------------
 def test_contact_fmu_demo_command_exits_0(tmp_path):
     """``contact-fmu demo --out DIR`` (the README's first command) builds and runs demo 1."""

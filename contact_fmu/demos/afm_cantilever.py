@@ -184,11 +184,11 @@ def _write(out: Path, summary, mat: Material, traces, show: bool) -> list[Path]:
     sz, uz = si_unit(np.concatenate([traces[i][1].column("x") for i in pick]), "m")
     sd, ud = si_unit(np.concatenate([traces[i][1].column("depth") for i in pick]), "m")
     sF, uF = si_unit(np.concatenate([traces[i][1].column("F") for i in pick]), "N")
-    for i in pick:
+    for case, i in enumerate(pick):
         k, tr = traces[i]
         ne, F = tr.column("new_events"), tr.column("F") / sF
         line = plot_with_jumps(ax, tr.column("x") / sz, F, ne, lw=1.2,
-                               label=f"k = {format_si(k, 'N/m')}")
+                               label=f"k = {format_si(k, 'N/m')}", case=case, cases=len(pick))
         inc = tr.column("in_contact").astype(bool)
         bx.plot(tr.column("depth")[inc] / sd, F[inc], ".", ms=2, color=line.get_color(),
                 label=f"k = {format_si(k, 'N/m')}")
@@ -200,7 +200,7 @@ def _write(out: Path, summary, mat: Material, traces, show: bool) -> list[Path]:
         axis.axhline(P_c / sF, color="C2", ls="--", lw=1, label="P_c (displacement control)")
         label_axes(axis, ylabel=f"force F = k (z − δ) [{uF}]", legend=True)
     label_axes(ax, xlabel=f"support displacement z [{uz}]",
-               title="Force–distance curves (dotted: jumps)")
+               title="Force–distance curves")
     label_axes(bx, xlabel=f"indentation depth δ [{ud}]",
                title="The same contact states on the F–δ branch (▼ pull-off)")
     files.append(finish_figure(fig, out / f"{NAME}_F_z.png", show))

@@ -178,10 +178,10 @@ def _write(out: Path, runs, traces, show: bool) -> list[Path]:
     sa, ua = si_unit(all_a, "m")
 
     fig, ax = new_figure(show)
-    for (mat, tr), r in zip(traces, runs):
+    for case, ((mat, tr), r) in enumerate(zip(traces, runs)):
         x, F = tr.column("x"), tr.column("F")
         line = plot_with_jumps(ax, x / sx, F / sF, tr.column("new_events"), lw=1.2,
-                               label=f"ω = {mat.omega:g}")
+                               label=f"ω = {mat.omega:g}", case=case, cases=len(traces))
         ax.plot([r["pull_off_depth"] / sx], [r["pull_off_force"] / sF], "v",
                 color=line.get_color(), ms=6)
     ax.axhline(-m0.P_s / sF, color="0.5", ls=":", lw=1, label="−3πRW/2 (JKR P_off)")
@@ -189,15 +189,15 @@ def _write(out: Path, runs, traces, show: bool) -> list[Path]:
                label="−πRW (liquid P_off)")
     ax.axhline(0.0, color="k", lw=0.5)
     label_axes(ax, f"indentation δ [{ux}]", f"force F [{uF}]",
-               "Approach–retract in displacement control\n(▼ pull-off; dotted: jumps)", True)
+               "Approach–retract in displacement control\n(▼ pull-off)", True)
     files.append(finish_figure(fig, out / f"{NAME}_P_delta.png", show))
 
     fig, ax = new_figure(show)
-    for mat, tr in traces:
+    for case, (mat, tr) in enumerate(traces):
         plot_with_jumps(ax, tr.column("F") / sF, tr.column("a") / sa, tr.column("new_events"),
-                        lw=1.2, label=f"ω = {mat.omega:g}")
+                        lw=1.2, label=f"ω = {mat.omega:g}", case=case, cases=len(traces))
     label_axes(ax, f"force F [{uF}]", f"contact radius a [{ua}]",
-               "Contact radius vs force, displacement control (dotted: jumps)", True)
+               "Contact radius vs force, displacement control", True)
     files.append(finish_figure(fig, out / f"{NAME}_a_P.png", show))
     return files
 

@@ -34,7 +34,7 @@ from .. import theory
 __all__ = [
     "Material", "DEFAULT_MATERIAL", "material_for_omega", "ensure_fmu", "FMUSession",
     "FMUInstance", "Trace", "REAL_OUTPUTS", "write_csv", "trace_columns", "new_figure",
-    "finish_figure", "plot_with_jumps", "stable_radius_at_load", "stable_depth_at_load",
+    "finish_figure", "plot_with_jumps", "JUMP_GID", "stable_radius_at_load", "stable_depth_at_load",
     "segment_loop_area", "cycle_energies", "event_rows", "script_main",
     "si_unit", "format_si", "print_table", "demo_argument_parser", "timed",
     "label_axes", "material_summary", "cycle_rows", "finish_run", "demo_main", "start_run",
@@ -506,7 +506,8 @@ def finish_figure(fig, path: str | os.PathLike, show: bool) -> Path:
 def label_axes(ax, xlabel: str | None = None, ylabel: str | None = None,
                title: str | None = None, legend: bool = False) -> None:
     """Set the given axis labels and title of a demo axes; ``legend`` adds the legend in the
-    demos' common small font (fontsize 8)."""
+    demos' common small font (fontsize 8), with an entry explaining the jump arrows when
+    :func:`plot_with_jumps` drew any on these axes."""
     if xlabel is not None:
         ax.set_xlabel(xlabel)
     if ylabel is not None:
@@ -514,15 +515,62 @@ def label_axes(ax, xlabel: str | None = None, ylabel: str | None = None,
     if title is not None:
         ax.set_title(title)
     if legend:
-        ax.legend(fontsize=8)
+        handles, labels = ax.get_legend_handles_labels()
+        if any(a.get_gid() == JUMP_GID for a in ax.get_children()):
+            handles.append(_JumpKey())
+            labels.append("dashed arrow: jump")
+        ax.legend(handles, labels, fontsize=8, handler_map={_JumpKey: _JumpKeyHandler()})
 
 
-def plot_with_jumps(ax, x, y, new_events, **kw):
-    """Plot y(x) solid along continuous segments and dotted across jumps (rows with
-    ``new_events`` > 0 start a new segment); returns the first line (for its colour)."""
+class _JumpKey:
+    """Legend proxy of the jump arrows of :func:`plot_with_jumps`."""
+
+
+class _JumpKeyHandler:
+    """Draws :class:`_JumpKey` as a grey dashed arrow (matplotlib legend handler protocol)."""
+
+    def legend_artist(self, legend, orig_handle, fontsize, handlebox):
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import FancyArrowPatch
+
+        x0, y0 = handlebox.xdescent, handlebox.ydescent
+        w, h = handlebox.width, handlebox.height
+        ym = y0 + 0.5 * h
+        line = Line2D([x0, x0 + w], [ym, ym], color="0.35", lw=1.2, ls=(0, (_DASH, _DASH)),
+                      transform=handlebox.get_transform())
+        head = FancyArrowPatch((x0, ym), (x0 + w, ym), arrowstyle="-|>", mutation_scale=12,
+                               color="0.35", lw=0.0, shrinkA=0.0, shrinkB=0.0,
+                               transform=handlebox.get_transform())
+        handlebox.add_artist(line)
+        handlebox.add_artist(head)
+        return line
+
+
+#: gid of the artists :func:`plot_with_jumps` draws for jumps (read by :func:`label_axes`).
+JUMP_GID = "contact_fmu-jump"
+#: Length [points] of one dash of a jump arrow; ``cases`` curves interleave their dashes.
+_DASH = 3.5
+
+
+def plot_with_jumps(ax, x, y, new_events, *, case: int = 0, cases: int = 1, **kw):
+    """Plot y(x) solid along continuous segments and each jump as a dashed arrow.
+
+    Rows with ``new_events`` > 0 start a new segment; the jump is the arrow from the row
+    before (the last state on the old branch) to that row, in the curve's colour.  Jumps of
+    several cases often share a line (every jump-in of displacement control lies on δ = 0):
+    case number ``case`` of ``cases`` draws its dashes at its own phase of a common pattern,
+    so overlapping arrows interleave their colours instead of hiding each other, and each
+    arrow head marks where that case lands.  :func:`label_axes` adds the legend entry.
+    Returns the first line (for its colour).
+    """
+    from matplotlib.patches import FancyArrowPatch
+
     x, y = np.asarray(x, float), np.asarray(y, float)
     cut = [0] + [i for i in range(1, len(x)) if new_events[i]] + [len(x)]
     first = None
+    n = max(int(cases), 1)
+    off = _DASH * (n - 1) if n > 1 else _DASH
+    dashes = ((int(case) % n) * _DASH, (_DASH, off))
     for i0, i1 in zip(cut[:-1], cut[1:]):
         if first is None:
             first, = ax.plot(x[i0:i1], y[i0:i1], **kw)
@@ -530,9 +578,17 @@ def plot_with_jumps(ax, x, y, new_events, **kw):
             kw["color"] = first.get_color()
         else:
             ax.plot(x[i0:i1], y[i0:i1], **kw)
-        if i1 < len(x):   # the jump itself
-            ax.plot(x[i1 - 1:i1 + 1], y[i1 - 1:i1 + 1], ls=":", lw=1.0,
-                    color=first.get_color())
+        if i1 < len(x) and (x[i1 - 1], y[i1 - 1]) != (x[i1], y[i1]):   # the jump itself
+            color = first.get_color()
+            start, end = (x[i1 - 1], y[i1 - 1]), (x[i1], y[i1])
+            # shaft: a dashed line (a dashed FancyArrowPatch would dash its head too) ...
+            ax.plot([start[0], end[0]], [start[1], end[1]], color=color, lw=1.2,
+                    ls=dashes, gid=JUMP_GID)
+            # ... and a solid head at the landing point (an artist, not a patch: it must not
+            # change the data limits)
+            ax.add_artist(FancyArrowPatch(start, end, arrowstyle="-|>", mutation_scale=12,
+                                          color=color, lw=0.0, shrinkA=0.0, shrinkB=0.0,
+                                          gid=JUMP_GID, zorder=3))
     return first
 
 

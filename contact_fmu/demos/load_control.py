@@ -136,20 +136,21 @@ def _write(out: Path, runs, traces, show: bool) -> list[Path]:
     sa, ua = si_unit(np.concatenate([tr.column("a") for _, tr in traces]), "m")
     sd, ud = si_unit(np.concatenate([tr.column("depth") for _, tr in traces]), "m")
     fig, (ax, bx) = new_figure(show, 1, 2, figsize=(11, 4.6))
-    for (mat, tr), r in zip(traces, runs):
+    for case, ((mat, tr), r) in enumerate(zip(traces, runs)):
         x, ne = tr.column("x") / sF, tr.column("new_events")
-        line = plot_with_jumps(ax, x, tr.column("a") / sa, ne, lw=1.2, label=f"ω = {mat.omega:g}")
+        line = plot_with_jumps(ax, x, tr.column("a") / sa, ne, lw=1.2, label=f"ω = {mat.omega:g}",
+                               case=case, cases=len(traces))
         ax.plot([r["pull_off_force"] / sF], [r["pull_off_radius"] / sa], "v",
                 color=line.get_color())
         plot_with_jumps(bx, x, tr.column("depth") / sd, ne, lw=1.2, color=line.get_color(),
-                        label=f"ω = {mat.omega:g}")
+                        label=f"ω = {mat.omega:g}", case=case, cases=len(traces))
     for axis in (ax, bx):
         axis.axvline(-m0.P_s / sF, color="0.5", ls=":", lw=1, label="−3πRW/2 (JKR)")
         axis.axvline(-np.pi * m0.R * m0.W / sF, color="0.5", ls="--", lw=1,
                      label="−πRW (liquid)")
         label_axes(axis, xlabel=f"applied load F_applied [{uF}]", legend=True)
     label_axes(ax, ylabel=f"contact radius a [{ua}]",
-               title="Load control: a–P hysteresis (▼ pull-off, dotted: jumps)")
+               title="Load control: a–P hysteresis (▼ pull-off)")
     label_axes(bx, ylabel=f"indentation depth [{ud}]", title="Load control: depth vs load")
     files.append(finish_figure(fig, out / f"{NAME}_a_P.png", show))
     return files
