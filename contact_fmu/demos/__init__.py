@@ -9,6 +9,9 @@ writes CSV and PNG files into ``out_dir``) and ``main(argv)`` for the command li
 * :mod:`.dynamic_cosim` — the FMU co-simulated with a mass–spring–damper: snap-in, snap-out;
 * :mod:`.paper_figures` — Hui et al. (2015) Figs. 3, 6, 7, 8, 9 from the theory.
 
+:mod:`.fmpy_input` is no demo: it writes ``demos/approach_retract_input.csv``, the input file
+for ``fmpy simulate ContactFMU.fmu --input-file …`` (one approach–retract cycle).
+
 The modules import fmpy and matplotlib only when run.
 """
 
