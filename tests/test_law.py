@@ -742,9 +742,14 @@ def test_extreme_si_parameters(Rv, mu, sigma, Wv, nu, control, xs):
 
 
 def test_unrepresentable_parameters_and_inputs_raise_clearly():
-    with pytest.raises(ValueError, match="representable range"):
+    # refused by name with the accepted range (the scales would underflow: E_s ~ W^{5/3})
+    with pytest.raises(ValueError, match=r"work_of_adhesion must be in \[1e-15, 1e\+09\]"):
         ContactLaw(ContactParameters(radius=1.0, shear_modulus=1.0, surface_tension=0.0,
                                      work_of_adhesion=1e-308))
+    # ω beyond the verified range: named through the parameters that make it
+    with pytest.raises(ValueError, match="surface_tension too large for work_of_adhesion"):
+        ContactLaw(ContactParameters(radius=1e-12, shear_modulus=1e-6, surface_tension=1e3,
+                                     work_of_adhesion=1e-15))
     law = law_for(0.2)
     st0 = law.get_state()
     with pytest.raises(ValueError, match="input out of range"):

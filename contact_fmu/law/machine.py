@@ -77,6 +77,9 @@ _JKR_A_MIN = 0.25
 
 #: inputs beyond this many load/depth scales are rejected (â³ would overflow)
 X_MAX = 1e90
+#: largest accepted ω (29a): critical points and branch verified to there (P̂_off = −2/3 to
+#: 1e-15 from ω ≈ 1e8 on)
+OMEGA_MAX = 1e12
 
 #: version of the dict written by :meth:`ContactLaw.get_state`
 STATE_VERSION = 2
@@ -221,6 +224,11 @@ class ContactLaw:
             if not (math.isfinite(v) and (v >= 1e-290 or (name == "omega" and v == 0.0))):
                 raise ValueError(f"parameters out of the representable range: the {name} "
                                  f"scale is {v!r} for {params!r}")
+        if self._adhesive and self._w > OMEGA_MAX:
+            raise ValueError(
+                f"surface_tension too large for work_of_adhesion: omega = {self._w:.6g} "
+                f"exceeds {OMEGA_MAX:g} (the law is verified to there; the liquid-like limit "
+                "omega -> inf is reached to rounding long before)")
         self._k = k * self._D / self._F if k is not None else math.inf
         self._k_si = k if k is not None else math.inf
         self._omega = p.omega

@@ -14,7 +14,20 @@ from typing import Any
 
 from .. import theory
 
-__all__ = ["ContactParameters", "finite"]
+__all__ = ["ContactParameters", "finite", "RANGES"]
+
+#: Accepted SI ranges: (lowest, highest, unit) [unit].  The law is verified over them (the
+#: fuzz tests draw parameters log-uniformly across them and require finite, consistent
+#: outputs); outside them a scale of the theory leaves the floating-point range or the
+#: theory its verified domain, and the parameters are refused by name.  W may also be
+#: exactly 0 (adhesionless contact); σ = 0 is JKR.  (ω (29a) is bounded too, by the law.)
+RANGES = {
+    "radius": (1e-12, 1e3, "m"),
+    "shear_modulus": (1e-6, 1e15, "Pa"),
+    "surface_tension": (0.0, 1e9, "N/m"),
+    "work_of_adhesion": (1e-15, 1e9, "J/m^2"),
+    "poisson_ratio": (0.0, 0.5, ""),
+}
 
 
 def finite(name: str, value: Any, unit: str) -> float:
@@ -35,13 +48,13 @@ class ContactParameters:
     Parameters
     ----------
     radius : float
-        Sphere radius R [m], > 0.
+        Sphere radius R [m], 1e-12 … 1e3.
     shear_modulus : float
-        Substrate shear modulus μ [Pa], > 0.
+        Substrate shear modulus μ [Pa], 1e-6 … 1e15.
     surface_tension : float
-        Substrate–air surface tension σ [N/m], ≥ 0 (0: JKR).
+        Substrate–air surface tension σ [N/m], 0 (JKR) … 1e9.
     work_of_adhesion : float
-        Work of adhesion W [J/m²], ≥ 0 (0: adhesionless Hertz-like contact).
+        Work of adhesion W [J/m²], 0 (adhesionless Hertz-like contact) or 1e-15 … 1e9.
     poisson_ratio : float
         Substrate Poisson ratio ν [1], 0 ≤ ν ≤ 0.5 (default 0.5, incompressible).
     """
@@ -68,6 +81,14 @@ class ContactParameters:
             raise ValueError(f"work_of_adhesion must be >= 0 (got {W} J/m^2)")
         if not 0.0 <= nu <= 0.5:
             raise ValueError(f"poisson_ratio must be in [0, 0.5] (got {nu})")
+        for name, v in (("radius", R), ("shear_modulus", mu), ("surface_tension", s),
+                        ("work_of_adhesion", W)):
+            lo, hi, unit = RANGES[name]
+            if not (lo <= v <= hi or (v == 0.0 and name == "work_of_adhesion")):
+                zero = " or 0" if name == "work_of_adhesion" else ""
+                raise ValueError(f"{name} must be in [{lo:g}, {hi:g}] {unit}{zero} "
+                                 f"(got {v} {unit}): outside, the law's scales leave the "
+                                 "verified range")
         for name, v in (("radius", R), ("shear_modulus", mu), ("surface_tension", s),
                         ("work_of_adhesion", W), ("poisson_ratio", nu)):
             object.__setattr__(self, name, v)

@@ -1,0 +1,97 @@
+"""Right or refused: the law over its whole accepted parameter box.
+
+Parameters are drawn log-uniformly over ContactParameters' accepted ranges (R 1e-12…1e3 m,
+μ 1e-6…1e15 Pa, σ 0 or up to 1e9 N/m, W 0 or 1e-15…1e9 J/m², any ν, any support stiffness
+k̃ 1e-16…1e16 of the contact's scale) and at the corners of the box.  Every accepted
+parameter set must give finite outputs with the law's invariants on an approach–retract
+walk; the only refusal allowed is a ValueError that names the parameter (ω above its
+verified range names σ and W).  Before these ranges, 594 of 1800 extreme combinations
+failed with a bare ZeroDivisionError or OverflowError.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+
+import pytest
+
+from contact_fmu.law import ContactLaw, ContactParameters
+from contact_fmu.law.parameters import RANGES
+
+NAMES = ("radius", "shear_modulus", "surface_tension", "work_of_adhesion", "poisson_ratio",
+         "support_stiffness")
+
+
+def drive(p: ContactParameters, control: str, k_hat: float):
+    """Build the law and walk it; returns None, or the refusal's message."""
+    scale = p.P_scale / p.delta_scale if p.work_of_adhesion > 0 else p.shear_modulus * p.radius
+    k = k_hat * scale
+    try:
+        law = ContactLaw(p, control=control, support_stiffness=k)
+    except ValueError as exc:
+        return str(exc)
+    ci = law.critical_inputs()
+    X = abs(ci["pull_off"]) or (1e-3 * p.radius if control != "load" else 1e-9 * law._F)
+    prev = None
+    for x in (-2 * X, 0.0, X, 3 * X, 1e3 * X, -0.5 * X, -3 * X, 2 * X, 1e-6 * X, -X):
+        o = law.step(x)
+        vals = (o.force, o.radius, o.depth, o.stiffness, o.external_work, o.energy_released)
+        assert all(math.isfinite(v) for v in vals), (p, control, k, x, o)
+        assert o.radius >= 0.0
+        if control == "compliant" and o.in_contact:
+            tol = 1e-9 * (k * (abs(x) + abs(o.depth)) + abs(o.force))
+            assert abs(o.force - k * (x - o.depth)) <= tol, (p, k, x, o)
+        if prev is not None:
+            assert o.events >= prev.events
+        prev = o
+    return None
+
+
+def _refusal_ok(msg: str) -> bool:
+    return any(name in msg for name in NAMES)
+
+
+def test_random_parameters_over_the_accepted_box():
+    rng = random.Random(20261217)
+
+    def lu(lo, hi):
+        return 10.0 ** rng.uniform(math.log10(lo), math.log10(hi))
+
+    refused = 0
+    for _ in range(300):
+        p = ContactParameters(
+            radius=lu(*RANGES["radius"][:2]), shear_modulus=lu(*RANGES["shear_modulus"][:2]),
+            surface_tension=0.0 if rng.random() < 0.1 else lu(1e-15, RANGES["surface_tension"][1]),
+            work_of_adhesion=0.0 if rng.random() < 0.15 else lu(*RANGES["work_of_adhesion"][:2]),
+            poisson_ratio=rng.choice([0.0, 0.5, 0.5 * rng.random()]))
+        msg = drive(p, rng.choice(["displacement", "load", "compliant"]), lu(1e-16, 1e16))
+        if msg is not None:
+            refused += 1
+            assert _refusal_ok(msg) and "omega" in msg, msg
+    assert refused < 150      # most of the box is accepted (ω > 1e12 is the refusal)
+
+
+def test_corners_of_the_accepted_box():
+    ends = {k: v[:2] for k, v in RANGES.items()}
+    for R, mu, s, W, nu in itertools.product(ends["radius"], ends["shear_modulus"],
+                                             (0.0, 1e-15, ends["surface_tension"][1]),
+                                             (0.0,) + ends["work_of_adhesion"], (0.0, 0.5)):
+        p = ContactParameters(radius=R, shear_modulus=mu, surface_tension=s,
+                              work_of_adhesion=W, poisson_ratio=nu)
+        for control, k_hat in (("displacement", 1.0), ("load", 1.0), ("compliant", 1e-16),
+                               ("compliant", 1.0), ("compliant", 1e16)):
+            msg = drive(p, control, k_hat)
+            assert msg is None or _refusal_ok(msg), msg
+
+
+@pytest.mark.parametrize("name, value", [("radius", 1e-13), ("radius", 1e4),
+                                         ("shear_modulus", 1e-7), ("shear_modulus", 1e16),
+                                         ("surface_tension", 1e10), ("work_of_adhesion", 1e-16),
+                                         ("work_of_adhesion", 1e10)])
+def test_outside_the_box_is_refused_by_name(name, value):
+    kw = dict(radius=1e-4, shear_modulus=1e3, surface_tension=0.02, work_of_adhesion=1e-4)
+    kw[name] = value
+    with pytest.raises(ValueError, match=name):
+        ContactParameters(**kw)
