@@ -95,3 +95,11 @@ def test_outside_the_box_is_refused_by_name(name, value):
     kw[name] = value
     with pytest.raises(ValueError, match=name):
         ContactParameters(**kw)
+
+
+@pytest.mark.parametrize("k_hat", [1e-17, 1e17])
+def test_support_stiffness_outside_its_range_is_refused_by_name(k_hat):
+    p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=0.02,
+                          work_of_adhesion=1e-4)
+    with pytest.raises(ValueError, match="support_stiffness must be within"):
+        ContactLaw(p, control="compliant", support_stiffness=k_hat * p.P_scale / p.delta_scale)

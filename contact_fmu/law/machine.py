@@ -77,6 +77,9 @@ _JKR_A_MIN = 0.25
 
 #: inputs beyond this many load/depth scales are rejected (â³ would overflow)
 X_MAX = 1e90
+#: accepted support stiffness k̃ = k δ_s/P_s of compliant control (verified over it; beyond,
+#: load or displacement control is the same law to rounding)
+K_HAT_RANGE = (1e-16, 1e16)
 #: largest accepted ω (29a): critical points and branch verified to there (P̂_off = −2/3 to
 #: 1e-15 from ω ≈ 1e8 on)
 OMEGA_MAX = 1e12
@@ -230,6 +233,11 @@ class ContactLaw:
                 f"exceeds {OMEGA_MAX:g} (the law is verified to there; the liquid-like limit "
                 "omega -> inf is reached to rounding long before)")
         self._k = k * self._D / self._F if k is not None else math.inf
+        if k is not None and not K_HAT_RANGE[0] <= self._k <= K_HAT_RANGE[1]:
+            raise ValueError(
+                f"support_stiffness must be within {K_HAT_RANGE[0]:g} … {K_HAT_RANGE[1]:g} "
+                f"times the contact's stiffness scale {self._S:.6g} N/m (got {k} N/m): "
+                "beyond, use control='load' (k → 0) or 'displacement' (k → ∞)")
         self._k_si = k if k is not None else math.inf
         self._omega = p.omega
         self._R5 = 0.2 * R                   # small-strain limit a/R <= 0.2
