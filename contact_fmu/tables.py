@@ -1,4 +1,4 @@
-"""Evaluator of the Hertz-like factors P̄_H, δ̄_H, φ, Λ at any β ≥ 0 (issue 2, item 6).
+"""Evaluator of the Hertz-like factors P̄_H, δ̄_H, φ, Λ at any β ≥ 0 (Hui et al. 2015, section 3).
 
 Hui et al. (2015), section 3: the Hertz-like load and displacement (17a,b) are
 

@@ -40,7 +40,7 @@ AMBIGUOUS = 1e-12
 
 
 def random_parameters(rng, adhesive=True, jkr_share=0.1):
-    """ContactParameters drawn log-uniformly over the decades of issue 5.
+    """ContactParameters drawn log-uniformly over the decades the stress tests cover.
 
     ω is drawn first (log-uniform in 1e-6…1e6), then μR below the bound that keeps
     σ = ω (μ_eff R)^{2/3} (9πW/4)^{1/3} ≤ 1 N/m (μ_eff ≤ μ), then R and μ = μR/R in range.

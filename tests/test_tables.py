@@ -19,7 +19,7 @@ from contact_fmu import tables
 from contact_fmu.tables import HertzValues, TableFileError, hertz_values
 
 FIELDS = HertzValues._fields
-VALUE_RTOL = 1e-9    # issue 2, item 6: relative to the solver
+VALUE_RTOL = 1e-9    # the tables' accuracy goal: values within 1e-9 of the solver (relative)
 
 # Relative tolerance of the β-derivatives against the solver, per β range: the goal 1e-9
 # where the solver's own derivatives are that consistent; elsewhere the level of the
@@ -133,7 +133,7 @@ def test_beta_zero_is_exactly_hertz_and_derivatives_are_the_limits(table):
 
 
 def test_small_beta_has_the_beta_log_beta_term(table):
-    """P̄_H − 1 is not linear in β: (P̄_H − 1)/β varies like ln β (issue 2, DESIGN)."""
+    """P̄_H − 1 is not linear in β: (P̄_H − 1)/β varies like ln β (the boundary layer at the contact edge; DESIGN.md)."""
     a = [(hertz_values(b).P_H - 1.0) / b for b in (1e-7, 1e-6, 1e-5)]
     slope1, slope2 = a[1] - a[0], a[2] - a[1]
     assert abs(slope1) > 0.1 and abs(slope2 - slope1) < 1e-2 * abs(slope1)
