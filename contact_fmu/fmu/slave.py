@@ -22,6 +22,16 @@ loaded in one process therefore each run their own code.
 The file must stay importable as a top-level module: standard library and pythonfmu only,
 no relative imports, and exactly one line ``class …(Fmi2Slave):`` — pythonfmu's binary
 finds the slave class by matching that line in this file.
+
+pythonfmu 0.7's ``findClass`` (run once per fmi2Instantiate, not on fmi2Reset) imports this
+module, then executes the whole file *again* with the module's dict as globals and a fresh
+dict as locals, only to learn the slave class's name; it then releases the module dict,
+which it only borrowed, and leaks a list holding every class that execution defined (see
+docs/pythonfmu-bugs.md).  The file detects that second execution (``globals() is not
+locals()`` at module level, never true for an import) and (1) takes the one reference to
+the module dict that findClass will drop, (2) at its end leaves in findClass's locals only
+the module's own slave class, so that the leaked list keeps alive a class that lives anyway
+instead of a fresh copy of it (about 66 kB per instantiation).
 """
 
 from __future__ import annotations
@@ -43,6 +53,13 @@ from urllib.parse import unquote
 from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability,
                        Integer, Real, String)
 from pythonfmu.enums import Fmi2Status
+
+if globals() is not locals():
+    # pythonfmu's findClass is re-executing this file (see the module docstring) and will
+    # Py_DECREF the module dict, which it only borrowed, once it is done: give it that
+    # reference now, exactly once per findClass call.  (Here, before anything that could
+    # raise: an extra reference only leaks the dict; a missing one frees a live dict.)
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
 
 # --- lines rewritten by the build (keep each on one line, exactly this form) ---------------
 BUILD_TAG = ""  # empty: running from a source tree (tests); a built FMU has a unique tag
@@ -585,3 +602,23 @@ class ContactFMUSlave(Fmi2Slave):
             return json.loads(state.decode("utf-8"))
         except ValueError as exc:
             return {"format": None, "error": f"cannot deserialize FMU state: {exc}"}
+
+
+def _findclass_locals(namespace: dict, module_globals: dict) -> None:
+    """Reduce findClass's locals to the module's own slave class (see the module docstring).
+
+    findClass keeps a list of every class it finds there (and so the class) for ever, and
+    then takes the class it returns from the module, by name: that name must stay, bound to
+    a subclass of Fmi2Slave.  Left unchanged if the module's class is not found.
+    """
+    own = {name: cls for name, cls in module_globals.items()
+           if name in namespace and isinstance(cls, type) and issubclass(cls, Fmi2Slave)
+           and cls is not Fmi2Slave and cls.__module__ == module_globals.get("__name__")}
+    if own:
+        namespace.clear()   # the fresh copies become garbage (collected with their cycles)
+        namespace.update(own)
+
+
+# Last statement: nothing after it may need a name from findClass's locals.
+if globals() is not locals():
+    _findclass_locals(locals(), globals())
