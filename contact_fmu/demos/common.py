@@ -143,7 +143,8 @@ def ensure_fmu(out_dir: str | os.PathLike, fmu: str | os.PathLike | None = None,
                verbose: bool = True) -> Path:
     """Path of the FMU to drive: ``fmu`` if given, else build ``out_dir/ContactFMU.fmu``.
 
-    The build (``contact-fmu build``) needs pythonfmu; it takes well under a second here.
+    The build (``contact-fmu build``) needs pythonfmu and matplotlib (the icon); it takes
+    0.6 s here, plus about a second for the first import of matplotlib in a process.
     """
     if fmu is not None:
         path = Path(fmu)

@@ -15,17 +15,28 @@ The build
    steps (a bundle that cannot run fails the build), and lets pythonfmu package it;
 4. rewrites ``modelDescription.xml``: units (UnitDefinitions with SI base-unit exponents),
    bounds, version, and a complete ModelStructure (Outputs and InitialUnknowns with their
-   dependencies), which pythonfmu 0.7 does not write.
+   dependencies), which pythonfmu 0.7 does not write;
+5. adds the FMU's own documentation (FMI 2.0, section 2.2.1): ``documentation/index.html``
+   (what it models, the variable table generated from the slave's PARAMETERS, INPUTS and
+   OUTPUTS and the patched model description, control modes, hysteresis conventions,
+   behaviour on bad calls, known limitations, the paper) and the icon ``model.png``, the
+   force–depth loop of an approach–retract cycle computed with the law at the start values
+   and drawn with matplotlib.  Both depend only on the sources (fixed zip timestamps, no
+   PNG metadata).
 
-Only the standard library is imported at module level; pythonfmu is imported when building.
+Only the standard library is imported at module level; pythonfmu, matplotlib and the law are
+imported when building.
 """
 
 from __future__ import annotations
 
 import ast
+import base64
 import hashlib
+import html
 import importlib.resources
 import importlib.util
+import io
 import os
 import re
 import shutil
@@ -329,6 +340,430 @@ def patch_model_description(xml: bytes, version: str) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
+# --- documentation inside the FMU ---------------------------------------------------------------
+#: Where FMI 2.0 (section 2.2.1) puts the FMU's documentation and its icon.
+DOCUMENTATION_FILE = "documentation/index.html"
+ICON_FILE = "model.png"
+#: Width and height of the icon [pixels].
+ICON_PIXELS = 256
+#: The paper the FMU implements.
+PAPER = ("C.-Y. Hui, T. Liu, T. Salez, E. Raphaël, A. Jagota, Indentation of a rigid sphere "
+         "into an elastic substrate with surface tension and adhesion, Proc. R. Soc. A 471 "
+         "(2015) 20140727")
+PAPER_DOI = "10.1098/rspa.2014.0727"
+#: Zip timestamp of the files the build adds: their bytes depend only on the sources.
+_ADDED_DATE_TIME = (1980, 1, 1, 0, 0, 0)
+
+
+def _added_entry(arcname: str) -> zipfile.ZipInfo:
+    """Zip entry of a file the build adds: fixed timestamp, regular file, rw-r--r--."""
+    info = zipfile.ZipInfo(arcname, date_time=_ADDED_DATE_TIME)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = 0o100644 << 16
+    return info
+
+
+def icon_cycle(steps: int = 400) -> tuple[list[list[tuple[float, float]]],
+                                           list[tuple[tuple[float, float], tuple[float, float]]]]:
+    """The icon's approach–retract cycle in displacement control at the FMU's start values.
+
+    Imposed depth from a gap of 1.6 depth scales δ_s to 2 δ_s and back to 1.5 δ_c (beyond
+    the pull-off depth δ_c < 0), stepped through :class:`contact_fmu.law.ContactLaw`.
+
+    Returns
+    -------
+    segments : list of list of (δ/δ_s, F/P_s)
+        The continuous pieces of the force–depth curve (normalized per (27), (33)).
+    jumps : list of ((δ/δ_s, F/P_s), (δ/δ_s, F/P_s))
+        Start and end of each jump (jump-in at δ = 0, pull-off at δ_c).
+    """
+    from .. import theory
+    from ..law import ContactLaw, ContactParameters
+    from .slave import PARAMETERS
+
+    start = {v.name: v.start for v in PARAMETERS}
+    params = ContactParameters(radius=start["R"], shear_modulus=start["mu"],
+                               surface_tension=start["sigma"], work_of_adhesion=start["W"],
+                               poisson_ratio=start["nu"])
+    law = ContactLaw(params, control="displacement")
+    d_s, P_s = params.delta_scale, params.P_scale
+    d_c = theory.critical_points(params.omega).delta_c
+    corners = (-1.6, 2.0, 1.5 * d_c)
+    path = [corners[0] + (corners[1] - corners[0]) * k / steps for k in range(steps + 1)]
+    path += [corners[1] + (corners[2] - corners[1]) * k / steps for k in range(1, steps + 1)]
+    segments: list[list[tuple[float, float]]] = [[]]
+    jumps = []
+    prev = None
+    for x in path:
+        out = law.step(x * d_s)
+        point = (out.depth / d_s, out.force / P_s)
+        if out.step_events and prev is not None:
+            jumps.append((prev, point))
+            segments.append([])
+        segments[-1].append(point)
+        prev = point
+    return segments, jumps
+
+
+def render_icon(pixels: int = ICON_PIXELS) -> bytes:
+    """``model.png``: the force–depth loop of :func:`icon_cycle`, ``pixels`` square.
+
+    The branch is solid, the jumps are dashed arrows and the energy released per cycle (the
+    loop between the branch and F = 0) is shaded.  No text and no PNG metadata, so the bytes
+    depend only on the law and the matplotlib version.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import FancyArrowPatch
+
+    segments, jumps = icon_cycle()
+    fig = Figure(figsize=(pixels / 100.0, pixels / 100.0), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.06, 0.06, 0.88, 0.88))
+    ax.set_axis_off()
+    blue, red = "#1f5fa8", "#d1495b"
+    # the loop: along the branch from the pull-off depth up to δ = 0, closed by F = 0
+    branch = max(segments, key=len)
+    loop = [p for p in branch if p[0] <= 0.0]
+    if loop:
+        xs = [p[0] for p in loop]
+        ys = [p[1] for p in loop]
+        ax.fill_between(xs, ys, 0.0, color=blue, alpha=0.18, lw=0)
+    ax.axhline(0.0, color="0.55", lw=1.5, zorder=1)
+    ax.axvline(0.0, color="0.55", lw=1.5, zorder=1)
+    for seg in segments:
+        ax.plot([p[0] for p in seg], [p[1] for p in seg], color=blue, lw=4.5,
+                solid_capstyle="round", zorder=2)
+    for (x0, y0), (x1, y1) in jumps:
+        ax.plot([x0, x1], [y0, y1], color=red, lw=3.0, ls=(0, (2.0, 1.2)), zorder=3)
+        ax.add_artist(FancyArrowPatch((x0, y0), (x1, y1), arrowstyle="-|>",
+                                      mutation_scale=pixels / 8.0, color=red, lw=0.0,
+                                      shrinkA=0.0, shrinkB=0.0, zorder=4))
+    xs = [p[0] for seg in segments for p in seg]
+    ys = [p[1] for seg in segments for p in seg]
+    pad_x, pad_y = 0.06 * (max(xs) - min(xs)), 0.06 * (max(ys) - min(ys))
+    ax.set_xlim(min(xs) - pad_x, max(xs) + pad_x)
+    ax.set_ylim(min(ys) - pad_y, max(ys) + pad_y)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    return buf.getvalue()
+
+
+_CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", Helvetica, Arial, sans-serif;
+       max-width: 60em; margin: 2em auto; padding: 0 1.2em; line-height: 1.5; color: #222; }
+header { display: flex; align-items: center; gap: 1.5em; }
+header img { width: 128px; height: 128px; border: 1px solid #ddd; border-radius: 8px; }
+h1 { font-size: 1.6em; margin: 0.2em 0; }
+h2 { font-size: 1.25em; margin-top: 1.8em; border-bottom: 1px solid #ccc; }
+h3 { font-size: 1.05em; margin-bottom: 0.3em; }
+code, pre { font-family: ui-monospace, Menlo, Consolas, monospace; font-size: 0.92em; }
+pre { background: #f5f5f5; padding: 0.7em 1em; overflow-x: auto; border-radius: 4px; }
+table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.93em; }
+th, td { border: 1px solid #ccc; padding: 0.3em 0.6em; text-align: left; vertical-align: top; }
+th { background: #eef2f7; }
+tr.parameter td.causality { color: #555; }
+tr.input td.causality { color: #1f5fa8; font-weight: 600; }
+tr.output td.causality { color: #2e7d32; font-weight: 600; }
+.meta { color: #555; font-size: 0.95em; }
+.note { background: #fff8e1; border-left: 4px solid #f0b400; padding: 0.5em 1em; }
+""".strip()
+
+
+def _variable_rows(root: ET.Element) -> list[dict[str, str]]:
+    """One row per variable of the slave's PARAMETERS, INPUTS and OUTPUTS (in that order),
+    with value reference, variability and unit read from the model description ``root``
+    (a mismatch with the slave's definitions is a :class:`BuildError`)."""
+    from .slave import INPUTS, OUTPUTS, PARAMETERS
+
+    in_md = {}
+    for sv in root.find("ModelVariables"):
+        typed = next(iter(sv))
+        in_md[sv.get("name")] = (sv, typed)
+    rows = []
+    for v in PARAMETERS + INPUTS + tuple(v for v, _ in OUTPUTS):
+        if v.name not in in_md:
+            raise BuildError(f"documentation: variable {v.name!r} not in the model description")
+        sv, typed = in_md[v.name]
+        unit = typed.get("unit")
+        if typed.tag != v.type or sv.get("causality") != v.causality or unit != v.unit:
+            raise BuildError(f"documentation: variable {v.name!r} differs between the slave "
+                             "and the model description")
+        if v.start is None:
+            start = ""
+        elif v.type == "Boolean":
+            start = "true" if v.start else "false"
+        elif v.type == "Real":
+            start = f"{float(v.start):g}"
+        else:
+            start = str(v.start)
+        rows.append({
+            "name": v.name, "vr": sv.get("valueReference"), "causality": v.causality,
+            "type": v.type, "variability": sv.get("variability", "continuous"),
+            "unit": unit or "", "start": start,
+            "min": "" if v.min is None else f"{float(v.min):g}",
+            "max": "" if v.max is None else f"{float(v.max):g}",
+            "description": v.description or "",
+        })
+    return rows
+
+
+def documentation_html(model_description: bytes, icon: bytes | None = None,
+                       tag: str = "") -> bytes:
+    """``documentation/index.html`` of the FMU (UTF-8; self-contained, icon inlined).
+
+    Parameters
+    ----------
+    model_description : bytes
+        The patched ``modelDescription.xml`` (name, version, variables and their units).
+    icon : bytes, optional
+        ``model.png``, shown in the header as a data URI.
+    tag : str
+        Build tag (:func:`build_tag`), printed with the version.
+    """
+    from .slave import CONTROL_INPUT
+
+    root = ET.fromstring(model_description)
+    esc = html.escape
+    name = root.get("modelName", DEFAULT_NAME)
+    version = root.get("version", "unknown")
+    tool = root.get("generationTool", "")
+    exp = root.find("DefaultExperiment")
+    rows = _variable_rows(root)
+
+    table = ["<table id=\"variables\">",
+             "<tr><th>Name</th><th>Causality</th><th>Type</th><th>Variability</th>"
+             "<th>Unit</th><th>Start</th><th>Min</th><th>Max</th><th>Value ref.</th>"
+             "<th>Meaning</th></tr>"]
+    for r in rows:
+        table.append(
+            f"<tr id=\"var-{esc(r['name'])}\" class=\"{esc(r['causality'])}\">"
+            f"<td class=\"name\"><code>{esc(r['name'])}</code></td>"
+            f"<td class=\"causality\">{esc(r['causality'])}</td>"
+            f"<td class=\"type\">{esc(r['type'])}</td>"
+            f"<td class=\"variability\">{esc(r['variability'])}</td>"
+            f"<td class=\"unit\">{esc(r['unit'])}</td>"
+            f"<td class=\"start\">{esc(r['start'])}</td>"
+            f"<td class=\"min\">{esc(r['min'])}</td>"
+            f"<td class=\"max\">{esc(r['max'])}</td>"
+            f"<td class=\"vr\">{esc(r['vr'] or '')}</td>"
+            f"<td class=\"description\">{esc(r['description'])}</td></tr>")
+    table.append("</table>")
+
+    units = ["<table id=\"units\">", "<tr><th>Unit</th><th>SI base units</th></tr>"]
+    for unit, exps in UNITS.items():
+        base = " ".join(f"{b}<sup>{e}</sup>" if e != 1 else b for b, e in exps.items())
+        units.append(f"<tr><td><code>{esc(unit)}</code></td><td>{base or '1 (dimensionless)'}"
+                     "</td></tr>")
+    units.append("</table>")
+
+    experiment = ""
+    if exp is not None:
+        experiment = (f"The default experiment runs from {esc(exp.get('startTime', '0'))} s to "
+                      f"{esc(exp.get('stopTime', '?'))} s with a step of "
+                      f"{esc(exp.get('stepSize', '?'))} s.  ")
+    img = ""
+    if icon:
+        img = ("<img alt=\"force–depth loop of an approach–retract cycle\" "
+               f"src=\"data:image/png;base64,{base64.b64encode(icon).decode('ascii')}\" />")
+    modes = "".join(
+        f"<li><code>{esc(mode)}</code>: input <code>{esc(x)}</code></li>"
+        for mode, x in CONTROL_INPUT.items())
+    doi = f"https://doi.org/{PAPER_DOI}"
+
+    body = f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8" />
+<meta name="viewport" content="width=device-width, initial-scale=1" />
+<title>{esc(name)}: adhesive sphere contact with surface tension (FMI 2.0 co-simulation)</title>
+<style>
+{_CSS}
+</style>
+</head>
+<body>
+<header>
+{img}
+<div>
+<h1>{esc(name)}</h1>
+<p>A rigid sphere pressed into, and pulled off, a soft elastic substrate with
+<strong>surface tension</strong> and <strong>adhesion</strong>: a force law with the real
+hysteresis (jump-in, pull-off), as an FMI 2.0 co-simulation FMU.</p>
+<p class="meta">Version {esc(version)}{f" (build {esc(tag)})" if tag else ""} · {esc(tool)}</p>
+</div>
+</header>
+
+<nav><p><a href="#model">What it models</a> · <a href="#variables-section">Variables</a> ·
+<a href="#modes">Control modes</a> · <a href="#hysteresis">Hysteresis conventions</a> ·
+<a href="#stepping">Stepping</a> · <a href="#usage">Using it</a> ·
+<a href="#bad-calls">Bad calls</a> · <a href="#limitations">Known limitations</a> ·
+<a href="#reference">Reference</a></p></nav>
+
+<h2 id="model">What it models</h2>
+<p>A rigid sphere of radius <i>R</i> on an incompressible elastic half-space of shear modulus
+<i>μ</i> whose free surface carries a tension <i>σ</i>, with work of adhesion <i>W</i>
+(Hui, Liu, Salez, Raphaël &amp; Jagota 2015).  Given the imposed indentation, the applied
+load or the displacement of a compliant support, the FMU returns the contact force, the
+contact radius, the indentation, the contact state and the energies.  In contact the state
+lies on the adhesive equilibrium branch (energy release rate <i>G</i> = <i>W</i>):</p>
+<pre>P̂ = P̄_H(β) â³ − 2 √(â³/Λ(β))            (28a)
+δ̂ = 3 â² δ̄_H(β) − 4 φ(β) √(â/Λ(β))       (33)
+β = ω/â,   ω = σ / [(μR)^(2/3) (9πW/4)^(1/3)]   (29a)</pre>
+<p>with P̂ = P/(3πRW/2), â = a/[½ (9πW/4μ)^(1/3) R^(2/3)] and δ̂ = δ/(a_s²/3R), where
+a_s is that radius scale (the JKR pull-off radius).  P̄_H, δ̄_H, φ and Λ are the Hertz-like
+load, depth, compliance factor and Λ = φ + βφ′ of the paper's integral equation (16),
+evaluated from validated tables bundled in <code>resources/</code>.  <i>σ</i> = 0 is exactly
+JKR (pull-off −3πRW/2 under load control); <i>ω</i> → ∞ is the liquid-like limit (−πRW);
+<i>W</i> = 0 is the adhesionless Hertz-like contact (no hysteresis).  A compressible
+substrate (<i>ν</i> &lt; 0.5) uses <i>μ</i>/(2(1 − <i>ν</i>)) (paper §5).</p>
+<p>Signs: <i>δ</i> &gt; 0 is indentation into the substrate; a force <i>F</i> &gt; 0 pushes the
+sphere into the substrate (compressive), <i>F</i> &lt; 0 is tensile (adhesion holds the sphere).
+The theory is small-strain: <code>small_strain_ok</code> turns false when a/R &gt; 0.2.
+Time does not enter the law: it is quasi-static, and its state changes only in
+<code>fmi2DoStep</code>.</p>
+
+<h2 id="variables-section">Variables</h2>
+<p>Parameters have variability <i>fixed</i> (set them before leaving initialization mode);
+Real inputs and outputs are <i>continuous</i>, Integer and Boolean outputs <i>discrete</i>.
+Only the input of the selected control mode is used; the others are ignored.  Every output
+depends on the inputs and the parameters (direct feedthrough), except <code>omega</code>,
+which depends on the parameters only.  {experiment}The start values are a soft gel
+(μ = 1 kPa, σ = 0.02 N/m) and a 100 µm sphere with weak adhesion (ω ≈ 1.04), which stays
+within small strain over an approach–retract cycle like the icon's.</p>
+{chr(10).join(table)}
+<h3>Units</h3>
+{chr(10).join(units)}
+
+<h2 id="modes">Control modes</h2>
+<p>The String parameter <code>control</code> selects what drives the contact:</p>
+<ul>{modes}</ul>
+<table>
+<tr><th>Mode</th><th>Input</th><th>Out of contact</th><th>Jump-in (approach)</th>
+<th>Pull-off (retraction)</th></tr>
+<tr><td><code>displacement</code></td><td><code>delta</code> [m], imposed indentation</td>
+<td><code>F</code> = 0, <code>a</code> = 0, <code>depth</code> = <code>delta</code>
+(a gap while negative)</td>
+<td>at <code>delta</code> ≥ 0, to the stable root of (33); the force turns tensile at once</td>
+<td>at the end of the displacement-stable branch, <i>δ</i>_c (dδ/da = 0), where
+<i>F</i> jumps back to 0</td></tr>
+<tr><td><code>load</code></td><td><code>F_applied</code> [N], dead load</td>
+<td><code>F</code> = 0 (no contact force), <code>a</code> = 0, <code>depth</code> = 0
+(the level at which the next approach touches)</td>
+<td>at <code>F_applied</code> ≥ 0 (touch), to the stable root of (28a): a = a₀ at zero load</td>
+<td>when <code>F_applied</code> &lt; P_off, the end of the load-stable branch
+(dP/da = 0)</td></tr>
+<tr><td><code>compliant</code></td><td><code>z</code> [m], support displacement
+(<code>k_support</code> [N/m])</td>
+<td>the sphere follows the support: <code>depth</code> = <code>z</code>, <code>F</code> = 0</td>
+<td>at <code>z</code> ≥ 0, to the stable root of z(a) = δ(a) + P(a)/k</td>
+<td>where dz/da = 0, between the load- and displacement-controlled limits</td></tr>
+</table>
+
+<h2 id="hysteresis">Hysteresis conventions</h2>
+<ul>
+<li><b>Jump-in on approach at input 0.</b> Out of contact, the sphere touches when the
+active input reaches 0 from below (<code>delta</code> ≥ 0, <code>F_applied</code> ≥ 0 or
+<code>z</code> ≥ 0) and lands at once on the stable branch: adhesion pulls it in, so in
+displacement control the force jumps to a tensile value and the contact radius to a finite
+one.</li>
+<li><b>Pull-off at the branch end.</b> In contact the state follows the stable branch in both
+directions (no hysteresis along it); retracting past the end of the branch that is stable
+for the control mode, the contact is lost: <code>F</code> → 0, <code>a</code> → 0.  Under
+displacement control the most tensile force on the way (P_off, where dF/dδ = 0) is passed
+before the pull-off at δ_c.  With <i>W</i> = 0 there are no jumps: contact starts and
+ends at input 0.</li>
+<li><b>Load control.</b> <code>F_applied</code> is the load on the sphere; in contact the
+contact force <code>F</code> balances it.  A free sphere's position is not fixed by a dead
+load, so out of contact <code>F</code>, <code>a</code> and <code>depth</code> are 0.  A
+load below P_off pulls the sphere off; it touches again only when the load reaches 0.</li>
+<li><b>Compliant support.</b> The support of stiffness <code>k_support</code> is displaced
+by <code>z</code>; the force on the contact is <i>P</i> = <i>k</i> (<i>z</i> − <i>δ</i>), with
+<i>δ</i> = <code>depth</code>.  Stiff supports tend to displacement control, soft ones to
+load control.</li>
+<li><b>Bookkeeping.</b> <code>events</code> counts jump-ins plus pull-offs;
+<code>E_released</code> accumulates the energy released at the jumps;
+<code>W_ext</code> = ∫F d(depth) is the external work, computed independently.  Over every
+closed cycle the two increase by the same amount (the loop area).</li>
+</ul>
+
+<h2 id="stepping">Stepping: direct feedthrough and doStep</h2>
+<p>Outputs are direct feedthrough: <code>fmi2GetReal</code> right after
+<code>fmi2SetReal</code> of the active input returns the law's response to the new input
+from the committed state, without changing it (computed when read, cached per input).
+<code>fmi2DoStep</code> commits that input: a jump happens in the first step whose input
+crosses the threshold, whatever the step size.  A master can therefore locate a jump by
+bisection on the input with reads alone, then commit the last input before it.  The FMU
+state (<code>canGetAndSetFMUstate</code>, <code>canSerializeFMUstate</code>) includes the
+hidden hysteresis state.</p>
+
+<h2 id="usage">Using it</h2>
+<p>With zero inputs the default experiment stays out of contact and the outputs are flat;
+drive <code>delta</code> through a cycle.  With fmpy's command line and an input file (CSV
+with a <code>time</code> [s] column and a <code>delta</code> [m] column, linearly
+interpolated; the contact_fmu repository ships
+<code>demos/approach_retract_input.csv</code>, a cycle over the default experiment):</p>
+<pre>fmpy simulate {esc(name)}.fmu --input-file approach_retract_input.csv \\
+    --output-interval 1e-3 --output-file result.csv</pre>
+<p>For co-simulation fmpy uses <code>--output-interval</code> (<code>output_interval</code>
+of <code>simulate_fmu</code>) as the communication step; it ignores the step size.  fmpy
+warns that the unused inputs <code>F_applied</code> and <code>z</code> are missing from the
+file; they keep their start value 0.  A row of the result at time t<sub>k+1</sub> is the
+response to the input applied at t<sub>k</sub>.</p>
+
+<h2 id="bad-calls">Behaviour on bad calls</h2>
+<ul>
+<li><b>Invalid parameters</b> (a radius or shear modulus that is not positive, a negative
+surface tension or work of adhesion, a Poisson ratio outside [0, 0.5], values outside the
+law's verified range, a non-finite value, an unknown <code>control</code>): leaving
+initialization mode (or an output read during it, which builds the law) fails, with a log
+message (category error) that names the parameter,
+e.g. <code>invalid parameter R: radius must be &gt; 0 (got -1.0 m)</code>; the call returns
+<code>fmi2Fatal</code> (see below).</li>
+<li><b>A parameter changed after initialization</b> (to a different value) is refused the
+same way; setting the same value again is accepted.</li>
+<li><b>A NaN or infinite input</b>: Real outputs read NaN and the Integer/Boolean outputs
+report the committed state; <code>fmi2DoStep</code> returns <code>fmi2Discard</code> with a
+message (<code>input delta must be finite (got nan); state unchanged</code>) and keeps the
+state, so a later finite input continues from it.  An input beyond the law's representable
+range (more than 10<sup>90</sup> of its scale) is treated alike, with a warning when read.</li>
+<li><b>A value reference</b> that is not a variable of the called type (or not settable)
+fails the call; the log lists the offending value references.</li>
+<li><b>pythonfmu 0.7's status mapping.</b> Every Python exception in the slave becomes
+<code>fmi2Fatal</code> (the FMU logs the exception's message first, since pythonfmu loses
+it); the FMI standard allows no further use of an instance after <code>fmi2Fatal</code>.
+A refused <code>doStep</code> becomes <code>fmi2Discard</code> with
+<code>fmi2GetBooleanStatus(fmi2Terminated)</code> = true, so masters such as fmpy's
+<code>simulate_fmu</code> stop the run there.</li>
+</ul>
+
+<h2 id="limitations">Known limitations</h2>
+<ul>
+<li class="note"><b>Extraction path.</b> If the folder the FMU is extracted to contains a
+non-ASCII character, <code>%</code> or <code>#</code>, pythonfmu 0.7's
+<code>fmi2Instantiate</code> crashes.  Workaround: extract to a plain ASCII path, e.g.
+<code>fmpy.extract(fmu, unzipdir="/tmp/contact_fmu")</code>, and load from that folder
+(<code>FMU2Slave(unzipDirectory=...)</code>, or <code>fmpy simulate /tmp/contact_fmu</code>).</li>
+<li><b>Host.</b> The FMU runs inside the importing process's Python 3 interpreter
+(<code>needsExecutionTool</code>); the bundled package needs only the standard library.
+pythonfmu's binary does not link libpython: a host that is not itself Python must load
+libpython first (e.g. <code>LD_PRELOAD</code>).</li>
+<li><b>Crash at process exit.</b> pythonfmu 0.7's library releases Python objects during
+interpreter finalization; intermittently this corrupts the host's heap when the process
+exits (seen with fmpy's command line: <code>corrupted double-linked list</code>, exit status
+134 — and in C hosts), after the simulation results are complete and written.</li>
+<li><b>Co-simulation only</b> (pythonfmu 0.7 exports no Model Exchange); the FMU does not
+interpolate inputs within a step.</li>
+</ul>
+
+<h2 id="reference">Reference</h2>
+<p>{esc(PAPER)}, <a href="{doi}">doi:{PAPER_DOI}</a>.  Equation numbers on this page are the
+paper's.</p>
+</body>
+</html>
+"""
+    return body.encode("utf-8")
+
+
 # --- build --------------------------------------------------------------------------------------
 def _output_path(output: str | os.PathLike | None, name: str) -> Path:
     if output is None:
@@ -389,12 +824,16 @@ def build_fmu(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NA
 
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
+        icon = render_icon()
         with zipfile.ZipFile(raw) as zin, \
                 zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
             for item in zin.infolist():
                 data = zin.read(item.filename)
                 if item.filename == "modelDescription.xml":
                     data = patch_model_description(data, bundle_version(bundle))
+                    docs = documentation_html(data, icon, tag)
                 zout.writestr(item, data, compress_type=zipfile.ZIP_DEFLATED)
+            for arcname, data in ((DOCUMENTATION_FILE, docs), (ICON_FILE, icon)):
+                zout.writestr(_added_entry(arcname), data, compress_type=zipfile.ZIP_DEFLATED)
         os.replace(partial, out)
     return out
