@@ -188,7 +188,7 @@ def test_fmu_is_self_contained_with_unique_names(built_fmu):
     assert not any(n.startswith("resources/contact_fmu/") for n in names)
     tools = ("cli", "fmu", "demos", "sweep", "bench")
     assert not any(f"/{sub}/" in n for n in names for sub in tools)
-    assert not any(n.endswith(".png") for n in names)
+    assert [n for n in names if n.endswith(".png")] == ["model.png"]   # the icon only: no plots bundled
     for name, src in bundled.items():        # the bundle never names contact_fmu absolutely
         for node, _ in fmu_build._absolute_self_references(ast.parse(src)):
             pytest.fail(f"{name}:{node.lineno} refers to contact_fmu absolutely")
