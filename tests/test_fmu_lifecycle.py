@@ -1,4 +1,4 @@
-"""FMU instance lifecycle through pythonfmu 0.7's binary: many instantiate/free cycles.
+"""FMU instance lifecycle through pythonfmu 0.7's binary: instantiate/free cycles, and exit.
 
 pythonfmu's ``findClass`` (PySlaveInstance.cpp, once per fmi2Instantiate) executes the slave
 file a second time with the module's dict as globals and a fresh dict as locals, then
@@ -8,6 +8,13 @@ The slave compensates (see contact_fmu/fmu/slave.py and docs/pythonfmu-bugs.md):
 reference to its module dict in that second execution and leaves only its own class in the
 locals.  These tests check both in-process (a simulated findClass) and through the binary
 (2000 cycles in one child process; CONTACT_FMU_LIFECYCLE_CYCLES overrides the count).
+
+At process exit pythonfmu's library destructor writes into its already destroyed
+``std::shared_ptr<PyState>`` (a use-after-free that corrupts the heap; with NumPy in a C host
+the next free() aborts).  The slave schedules the library's own release with __cxa_atexit so
+that it runs first; the exit tests check that Python hosts (fmpy, NumPy imported, several
+library copies) and a C host whose FMU runtime imports NumPy (SIGABRT in every run before)
+exit 0 when they exit normally (CONTACT_FMU_EXIT_RUNS runs each, default 5).
 """
 
 from __future__ import annotations
@@ -16,8 +23,11 @@ import ctypes
 import gc
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -27,6 +37,7 @@ pytest.importorskip("pythonfmu")
 from contact_fmu.fmu import slave as fmu_slave  # noqa: E402
 
 CYCLES = max(300, int(os.environ.get("CONTACT_FMU_LIFECYCLE_CYCLES", "2000")))
+EXIT_RUNS = max(1, int(os.environ.get("CONTACT_FMU_EXIT_RUNS", "5")))
 
 
 def test_findclass_execution_takes_one_dict_reference_and_keeps_only_the_class():
@@ -106,7 +117,7 @@ print(json.dumps({
     "classes_named_like_the_slave": sum(isinstance(o, type) and o.__name__ == cls.__name__
                                         for o in gc.get_objects()),
 }), flush=True)
-os._exit(0)   # the exit itself is another story (pythonfmu's exit-time use-after-free)
+# and a normal exit (interpreter finalization, then the C library's exit handlers)
 '''
 
 
@@ -143,3 +154,156 @@ def test_instantiate_free_cycles_in_one_process(built_fmu, tmp_path):
     assert last["rss_kB"] - first["rss_kB"] < 4.0 * span + 2048, got["rows"]
     # one GC-tracked object per cycle: the leaked MRO list (was about 90 per cycle)
     assert (last["gc_objects"] - first["gc_objects"]) / span < 1.5, got["rows"]
+
+
+# --- exit ---------------------------------------------------------------------------------------
+def test_release_is_scheduled_only_for_a_loaded_pythonfmu_binary(built_fmu, tmp_path):
+    """Without a loaded binary of this FMU (the build's and tier-1 instances) nothing is
+    registered and nothing is loaded."""
+    scheduled = set(fmu_slave._EXIT_RELEASE_SCHEDULED)
+    resources = tmp_path / "fmu" / "resources"
+    (tmp_path / "fmu" / "binaries" / "linux64").mkdir(parents=True)
+    resources.mkdir()
+    import zipfile
+
+    with zipfile.ZipFile(built_fmu) as z:    # the real binary, on disk but never loaded
+        (tmp_path / "fmu" / "binaries" / "linux64" / f"{fmu_slave.MODEL_NAME}.so").write_bytes(
+            z.read(f"binaries/linux64/{fmu_slave.MODEL_NAME}.so"))
+    for where in (None, str(tmp_path), str(resources)):
+        fmu_slave._schedule_pythonfmu_release(where)
+        fmu_slave.ContactFMUSlave(instance_name="t", resources=where)
+    assert fmu_slave._EXIT_RELEASE_SCHEDULED == scheduled
+    assert str(resources) not in fmu_slave._EXIT_RELEASE_RESOURCES
+    with open("/proc/self/maps") as maps:
+        assert str(tmp_path) not in maps.read()
+
+
+# Child process: a Python host with NumPy imported runs 3 instances, each from its own
+# extraction (3 copies of pythonfmu's library, 3 PyStates), steps, frees and exits normally.
+PYTHON_HOST_SCRIPT = r'''
+import sys
+import numpy  # noqa: F401  (a typical Python host has it loaded)
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+fmu = sys.argv[1]
+md = read_model_description(fmu)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+fs = []
+for i in range(3):
+    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName=f"i{i}")
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    fs.append(f)
+for k in range(40):
+    for f in fs:
+        f.setReal([vr["delta"]], [1e-7 * (k % 10 - 3)])
+        f.doStep(k * 1e-3, 1e-3)
+        f.getReal([vr["F"]])
+for f in fs:
+    f.terminate()
+    f.freeInstance()
+slave = sys.modules[open(f"{fs[0].unzipDirectory}/resources/slavemodule.txt").read().strip()]
+print("scheduled", len(slave._EXIT_RELEASE_SCHEDULED), flush=True)
+'''
+
+
+def test_python_host_exits_cleanly(built_fmu, tmp_path):
+    """EXIT_RUNS runs of a Python host with 3 library copies and NumPy: every one exits 0
+    (the release of each copy was scheduled)."""
+    runs = [subprocess.run([sys.executable, "-c", PYTHON_HOST_SCRIPT, str(built_fmu)],
+                           capture_output=True, text=True, timeout=300, cwd=tmp_path)
+            for _ in range(EXIT_RUNS)]
+    for r in runs:
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-4000:]
+        assert r.stdout.split()[-2:] == ["scheduled", "3"]
+
+
+@pytest.fixture(scope="module")
+def numpy_runtime_fmu(tmp_path_factory):
+    """The contact FMU with ``import numpy`` added to its slave script (nothing else): in a
+    C host that aborted at exit in every run before the fix ("free(): corrupted unsorted
+    chunks" in the destructor of the libgfortran that NumPy's OpenBLAS loads)."""
+    pytest.importorskip("numpy")
+    from contact_fmu.fmu import build as fmu_build
+
+    render = fmu_build.render_slave
+
+    def render_with_numpy(tag, name):
+        text = render(tag, name)
+        assert text.count("\nimport copy\n") == 1
+        return text.replace("\nimport copy\n",
+                            "\nimport copy\nimport numpy  # noqa: F401  (test variant)\n")
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(fmu_build, "render_slave", render_with_numpy)
+    try:
+        return fmu_build.build_fmu(tmp_path_factory.mktemp("numpy_runtime") / "ContactFMU.fmu")
+    finally:
+        mp.undo()
+
+
+@pytest.mark.slow
+def test_c_host_exits_cleanly_with_numpy_in_the_runtime(numpy_runtime_fmu, request):
+    from contact_fmu.bench import c_host_exit as ch
+
+    cc, libpython = ch.find_c_compiler(), ch.find_libpython()
+    if cc is None or libpython is None or not ch.HOST_SOURCE.is_file():
+        pytest.skip("needs a C compiler, a shared libpython (Linux) and the source tree")
+    # A short folder, as tempfile.mkdtemp() gives: where the heap damage lands depends on
+    # the lengths of the paths the FMU allocates; this is the layout measured to abort.
+    short = Path(tempfile.mkdtemp(prefix="cfmu"))
+    request.addfinalizer(lambda: shutil.rmtree(short, ignore_errors=True))
+    host = ch.compile_host(short, cc)
+    info = ch.read_fmu_info(ch.extract_fmu(numpy_runtime_fmu, short / "fmu"))
+    case = ch.default_case()
+    assert ch.runtime_imports_numpy(info, case)          # the configuration that aborted
+    cmd, env = ch.host_command(host, info, case), ch.host_env(libpython)
+    runs = [ch.run_host(cmd, env) for _ in range(EXIT_RUNS)]
+    exits = [ch.exit_label(r.returncode) for r in runs]
+    assert exits == ["0"] * EXIT_RUNS, runs[-1].stderr[-4000:]
+    results = {r.stdout for r in runs}
+    assert len(results) == 1
+    got = ch.parse_results(results.pop())
+    assert got["steps"] == 2 * case.steps + 1 and got["events"] == 2
+
+
+@pytest.mark.slow
+def test_c_host_exit_makes_no_invalid_access_in_the_fmu_binary(built_fmu, tmp_path):
+    """The deterministic form of the exit check: valgrind sees no invalid read or write in
+    pythonfmu's library (before the fix: one, in finalizePythonInterpreter at _dl_fini, 8
+    bytes into the 128-byte PyState block freed by the static destructor), whatever the
+    heap layout, and the run exits 0."""
+    from contact_fmu.bench import c_host_exit as ch
+
+    valgrind = shutil.which("valgrind")
+    cc, libpython = ch.find_c_compiler(), ch.find_libpython()
+    if valgrind is None or cc is None or libpython is None or not ch.HOST_SOURCE.is_file():
+        pytest.skip("needs valgrind, a C compiler, a shared libpython and the source tree")
+    host = ch.compile_host(tmp_path, cc)
+    info = ch.read_fmu_info(ch.extract_fmu(built_fmu, tmp_path / "fmu"))
+    env = {**ch.host_env(libpython), "PYTHONMALLOC": "malloc"}
+    cmd = [valgrind, "--num-callers=20"] + ch.host_command(host, info, ch.default_case())
+    run = ch.run_host(cmd, env, timeout=900)
+    assert run.returncode == 0, run.stderr[-4000:]
+    assert "ERROR SUMMARY" in run.stderr      # valgrind did run and report
+    bad = [b for b in invalid_accesses(run.stderr) if f"{info.model_identifier}.so" in b]
+    assert not bad, "\n\n".join(bad)
+
+
+def invalid_accesses(report: str) -> list[str]:
+    """valgrind's 'Invalid read/write/free' records (each up to its blank ==pid== line)."""
+    records, current = [], None
+    for line in report.splitlines():
+        if re.match(r"==\d+== Invalid (read|write|free)", line):
+            current = [line]
+        elif current is not None:
+            if re.fullmatch(r"==\d+== ?", line):
+                records.append("\n".join(current))
+                current = None
+            else:
+                current.append(line)
+    return records

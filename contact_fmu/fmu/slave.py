@@ -43,6 +43,7 @@ import importlib
 import importlib.util
 import json
 import math
+import os
 import sys
 import threading
 import weakref
@@ -169,6 +170,71 @@ def _resources_dir(resources: str) -> Path:
     return path
 
 
+#: dlopen handles of the pythonfmu binaries whose exit-time release is already scheduled,
+#: and the resources folders that led to one (a pinned binary stays what was loaded there)
+_EXIT_RELEASE_SCHEDULED: set[int] = set()
+_EXIT_RELEASE_RESOURCES: set[str] = set()
+
+
+def _schedule_pythonfmu_release(resources: str | None) -> None:
+    """Have the C library's exit run this FMU binary's own release before its destructors.
+
+    pythonfmu 0.7 keeps the embedded interpreter's state in a namespace-scope
+    ``std::shared_ptr<PyState> pyState`` and releases it in ``finalizePythonInterpreter()``
+    (``pyState = nullptr``), which its library destructor calls.  At process exit the
+    shared_ptr's static destructor runs first (registered with __cxa_atexit when the
+    library was loaded; it deletes the PyState, and with it finalizes Python if pythonfmu
+    started it), and then the library destructor assigns to the destroyed shared_ptr and
+    decrements a count inside the freed block: heap corruption that can abort a later
+    free() (docs/pythonfmu-bugs.md).  exit() runs __cxa_atexit handlers last-registered
+    first, so registering the exported ``finalizePythonInterpreter`` itself now, after the
+    library was loaded, makes the release happen once, properly, before that destructor;
+    both later calls then find an empty shared_ptr and do nothing.  Interpreter
+    finalization thus comes before the C-level destructors of the libraries loaded since,
+    as in any Python process.  The binary is pinned (RTLD_NODELETE; pythonfmu's already is,
+    through its STB_GNU_UNIQUE symbols) so that the handler cannot outlive its code.
+
+    Linux only (pythonfmu's Windows library releases in DllMain before its destructors).
+    Looks only at the already-loaded ``binaries/*/<model>.so`` of this FMU (RTLD_NOLOAD:
+    nothing is loaded; the build's test instances find none) and does nothing if that is
+    not a pythonfmu binary.  Once per loaded binary; never raises.
+    """
+    if (resources is None or resources in _EXIT_RELEASE_RESOURCES
+            or not sys.platform.startswith("linux")):
+        return
+    try:
+        binaries = sorted((_resources_dir(resources).parent / "binaries").glob(
+            f"*/{MODEL_NAME}.so"))
+        if not binaries:
+            return
+        libc = ctypes.CDLL(None)
+        dlopen, dlsym, dlclose, cxa_atexit = libc.dlopen, libc.dlsym, libc.dlclose, \
+            libc.__cxa_atexit
+        dlopen.restype, dlopen.argtypes = ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_int]
+        dlsym.restype, dlsym.argtypes = ctypes.c_void_p, [ctypes.c_void_p, ctypes.c_char_p]
+        dlclose.restype, dlclose.argtypes = ctypes.c_int, [ctypes.c_void_p]
+        cxa_atexit.restype = ctypes.c_int
+        cxa_atexit.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+        for binary in binaries:
+            handle = dlopen(os.fsencode(binary), os.RTLD_NOW | os.RTLD_NOLOAD | os.RTLD_NODELETE)
+            if not handle:
+                continue                 # not loaded in this process (or loaded from a copy)
+            try:
+                release = dlsym(handle, b"finalizePythonInterpreter")
+                if (handle not in _EXIT_RELEASE_SCHEDULED and release
+                        and dlsym(handle, b"fmi2Instantiate")):
+                    # void (*)(void) registered as void (*)(void *) with a NULL argument,
+                    # as glibc's own atexit() does; dso NULL: run at exit() only.
+                    if cxa_atexit(release, None, None) == 0:
+                        _EXIT_RELEASE_SCHEDULED.add(handle)
+                if handle in _EXIT_RELEASE_SCHEDULED:
+                    _EXIT_RELEASE_RESOURCES.add(resources)
+            finally:
+                dlclose(handle)          # drops our reference only: the binary stays pinned
+    except Exception:   # noqa: BLE001 -- a missing guard must never fail the instantiation
+        pass
+
+
 _LOAD_LOCK = threading.RLock()
 
 
@@ -281,9 +347,12 @@ class ContactFMUSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         # Cheap and side-effect free: pythonfmu's build instantiates the class to write the
-        # model description, and fmi2Reset re-instantiates it.  The law is built lazily.
+        # model description, and fmi2Reset re-instantiates it.  The law is built lazily.  (The
+        # one side effect, inside a loaded FMU binary only: its exit-time release is
+        # scheduled, once per binary.)
         super().__init__(**kwargs)
         self.modelName = MODEL_NAME
+        _schedule_pythonfmu_release(self.resources)
         self._law = None            # ContactLaw, built from the parameters on first need
         self._initialized = False   # parameters are fixed once initialization mode is left
         self._xname = None          # name of the active input ...
