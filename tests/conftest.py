@@ -30,26 +30,9 @@ def reference_law(control: str = "displacement", **params):
 
 
 # --- process exit -----------------------------------------------------------------------------
-# pythonfmu 0.7's shared library keeps Python objects that it releases during interpreter
-# finalization; with NumPy and several FMU instances loaded in one process this intermittently
-# corrupts the heap at exit ("corrupted double-linked list", SIGABRT) *after* every test has run
-# and been reported (seen about 1 run in 6 here; the same exit-time fault is documented for C
-# hosts in the README).  Once the session is over we therefore leave without finalization,
-# with pytest's own exit status.  Set CONTACT_FMU_TESTS_FINALIZE=1 to keep the normal exit
-# (e.g. to debug that crash).
-_session_status: list[int] = []
-
-
-def pytest_sessionfinish(session, exitstatus):
-    _session_status.append(int(exitstatus))
-
-
-@pytest.hookimpl(trylast=True)
-def pytest_unconfigure(config):
-    import os
-    import sys
-
-    if _session_status and os.environ.get("CONTACT_FMU_TESTS_FINALIZE") != "1":
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(_session_status[-1])
+# The test process exits normally (interpreter finalization included).  It used to leave with
+# os._exit after the session: pythonfmu 0.7's library destructor wrote into its already
+# destroyed shared_ptr<PyState> at exit and intermittently corrupted the heap (SIGABRT after
+# every test had passed, about 1 run in 6).  The FMU's slave now schedules that release to
+# run first (contact_fmu/fmu/slave.py, _schedule_pythonfmu_release; docs/pythonfmu-bugs.md);
+# tests/test_fmu_lifecycle.py checks that Python and C hosts exit cleanly.
