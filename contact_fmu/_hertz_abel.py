@@ -30,6 +30,14 @@ for the panel holding the collocation point, Gauss on sub-intervals graded geome
 towards the point after subtracting the value at the point (∫ K is known in closed form).
 The mesh and the quadrature are frozen for one solve, so the β-derivatives of the kernel
 give the exact β-derivatives of the discrete system.
+
+Arithmetic in a fixed order
+---------------------------
+Nothing on the way to P̄_H, δ̄_H and their derivatives calls BLAS or LAPACK (``@``,
+``dot``, ``linalg``), whose kernels and thread splits, chosen by CPU and core count, change
+the rounding: products, the LU factorisation and the Gauss rules are the fixed-order ones
+of :mod:`contact_fmu._hertz_kernel` (see there).  Only the pointwise
+:class:`PressureEvaluator`, which no table uses, still calls LAPACK.
 """
 
 from __future__ import annotations
@@ -39,22 +47,22 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import linalg
 
-from ._hertz_kernel import kernel, kernel_integral
+from ._hertz_kernel import (fixed_dot, fixed_matmul, fixed_matvec, gauss_legendre, kernel,
+                            kernel_integral, lu_factor_fixed, lu_solve_fixed)
 
 
 @functools.lru_cache(maxsize=None)
 def _gauss(m: int):
     """Gauss–Legendre nodes and weights on [0, 1] (cached, read-only)."""
-    t, w = np.polynomial.legendre.leggauss(m)
+    t, w = gauss_legendre(m)
     return _frozen(0.5 * (t + 1.0)), _frozen(0.5 * w)
 
 
 @functools.lru_cache(maxsize=None)
 def _gauss_sym(m: int):
     """Gauss–Legendre nodes and weights on [−1, 1] (cached, read-only)."""
-    return tuple(_frozen(a) for a in np.polynomial.legendre.leggauss(m))
+    return tuple(_frozen(a) for a in gauss_legendre(m))
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -188,7 +196,7 @@ def make_discretization(beta: float, p: int, *, ratio: float = 0.15, x0: float =
     c = 1.0 - x0
     t2, _ = _gauss_sym(2 * p)
     s_nodes = c * t2[p:]                       # positive nodes, ascending
-    panels = [Panel("central", -c, c, s_nodes ** 2)]
+    panels = [Panel("central", -c, c, s_nodes * s_nodes)]
     ucol = [s_nodes]
     xcol = [1.0 - s_nodes]
     owner = [np.zeros(p, dtype=int)]
@@ -271,7 +279,7 @@ class _Assembler:
         n = end[levels - 1]
         eps = D * self.ratio_q ** levels
         y, wy = self._inner
-        return (np.concatenate([ref_r[:n] * D, eps * y ** 3]),
+        return (np.concatenate([ref_r[:n] * D, eps * (y * y * y)]),
                 np.concatenate([ref_w[:n] * D, 3.0 * eps * wy * y * y]))
 
     def special(self, i, j):
@@ -366,11 +374,11 @@ def assemble(disc: Discretization, order: int = 0, *, m_far: int | None = None,
         if np.any(mask):
             Ks = kernel(dist[mask], beta, order)
             for n in range(order + 1):
-                A[n][mask, j, :] += Ks[n] @ B
+                A[n][mask, j, :] += fixed_matmul(Ks[n], B)
         if mirror is not None:
             Ks = kernel(mirror, beta, order)
             for n in range(order + 1):
-                A[n][:, j, :] += Ks[n] @ B
+                A[n][:, j, :] += fixed_matmul(Ks[n], B)
     # special (near and own-panel) rules: nodes gathered panel by panel (one basis
     # evaluation per panel), one kernel evaluation for all, segment sums per (row, panel)
     pair_rows, pair_cols, seg_len, dists, Bs = [], [], [], [], []
@@ -462,7 +470,7 @@ def moment_weights(disc: Discretization) -> np.ndarray:
         if pan.kind in ("plain", "isqrt", "edge"):
             t = pan.lo + (pan.hi - pan.lo) * t
             w = (pan.hi - pan.lo) * w * pan.jac(t)
-        out.append(w @ pan.basis(t))
+        out.append(fixed_matvec(pan.basis(t).T, w))
     return np.concatenate(out)
 
 
@@ -488,19 +496,19 @@ def solve_discrete(beta: float, p: int, order: int = 0, **mesh) -> DiscreteSolut
     edge = disc.panels[-1]
     M[N, N - p:N] = edge._ell(np.array([0.0]))[0]
     rhs = np.zeros(N + 1)
-    rhs[:N] = -disc.ucol ** 2
-    lu = linalg.lu_factor(M)
-    xs = [linalg.lu_solve(lu, rhs)]
+    rhs[:N] = -(disc.ucol * disc.ucol)
+    lu = lu_factor_fixed(M)
+    xs = [lu_solve_fixed(lu, rhs)]
     Md = [None] + [np.pad(a, ((0, 1), (0, 1))) for a in A[1:]]
     binom = [[1], [1, 1], [1, 2, 1], [1, 3, 3, 1]]
     for k in range(1, order + 1):
         r = np.zeros(N + 1)
         for m in range(1, k + 1):
-            r -= binom[k][m] * (Md[m] @ xs[k - m])
-        xs.append(linalg.lu_solve(lu, r))
+            r -= binom[k][m] * fixed_matvec(Md[m], xs[k - m])
+        xs.append(lu_solve_fixed(lu, r))
     cw = 3.0 * moment_weights(disc)
     return DiscreteSolution(disc, [x[:N] for x in xs], [float(x[N]) for x in xs],
-                            [float(cw @ x[:N]) for x in xs])
+                            [fixed_dot(cw, x[:N]) for x in xs])
 
 
 # ------------------------------------------------------------------------------------------

@@ -15,6 +15,20 @@ Stegun 5.2.6–5.2.7),
 f' = −g, g' = f − 1/z.  Everything here is dimensionless (lengths in units of the contact
 radius a, β = σ/(2μa)).  The functions return the kernel and its β-derivatives up to the
 third, needed for the exact differentiation of the discrete system.
+
+Arithmetic in a fixed order.  The tables generated from this solver are meant to be the
+same bytes on every machine with the same NumPy, SciPy and C library.  BLAS and LAPACK do
+not allow that: OpenBLAS picks its kernels by CPU (with or without FMA, other blockings) and
+splits work by thread count, which changes the rounding of matrix products and LU
+factorisations (measured on the table nodes: values by ≤ 2e-11, derivatives by up to 2e-8
+relative between OpenBLAS core types, and between one and two threads where the matrix is
+large, β ≤ 2e-5).  This module therefore provides the solver's linear algebra in NumPy's
+element-wise operations (+ − × ÷ and sqrt, correctly rounded on every CPU) and its
+``add.reduce`` (pairwise sums in an order fixed by NumPy's source, not by the CPU):
+:func:`fixed_matmul`, :func:`fixed_matvec`, :func:`fixed_dot`, :func:`lu_factor_fixed`,
+:func:`lu_solve_fixed`, :func:`gauss_legendre`.  sin, cos and exp are the C library's
+(:mod:`math`), not NumPy's SIMD loops (their AVX-512 versions round differently), and
+integer powers are products, not ``power``.
 """
 
 from __future__ import annotations
@@ -38,10 +52,91 @@ _PF = 2.0 * np.arange(_N_ASYMPTOTIC) + 1.0   # powers of 1/z in the f series
 _PG = 2.0 * np.arange(_N_ASYMPTOTIC) + 2.0   # powers of 1/z in the g series
 
 
-def _asymptotic(z, coef, powers, m):
-    """Σ c_k (−p_k)^m z^{−p_k}: D^m applied termwise to an inverse-power series (D = z d/dz)."""
-    zi = 1.0 / z[..., None]
-    return np.sum(coef * (-powers) ** m * zi ** powers, axis=-1)
+# ------------------------------------------------------------------------------------------
+# Linear algebra in a fixed order (no BLAS/LAPACK, see the module docstring)
+# ------------------------------------------------------------------------------------------
+
+def fixed_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b for 2-D arrays, summed in an order that does not depend on the CPU or BLAS.
+
+    The products are laid out with the summed index last and contiguous, so that
+    ``add.reduce`` sums each entry pairwise (NumPy's blocked pairwise summation: error
+    ~log n ulp instead of ~n for a plain running sum).
+    """
+    a = np.ascontiguousarray(a, dtype=float)
+    bt = np.ascontiguousarray(np.asarray(b, dtype=float).T)
+    return np.add.reduce(a[:, None, :] * bt[None, :, :], axis=-1)
+
+
+def fixed_matvec(a: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """a @ x for a 2-D a and 1-D x (pairwise sums in a fixed order, see :func:`fixed_matmul`)."""
+    return np.add.reduce(np.ascontiguousarray(a, dtype=float) * x[None, :], axis=-1)
+
+
+def fixed_dot(u: np.ndarray, v: np.ndarray) -> float:
+    """u · v for 1-D arrays (NumPy's pairwise summation, fixed order)."""
+    return float(np.add.reduce(u * v))
+
+
+def lu_factor_fixed(a) -> tuple[np.ndarray, np.ndarray]:
+    """LU factorisation with partial pivoting, P a = L U, in element-wise NumPy operations.
+
+    The right-looking elimination of LAPACK's unblocked ``dgetf2`` (same pivots, same
+    stability), without its CPU- and thread-dependent BLAS kernels.
+
+    Returns
+    -------
+    (lu, perm)
+        L (unit diagonal, below) and U in one array; ``perm`` the row order, (P a)[i] =
+        a[perm[i]].
+    """
+    lu = np.array(a, dtype=float)
+    n = lu.shape[0]
+    if lu.ndim != 2 or lu.shape[1] != n:
+        raise ValueError(f"lu_factor_fixed needs a square matrix, got shape {lu.shape}")
+    perm = np.arange(n)
+    for k in range(n):
+        p = k + int(np.argmax(np.abs(lu[k:, k])))   # first of equal maxima, as idamax
+        if not lu[p, k] != 0.0:
+            raise ValueError(f"singular matrix (no pivot in column {k})")
+        if p != k:
+            lu[[k, p]] = lu[[p, k]]
+            perm[[k, p]] = perm[[p, k]]
+        if k + 1 < n:
+            col = lu[k + 1:, k] / lu[k, k]
+            lu[k + 1:, k] = col
+            lu[k + 1:, k + 1:] -= col[:, None] * lu[k, k + 1:][None, :]
+    return lu, perm
+
+
+def lu_solve_fixed(factors: tuple[np.ndarray, np.ndarray], b) -> np.ndarray:
+    """Solve a x = b from :func:`lu_factor_fixed` (column-oriented substitutions)."""
+    lu, perm = factors
+    x = np.array(b, dtype=float)[perm]
+    n = len(x)
+    for k in range(n - 1):
+        x[k + 1:] -= lu[k + 1:, k] * x[k]
+    for k in range(n - 1, -1, -1):
+        x[k] /= lu[k, k]
+        if k:
+            x[:k] -= lu[:k, k] * x[k]
+    return x
+
+
+def _map(fn, x: np.ndarray) -> np.ndarray:
+    """The C library's ``fn`` (a :mod:`math` function) element-wise, same shape as x."""
+    x = np.asarray(x, dtype=float)
+    return np.array([fn(v) for v in x.ravel().tolist()], dtype=float).reshape(x.shape)
+
+
+def _series_at(z: np.ndarray, coef: np.ndarray, powers: np.ndarray) -> np.ndarray:
+    """Σ_k coef_k z^{−powers_k} for powers p_0, p_0 + 2, …: Horner in z^{−2} (products only)."""
+    zi = 1.0 / np.asarray(z, dtype=float)
+    w = zi * zi
+    acc = np.full_like(zi, coef[-1])
+    for c in coef[-2::-1]:
+        acc = acc * w + c
+    return acc * (zi if powers[0] == 1 else w)
 
 
 def aux_fg(z):
@@ -53,13 +148,55 @@ def aux_fg(z):
     zs = z[small]
     si, ci = special.sici(zs)
     sm = si - _HALF_PI
-    s, c = np.sin(zs), np.cos(zs)
+    s, c = _map(math.sin, zs), _map(math.cos, zs)
     f[small] = ci * s - sm * c
     g[small] = -ci * c - sm * s
     zl = z[~small]
-    f[~small] = _asymptotic(zl, _CF, _PF, 0)
-    g[~small] = _asymptotic(zl, _CG, _PG, 0)
+    f[~small] = _series_at(zl, _CF, _PF)
+    g[~small] = _series_at(zl, _CG, _PG)
     return f, g
+
+
+def gauss_legendre(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes (ascending) and weights on [−1, 1], m ≥ 1 points.
+
+    Newton's method on P_m (three-term recurrence) from x_i = cos(π(i − ¼)/(m + ½)), in
+    element-wise arithmetic: the same bits on every CPU, unlike NumPy's ``leggauss``, whose
+    first guess is a LAPACK eigenvalue solve.  Nodes are symmetric exactly (the positive
+    ones are computed, the negative ones mirrored), weights w = 2/((1 − x²) P_m'(x)²).
+    """
+    if m < 1:
+        raise ValueError(f"m must be >= 1, got {m!r}")
+    half = m // 2
+    x = np.array([math.cos(math.pi * (i - 0.25) / (m + 0.5)) for i in range(1, half + 1)])
+
+    def legendre(x):
+        p0, p1 = np.ones_like(x), x
+        for j in range(1, m):
+            p0, p1 = p1, ((2.0 * j + 1.0) * x * p1 - j * p0) / (j + 1.0)
+        dp = m * (x * p1 - p0) / (x * x - 1.0)      # P_m', x ≠ ±1
+        return p1, dp
+
+    for _ in range(100):
+        p, dp = legendre(x)
+        dx = p / dp
+        x = x - dx
+        if not np.any(np.abs(dx) > 1e-15):
+            break
+    _, dp = legendre(x)
+    w = 2.0 / ((1.0 - x * x) * (dp * dp))
+    if m % 2:
+        # P_m'(0) for odd m: m P_{m−1}(0), P_{2k}(0) = (−1)^k (2k−1)!!/(2k)!!
+        p0 = 1.0
+        for j in range(1, m, 2):
+            p0 = -p0 * j / (j + 1.0)
+        d0 = m * p0
+        mid_x, mid_w = np.zeros(1), np.array([2.0 / (d0 * d0)])
+    else:
+        mid_x, mid_w = np.zeros(0), np.zeros(0)
+    nodes = np.concatenate([-x, mid_x, x[::-1]])
+    weights = np.concatenate([w, mid_w, w[::-1]])
+    return nodes, weights
 
 
 # --- cancellation-free combinations -------------------------------------------------------
@@ -106,18 +243,31 @@ def _build_tables():
     # t-quadrature on [0, 30] (e^{−2·30} is negligible), graded near 0 for large z
     edges = np.concatenate([[0.0, 1 / 64, 1 / 32, 1 / 16, 1 / 8, 1 / 4, 1 / 2],
                             np.arange(1.0, 31.0)])
-    tg, wg = np.polynomial.legendre.leggauss(40)
+    tg, wg = gauss_legendre(40)
     a, b = edges[:-1, None], edges[1:, None]
     tt = (a + (b - a) * 0.5 * (tg + 1.0)).ravel()
     ww = ((b - a) * 0.5 * wg).ravel()
-    phis = np.stack([num(tt) / (1.0 + tt * tt) ** k for num, k in chain], axis=1)
-    kk = np.arange(_CHEB_DEG + 1)
-    xi = np.cos(np.pi * (kk + 0.5) / (_CHEB_DEG + 1))
+    q = 1.0 + tt * tt
+    qk = [q]
+    for _ in range(4):
+        qk.append(qk[-1] * q)
+    phis = np.stack([num(tt) / qk[k - 1] for num, k in chain], axis=1)
+    nc = _CHEB_DEG + 1
+    xi = _map(math.cos, math.pi * (np.arange(nc) + 0.5) / nc)
+    # Chebyshev interpolation at the nc first-kind points (what chebfit of degree nc − 1
+    # returns, by the discrete orthogonality of T_j instead of a least-squares solve):
+    # c_j = (2/nc) Σ_k f(ξ_k) T_j(ξ_k), c_0 halved
+    # interpolation at the nc first-kind points, as chebfit of degree nc − 1 but with the
+    # fixed-order LU (the Chebyshev–Vandermonde matrix is well conditioned; solving with it
+    # is 2–4× more accurate between the nodes than the discrete-orthogonality sums)
+    lu = lu_factor_fixed(np.polynomial.chebyshev.chebvander(xi, _CHEB_DEG))
     tables = []
     for lo, hi in _CHEB_PIECES:
         z = 0.5 * (lo + hi) + 0.5 * (hi - lo) * xi
-        vals = (np.exp(-np.outer(z, tt)) * ww) @ phis              # (nodes, 8)
-        coef = np.polynomial.chebyshev.chebfit(xi, vals, _CHEB_DEG)  # (deg+1, 8)
+        e = _map(math.exp, -(z[:, None] * tt[None, :])) * ww       # (nodes, t)
+        vals = fixed_matmul(e, phis)                               # (nodes, 8)
+        coef = np.stack([lu_solve_fixed(lu, vals[:, c]) for c in range(vals.shape[1])],
+                        axis=1)                                    # (deg+1, 8)
         tables.append((lo, hi, coef))
     return tables
 
@@ -169,12 +319,11 @@ def _combos(z, order, family):
                 outs[n][m] = vals[n]
     big = z >= _Z_ASYMPTOTIC
     if np.any(big):
-        zi = 1.0 / z[big][:, None]
         coef, powers = (_CG, _PG) if family == "g" else (_CF, _PF)
         shifts = _G_SHIFTS if family == "g" else _F_SHIFTS
-        zp = zi ** powers
+        zb = z[big]
         for n in range(order + 1):
-            outs[n][big] = zp @ (coef * _asym_factor(powers, shifts[n]))
+            outs[n][big] = _series_at(zb, coef * _asym_factor(powers, shifts[n]), powers)
     return outs
 
 
@@ -233,8 +382,9 @@ def kernel_integral(length, beta: float, order: int = 0):
         # 1 − (2/π) f cancels as z → 0 (f → π/2); use π/2 − f = π sin²(z/2) + Si cos z − Ci sin z
         zs = z[small]
         si, ci = special.sici(zs)
-        I0[small] = _TWO_OVER_PI * (math.pi * np.sin(0.5 * zs) ** 2 + si * np.cos(zs)
-                                    - ci * np.sin(zs))
+        sh = _map(math.sin, 0.5 * zs)
+        I0[small] = _TWO_OVER_PI * (math.pi * (sh * sh) + si * _map(math.cos, zs)
+                                    - ci * _map(math.sin, zs))
     out = [I0]
     out += [-(-1) ** n * _TWO_OVER_PI / beta ** n * F[n] for n in range(1, order + 1)]
     return [np.where(zero, 0.0, o) for o in out]

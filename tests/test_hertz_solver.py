@@ -234,3 +234,78 @@ def test_extreme_beta_stays_consistent():
     tiny = solve(1e-10)
     assert (tiny.delta_H - 1.0) / (-2.0 / math.pi * 1e-10 * math.log(1e-10)) == \
         pytest.approx(1.0, rel=0.02)
+
+
+# ----------------------------------------------------------------------------------------
+# arithmetic in a fixed order: the same bits whatever BLAS kernel or thread count
+# ----------------------------------------------------------------------------------------
+
+def test_fixed_order_linear_algebra_matches_lapack():
+    from contact_fmu._hertz_kernel import (fixed_dot, fixed_matmul, fixed_matvec,
+                                           lu_factor_fixed, lu_solve_fixed)
+    rng = np.random.default_rng(5)
+    a = rng.standard_normal((60, 60)) + 5.0 * np.eye(60)
+    b = rng.standard_normal(60)
+    x = lu_solve_fixed(lu_factor_fixed(a), b)
+    np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-12, atol=1e-14)
+    # pivoting: a zero leading entry is no obstacle
+    p = np.array([[0.0, 2.0], [3.0, 1.0]])
+    np.testing.assert_allclose(lu_solve_fixed(lu_factor_fixed(p), [4.0, 5.0]), [1.0, 2.0],
+                               rtol=1e-15)
+    with pytest.raises(ValueError, match="singular"):
+        lu_factor_fixed(np.ones((3, 3)))
+    m = rng.standard_normal((7, 30))
+    np.testing.assert_allclose(fixed_matmul(m, a[:30, :5]), m @ a[:30, :5], rtol=1e-13,
+                               atol=1e-13)
+    np.testing.assert_allclose(fixed_matvec(a, b), a @ b, rtol=1e-13, atol=1e-13)
+    assert fixed_dot(b, b) == pytest.approx(float(b @ b), rel=1e-14)
+
+
+@pytest.mark.parametrize("m", [1, 2, 5, 14, 28, 40, 44])
+def test_gauss_legendre_rule(m):
+    """Exact for polynomials of degree 2m − 1, symmetric, and numpy's leggauss to rounding."""
+    from contact_fmu._hertz_kernel import gauss_legendre
+    x, w = gauss_legendre(m)
+    assert np.all(np.diff(x) > 0) and np.array_equal(x, -x[::-1]) and np.array_equal(w, w[::-1])
+    for k in range(0, 2 * m, 2):
+        assert np.sum(w * x ** k) == pytest.approx(2.0 / (k + 1), rel=5e-14), k
+    xr, wr = np.polynomial.legendre.leggauss(m)
+    np.testing.assert_allclose(x, xr, rtol=0, atol=4e-16)
+    np.testing.assert_allclose(w, wr, rtol=1e-12)     # leggauss's weights are the less exact
+
+
+_BITS_SNIPPET = """
+import sys
+from contact_fmu.generate_tables import node_row
+print([repr(v) for b in (1.5e-6, 1.0, 86596.4323360066) for v in node_row(b)])
+"""
+
+
+def test_solver_bits_do_not_depend_on_blas_kernel_or_threads():
+    """The same bits under other OpenBLAS core types and thread counts (what another CPU or
+    core count selects; before the fixed-order arithmetic these changed values by ~1e-11
+    and second derivatives of P̄_H at large β by ~1 %), and with NumPy's AVX2 loops off.
+    Without an OpenBLAS that honours OPENBLAS_CORETYPE the variants coincide trivially."""
+    import os
+    import subprocess
+    import sys
+
+    def run(**env):
+        e = dict(os.environ, **env)
+        r = subprocess.run([sys.executable, "-c", _BITS_SNIPPET], capture_output=True,
+                           text=True, env=e, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+
+    ref = run(OPENBLAS_NUM_THREADS="1")
+    variants = [{"OPENBLAS_NUM_THREADS": "2"},
+                {"OPENBLAS_CORETYPE": "Sandybridge", "OPENBLAS_NUM_THREADS": "2"},
+                {"OPENBLAS_CORETYPE": "Prescott", "OPENBLAS_NUM_THREADS": "1"}]
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as feats
+    except ImportError:       # pragma: no cover - other numpy layouts
+        feats = {}
+    if feats.get("X86_V3"):   # NumPy ≥ 2.4 names its dispatch levels so
+        variants.append({"NPY_DISABLE_CPU_FEATURES": "X86_V3", "OPENBLAS_NUM_THREADS": "1"})
+    for env in variants:
+        assert run(**env) == ref, env
