@@ -167,10 +167,7 @@ int main(int argc, char **argv) {
         printf("%.17g\n", F);
     }
     freeInstance(c);
-    /* Leave without exit handlers: pythonfmu finalizes the interpreter it started from one,
-       and with numpy loaded that crashes in a share of runs (see the test's docstring). */
-    fflush(stdout);
-    _exit(0);
+    return 0;   /* a normal exit: the slave makes pythonfmu's exit-time release safe */
 }
 """
 
@@ -178,10 +175,9 @@ int main(int argc, char **argv) {
 def test_c_host_runs_the_fmu_only_with_libpython_loaded(built_fmu, tmp_path):
     """pythonfmu's binary does not link libpython: a non-Python host must load it first.
 
-    Then the results equal fmpy's.  Known problem, measured here: at process exit pythonfmu
-    finalizes the interpreter it started, from an exit handler, and with numpy loaded this
-    crashes the host after all work is done (20 of 20 runs for a pythonfmu slave that only
-    imports numpy, about 1 in 3 for this FMU); the C host therefore leaves with _exit().
+    Then the results equal fmpy's, and the host returns normally from main with status 0
+    (pythonfmu 0.7's exit-time use-after-free, which aborted such hosts, is defused by the
+    slave: docs/pythonfmu-bugs.md; repeated runs in tests/test_c_host_exit.py).
     """
 
     cc = shutil.which("cc") or shutil.which("gcc")
@@ -218,7 +214,5 @@ if __name__ == "__main__":     # child process of run_libcosim_in_child
     rows, status = run_libcosim(job["fmu"], job["xs"], job["control"], job["reals"],
                                 job["strings"])
     print(json.dumps({"rows": rows, "status": status}), flush=True)
-    # Skip interpreter finalization: this libcosimpy child occasionally aborted at exit with
-    # heap corruption ("corrupted double-linked list", ~1 run in 8 here) after all results
-    # were out; not root-caused (it did not recur with an explicit gc.collect() before exit).
-    os._exit(0)
+    # (a normal exit: this child aborted at exit ~1 run in 8 with "corrupted double-linked
+    # list" until the slave defused pythonfmu's exit-time use-after-free)

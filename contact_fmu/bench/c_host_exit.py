@@ -262,9 +262,7 @@ status += [lib.fmi2Terminate(c)]
 lib.fmi2FreeInstance(c)
 print(json.dumps({"instantiated": bool(c.value), "status": max(status), "before": before,
                   "numpy": "numpy" in sys.modules}), flush=True)
-# Leave without finalization: this probe asks one question and must not die of the exit-time
-# fault that the C host measures.
-os._exit(0)
+# (a normal exit: the slave defuses pythonfmu's exit-time use-after-free)
 '''
 
 
