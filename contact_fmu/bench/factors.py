@@ -17,7 +17,9 @@ Methods compared on a grid of β (off the table's nodes):
 The reference is the accurate solver at the highest resolution; its own error is estimated
 by the difference to the next lower resolution and reported.  The time of a method is the
 median over repeats of the wall time to produce the quantities at one β, averaged over the
-β grid (the maximum over β is kept too).  A method that raises at some β is recorded with
+β grid (the maximum over β is kept too); a solve of over :data:`SINGLE_TIMING_S` is timed
+once (clock resolution and scheduling noise are negligible there, and three repeats of the
+paper's scheme at n = 80 would cost minutes of the full run).  A method that raises at some β is recorded with
 the error message and an infinite error there.
 """
 
@@ -38,6 +40,8 @@ __all__ = ["FactorsConfig", "bench_betas", "run_factors", "FD_STEP"]
 
 #: Step in x = ln β of the central differences applied to the paper's scheme.
 FD_STEP = 5e-3
+#: A solve that takes longer than this [s] is timed once instead of ``repeat`` times.
+SINGLE_TIMING_S = 1.0
 
 
 def bench_betas(count: int, lo: float = -4.0, hi: float = 4.0) -> list[float]:
@@ -64,12 +68,15 @@ class FactorsConfig:
 
 
 def _solve_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Median wall time over ``repeat`` calls and the last result."""
+    """Median wall time over ``repeat`` calls (one call if it takes over
+    :data:`SINGLE_TIMING_S`) and the last result."""
     times, out = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
+        if times[0] > SINGLE_TIMING_S:
+            break
     return statistics.median(times), out
 
 

@@ -14,8 +14,9 @@ Figures:
   (set, doStep, get) and (set, get, doStep): the contact FMU against the trivial FMU fed the
   same inputs in the same order.  Each loop runs on its own instance (instantiated,
   initialized, jumped into contact and warmed up untimed); the four loops of one (mode,
-  input set) are timed interleaved repeat by repeat, the median over repeats is reported
-  and a ratio is the median of the pairwise ratios;
+  input set) are timed interleaved, repeat by repeat and within a repeat in slices of 50
+  steps taken in turn; the median over repeats is reported and a ratio is the median of the
+  pairwise ratios;
 * **further loops** — displacement control at the fine step: all seven reals read, σ = 0
   (JKR closed form), and the law alone on the same inputs;
 * **cold** — :func:`contact_fmu.fmu.bench._loop` as its author wrote it (a fresh extraction
@@ -39,7 +40,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .law_cost import (BENCH_PARAMS, MODES, RANDOM, SEED, contact_walk, input_set, make_law)
+from .law_cost import (BENCH_PARAMS, CHUNK, MODES, RANDOM, SEED, contact_walk, input_set,
+                       make_law)
 from .timing import interleaved_loop_times, median_loop_time, median_ratio
 
 __all__ = ["FMUCostConfig", "run_fmu_cost", "rss_bytes", "ORDERS", "summarize_fmu"]
@@ -51,7 +53,9 @@ ORDERS = ("set, doStep, get", "set, get, doStep")
 
 
 class FMUCostConfig:
-    def __init__(self, steps: int = 2000, coarse_steps: int = 2080, repeat: int = 7,
+    # many short passes (~15 ms each), so that the median shrugs off the shared cores'
+    # preemptions; 520 steps are one whole period over the branch at h = 1e-2 X
+    def __init__(self, steps: int = 520, coarse_steps: int = 520, repeat: int = 15,
                  instances: int = 20, sweep: tuple = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
                  random_input: bool = True, fine: float = 1e-4, cold_steps: int = 4000,
                  cold_repeat: int = 3, seed: int = SEED, data_dir: str | None = None):
@@ -175,7 +179,7 @@ def _timed_loops(loops, repeat: int) -> list[list[float]]:
     try:
         for lp in loops:
             lp.open()
-        return interleaved_loop_times([lp.case() for lp in loops], repeat)
+        return interleaved_loop_times([lp.case() for lp in loops], repeat, chunk=CHUNK)
     finally:
         for lp in loops:
             lp.close()

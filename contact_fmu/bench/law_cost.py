@@ -27,8 +27,9 @@ control mode (δ_c, P_off or z_off), and every input set below is defined relati
   [1.3 x_off, 2X] (so both pull off and jump in again): max |ΔF|/P_s, |Δa|/a_s,
   |Δ stiffness|/(P_s/δ_s), |Δ external_work|/(P_s δ_s) (and |Δ depth|/δ_s) over the walk.
 
-Cases compared with each other are timed interleaved, repeat by repeat, and a ratio is the
-median of the pairwise ratios, so that a slow spell of the shared machine does not bias it.
+Cases compared with each other are timed interleaved, repeat by repeat and within a repeat
+in slices of :data:`CHUNK` steps taken in turn, and a ratio is the median of the pairwise
+ratios, so that a slow spell of the shared machine does not bias it.
 """
 
 from __future__ import annotations
@@ -61,14 +62,19 @@ MODES = ("displacement", "load", "compliant")
 RANDOM = "random"
 #: Seed of the random input sets (one per mode: seed + mode index).
 SEED = 20150923
+#: Steps per slice of the interleaved timings (:func:`.timing.interleaved_loop_times`): the
+#: laws of a group take turns every ~50 steps, so that a slow spell of the shared cores
+#: longer than ~0.1 ms hits them alike.
+CHUNK = 50
 
 
 @dataclass
 class LawCostConfig:
-    steps: int = 2000          # steps per timed walk at fine step sizes (h < 1e-3 X)
-    coarse_steps: int = 2080   # ... and at coarse ones: whole periods over the branch
+    steps: int = 1000          # steps per timed walk at fine step sizes (h < 1e-3 X)
+    coarse_steps: int = 1040   # ... and at coarse ones: whole periods over the branch
     #                            [0.6 x_off, 2X] at h = 1e-2 X (520 steps each)
-    repeat: int = 9            # repeats (median reported)
+    repeat: int = 13           # repeats (median reported): many short passes, so that the
+    #                            median shrugs off the shared cores' preemptions
     sweep: tuple = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)   # steps h / X
     random_input: bool = True  # ... plus the random input set
     fine: float = 1e-4         # fast paths on/off table: a fine ...
@@ -212,7 +218,7 @@ def _timed_group(entries, make_inputs, repeat: int):
         _enter_contact(law.step, walk[0])
         cases.append((walk, law.step, None))
         walks.append(walk)
-    reps = interleaved_loop_times(cases, repeat)
+    reps = interleaved_loop_times(cases, repeat, chunk=CHUNK)
     return [(fields, walk, r, quantiles(per_item_times(walk, law.step)))
             for (fields, law, _), walk, r in zip(entries, walks, reps)]
 

@@ -413,7 +413,8 @@ def _factors_md(fac: dict[str, Any], plot: str) -> list[str]:
                 + ", ".join(f"{k} {fmt_err(v)}" for k, v in ref["difference"].items())
                 + " (an upper bound of the lower resolution's error, and of the reference's "
                   "own error if convergence is monotone)" if ref.get("difference") else "")
-             + ".  Time per β: median over repeats at each β, averaged over the grid (max "
+             + ".  Time per β: median over repeats at each β (one timing where a solve "
+               "takes over 1 s), averaged over the grid (max "
                "over the grid in the next column).  Paper scheme φ, Λ: central differences "
                f"in ln β with step {fac['fd_step']:g} (three solves per β).  Table scalar "
                "calls: batches of ~10 ms, timed in interleaved rounds over all tables and β "
@@ -466,7 +467,8 @@ def _law_md(law: dict[str, Any], plot: str) -> list[str]:
              "same control mode (σ = 0, (3b), (3c), ẑ = δ̂ + P̂/k̂) solved by warm-started "
              "Newton for â, returning P and a only; it is walked over the same relative "
              "inputs on its own JKR pull-off input.  Laws compared are timed interleaved, "
-             f"repeat by repeat ({law.get('repeat', '?')} repeats, median of the per-step "
+             "repeat by repeat and, within a repeat, in slices of 50 steps taken in turn "
+             f"({law.get('repeat', '?')} repeats, median of the per-step "
              "mean); a ratio is the median of the pairwise ratios; p99 from one pass timing "
              "each step (the tail is the shared machine's scheduling).  "
              + ("The law runs with `branch_tables=True` and, as reference, "
@@ -595,7 +597,8 @@ def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
              "FMU runs in each control mode (parameter `control`; input `delta`, "
              "`F_applied` or `z`; output `F`) on the input sets of section 2.  Each loop has "
              "its own instance, initialized, jumped into contact and warmed up untimed; the "
-             "four loops of a (mode, input set) are timed interleaved repeat by repeat "
+             "four loops of a (mode, input set) are timed interleaved, repeat by repeat and "
+             "in slices of 50 steps taken in turn "
              f"({fmu.get('repeat', '?')} repeats, median of the per-step mean); a ratio is "
              "the median of the pairwise ratios.",
              f"Builds: trivial {fmt_time(fmu['build_trivial_s'])}, contact "

@@ -66,7 +66,7 @@ def configs(quick: bool) -> dict[str, Any]:
             "law": LawCostConfig(steps=400, coarse_steps=520, repeat=3, cycle_steps=(300,),
                                  cycle_repeat=3, setup_sets=5, memory_sets=9,
                                  accuracy_steps=10_000),
-            "fmu": FMUCostConfig(steps=300, coarse_steps=520, repeat=3, instances=3,
+            "fmu": FMUCostConfig(steps=300, coarse_steps=520, repeat=5, instances=3,
                                  cold_steps=400, cold_repeat=1),
         }
     return {"factors": FactorsConfig(), "law": LawCostConfig(), "fmu": FMUCostConfig()}

@@ -71,20 +71,50 @@ def median_loop_time(make_items: Callable[[], Sequence], step: Callable[[object]
     return statistics.median(per_item), per_item
 
 
-def interleaved_loop_times(cases: Sequence[tuple], repeat: int) -> list[list[float]]:
+def interleaved_loop_times(cases: Sequence[tuple], repeat: int,
+                           chunk: int | None = None) -> list[list[float]]:
     """Per-item times [s] of several loops, interleaved: repeat r runs every case once, in
     an order rotated by r, so that a slow spell of the shared machine hits all cases alike.
 
     ``cases``: (items, step, setup) triples as for :func:`median_loop_time` (``setup`` may be
-    None, else it returns the step callable for that repeat).  Returns, per case, the list
-    of per-item times of its repeats (in repeat order, so ratios can be taken pairwise).
+    None, else it returns the step callable for that repeat).  With ``chunk``, a repeat
+    splits every case's items into the same number of consecutive slices of about ``chunk``
+    items and runs the cases slice by slice, round robin, adding up each case's time: a
+    slow spell then has to be shorter than one slice (~``chunk`` steps) to favour one case,
+    instead of shorter than a whole pass.  Each case still steps through its own items in
+    order.  Returns, per case, the list of per-item times of its repeats (in repeat order,
+    so ratios can be taken pairwise).
     """
     out: list[list[float]] = [[] for _ in cases]
     n = len(cases)
     for r in range(repeat):
-        for i in [(r + j) % n for j in range(n)]:
-            items, step, setup = cases[i]
-            out[i].append(_per_item_pass(items, setup() if setup is not None else step))
+        order = [(r + j) % n for j in range(n)]
+        if chunk is None:
+            for i in order:
+                items, step, setup = cases[i]
+                out[i].append(_per_item_pass(items, setup() if setup is not None else step))
+            continue
+        fns = [setup() if setup is not None else step for _, step, setup in cases]
+        k = max(1, max(-(-len(items) // chunk) for items, _, _ in cases))
+        slices = [[items[len(items) * j // k:len(items) * (j + 1) // k] for j in range(k)]
+                  for items, _, _ in cases]
+        totals = [0.0] * n
+        clock = time.perf_counter
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            for j in range(k):
+                for i in order:
+                    fn, part = fns[i], slices[i][j]
+                    t0 = clock()
+                    for x in part:
+                        fn(x)
+                    totals[i] += clock() - t0
+        finally:
+            if enabled:
+                gc.enable()
+        for i in range(n):
+            out[i].append(totals[i] / len(cases[i][0]))
     return out
 
 
