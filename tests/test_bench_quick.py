@@ -99,6 +99,10 @@ def test_quick_bench_writes_report_results_and_plots(quick_run):
     assert f"| {_GOALS_TEXT['full_run']} |" not in report
 
 
+def fmu_rows(results):
+    return results["fmu"]["grid"] + results["fmu"]["steady"]
+
+
 @pytest.mark.slow
 def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
     res, out = quick_run
@@ -137,6 +141,10 @@ def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
             assert {r["branch_tables"] for r in laws} == variants, (mode, spec)
             assert all(r["per_step_s"] > 0 and r["steps"] >= 4 for r in sel)
             assert all(r["ratio_to_reference"] > 0 for r in laws)
+    # slices left out as preempted: counted, and never most of them
+    for r in law["grid"] + fmu_rows(results):
+        out_, total = r["slices_left_out"]
+        assert total > 0 and 0 <= out_ <= 0.75 * total, r
     assert {r["mode"] for r in law["rows"]} == MODES
     assert all(c["events"] == 2 for c in law["cycles"])
     assert all(r["per_step_s"] > 0 for r in law["rows"] + law["grid"])

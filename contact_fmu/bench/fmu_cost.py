@@ -174,12 +174,16 @@ class _Loop:
             self.f = None
 
 
-def _timed_loops(loops, repeat: int) -> list[list[float]]:
-    """Open the loops, time them interleaved, close them (also on failure)."""
+def _timed_loops(loops, repeat: int) -> tuple[list[list[float]], list]:
+    """Open the loops, time them interleaved, close them (also on failure); the repeats and
+    [slices left out as preempted, slices] per loop."""
     try:
         for lp in loops:
             lp.open()
-        return interleaved_loop_times([lp.case() for lp in loops], repeat, chunk=CHUNK)
+        stats: list = []
+        reps = interleaved_loop_times([lp.case() for lp in loops], repeat, chunk=CHUNK,
+                                      stats=stats)
+        return reps, stats
     finally:
         for lp in loops:
             lp.close()
@@ -231,12 +235,13 @@ def _grid(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> list
                 loops.append(_Loop(contact, fmu_params, CONTROL_INPUT[mode], ["F"], warm, xs,
                                    order))
                 fields.append({"fmu": "contact", "order": order})
-            reps = _timed_loops(loops, cfg.repeat)
+            reps, stats = _timed_loops(loops, cfg.repeat)
             base = {"mode": mode, "input": spec if spec == RANDOM else float(spec),
                     "steps": len(xs)}
             by_order = {}
-            for f, r in zip(fields, reps):
-                row = {**base, **f, "per_step_s": statistics.median(r), "repeats_s": r}
+            for f, r, st in zip(fields, reps, stats):
+                row = {**base, **f, "per_step_s": statistics.median(r), "repeats_s": r,
+                       "slices_left_out": st}
                 by_order.setdefault(f["order"], {})[f["fmu"]] = row
                 rows.append(row)
             for order, pair in by_order.items():
@@ -269,10 +274,10 @@ def _further(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> l
                    "omega": 0.0},
                   _Loop(contact, dict(p, sigma=0.0), "delta", ["F"], jkr_warm, jkr_walk),
                   (jkr_warm, jkr_walk, 0.0)))
-    reps = _timed_loops([lp for _, lp, _ in specs], cfg.repeat)
+    reps, stats = _timed_loops([lp for _, lp, _ in specs], cfg.repeat)
     rows, alone_cache = [], {}
-    for (fields, _, alone), r in zip(specs, reps):
-        row = dict(fields, per_step_s=statistics.median(r), repeats_s=r)
+    for (fields, _, alone), r, st in zip(specs, reps, stats):
+        row = dict(fields, per_step_s=statistics.median(r), repeats_s=r, slices_left_out=st)
         if alone is not None:
             if alone[2] not in alone_cache:
                 alone_cache[alone[2]] = _law_alone("displacement", alone[0], alone[1],

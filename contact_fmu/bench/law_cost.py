@@ -211,16 +211,17 @@ def _timed_group(entries, make_inputs, repeat: int):
     """Interleaved timing of several laws, each on its own inputs.
 
     ``entries``: (row fields, law, x_off); ``make_inputs(x_off)`` gives a law's inputs.
-    Returns (fields, inputs, repeats, p50/p90/p99) per entry."""
+    Returns (fields, inputs, repeats, p50/p90/p99, [slices left out, slices]) per entry."""
     cases, walks = [], []
     for _, law, x_off in entries:
         walk = make_inputs(x_off)
         _enter_contact(law.step, walk[0])
         cases.append((walk, law.step, None))
         walks.append(walk)
-    reps = interleaved_loop_times(cases, repeat, chunk=CHUNK)
-    return [(fields, walk, r, quantiles(per_item_times(walk, law.step)))
-            for (fields, law, _), walk, r in zip(entries, walks, reps)]
+    stats: list = []
+    reps = interleaved_loop_times(cases, repeat, chunk=CHUNK, stats=stats)
+    return [(fields, walk, r, quantiles(per_item_times(walk, law.step)), st)
+            for (fields, law, _), walk, r, st in zip(entries, walks, reps, stats)]
 
 
 def _law_variants() -> list[tuple[str, bool | None]]:
@@ -247,10 +248,11 @@ def _grid(cfg: LawCostConfig, log) -> list[dict[str, Any]]:
             group = _timed_group(entries, lambda x_off: input_set(x_off, spec, n, cfg.seed + i),
                                  cfg.repeat)
             ref_reps = group[0][2]
-            for fields, walk, r, pcts in group:
+            for fields, walk, r, pcts, st in group:
                 row = {"mode": mode, "input": spec if spec == RANDOM else float(spec),
                        "steps": len(walk), **fields, "per_step_s": statistics.median(r),
-                       "repeats_s": r, "p50_s": pcts[0], "p90_s": pcts[1], "p99_s": pcts[2]}
+                       "repeats_s": r, "p50_s": pcts[0], "p90_s": pcts[1], "p99_s": pcts[2],
+                       "slices_left_out": st}
                 if not fields["reference"]:
                     row["ratio_to_reference"] = median_ratio(r, ref_reps)
                 rows.append(row)
@@ -283,11 +285,12 @@ def _fast_path_rows(cfg: LawCostConfig, log) -> list[dict[str, Any]]:
                                      "closed_form": law.uses_jkr_closed_form}, law,
                                     law.critical_inputs()["pull_off"]))
         group = _timed_group(entries, lambda x_off: contact_walk(x_off, h, n), cfg.repeat)
-        refs = {f["mode"]: r for f, _, r, _ in group if f.get("reference")}
-        for fields, walk, r, pcts in group:
+        refs = {f["mode"]: r for f, _, r, _, _ in group if f.get("reference")}
+        for fields, walk, r, pcts, st in group:
             f = dict(fields)
             row = _row("in contact", f.pop("mode"), f.pop("fast_paths"), f.pop("omega"),
-                       statistics.median(r), r, pcts, h_rel=h, steps=len(walk), **f)
+                       statistics.median(r), r, pcts, h_rel=h, steps=len(walk),
+                       slices_left_out=st, **f)
             if not row.get("reference"):
                 row["ratio_to_reference"] = median_ratio(r, refs[row["mode"]])
             rows.append(row)

@@ -452,6 +452,17 @@ def _factors_md(fac: dict[str, Any], plot: str) -> list[str]:
     return lines
 
 
+def _left_out_text(rows) -> str:
+    """How many timed slices were left out as preempted (see timing.interleaved_loop_times)."""
+    stats = [r["slices_left_out"] for r in rows if r.get("slices_left_out")]
+    if not stats:
+        return ""
+    out, total = sum(s[0] for s in stats), sum(s[1] for s in stats)
+    return (f"  Slices during which the process was preempted (wall time above the thread's "
+            f"CPU time by more than max(50 µs, 5 %), `time.thread_time`) are left out of "
+            f"the means: {out} of {total} ({100 * out / max(total, 1):.1f} %).")
+
+
 def _law_md(law: dict[str, Any], plot: str) -> list[str]:
     p = law["params"]
     supported = law.get("branch_tables_supported")
@@ -474,7 +485,8 @@ def _law_md(law: dict[str, Any], plot: str) -> list[str]:
              + ("The law runs with `branch_tables=True` and, as reference, "
                 "`branch_tables=False` (the iterative path)." if supported else
                 "This ContactLaw has no `branch_tables` keyword: its default path is "
-                "timed, and the branch-tables columns are n/a."),
+                "timed, and the branch-tables columns are n/a.")
+             + _left_out_text((law.get("grid") or []) + law.get("rows", [])),
              "", f"![law step cost]({plot})", ""]
     grid = law.get("grid") or []
     if grid:
@@ -600,7 +612,8 @@ def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
              "four loops of a (mode, input set) are timed interleaved, repeat by repeat and "
              "in slices of 50 steps taken in turn "
              f"({fmu.get('repeat', '?')} repeats, median of the per-step mean); a ratio is "
-             "the median of the pairwise ratios.",
+             "the median of the pairwise ratios."
+             + _left_out_text((fmu.get("grid") or []) + fmu.get("steady", [])),
              f"Builds: trivial {fmt_time(fmu['build_trivial_s'])}, contact "
              f"{fmt_time(fmu['build_contact_s'])}.", "", f"![FMU step cost]({plot})", ""]
     grid = fmu.get("grid") or []

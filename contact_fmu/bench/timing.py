@@ -71,22 +71,35 @@ def median_loop_time(make_items: Callable[[], Sequence], step: Callable[[object]
     return statistics.median(per_item), per_item
 
 
+#: A slice of :func:`interleaved_loop_times` whose wall time exceeds the thread's CPU time
+#: by more than this [s] (or 5 % of the slice) was preempted: the process was not running.
+PREEMPTED_S = 50e-6
+
+
 def interleaved_loop_times(cases: Sequence[tuple], repeat: int,
-                           chunk: int | None = None) -> list[list[float]]:
+                           chunk: int | None = None,
+                           stats: list | None = None) -> list[list[float]]:
     """Per-item times [s] of several loops, interleaved: repeat r runs every case once, in
     an order rotated by r, so that a slow spell of the shared machine hits all cases alike.
 
     ``cases``: (items, step, setup) triples as for :func:`median_loop_time` (``setup`` may be
     None, else it returns the step callable for that repeat).  With ``chunk``, a repeat
     splits every case's items into the same number of consecutive slices of about ``chunk``
-    items and runs the cases slice by slice, round robin, adding up each case's time: a
-    slow spell then has to be shorter than one slice (~``chunk`` steps) to favour one case,
-    instead of shorter than a whole pass.  Each case still steps through its own items in
-    order.  Returns, per case, the list of per-item times of its repeats (in repeat order,
-    so ratios can be taken pairwise).
+    items and runs the cases slice by slice, round robin: a slow spell then has to be
+    shorter than one slice to favour one case.  Each case still steps through its own items
+    in order.  A slice is timed by ``time.perf_counter``; ``time.thread_time`` read around it
+    tells whether the process was preempted during it (wall time more than
+    :data:`PREEMPTED_S` or 5 % above the thread's CPU time): such slices — time the law did
+    not run, on the shared cores — are left out of the case's mean, unless more than three
+    quarters of its slices were (then all count).  ``stats``, if given, receives per case
+    ``[slices left out, slices]`` over all repeats.
+
+    Returns, per case, the list of per-item times of its repeats (in repeat order, so ratios
+    can be taken pairwise).
     """
     out: list[list[float]] = [[] for _ in cases]
     n = len(cases)
+    counts = [[0, 0] for _ in cases]
     for r in range(repeat):
         order = [(r + j) % n for j in range(n)]
         if chunk is None:
@@ -98,23 +111,41 @@ def interleaved_loop_times(cases: Sequence[tuple], repeat: int,
         k = max(1, max(-(-len(items) // chunk) for items, _, _ in cases))
         slices = [[items[len(items) * j // k:len(items) * (j + 1) // k] for j in range(k)]
                   for items, _, _ in cases]
-        totals = [0.0] * n
-        clock = time.perf_counter
+        all_t = [0.0] * n
+        kept_t, kept_n, dropped = [0.0] * n, [0] * n, [0] * n
+        clock, cpu = time.perf_counter, time.thread_time
         enabled = gc.isenabled()
         gc.disable()
         try:
             for j in range(k):
                 for i in order:
                     fn, part = fns[i], slices[i][j]
+                    if not part:
+                        continue
+                    c0 = cpu()
                     t0 = clock()
                     for x in part:
                         fn(x)
-                    totals[i] += clock() - t0
+                    t1 = clock()
+                    c1 = cpu()
+                    w = t1 - t0
+                    all_t[i] += w
+                    if w - (c1 - c0) > max(PREEMPTED_S, 0.05 * w):
+                        dropped[i] += 1
+                    else:
+                        kept_t[i] += w
+                        kept_n[i] += len(part)
         finally:
             if enabled:
                 gc.enable()
         for i in range(n):
-            out[i].append(totals[i] / len(cases[i][0]))
+            total = len(cases[i][0])
+            use_kept = kept_n[i] >= total / 4
+            out[i].append(kept_t[i] / kept_n[i] if use_kept else all_t[i] / total)
+            counts[i][0] += dropped[i] if use_kept else 0
+            counts[i][1] += sum(1 for part in slices[i] if part)
+    if stats is not None:
+        stats[:] = counts
     return out
 
 
