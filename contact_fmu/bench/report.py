@@ -772,7 +772,8 @@ def write(results: dict[str, Any], out: Path, baseline: dict | None = None,
              f"at commit {m['git_commit']}" + (" (with uncommitted changes)" if m["git_dirty"]
                                                else ""),
              "- timing: `time.perf_counter` / `timeit`, garbage collector off inside timed "
-             "batches (as timeit does); memory: `tracemalloc`", ""]
+             "batches (as timeit does), `time.thread_time` to tell preempted slices; memory: "
+             "`tracemalloc`", ""]
     lines += ["## Goals", "",
               "Generated from the results of this run.  h is the input step of the in-contact "
               "walk as a fraction of X, the magnitude of the control mode's pull-off input; "
