@@ -343,7 +343,7 @@ def test_non_finite_input_is_discarded_and_state_unchanged(bad):
     assert {n: got[n] for n in DISCRETE} == {n: committed[n] for n in DISCRETE}
     assert s.do_step(1.0, 1e-3) is False
     assert "delta" in s.log_queue[-1].msg and "finite" in s.log_queue[-1].msg
-    assert s.log_queue[-1].status.name == "discard"
+    assert s.log_queue[-1].status.name == "error"    # a refused doStep logs at error
     assert json.dumps(s._law.get_state(), sort_keys=True) == state
     for k, x in enumerate(xs[half:]):              # continues as if the bad step never was
         s.set_real([s.vr["delta"]], [float(x)])
@@ -365,7 +365,7 @@ def test_input_the_law_rejects_gives_no_response_and_is_discarded():
     assert math.isnan(got["F"]) and got["in_contact"] == ref.peek(float(xs[-1])).in_contact
     assert s.log_queue[-1].status.name == "warning" and "delta" in s.log_queue[-1].msg
     assert s.do_step(1.0, 1e-3) is False
-    assert s.log_queue[-1].status.name == "discard"
+    assert s.log_queue[-1].status.name == "error"    # a refused doStep logs at error
     assert json.dumps(s._law.get_state(), sort_keys=True) == state
 
 

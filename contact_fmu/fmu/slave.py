@@ -79,21 +79,23 @@ Var = namedtuple("Var", "name type causality unit start min max description")
 #: ω = σ/[(μR)^{2/3}(9πW/4)^{1/3}] ≈ 1.04 and the contact stays small-strain (a/R <= 0.2)
 #: around zero load (the JKR zero-load radius alone is a/R = (9πW/(8μR))^{1/3} ≈ 0.15).
 PARAMETERS = (
-    Var("R", "Real", "parameter", "m", 1.0e-4, 0.0, None,
-        "Radius of the rigid sphere (> 0)"),
-    Var("mu", "Real", "parameter", "Pa", 1.0e3, 0.0, None,
-        "Shear modulus of the elastic substrate (> 0)"),
+    Var("R", "Real", "parameter", "m", 1.0e-4, 1.0e-12, 1.0e3,
+        "Radius of the rigid sphere (accepted 1e-12 ... 1e3 m)"),
+    Var("mu", "Real", "parameter", "Pa", 1.0e3, 1.0e-6, 1.0e15,
+        "Shear modulus of the elastic substrate (accepted 1e-6 ... 1e15 Pa)"),
     Var("nu", "Real", "parameter", "1", 0.5, 0.0, 0.5,
         "Poisson ratio of the substrate; nu < 0.5 uses mu/(2(1-nu)) (paper section 5)"),
-    Var("sigma", "Real", "parameter", "N/m", 0.02, 0.0, None,
-        "Surface tension of the substrate (>= 0; 0 gives JKR)"),
-    Var("W", "Real", "parameter", "J/m2", 1.0e-4, 0.0, None,
-        "Work of adhesion (>= 0; 0 gives the non-adhesive Hertz-like contact)"),
+    Var("sigma", "Real", "parameter", "N/m", 0.02, 0.0, 1.0e9,
+        "Surface tension of the substrate (0 ... 1e9 N/m; 0 gives JKR)"),
+    Var("W", "Real", "parameter", "J/m2", 1.0e-4, 0.0, 1.0e9,
+        "Work of adhesion (0, the non-adhesive Hertz-like contact, or 1e-15 ... 1e9 J/m2)"),
     Var("control", "String", "parameter", None, "displacement", None, None,
         "Control mode: displacement (input delta), load (input F_applied) or "
         "compliant (input z, support of stiffness k_support)"),
-    Var("k_support", "Real", "parameter", "N/m", 0.1, 0.0, None,
-        "Stiffness of the compliant support (> 0; used when control = compliant)"),
+    # FMI's min is inclusive: the smallest positive normal double stands for "> 0".
+    Var("k_support", "Real", "parameter", "N/m", 0.1, sys.float_info.min, None,
+        "Stiffness of the compliant support (> 0, within 1e-16 ... 1e16 times the contact's "
+        "stiffness scale P_s/delta_s; used when control = compliant)"),
     Var("jkr_fast_path", "Boolean", "parameter", None, True, None, None,
         "Use the closed-form JKR law when sigma = 0 (switch off to exercise the general path)"),
 )
@@ -121,7 +123,9 @@ OUTPUTS = (
     (Var("W_ext", "Real", "output", "J", None, None, None,
          "External work on the contact, integral of F d(depth)"), "external_work"),
     (Var("E_released", "Real", "output", "J", None, None, None,
-         "Energy released (dissipated) at jump-ins and pull-offs so far"), "energy_released"),
+         "Energy released at jump-ins and pull-offs so far (a load-controlled pull-off books "
+         "the contact's own separation energy, which can be negative; over a closed cycle it "
+         "equals W_ext)"), "energy_released"),
     (Var("omega", "Real", "output", "1", None, None, None,
          "Elasto-capillary number sigma/[(mu R)^(2/3) (9 pi W/4)^(1/3)], eq. (29a)"), "omega"),
     (Var("small_strain_ok", "Boolean", "output", None, None, None, None,
@@ -361,6 +365,9 @@ class ContactFMUSlave(Fmi2Slave):
         self._cx = None             # input of the cached response ...
         self._co = None             # ... and the response (LawOutput)
         self._last_x = None         # last committed input
+        self._terminated = False    # fmi2Terminate was called
+        self._t_end = None          # end of the last step (first: the start time), or None
+        self._h_last = 0.0          # size of the last step
         self._get = {t: {} for t in _TYPES}   # type -> value reference -> getter
         self._set = {t: {} for t in _TYPES}   # type -> value reference -> setter
         self._real_inputs = {}                # value reference -> position in _inputs
@@ -584,8 +591,13 @@ class ContactFMUSlave(Fmi2Slave):
         return (self._law or self._make_law()).peek(self._last_x)
 
     # --- FMI calls ---------------------------------------------------------------------------
+    # What each refusal returns is decided in docs/fmu-status.md.  pythonfmu 0.7 can return
+    # only fmi2OK, fmi2Discard (do_step returns False; it also sets fmi2Terminated) and
+    # fmi2Fatal (any exception): a refused doStep is a Discard that changes nothing, its
+    # message is logged at error category (libcosim shows no discard-category message).
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        pass
+        # The first doStep must not start before the start time.
+        self._t_end = float(start_time) if math.isfinite(start_time) else None
 
     def enter_initialization_mode(self):
         pass
@@ -605,29 +617,49 @@ class ContactFMUSlave(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
-            return self._do_step(current_time)
+            return self._do_step(current_time, step_size)
         except BaseException as exc:
             self._raised(exc)
             raise
 
-    def _do_step(self, current_time: float) -> bool:
+    def _refuse(self, current_time, why: str) -> bool:
+        self.log(f"doStep at t = {current_time!r} refused: {why}; state unchanged (fmi2Discard)",
+                 Fmi2Status.error)
+        return False
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
+        if self._terminated:
+            return self._refuse(current_time, "the instance is terminated (fmi2Terminate was "
+                                "called; only fmi2Reset or fmi2FreeInstance may follow)")
+        if not self._initialized:
+            return self._refuse(current_time, "initialization is not complete (call "
+                                "fmi2ExitInitializationMode first)")
+        if not step_size > 0.0 or not math.isfinite(step_size):
+            return self._refuse(current_time, f"communication step size must be finite and "
+                                f"> 0 (got {step_size!r})")
+        if not math.isfinite(current_time):
+            return self._refuse(current_time, "communication point must be finite")
+        t_end = self._t_end
+        if t_end is not None and current_time < t_end - (
+                1e-9 * self._h_last + 1e-12 * abs(t_end)):
+            return self._refuse(current_time, f"communication time goes backwards (the "
+                                f"previous step ended at t = {t_end!r}; restore an FMU state "
+                                "to go back)")
         law = self._law or self._make_law()
         name = self._xname
         x = self._inputs[self._xi]
         if not math.isfinite(x):
-            self.log(f"doStep at t = {current_time:g}: input {name} must be finite (got {x}); "
-                     "state unchanged", Fmi2Status.discard)
-            return False
+            return self._refuse(current_time, f"input {name} must be finite (got {x})")
         try:
             out = law.step(x)
         except ValueError as exc:
-            self.log(f"doStep at t = {current_time:g}: {exc}; state unchanged", Fmi2Status.discard)
-            return False
+            return self._refuse(current_time, f"input {name}: {exc}")
         self._cx, self._co, self._last_x = x, out, x
+        self._t_end, self._h_last = current_time + step_size, step_size
         return True
 
     def terminate(self):
-        pass
+        self._terminated = True
 
     # --- FMU state (fmi2Get/SetFMUstate, serialization) ---------------------------------------
     def _get_fmu_state(self) -> dict:
@@ -645,22 +677,54 @@ class ContactFMUSlave(Fmi2Slave):
         self._guard(lambda: self._restore(state))
 
     def _restore(self, state: dict) -> None:
+        """Restore ``state`` completely or not at all (a refused state changes nothing)."""
         if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT:
             self._fail(f"not an FMU state of this model: {str(state)[:200]}")
-        params = state["parameters"]
-        if self._law is None or any(getattr(self, k) != v for k, v in params.items()):
-            for k, v in params.items():
+        try:
+            params = {v.name: _CONVERT[v.type](state["parameters"][v.name])
+                      for v in PARAMETERS}
+            inputs = [float(state["inputs"][v.name]) for v in INPUTS]
+            initialized = bool(state["initialized"])
+            last_x = state["last_input"]
+            last_x = None if last_x is None else float(last_x)
+            law_state = state["law"]
+            if law_state is not None and not isinstance(law_state, dict):
+                raise TypeError("law state must be a dict")
+        except (KeyError, TypeError, ValueError) as exc:
+            self._fail(f"not an FMU state of this model ({exc!r}): {str(state)[:200]}")
+        saved = {name: getattr(self, name) for name in params}
+        saved_law, saved_law_state = self._law, (
+            None if self._law is None else self._law.get_state())
+        saved_x = (self._xname, self._xi)
+        try:
+            if self._law is None or any(saved[k] != v for k, v in params.items()):
+                for k, v in params.items():
+                    setattr(self, k, v)
+                self._law = None
+            if law_state is None:
+                self._law = None    # captured before the law was built: rebuild lazily
+            else:
+                law = self._law or self._make_law()
+                try:
+                    law.set_state(copy.deepcopy(law_state))
+                except ValueError as exc:
+                    self._fail(f"FMU state refused, the instance is unchanged: {exc}")
+        except BaseException:
+            for k, v in saved.items():
                 setattr(self, k, v)
-            self._law = None
-        for k, v in state["inputs"].items():
-            self._inputs[INPUT_INDEX[k]] = v
-        if state["law"] is None:
-            self._law = None    # captured before the law was built: rebuild lazily
-        else:
-            law = self._law or self._make_law()
-            law.set_state(copy.deepcopy(state["law"]))
-        self._initialized = state["initialized"]
-        self._last_x = state["last_input"]
+            self._law = saved_law
+            self._xname, self._xi = saved_x
+            if saved_law is not None:
+                saved_law.set_state(saved_law_state)
+            self._cx = self._co = None
+            raise
+        self._inputs[:] = inputs
+        self._initialized = initialized
+        self._last_x = last_x
+        # A restored state sets the clock free: the master may resume it at any time (a
+        # rewind, or a warm start of another instance); the time checks resume after its
+        # first step.  (Time does not enter the quasi-static law.)
+        self._t_end, self._h_last = None, 0.0
         self._cx = self._co = None
 
     @staticmethod
