@@ -194,12 +194,12 @@ def _profile_fmu(steps: int, mode: str = "displacement", spec=1e-4) -> str:
             fmu = _FMU(build_fmu(tmp / "ContactFMU.fmu"), tmp)
             f = fmu.instance(dict(params, control=mode))
             vin, vout = [fmu.vr[CONTROL_INPUT[mode]]], [fmu.vr["F"]]
-            for x in (0.0, xs[-1]):
+            for k, x in enumerate((0.0, xs[-1])):     # jump-in, then onto the inputs
                 f.setReal(vin, [x])
-                f.doStep(0.0, 1e-3)
+                f.doStep(k * 1e-3, 1e-3)
 
             def loop():
-                t = 1e-3
+                t = 2e-3
                 for x in xs:
                     f.setReal(vin, [x])
                     f.doStep(t, 1e-3)
