@@ -271,14 +271,23 @@ class ContactLaw:
 
     def peek(self, x: float) -> LawOutput:
         """Response to input x without committing (cached for a repeated x)."""
-        X = self._normalize(x)
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if not -X_MAX <= X <= X_MAX:        # NaN, inf or out of range
+            X = self._normalize(x)          # raises the right error
         pk = self._peeked
         if pk is not None and pk[0] == X and self.cache:
             return pk[2]
-        new, ev = self._advance(self._st, X)
+        new, ev = self._transition(self._st, X)
         out = self._output(new, ev, x)
         self._peeked = (X, new, out)
         return out
+
+    def _transition(self, st: LawState, X: float):
+        """(new state, events) for input X: the in-contact hot path directly, else
+        :meth:`_advance` (a pure function of st and X either way)."""
+        if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
+            return self._follow(st, X), ()       # the hot path: stay on the branch
+        return self._advance(st, X)
 
     def step(self, x: float) -> LawOutput:
         """Advance the hysteresis state to input x (δ [m], P [N] or z [m]) and return it."""
@@ -291,11 +300,7 @@ class ContactLaw:
             if pk[0] == X and self.cache:
                 self._st = pk[1]
                 return pk[2]
-        st = self._st
-        if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
-            st, ev = self._follow(st, X), ()      # the hot path: stay on the branch
-        else:
-            st, ev = self._advance(st, X)
+        st, ev = self._transition(self._st, X)
         self._st = st
         return self._output(st, ev, x)
 
