@@ -26,7 +26,8 @@ large, β ≤ 2e-5).  This module therefore provides the solver's linear algebra
 element-wise operations (+ − × ÷ and sqrt, correctly rounded on every CPU) and its
 ``add.reduce`` (pairwise sums in an order fixed by NumPy's source, not by the CPU):
 :func:`fixed_matmul`, :func:`fixed_matvec`, :func:`fixed_dot`, :func:`lu_factor_fixed`,
-:func:`lu_solve_fixed`, :func:`gauss_legendre`.  sin, cos and exp are the C library's
+:func:`lu_solve_fixed` (and :func:`gauss_legendre`, NumPy's rule, which needs no change:
+see there).  sin, cos and exp are the C library's
 (:mod:`math`), not NumPy's SIMD loops (their AVX-512 versions round differently), and
 integer powers are products, not ``power``.
 """
@@ -158,45 +159,18 @@ def aux_fg(z):
 
 
 def gauss_legendre(m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre nodes (ascending) and weights on [−1, 1], m ≥ 1 points.
+    """Gauss–Legendre nodes (ascending) and weights on [−1, 1]: NumPy's ``leggauss``.
 
-    Newton's method on P_m (three-term recurrence) from x_i = cos(π(i − ¼)/(m + ½)), in
-    element-wise arithmetic: the same bits on every CPU, unlike NumPy's ``leggauss``, whose
-    first guess is a LAPACK eigenvalue solve.  Nodes are symmetric exactly (the positive
-    ones are computed, the negative ones mirrored), weights w = 2/((1 − x²) P_m'(x)²).
+    It is deterministic although it starts from a LAPACK eigenvalue solve: the Legendre
+    companion matrix is already tridiagonal, so LAPACK's reduction to tridiagonal form
+    applies only zero reflectors (exact with any BLAS kernel) and the eigenvalues come from
+    the scalar QR iteration of ``dsterf``; the Newton step and the weights are element-wise
+    NumPy (checked across OpenBLAS core types, tests/test_hertz_solver.py).  A rule of our
+    own (Newton from cos(π(i − ¼)/(m + ½)), weights exact to 1e-15 instead of ~1e-13) was
+    tried: it only moves the solver's ~1e-12 discretisation noise at small β around, so the
+    rule the tables were validated with is kept and only the rounding changes.
     """
-    if m < 1:
-        raise ValueError(f"m must be >= 1, got {m!r}")
-    half = m // 2
-    x = np.array([math.cos(math.pi * (i - 0.25) / (m + 0.5)) for i in range(1, half + 1)])
-
-    def legendre(x):
-        p0, p1 = np.ones_like(x), x
-        for j in range(1, m):
-            p0, p1 = p1, ((2.0 * j + 1.0) * x * p1 - j * p0) / (j + 1.0)
-        dp = m * (x * p1 - p0) / (x * x - 1.0)      # P_m', x ≠ ±1
-        return p1, dp
-
-    for _ in range(100):
-        p, dp = legendre(x)
-        dx = p / dp
-        x = x - dx
-        if not np.any(np.abs(dx) > 1e-15):
-            break
-    _, dp = legendre(x)
-    w = 2.0 / ((1.0 - x * x) * (dp * dp))
-    if m % 2:
-        # P_m'(0) for odd m: m P_{m−1}(0), P_{2k}(0) = (−1)^k (2k−1)!!/(2k)!!
-        p0 = 1.0
-        for j in range(1, m, 2):
-            p0 = -p0 * j / (j + 1.0)
-        d0 = m * p0
-        mid_x, mid_w = np.zeros(1), np.array([2.0 / (d0 * d0)])
-    else:
-        mid_x, mid_w = np.zeros(0), np.zeros(0)
-    nodes = np.concatenate([-x, mid_x, x[::-1]])
-    weights = np.concatenate([w, mid_w, w[::-1]])
-    return nodes, weights
+    return np.polynomial.legendre.leggauss(m)
 
 
 # --- cancellation-free combinations -------------------------------------------------------

@@ -261,19 +261,6 @@ def test_fixed_order_linear_algebra_matches_lapack():
     assert fixed_dot(b, b) == pytest.approx(float(b @ b), rel=1e-14)
 
 
-@pytest.mark.parametrize("m", [1, 2, 5, 14, 28, 40, 44])
-def test_gauss_legendre_rule(m):
-    """Exact for polynomials of degree 2m − 1, symmetric, and numpy's leggauss to rounding."""
-    from contact_fmu._hertz_kernel import gauss_legendre
-    x, w = gauss_legendre(m)
-    assert np.all(np.diff(x) > 0) and np.array_equal(x, -x[::-1]) and np.array_equal(w, w[::-1])
-    for k in range(0, 2 * m, 2):
-        assert np.sum(w * x ** k) == pytest.approx(2.0 / (k + 1), rel=5e-14), k
-    xr, wr = np.polynomial.legendre.leggauss(m)
-    np.testing.assert_allclose(x, xr, rtol=0, atol=4e-16)
-    np.testing.assert_allclose(w, wr, rtol=1e-12)     # leggauss's weights are the less exact
-
-
 _BITS_SNIPPET = """
 import sys
 from contact_fmu.generate_tables import node_row
