@@ -421,16 +421,17 @@ class ContactLaw:
                 # the hot path, written out: one bisect and four Horner evaluations
                 i = bisect_right(edges, u) - 1
                 rows = tab.rows
-                r = rows[i] if i < len(rows) else rows[-1]
-                t = u * r[0] - r[1]
-                a = r[2] + t * (r[3] + t * (r[4] + t * (r[5] + t * (r[6] + t * (r[7] + t * (
-                    r[8] + t * r[9]))))))
-                y = r[10] + t * (r[11] + t * (r[12] + t * (r[13] + t * (r[14] + t * (
-                    r[15] + t * (r[16] + t * r[17]))))))
-                yu = r[18] + t * (r[19] + t * (r[20] + t * (r[21] + t * (r[22] + t * (
-                    r[23] + t * (r[24] + t * r[25]))))))
-                Pi = r[26] + t * (r[27] + t * (r[28] + t * (r[29] + t * (r[30] + t * (
-                    r[31] + t * (r[32] + t * (r[33] + t * r[34])))))))
+                # one unpacking of the row, then locals only (tuple indexing per
+                # coefficient cost about as much as the arithmetic)
+                (g, o, a0, a1, a2, a3, a4, a5, a6, a7, y0, y1, y2, y3, y4, y5, y6, y7,
+                 v0, v1, v2, v3, v4, v5, v6, v7, p0, p1, p2, p3, p4, p5, p6, p7, p8) = \
+                    rows[i] if i < len(rows) else rows[-1]
+                t = u * g - o
+                a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
+                y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
+                yu = v0 + t * (v1 + t * (v2 + t * (v3 + t * (v4 + t * (v5 + t * (v6 + t * v7))))))
+                Pi = p0 + t * (p1 + t * (p2 + t * (p3 + t * (p4 + t * (p5 + t * (p6 + t * (
+                    p7 + t * p8)))))))
                 m = self._mode
                 if m == DISPLACEMENT:
                     P, d = y, X
