@@ -8,10 +8,17 @@ asymptotic series used by :mod:`contact_fmu.tables` are fitted here to extra sol
 (constrained least squares, matching the end node up to the third derivative).
 
 The output is JSON with ``repr`` floats, keys in a fixed order and a SHA-256 of its
-content, so that the same inputs give the same bytes; it is written to a temporary name
-and renamed.  Run ``contact-fmu tables`` (or ``python -m contact_fmu.generate_tables``);
-``--check`` recomputes a sample with the solver, ``--report`` draws the comparison with the
-paper's fits (30a,b), (31a,b).
+content, written to a temporary name and renamed.  The same bytes come out on any x86-64
+CPU with FMA (any OpenBLAS kernel, thread count or ``-j``) given the same NumPy, SciPy and
+C library: the solver and the fits do their arithmetic in a fixed order, without BLAS or
+LAPACK (see :mod:`contact_fmu._hertz_kernel`).  Elsewhere (another C library or libm,
+a CPU without FMA, another OS or architecture) the rounding of sin, cos, exp, log differs
+and the numbers agree only to the bounds of :func:`node_agreement`, which ``--check``
+tests column by column.
+
+Run ``contact-fmu tables`` (or ``python -m contact_fmu.generate_tables``); ``--check``
+recomputes a sample with the solver, ``--report`` draws the comparison with the paper's
+fits (30a,b), (31a,b).
 
 Files are written into ``--out DIR``, by default ``./tables`` under the current working
 directory, not the package's own folder (site-packages in a non-editable install): run
@@ -25,6 +32,7 @@ import argparse
 import json
 import math
 import os
+import platform
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -77,6 +85,49 @@ TAIL_SERIES = {
 #: powers of the four junction terms c (β/β_a)^k added at each end (beyond the series')
 JUNCTION_POWERS = {"small": (4, 5, 6, 7), "large": (-4, -5, -6, -7)}
 
+#: What a regeneration elsewhere is guaranteed to reproduce of the stored nodes (relative,
+#: per column), where the bytes may differ (see the module docstring).  Measured as the
+#: spread of the 177 nodes between OpenBLAS core types (Haswell, Sandybridge, Nehalem,
+#: Prescott), one and two threads (before the fixed-order arithmetic), and between the
+#: C library's FMA and non-FMA sin/cos/exp/log (GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA);
+#: each bound is ≥ 2.7× the largest spread seen (≥ 4× for the values and the first
+#: derivatives) and ≥ 2.7× the change from the previous solver (BLAS products and LU,
+#: LAPACK's Chebyshev fit).  The spread follows the solver's rounding and discretisation
+#: noise: flat for the values, growing like 1/β at small β for the derivatives (the
+#: β ln β edge layer), and like β² for P̄_H'' and P̄_H''' at large β, where these are tiny
+#: (P̄_H is 3πβ/4 + 2 + O(ln β/β), so P̄_H'' ~ −2.4 ln β/β³): there the absolute spread
+#: stays at ~3e-11 of the scale |P̄_H'|/β that the interpolant sees (f_xx = βf' + β²f'').
+VALUE_COLUMNS = ("P_H", "delta_H", "phi", "Lambda")
+FIRST_DERIVATIVE_COLUMNS = ("dP_H", "ddelta_H", "dphi", "dLambda")
+AGREEMENT_TEXT = {
+    "values": "1e-10",
+    "first derivatives": "max(1e-9, 3e-13/beta)",
+    "second and third derivatives": "max(2e-9, 2e-12/beta), for d2P_H, d3P_H also "
+                                    "3e-11 beta^2",
+}
+
+
+def node_agreement(column: str, beta: float) -> float:
+    """Relative agreement guaranteed for node column ``column`` at β across machines.
+
+    Parameters
+    ----------
+    column : str
+        One of ``NODE_COLUMNS`` other than "beta".
+    beta : float
+        The node's β = σ/(2μa) [1], > 0.
+    """
+    if column in VALUE_COLUMNS:
+        return 1e-10
+    if column in FIRST_DERIVATIVE_COLUMNS:
+        return max(1e-9, 3e-13 / beta)
+    if column not in NODE_COLUMNS or column == "beta":
+        raise ValueError(f"no agreement bound for column {column!r}")
+    bound = max(2e-9, 2e-12 / beta)
+    if column in ("d2P_H", "d3P_H"):
+        bound = max(bound, 3e-11 * beta * beta)
+    return bound
+
 
 # ----------------------------------------------------------------------------------------
 # Solver access
@@ -85,6 +136,11 @@ JUNCTION_POWERS = {"small": (4, 5, 6, 7), "large": (-4, -5, -6, -7)}
 def _hertz():
     from . import hertz
     return hertz
+
+
+def _scipy_version() -> str:
+    import scipy     # the solver's sici (the kernel) comes from scipy.special
+    return scipy.__version__
 
 
 def node_row(beta: float, method: str = "accurate", n: int | None = None,
@@ -206,10 +262,41 @@ def fit_series(rows: Sequence[Sequence[float]], fixed: Sequence[tuple[int, int, 
         A.append(basis / abs(row[column]))
         y.append(target / abs(row[column]))
     A, y = np.vstack(A), np.concatenate(y)
-    scale = np.linalg.norm(A, axis=0)
+    scale = np.sqrt(np.add.reduce(A * A, axis=0))
     scale[scale == 0.0] = 1.0
-    c = np.linalg.lstsq(A / scale, y, rcond=None)[0] / scale
+    c = lstsq_fixed(A / scale, y) / scale
     return [tuple(t) for t in fixed] + [(k, j, float(v)) for (k, j), v in zip(free, c)]
+
+
+def lstsq_fixed(A, y) -> np.ndarray:
+    """Least-squares solution of A c ≈ y (full column rank) by Householder QR.
+
+    In NumPy's element-wise operations and fixed-order sums instead of LAPACK, whose
+    CPU- and thread-dependent BLAS kernels would make the fitted tail coefficients (and so
+    the table's bytes) differ between machines; see :mod:`contact_fmu._hertz_kernel`.
+    The fits here have condition numbers ≲ 1e6 after column scaling, far from the rank
+    cut-off of ``numpy.linalg.lstsq`` (so both give the same solution up to rounding).
+    """
+    R = np.array(A, dtype=float)
+    b = np.array(y, dtype=float)
+    m, n = R.shape
+    if m < n:
+        raise ValueError(f"lstsq_fixed needs at least as many rows as columns, got {R.shape}")
+    for k in range(n):
+        v = R[k:, k].copy()
+        norm = math.sqrt(float(np.add.reduce(v * v)))
+        if norm == 0.0:
+            raise ValueError(f"column {k} of the least-squares matrix is zero")
+        v[0] += math.copysign(norm, v[0])          # v = x + sign(x_0)|x| e_0: no cancellation
+        vv = float(np.add.reduce(v * v))
+        # H = I − 2 v vᵀ/(vᵀv) applied to the remaining columns and to b
+        sub = np.ascontiguousarray(R[k:, k:].T)    # (columns, rows): sums over the last axis
+        R[k:, k:] -= v[:, None] * ((2.0 / vv) * np.add.reduce(sub * v[None, :], axis=-1))[None, :]
+        b[k:] -= v * ((2.0 / vv) * float(np.add.reduce(v * b[k:])))
+    c = np.zeros(n)
+    for i in range(n - 1, -1, -1):
+        c[i] = (b[i] - float(np.add.reduce(R[i, i + 1:] * c[i + 1:]))) / R[i, i]
+    return c
 
 
 def junction_terms(terms, anchor: Sequence[float], column: int,
@@ -227,7 +314,8 @@ def junction_terms(terms, anchor: Sequence[float], column: int,
     mismatch = node - _scaled_derivs(terms, beta)
     # scaled derivatives of (β/β_a)^k at β_a: 1, k, k(k−1), k(k−1)(k−2)
     M = np.array([[1.0, k, k * (k - 1.0), k * (k - 1.0) * (k - 2.0)] for k in powers]).T
-    c = np.linalg.solve(M, mismatch)
+    from ._hertz_kernel import lu_factor_fixed, lu_solve_fixed   # no LAPACK: see lstsq_fixed
+    c = lu_solve_fixed(lu_factor_fixed(M), mismatch)
     return [(float(k), 0, float(cm) * beta ** (-k)) for k, cm in zip(powers, c)]
 
 
@@ -275,6 +363,13 @@ def build_document(decade_min: int = DEFAULT_DECADES[0], decade_max: int = DEFAU
             getattr(_hertz(), "DEFAULT_N", None) if solver is None else None),
         "solver_order": 3,
         "numpy_version": np.__version__,
+        "scipy_version": _scipy_version(),
+        "libc": " ".join(platform.libc_ver()).strip() or platform.system(),
+        "reproducibility": (
+            "same bytes on x86-64 CPUs with FMA for the same numpy, scipy and libc "
+            "(fixed-order arithmetic, no BLAS/LAPACK); elsewhere the nodes agree to, "
+            "relative: " + "; ".join(f"{k} {v}" for k, v in AGREEMENT_TEXT.items())
+            + " (contact-fmu tables --check tests this)"),
     }
     return assemble_document(rows, small_rows, large_rows, decade_min, decade_max,
                              per_decade, provenance)
@@ -433,11 +528,18 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
     β ≪ 1, see tables/README.md).  With ``beta_range`` = (lo, hi) the off-grid points are
     uniform in ln β over [lo, hi] instead.
 
+    The sampled nodes are also compared column by column (all 13 stored columns) with the
+    agreement guaranteed across machines, :func:`node_agreement`; on a machine like the
+    generating one (x86-64 with FMA, same NumPy, SciPy and C library) they are
+    bit-identical.
+
     Returns
     -------
     dict
         ``ok``; ``worst_value`` and ``worst_derivative`` as (relative error, field, β,
-        kind); ``per_field`` maxima; ``points``; the tolerances.
+        kind); ``per_field`` maxima; ``points``; the tolerances; ``nodes``: ``checked``,
+        ``identical`` (rows equal bit for bit), ``columns`` {column: (relative difference,
+        β, guaranteed bound)} at each column's worst node relative to its bound, ``ok``.
     """
     _require_count("points", points)
     _require_count("jobs", jobs)
@@ -470,6 +572,7 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
     per_field = {f: 0.0 for f in API_FIELDS}
     per_decade: dict[int, list[float]] = {}
     worst = {"value": (0.0, None, None, None), "derivative": (0.0, None, None, None)}
+    nodes = _compare_nodes([doc["nodes"][i] for i in idx], rows[:len(idx)])
     for k, (b, row) in enumerate(zip(node_betas + off_betas, rows)):
         per_decade.setdefault(math.floor(math.log10(b)), [0] + [0.0] * 8)[0] += 1
         if k < len(idx):
@@ -489,10 +592,30 @@ def check(path: str | Path | None = None, points: int = 20, seed: int = 0,
             key = "value" if f in VALUE_FIELDS else "derivative"
             if worst[key][1] is None or err > worst[key][0]:
                 worst[key] = (err, f, b, kind)
-    ok = worst["value"][0] <= rtol and worst["derivative"][0] <= drtol
+    ok = worst["value"][0] <= rtol and worst["derivative"][0] <= drtol and nodes["ok"]
     return {"ok": ok, "rtol": rtol, "drtol": drtol, "worst_value": worst["value"],
             "worst_derivative": worst["derivative"], "per_field": per_field,
-            "per_decade": dict(sorted(per_decade.items())), "points": len(rows)}
+            "per_decade": dict(sorted(per_decade.items())), "points": len(rows),
+            "nodes": nodes}
+
+
+def _compare_nodes(stored, fresh) -> dict[str, Any]:
+    """Stored node rows against fresh solver rows, column by column (see :func:`check`)."""
+    columns = {}
+    for c, name in enumerate(NODE_COLUMNS):
+        if name == "beta":
+            continue
+        worst = (0.0, None, None)
+        for a, b in zip(stored, fresh):
+            err = abs(a[c] - b[c]) / abs(b[c]) if b[c] != 0 else abs(a[c])
+            err = err if math.isfinite(err) else math.inf
+            bound = node_agreement(name, b[0])
+            if worst[1] is None or err / bound > worst[0] / worst[2]:
+                worst = (err, b[0], bound)
+        columns[name] = worst
+    identical = sum(1 for a, b in zip(stored, fresh) if list(map(float, a)) == list(b))
+    ok = all(err <= bound for err, _, bound in columns.values() if bound is not None)
+    return {"checked": len(stored), "identical": identical, "columns": columns, "ok": ok}
 
 
 # ----------------------------------------------------------------------------------------
@@ -718,6 +841,18 @@ def run(args: argparse.Namespace) -> int:
             flag = "ok" if err <= tol else "TOO LARGE"
             print(f"  {key.replace('_', ' ')}: relative error {err:.3e} in {field} at "
                   f"beta={beta!r} ({kind}); tolerance {tol:.1e} {flag}")
+        nd = res["nodes"]
+        print(f"  stored nodes against a fresh solve: {nd['identical']} of {nd['checked']} "
+              "bit-identical (expected on x86-64 with FMA for the numpy, scipy and libc of "
+              "the file's provenance); per column, the largest relative difference and the "
+              "agreement guaranteed where the bytes may differ (tables/README.md):")
+        print("    | column | relative difference | at beta | guaranteed | |")
+        print("    |---|---|---|---|---|")
+        for name, (err, beta, bound) in nd["columns"].items():
+            if beta is None:
+                continue
+            flag = "ok" if err <= bound else "EXCEEDS"
+            print(f"    | {name} | {err:.1e} | {beta:.4g} | {bound:.0e} | {flag} |")
         print("  largest relative error per decade of β (nodes and off-grid points):")
         print("    | decade | points | " + " | ".join(API_FIELDS) + " |")
         print("    |---|---|" + "---|" * len(API_FIELDS))

@@ -99,6 +99,8 @@ def test_help_on_each_subcommand(capsys, cmd):
 def test_tables_check_command_on_a_few_points(capsys):
     code, out, _ = run(capsys, "tables", "--check", "--points", "4", "--no-progress")
     assert code == 0 and out.startswith("OK: 4 points")
+    # the sampled nodes, column by column against the cross-machine guarantee
+    assert "bit-identical" in out and "| d2P_H |" in out and "| dLambda |" in out
 
 
 def test_cli_runs_in_a_fresh_interpreter():

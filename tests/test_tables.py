@@ -340,5 +340,62 @@ def test_check_fails_on_a_wrong_table(small_table, tmp_path):
 
 def test_check_of_the_committed_table_on_a_few_points():
     res = gen.check(None, points=4, seed=3, progress=False)
-    assert res["ok"], (res["worst_value"], res["worst_derivative"])
+    assert res["ok"], (res["worst_value"], res["worst_derivative"], res["nodes"])
     assert res["points"] == 4
+    nodes = res["nodes"]
+    assert nodes["checked"] == 2 and nodes["ok"]
+    assert set(nodes["columns"]) == set(tables.NODE_COLUMNS) - {"beta"}
+    if _like_the_generating_machine(tables.read_table(None)["provenance"]):
+        # same numpy, scipy and C library on x86-64 with FMA: the same bits
+        assert nodes["identical"] == nodes["checked"], nodes
+
+
+def _like_the_generating_machine(prov) -> bool:
+    import platform
+
+    import scipy
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as feats
+    except ImportError:  # pragma: no cover - other numpy layouts
+        return False
+    return (prov.get("numpy_version") == np.__version__
+            and prov.get("scipy_version") == scipy.__version__
+            and prov.get("libc") == " ".join(platform.libc_ver()).strip()
+            and platform.machine() in ("x86_64", "AMD64") and bool(feats.get("FMA3")))
+
+
+def test_node_agreement_bounds():
+    """The cross-machine guarantee per column (measured spreads are ≤ 1/4 of these)."""
+    assert gen.node_agreement("P_H", 1e-6) == gen.node_agreement("Lambda", 1e5) == 1e-10
+    assert gen.node_agreement("dP_H", 1.0) == 1e-9
+    assert gen.node_agreement("dLambda", 1e-6) == pytest.approx(3e-7)
+    assert gen.node_agreement("d3delta_H", 1e5) == 2e-9
+    assert gen.node_agreement("d2P_H", 1e5) == pytest.approx(0.3)     # P̄_H'' ~ 1e-14 there
+    with pytest.raises(ValueError, match="beta"):
+        gen.node_agreement("beta", 1.0)
+
+
+def test_check_flags_a_node_column_beyond_its_guarantee(small_table, tmp_path):
+    """Only d3δ̄_H of the nodes is off (by 1e-6, > 2e-9): the off-grid tolerances are
+    wide open, so the per-column node comparison alone must fail the check."""
+    doc = tables.read_table(small_table[0])
+    col = tables.NODE_COLUMNS.index("d3delta_H")
+    for row in doc["nodes"]:
+        row[col] *= 1.0 + 1e-6
+    bad = gen.write_document(doc, tmp_path / tables.TABLE_FILE)
+    res = gen.check(bad, points=4, rtol=1.0, drtol=1.0, progress=False)
+    assert not res["ok"] and not res["nodes"]["ok"] and res["nodes"]["identical"] == 0
+    err, beta, bound = res["nodes"]["columns"]["d3delta_H"]
+    assert err == pytest.approx(1e-6, rel=1e-3) and err > bound
+    others = {k: v for k, v in res["nodes"]["columns"].items() if k != "d3delta_H"}
+    assert all(e <= b for e, _, b in others.values())
+
+
+def test_lstsq_fixed_matches_lapack():
+    rng = np.random.default_rng(2)
+    A = rng.standard_normal((74, 6)) * np.geomspace(1.0, 1e-5, 6)
+    y = rng.standard_normal(74)
+    np.testing.assert_allclose(gen.lstsq_fixed(A, y), np.linalg.lstsq(A, y, rcond=None)[0],
+                               rtol=1e-9)
+    with pytest.raises(ValueError, match="rows"):
+        gen.lstsq_fixed(A[:3], y[:3])
