@@ -284,14 +284,18 @@ def test_solver_bits_do_not_depend_on_blas_kernel_or_threads():
         assert r.returncode == 0, r.stderr
         return r.stdout
 
+    import platform
+
     ref = run(OPENBLAS_NUM_THREADS="1")
-    variants = [{"OPENBLAS_NUM_THREADS": "2"},
-                {"OPENBLAS_CORETYPE": "Sandybridge", "OPENBLAS_NUM_THREADS": "2"},
-                {"OPENBLAS_CORETYPE": "Prescott", "OPENBLAS_NUM_THREADS": "1"}]
+    variants = [{"OPENBLAS_NUM_THREADS": "2"}]
     try:
         from numpy._core._multiarray_umath import __cpu_features__ as feats
     except ImportError:       # pragma: no cover - other numpy layouts
         feats = {}
+    if platform.machine() in ("x86_64", "AMD64") and feats.get("AVX"):
+        # x86 kernels this CPU can run (a forced kernel it cannot run would crash)
+        variants += [{"OPENBLAS_CORETYPE": "Sandybridge", "OPENBLAS_NUM_THREADS": "2"},
+                     {"OPENBLAS_CORETYPE": "Prescott", "OPENBLAS_NUM_THREADS": "1"}]
     if feats.get("X86_V3"):   # NumPy ≥ 2.4 names its dispatch levels so
         variants.append({"NPY_DISABLE_CPU_FEATURES": "X86_V3", "OPENBLAS_NUM_THREADS": "1"})
     for env in variants:
