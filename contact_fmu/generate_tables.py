@@ -802,8 +802,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     g = p.add_argument_group("checking and reporting")
     g.add_argument("--check", action="store_true",
-                   help="recompute a sample of points with the solver instead of generating; "
-                        "exit 1 on a mismatch")
+                   help="recompute a sample of points with the solver instead of generating "
+                        "(the sampled nodes also column by column against the agreement "
+                        "guaranteed across machines, tables/README.md); exit 1 on a mismatch")
     g.add_argument("--points", type=positive_int, default=20, metavar="N",
                    help="number of points for --check (default 20)")
     g.add_argument("--rtol", type=positive_float, default=1e-9,
