@@ -87,9 +87,12 @@ def test_tables_agree_with_the_iterative_path_on_random_walks(omega, mode):
 def test_table_stiffness_and_work_against_exact_references(omega, mode):
     """Stiffness against dP/dδ at the full-precision root (1e-10 of max(scale, |S|)); the
     work of a walk that stays on the branch against one Gauss–Legendre quadrature from the
-    landing radius to the last radius (the work along the branch is path independent):
-    3e-11 E_s, the β-tables' value/derivative consistency (their first derivatives are good
-    to ~1e-9), whatever the number of steps."""
+    landing radius to the last radius (the work along the branch is path independent),
+    whatever the number of steps.  The two integrate the same P dδ through different
+    β-table columns (the table's Π through the values, the quadrature through the separately
+    interpolated derivatives, good to ~1e-9): over 20 equally accurate regenerations of the
+    β-tables (solver orders 13–16, BLAS and libm variants) the difference ranged from 2.5e-12
+    to 3.7e-11 E_s, hence the budget 1e-10 E_s."""
     law, _ = laws(omega, mode)
     x_off = law.critical_inputs()["pull_off"]
     law.step(0.0)
@@ -101,17 +104,18 @@ def test_table_stiffness_and_work_against_exact_references(omega, mode):
             assert abs(o.radius / law._L - a) <= 1e-13 * a
     kern, e = law._kernel(), law._prepare()
     exact = law._jump_energy("in")[0] + branch_work(kern, e.a_in, o.radius / law._L)
-    assert abs(o.external_work / law._E - exact) <= 3e-11, (o.external_work / law._E, exact)
+    assert abs(o.external_work / law._E - exact) <= 1e-10, (o.external_work / law._E, exact)
 
 
 @pytest.mark.parametrize("mode", MODES)
 def test_closed_cycles_balance_work_and_release(mode):
     """W_ext (telescoping potential of the table) = E_released (∫(W − G)2πa da across the
-    jumps, computed independently) over several approach–retract cycles, to 1e-11 E_s per
+    jumps, computed independently) over several approach–retract cycles, to 1e-10 E_s per
     cycle: the budget of the two sides (release integrals converged to 1e-11, the work to
-    the β-tables' derivative consistency, see above).  Measured: ≤ 8e-12 E_s per cycle for
-    ω = 1e-6…1e3, the iterative path alike; relative to the released energy that is ≤ 6e-11
-    (at ω = 1e3 a jump releases only ~1e-3 E_s)."""
+    the β-tables' derivative consistency, see above).  Measured with the committed tables:
+    ≤ 8e-12 E_s per cycle for ω = 1e-6…1e3, the iterative path alike (relative to the
+    released energy ≤ 6e-11: at ω = 1e3 a jump releases only ~1e-3 E_s); over 20 equally
+    accurate regenerations of the β-tables up to 3e-11 E_s per cycle."""
     for omega in (1e-6, 1.04, 30.0, 1e3):
         law, _ = laws(omega, mode)
         x_off = law.critical_inputs()["pull_off"]
@@ -123,7 +127,7 @@ def test_closed_cycles_balance_work_and_release(mode):
                 law.step(x)
             o = law.step(x_off - 0.5 * X)
         assert o.events == 6 and not o.in_contact
-        assert abs(o.external_work - o.energy_released) <= 3 * 1e-11 * law._E
+        assert abs(o.external_work - o.energy_released) <= 3 * 1e-10 * law._E
 
 
 @pytest.mark.parametrize("mode", MODES)
