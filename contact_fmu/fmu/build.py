@@ -728,6 +728,14 @@ state, so a later finite input continues from it.  An input beyond the law's rep
 range (more than 10<sup>90</sup> of its scale) is treated alike, with a warning when read.</li>
 <li><b>A value reference</b> that is not a variable of the called type (or not settable)
 fails the call; the log lists the offending value references.</li>
+<li><b>A doStep the FMU cannot take</b> — before <code>fmi2ExitInitializationMode</code>,
+after <code>fmi2Terminate</code>, with a step size that is not finite and &gt; 0, a
+non-finite communication point, or a communication time that goes backwards — returns
+<code>fmi2Discard</code> with a message at category error and changes nothing.</li>
+<li><b>A corrupt FMU state</b> is refused as a whole by <code>fmi2SetFMUstate</code>
+(nothing of it is applied).</li>
+<li><b>A wrong GUID</b> cannot be refused: pythonfmu 0.7's <code>fmi2Instantiate</code>
+neither compares it nor passes it to the slave.</li>
 <li><b>pythonfmu 0.7's status mapping.</b> Every Python exception in the slave becomes
 <code>fmi2Fatal</code> (the FMU logs the exception's message first, since pythonfmu loses
 it); the FMI standard allows no further use of an instance after <code>fmi2Fatal</code>.
@@ -747,10 +755,10 @@ non-ASCII character, <code>%</code> or <code>#</code>, pythonfmu 0.7's
 (<code>needsExecutionTool</code>); the bundled package needs only the standard library.
 pythonfmu's binary does not link libpython: a host that is not itself Python must load
 libpython first (e.g. <code>LD_PRELOAD</code>).</li>
-<li><b>Crash at process exit.</b> pythonfmu 0.7's library releases Python objects during
-interpreter finalization; intermittently this corrupts the host's heap when the process
-exits (seen with fmpy's command line: <code>corrupted double-linked list</code>, exit status
-134 — and in C hosts), after the simulation results are complete and written.</li>
+<li><b>Exit of the host process.</b> pythonfmu 0.7's library writes into an already
+destroyed object when the process exits, which corrupted the host's heap (an abort at exit
+after the results were complete).  The FMU defuses it by running pythonfmu's own release
+first, at exit, on live memory; Python and C hosts that return normally exit 0.</li>
 <li><b>Co-simulation only</b> (pythonfmu 0.7 exports no Model Exchange); the FMU does not
 interpolate inputs within a step.</li>
 </ul>
