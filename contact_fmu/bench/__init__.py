@@ -1,4 +1,4 @@
-"""Benchmarks of contact_fmu (issue 5): accuracy against run time, law and FMU step cost.
+"""Benchmarks of contact_fmu: accuracy against run time, law and FMU step cost.
 
 ``contact-fmu bench [--quick] [--out DIR]`` (or ``python -m contact_fmu.bench``) runs
 

@@ -7,7 +7,7 @@ a temporary folder in the same run and driven by the same loop, as users write i
 
 Figures:
 
-* **grid** (the ratio of issue 5) — for each control mode (the contact FMU's ``control``
+* **grid** (the FMU-to-trivial-FMU ratio goal) — for each control mode (the contact FMU's ``control``
   parameter; input ``delta``, ``F_applied`` or ``z``, output ``F``), each input set of the
   law benchmark (:mod:`.law_cost`: triangle walks with step h = 10⁻⁶ X … X on the stable
   branch, and seeded uniform random inputs over [0.6 x_off, 2X]) and both call orders

@@ -1,4 +1,4 @@
-"""Step cost, set-up cost, memory and fast-path accuracy of the contact law (issues 3, 5).
+"""Step cost, set-up cost, memory and fast-path accuracy of the contact law.
 
 Parameters: the FMU's start values (R = 100 µm, μ = 1 kPa, σ = 0.02 N/m, W = 1e-4 J/m²,
 support k = 0.1 N/m, so ω ≈ 1.04); X is the magnitude of the pull-off input x_off of the

@@ -41,7 +41,7 @@ __all__ = ["SECTIONS", "configs", "run", "main", "add_arguments", "run_from_args
 
 SECTIONS = ("factors", "law", "fmu")
 
-#: Speed, memory and accuracy goals of issues 2–5 (times in s, memory in bytes, errors as
+#: Speed, memory and accuracy goals of the project (times in s, memory in bytes, errors as
 #: fractions of the law's scales).
 GOALS = {"solver_s": 0.2, "solver_err": 1e-9, "table_call_s": 2e-6, "table_load_s": 0.05,
          "law_step_s": 10e-6, "law_ratio": 3.0, "fmu_ratio": 1.3, "setup_new_s": 20e-3,

@@ -1,4 +1,4 @@
-"""fmpy-driven demos of the contact FMU (issue 4, item 3) and the paper's figures.
+"""fmpy-driven demos of the contact FMU and the paper's figures.
 
 Each demo module has ``run(out_dir, show=False, ...) -> dict`` (a summary in SI units; it
 writes CSV and PNG files into ``out_dir``) and ``main(argv)`` for the command line:
