@@ -9,7 +9,7 @@ dimensionless functions of the elasto-capillary number β; every derivative retu
 is d/dβ.
 
 The values come from the committed table ``tables/hertz_tables.json`` (installed as
-``contact_fmu.data``), made by :mod:`contact_fmu.generate_tables` from the accurate solver
+``contact_fmu.data``), made by :mod:`contact_fmu.hertz.generate_tables` from the accurate solver
 :mod:`contact_fmu.hertz` on a uniform grid in x = ln β (β from 1e-6 to 1e5, 16 nodes per
 decade; see tables/README.md for how it was made and how accurate it is).  Between the
 nodes, degree-7 local Hermite–Birkhoff polynomials in x interpolate

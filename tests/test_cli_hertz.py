@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from contact_fmu import generate_tables, tables
+from contact_fmu import tables
+from contact_fmu.hertz import generate_tables
 from contact_fmu.cli import main
 from contact_fmu.tables import hertz_values
 
@@ -120,7 +121,8 @@ def _package_files():
     """(name, size, mtime) of every file next to the table the package reads, and of the
     package's own folder: what a command must not touch."""
     folders = {tables.default_table_path().resolve().parent,
-               Path(generate_tables.__file__).resolve().parent}
+               Path(tables.__file__).resolve().parent,              # contact_fmu/
+               Path(generate_tables.__file__).resolve().parent}     # contact_fmu/hertz/
     return {(str(f), f.stat().st_size, f.stat().st_mtime_ns)
             for d in folders for f in d.iterdir() if f.is_file()}
 

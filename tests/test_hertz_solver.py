@@ -213,7 +213,7 @@ def test_full_range_convergence_study():
     """Resolution study over β ∈ [1e-4, 1e4] (one point per decade), against n = 20:
     the default n = 14 is within 1e-10 for P̄_H, δ̄_H, φ and Λ (goal 1e-9), and the change
     shrinks from n = 5 to 10 to 14 until it reaches round-off (~1e-11)."""
-    from contact_fmu._hertz_study import accurate_study
+    from contact_fmu.hertz.study import accurate_study
 
     study = accurate_study([10.0 ** k for k in range(-4, 5)], ns=(5, 10, 14, 20))
     for beta, row in study.items():
@@ -241,7 +241,7 @@ def test_extreme_beta_stays_consistent():
 # ----------------------------------------------------------------------------------------
 
 def test_fixed_order_linear_algebra_matches_lapack():
-    from contact_fmu._hertz_kernel import (fixed_dot, fixed_matmul, fixed_matvec,
+    from contact_fmu.hertz.kernel import (fixed_dot, fixed_matmul, fixed_matvec,
                                            lu_factor_fixed, lu_solve_fixed)
     rng = np.random.default_rng(5)
     a = rng.standard_normal((60, 60)) + 5.0 * np.eye(60)
@@ -263,7 +263,7 @@ def test_fixed_order_linear_algebra_matches_lapack():
 
 _BITS_SNIPPET = """
 import sys
-from contact_fmu.generate_tables import node_row
+from contact_fmu.hertz.generate_tables import node_row
 print([repr(v) for b in (1.5e-6, 1.0, 86596.4323360066) for v in node_row(b)])
 """
 

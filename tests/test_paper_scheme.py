@@ -1,4 +1,5 @@
-"""Tests of the paper's scheme S1–S3 (contact_fmu.paper_scheme) and of ψ (contact_fmu.special).
+"""Tests of the paper's scheme S1–S3 (contact_fmu.hertz.paper_scheme) and of ψ
+(contact_fmu.hertz.special).
 
 The scheme is a converging cross-check: its P̄_H, δ̄_H must approach the accurate solver's
 as the number n of equal subintervals grows, at a consistent observed order.
@@ -12,9 +13,9 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from contact_fmu import paper_scheme
+from contact_fmu.hertz import paper_scheme
 from contact_fmu.hertz import solve
-from contact_fmu.special import psi, psi_reference
+from contact_fmu.hertz.special import psi, psi_reference
 
 
 def test_psi_matches_scipy_and_limits():

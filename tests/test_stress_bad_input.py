@@ -38,7 +38,7 @@ class _Sentinel(AssertionError):
 def cli(capsys, monkeypatch, tmp_path):
     """Run ``contact-fmu ARGV`` in-process; heavy workers are replaced by sentinels, so a
     missing validation shows up as an escaped _Sentinel instead of a long computation."""
-    from contact_fmu import generate_tables
+    from contact_fmu.hertz import generate_tables
 
     def refuse(*a, **k):
         raise _Sentinel("the command started computing instead of rejecting its arguments")
@@ -321,7 +321,7 @@ def _damaged_copies(tmp_path):
     digit = next(j for j in range(i, len(text)) if text[j] in "123456789")
     put("digit_flipped", text[:digit] + ("2" if text[digit] != "2" else "3") + text[digit + 1:])
     put("edited_note", text.replace("do not edit", "edited", 1))
-    from contact_fmu.generate_tables import dumps    # re-digested: only the layout checks act
+    from contact_fmu.hertz.generate_tables import dumps    # re-digested: only the layout checks act
     doc = json.loads(text)
     for name, mutate in (
             ("nan_node", lambda d: d["nodes"][3].__setitem__(2, float("nan"))),
@@ -357,7 +357,7 @@ def test_damaged_table_files_give_a_clear_error_and_change_nothing(tmp_path):
 
 
 def test_semantically_bad_tail_terms_are_table_file_errors(tmp_path):
-    from contact_fmu.generate_tables import dumps
+    from contact_fmu.hertz.generate_tables import dumps
     doc = json.loads(tables.default_table_path().read_text(encoding="utf-8"))
     for name, term in (("exponent", [0.3, 0, 1.0]), ("coefficient", [1, 0, "x"]),
                        # absurd powers are refused before they can exhaust memory

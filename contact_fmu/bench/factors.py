@@ -4,7 +4,7 @@ Hui et al. (2015), section 3; all quantities dimensionless functions of β = σ/
 
 Methods compared on a grid of β (off the table's nodes):
 
-* the paper's fits (30a,b) and (31a,b) (:mod:`contact_fmu.fits`);
+* the paper's fits (30a,b) and (31a,b) (:mod:`contact_fmu.hertz.fits`);
 * the paper's scheme S1–S3 at n subintervals (``hertz.solve(method="paper")``); it gives
   P̄_H and δ̄_H only, so φ and Λ come from central differences in x = ln β (step 5e-3, three
   solves per β): with f_x = βf', f_xx = β²f'' + βf', φ = (δ − δ_x/2)/(P − P_x/3) and
@@ -144,7 +144,8 @@ def _paper_fd(beta: float, n: int, center: tuple[float, float] | None = None):
 
 def run_factors(cfg: FactorsConfig, log=print) -> dict[str, Any]:
     """Run the accuracy/time study; return reference values and one entry per method."""
-    from .. import fits, tables
+    from .. import tables
+    from ..hertz import fits
     from ..hertz import compliance_factors, solve
 
     betas = [float(b) for b in cfg.betas]
@@ -210,7 +211,7 @@ def run_factors(cfg: FactorsConfig, log=print) -> dict[str, Any]:
     # --- the table evaluator -----------------------------------------------------------------
     table_entries = [("committed table", tables.default_table())]
     for per_decade in cfg.table_sizes:
-        from ..generate_tables import build_document
+        from ..hertz.generate_tables import build_document
         t0 = time.perf_counter()
         doc = build_document(per_decade=per_decade, jobs=cfg.table_jobs, progress=False)
         built = time.perf_counter() - t0

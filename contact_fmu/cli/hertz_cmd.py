@@ -3,7 +3,7 @@
 ``hertz`` prints β, P̄_H, δ̄_H, φ (18b) and Λ (28b) of Hui et al. (2015) for each BETA =
 σ/(2μa) (dimensionless), from the solver (default) or from the committed table.
 ``tables`` regenerates, checks or reports on the β-tables (see
-:mod:`contact_fmu.generate_tables`); what it writes goes into ``--out DIR``, by default
+:mod:`contact_fmu.hertz.generate_tables`); what it writes goes into ``--out DIR``, by default
 ``./tables`` in the current working directory, never into the installed package.
 """
 
@@ -13,7 +13,7 @@ import argparse
 import json
 import math
 
-from ..generate_tables import positive_int
+from ..hertz.generate_tables import positive_int
 
 KEYS = ("beta", "P_H", "delta_H", "phi", "Lambda")
 
@@ -52,7 +52,7 @@ def register(subparsers) -> None:
                    help="print a JSON list of objects with keys beta, P_H, delta_H, phi, Lambda")
     p.set_defaults(func=_run_hertz)
 
-    from ..generate_tables import add_arguments, run
+    from ..hertz.generate_tables import add_arguments, run
     t = subparsers.add_parser(
         "tables",
         help="regenerate, check or report on the β-tables",

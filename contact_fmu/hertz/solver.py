@@ -31,11 +31,11 @@ g ∝ 1/√(1 − u) at the edge, the image of the line force δ(r̄ − 1); the
 g(1) = 0, which fixes δ̄_H.  The equation is solved by collocation on panels graded
 geometrically towards the edge (which resolves the boundary layer of width ~β and the
 (1 − r̄) ln(1 − r̄) edge terms) with product quadrature of the exact kernel; see
-:mod:`contact_fmu._hertz_abel`.  The β-derivatives solve A x^{(k)} = −Σ C(k,m) A^{(m)} x^{(k−m)}
+:mod:`contact_fmu.hertz.abel`.  The β-derivatives solve A x^{(k)} = −Σ C(k,m) A^{(m)} x^{(k−m)}
 with the exact β-derivatives A^{(m)} of the discrete operator on a frozen mesh.
 
 Method "paper": the supplementary scheme S1–S3 of the paper, see
-:mod:`contact_fmu.paper_scheme`.
+:mod:`contact_fmu.hertz.paper_scheme`.
 
 Limits (all checked by the tests):
 
@@ -54,7 +54,7 @@ Limits (all checked by the tests):
   φ ≈ (2 ln β + 2 ln 2 − 2γ)/(πβ) and Λ ≈ 2/(πβ).
 
 Accuracy (default n = 14 nodes per panel): P̄_H, δ̄_H to ~1e-11 relative and φ, Λ to ~1e-11
-for β ∈ [1e-4, 1e4] (resolution doubling, see :mod:`contact_fmu._hertz_study`; P̄_H, δ̄_H
+for β ∈ [1e-4, 1e4] (resolution doubling, see :mod:`contact_fmu.hertz.study`; P̄_H, δ̄_H
 also on [1e-8, 1e5]).  The pointwise pressure is less accurate (collocation resolves the
 functionals better than g'): ~1e-7 for 1 − r̄ ≫ β, ~2e-5 inside the edge layer and at
 r̄ = 1 for β ≥ 1e-4 (the edge value degrades below: 2e-3 at β = 1e-5).  P̄_H, δ̄_H stay at
@@ -199,7 +199,7 @@ def solve(beta: float, *, method: str = "accurate", n: int | None = None,
     nn = DEFAULT_N if n is None else _check_n(n, 4)
     if b == 0.0:
         return _solve_zero(method, nn, order)
-    from ._hertz_abel import PressureEvaluator, solve_discrete
+    from .abel import PressureEvaluator, solve_discrete
     ds = solve_discrete(b, nn, order, **_mesh_options(b))
     pe = PressureEvaluator(ds.disc, ds.h[0])
     return HertzSolution(b, method, nn, ds.P[0], ds.delta[0], tuple(ds.P),

@@ -5,7 +5,7 @@ of eq. (16) of Hui et al. 2015),
 
     ∫_{−1}^{1} K_β(u − s) g(s) ds = δ̄_H − u²,   |u| ≤ 1,     g bounded (g(±1) = 0),
 
-with K_β from :mod:`contact_fmu._hertz_kernel`.  Everything is dimensionless (lengths in
+with K_β from :mod:`contact_fmu.hertz.kernel`.  Everything is dimensionless (lengths in
 units of the contact radius a).
 
 Discretisation
@@ -36,7 +36,7 @@ Arithmetic in a fixed order
 Nothing on the way to P̄_H, δ̄_H and their derivatives calls BLAS or LAPACK (``@``,
 ``dot``, ``linalg``), whose kernels and thread splits, chosen by CPU and core count, change
 the rounding: products, the LU factorisation and the Gauss rules are the fixed-order ones
-of :mod:`contact_fmu._hertz_kernel` (see there).  Only the pointwise
+of :mod:`contact_fmu.hertz.kernel` (see there).  Only the pointwise
 :class:`PressureEvaluator`, which no table uses, still calls LAPACK.
 """
 
@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._hertz_kernel import (fixed_dot, fixed_matmul, fixed_matvec, gauss_legendre, kernel,
+from .kernel import (fixed_dot, fixed_matmul, fixed_matvec, gauss_legendre, kernel,
                             kernel_integral, lu_factor_fixed, lu_solve_fixed)
 
 

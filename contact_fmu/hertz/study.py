@@ -1,6 +1,6 @@
 """Convergence study and timing of the Hertz-like solvers (private; run as a script).
 
-``python -m contact_fmu._hertz_study [--quick]`` prints Markdown tables:
+``python -m contact_fmu.hertz.study [--quick]`` prints Markdown tables:
 
 1. the accurate method (:mod:`contact_fmu.hertz`): relative change of P̄_H, δ̄_H, φ (18b),
    Λ (28b) against the finest resolution, for n = 5 … 28 nodes per panel, across
@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from .hertz import DEFAULT_N, compliance_factors, solve
+from .solver import DEFAULT_N, compliance_factors, solve
 
 __all__ = ["accurate_study", "paper_study", "timing", "main"]
 
