@@ -19,7 +19,10 @@ every quantity on the branch is a smooth (analytic) function of u, including at 
   (dP̃/du)/(2u) (displacement, → −∞ at the end as it should), 2u/(dδ̃/du) (load, → 0),
   (dP̃/du)/(dδ̃/du) (compliant, → −k̃);
 * the branch work Π(u) = ∫ P̃ dδ̃ from the branch end, so that the work of any step along the
-  branch telescopes exactly: Π(u₂) − Π(u₁).
+  branch telescopes exactly: Π(u₂) − Π(u₁).  It is integrated from values only (dX = 2u du
+  exactly, and Π = Xδ̃ − ∫δ̃ 2u du under load control, ∫P̃ 2u du − P̃²/(2k̃) under compliant
+  control), like the energy released at the jumps, so that closed cycles balance to the
+  β-tables' value accuracy.
 
 A lookup is one square root, one ``bisect`` (C) and a few Horner evaluations: no root
 finding, no quadrature, no table call.
@@ -259,7 +262,13 @@ class BranchTable:
                 dd_du = dd * da_du
             for col, v in zip(cols, c):
                 col.append(v)
-            integrand.append(P * dd_du)
+            # the potential column C(u), from values only (the β-tables' separately
+            # interpolated derivatives would leave ~1e-9 of inconsistency with the release,
+            # which integrates values): with dX = 2u du exactly,
+            #   displacement  Π = ∫P dδ = ∫P 2u du                       = C
+            #   load          Π = Pδ − ∫δ dP = Pδ − ∫δ 2u du            = Xδ − C
+            #   compliant     Π = ∫P (dz − dP/k̃) = ∫P 2u du − P²/(2k̃)   = C − P²/(2k̃)
+            integrand.append((d if mode == LOAD else P) * 2.0 * u)
         self._pred = pred
         # the node loop ran right-to-left in j (left-to-right in u): restore _T's order
         for col in cols:
@@ -286,7 +295,8 @@ class BranchTable:
             else:
                 k = 1
                 a0 = self._edge(0)
-                W0 = branch_work(self.kern, 0.0, a0)
+                # C at the start from Π(ã₀) = ∫₀^ã₀ P dδ (quadrature from ã = 0)
+                W0 = self._column(a0, branch_work(self.kern, 0.0, a0))
             self.a_edges.append(a0)
         else:
             a0, W0, k = self.a_edges[-1], self._W_top, self._k_next
@@ -319,9 +329,29 @@ class BranchTable:
                 self._grow_up()
         return self.u_edges[0] <= u <= self.u_edges[-1]
 
+    def _column(self, a: float, Pi: float) -> float:
+        """The potential column C at radius ã where the branch potential is Π."""
+        P, _, d, _ = self.kern.eval(a)
+        if self.mode == DISPLACEMENT:
+            return Pi
+        if self.mode == LOAD:
+            return P * d - Pi
+        return Pi + 0.5 * self.ik * P * P
+
+    def potential(self, u: float) -> float:
+        """The branch potential Π(u) = ∫ P dδ (up to the table's constant) [E_s]."""
+        _, y, _, C = self.values(u)
+        X = self.X_end + u * u
+        if self.mode == DISPLACEMENT:
+            return C
+        if self.mode == LOAD:
+            return X * y - C
+        P = y if self.stiff else (X - y) / self.ik
+        return C - 0.5 * self.ik * P * P
+
     def top_potential(self) -> float:
         """Π at the top edge of the built table (the iterative fallback continues it)."""
-        return self._W_top
+        return self.potential(self.u_edges[-1])
 
     # -- evaluation -------------------------------------------------------------------
     def locate(self, u: float):

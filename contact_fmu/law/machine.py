@@ -432,21 +432,24 @@ class ContactLaw:
                 yu = v0 + t * (v1 + t * (v2 + t * (v3 + t * (v4 + t * (v5 + t * (v6 + t * v7))))))
                 Pi = p0 + t * (p1 + t * (p2 + t * (p3 + t * (p4 + t * (p5 + t * (p6 + t * (
                     p7 + t * p8)))))))
-                m = self._mode
+                m = self._mode                 # (Pi: the potential column, see branch.py)
                 if m == DISPLACEMENT:
                     P, d = y, X
                     S = yu / (2.0 * u) if u > 0.0 else self._end_slope()
                 elif m == LOAD:
                     P, d = X, y
                     S = 2.0 * u / yu
+                    Pi = X * y - Pi
                 elif tab.stiff:
                     ik = self._ik
                     P, d = y, X - ik * y
                     S = yu / (2.0 * u - ik * yu)
+                    Pi -= 0.5 * ik * P * P
                 else:
                     k = self._k
                     P, d = k * (X - y), y
                     S = k * (2.0 * u - yu) / yu
+                    Pi -= 0.5 * self._ik * P * P
                 return _new_state(LawState, (
                     True, a, X, P, d, S, 0.0, st[13] + Pi, st[8], st[9], st[10], 0.0,
                     None, st[13]))
