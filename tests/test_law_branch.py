@@ -116,8 +116,8 @@ def test_closed_cycles_balance_work_and_release(mode):
     ≤ 8e-12 E_s per cycle for ω = 1e-6…1e3, the iterative path alike (relative to the
     released energy ≤ 6e-11: at ω = 1e3 a jump releases only ~1e-3 E_s); over 20 equally
     accurate regenerations of the β-tables up to 3e-11 E_s per cycle."""
-    for omega in (1e-6, 1.04, 30.0, 1e3):
-        law, _ = laws(omega, mode)
+    for omega in (1e-6, 0.038, 1.04, 30.0, 1e3):   # (0.038: load control balanced only
+        law, _ = laws(omega, mode)                 # to 4e-10 E_s while Π used derivatives)
         x_off = law.critical_inputs()["pull_off"]
         X = abs(x_off)
         rng = random.Random(11)
