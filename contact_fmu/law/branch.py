@@ -158,6 +158,7 @@ class BranchTable:
         # panel edges in ã, geometric and anchored on the β-table nodes (ratio q)
         q_log = _H / SUBPANELS
         self._q = math.exp(q_log)
+        self._table_free = kern.jkr or kern.w == 0.0     # no β-table joins to respect
         if kern.jkr or kern.w == 0.0:
             anchor = self.a_end if kern.adhesive else ADHESIONLESS_START
         else:
@@ -289,8 +290,16 @@ class BranchTable:
             if self.adhesive:
                 a0 = self.a_end
                 k = math.floor((math.log(a0) - self._anchor_log) / self._q_log) + 1
-                if self._edge(k) < a0 * math.exp(0.5 * self._q_log):
-                    k += 1                     # no sliver panel at the branch end
+                # no sliver panel at the branch end — but never skip an edge on a β-table
+                # node (even k): the tables' C² join would fall inside the first panel, where
+                # it cost 2.5e-11 in ã at the fold (1e-10 E_s of work per load cycle)
+                # (a node within 1e-3 of the end is skipped still: its join's effect, ~ the
+                # jump of the third derivative times the distance cubed, is below rounding,
+                # and a panel that thin has no width in u)
+                edge = self._edge(k)
+                if edge < a0 * 1.001 or (edge < a0 * math.exp(0.5 * self._q_log) and (
+                        k % SUBPANELS or self._table_free)):
+                    k += 1
                 W0 = 0.0
             else:
                 k = 1

@@ -510,7 +510,21 @@ class ContactLaw:
         e = self._end
         X = e.X_min
         if self._tab is not None:
-            return self._follow(st, X)          # (u = 0: always in the table)
+            # The table's fold (u = 0) is the turning point of the branch VALUES; the end
+            # e (â_lo, from dX/dâ = 0 through the β-tables' separately interpolated
+            # derivatives, ~1e-9 consistent with the values) sits beside it (2.5e-11 in â,
+            # 1e-10 in δ̂ at ω ≈ 0.04 under load control).  The release at pull-off starts
+            # from e, so move there at fixed input and book that move's work: zero at fixed
+            # depth, X·Δδ at fixed load, (P₁² − P₂²)/(2k̃) at fixed support.
+            t = self._follow(st, X)             # (u = 0: always in the table)
+            m = self._mode
+            if m == LOAD:
+                work = t.work + X * (e.d_lo - t.d)
+            elif m == COMPLIANT:
+                work = t.work + 0.5 * self._ik * (t.P * t.P - e.P_lo * e.P_lo)
+            else:
+                work = t.work
+            return t._replace(a=e.a_lo, P=e.P_lo, d=e.d_lo, work=work)
         if self._closed:
             work = st.base + _jkr_potential(e.a_lo, True)
         else:
