@@ -199,21 +199,27 @@ def _plot_law(law: dict[str, Any], path: Path) -> Path:
                             marker=style[0], color=style[1], ls=style[2], label=label)
         ax.axhline(10.0, color="k", lw=0.6, ls=":")
         bx.axhline(3.0, color="k", lw=0.6, ls=":")
-        bx.set_ylim(bottom=min(bx.get_ylim()[0], 1.0))     # the goal line always shows
-        _plain_log_ticks(ax)
-        _plain_log_ticks(bx)
-        ax.set_title(f"{mode} control, in contact", fontsize=10)
-        ax.grid(True, which="major", alpha=0.3)
-        bx.grid(True, which="major", alpha=0.3)
-        bx.set_xticks(x)
-        bx.set_xticklabels([_input_tick(s) for s in specs], fontsize=8)
-        bx.set_xlabel("input set: step h / X, or random")
+        _finish_step_axes(ax, bx, x, specs, f"{mode} control, in contact")
         if j == 0:
             ax.set_ylabel("median time per step [µs] (goal 10)")
             bx.set_ylabel("ratio to the JKR reference (goal 3)")
             ax.legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _finish_step_axes(ax, bx, x, specs, title: str) -> None:
+    """Common finish of a per-mode column of the step-cost plots: time on top (ax), ratio
+    below (bx, its goal line always in view), input sets on the shared x axis."""
+    bx.set_ylim(bottom=min(bx.get_ylim()[0], 1.0))
+    _plain_log_ticks(ax)
+    _plain_log_ticks(bx)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="major", alpha=0.3)
+    bx.grid(True, which="major", alpha=0.3)
+    bx.set_xticks(x)
+    bx.set_xticklabels([_input_tick(s) for s in specs], fontsize=8)
+    bx.set_xlabel("input set: step h / X, or random")
 
 
 def _plot_fmu(fmu: dict[str, Any], path: Path) -> Path:
@@ -240,15 +246,7 @@ def _plot_fmu(fmu: dict[str, Any], path: Path) -> Path:
                     bx.semilogy(x, [r["ratio_to_trivial"] if r else math.nan for r in sel],
                                 marker=marker, color=f"C{k}", label=order)
         bx.axhline(1.3, color="k", lw=0.6, ls=":")
-        bx.set_ylim(bottom=min(bx.get_ylim()[0], 1.0))
-        _plain_log_ticks(ax)
-        _plain_log_ticks(bx)
-        ax.set_title(f"FMU, {mode} control", fontsize=10)
-        ax.grid(True, which="major", alpha=0.3)
-        bx.grid(True, which="major", alpha=0.3)
-        bx.set_xticks(x)
-        bx.set_xticklabels([_input_tick(s) for s in specs], fontsize=8)
-        bx.set_xlabel("input set: step h / X, or random")
+        _finish_step_axes(ax, bx, x, specs, f"FMU, {mode} control")
         if j == 0:
             ax.set_ylabel("median time per step [µs]")
             bx.set_ylabel("contact / trivial FMU (goal 1.3)")
