@@ -398,12 +398,25 @@ DOUBLING = '''
 _ContactLaw = ContactLaw
 
 
-class ContactLaw(_ContactLaw):
+class ContactLaw(_ContactLaw):       # every entry point the slave calls
     def peek(self, x):
         return super().peek(2.0 * x)
 
     def step(self, x):
         return super().step(2.0 * x)
+
+    def respond(self, x):
+        return super().respond(2.0 * x)
+
+    def advance(self, x):
+        return super().advance(2.0 * x)
+
+    def output(self, st, x):
+        return super().output(st, 2.0 * x)
+
+    def reader(self, field):
+        read = super().reader(field)
+        return lambda st, x: read(st, 2.0 * x)
 '''
 
 

@@ -229,7 +229,8 @@ def test_single_value_reads_follow_rebuilt_law_and_restored_state():
     assert s.get_real([vF]) == [ref.peek(d).force]
 
 class CountingLaw:
-    """Forwards to a law, counting peek and step calls."""
+    """Forwards to a law, counting the calls that solve for an input: peeks (peek,
+    respond) and steps (step, advance)."""
 
     def __init__(self, law):
         self.law, self.peeks, self.steps = law, 0, 0
@@ -238,9 +239,17 @@ class CountingLaw:
         self.peeks += 1
         return self.law.peek(x)
 
+    def respond(self, x):
+        self.peeks += 1
+        return self.law.respond(x)
+
     def step(self, x):
         self.steps += 1
         return self.law.step(x)
+
+    def advance(self, x):
+        self.steps += 1
+        return self.law.advance(x)
 
     def __getattr__(self, name):
         return getattr(self.law, name)

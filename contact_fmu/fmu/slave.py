@@ -7,9 +7,14 @@ No physics here.  The slave maps FMU variables to a :class:`~contact_fmu.law.Con
   first time it is needed (exiting initialization mode, or an output read during it);
 * the active input (``delta``, ``F_applied`` or ``z``, chosen by ``control``) is the law's
   input x;
-* outputs are direct feedthrough: each output getter returns ``law.peek(x)`` for the input
+* outputs are direct feedthrough: they are the response ``law.respond(x)`` to the input
   currently set (computed on the first read, cached per input, never changing state);
-* ``do_step`` commits the hysteresis state with ``law.step(x)``.
+* ``do_step`` commits the hysteresis state with ``law.advance(x)``.
+
+Both return a law state that on the branch table is deferred (nothing evaluated but the
+table's reach), and a one-output getReal — the co-simulation loop's usual call — reads it
+with ``law.reader(output)``, one table column; getReals of several outputs share one whole
+``law.output``.  Values are bit for bit those of ``law.peek`` / ``law.step``.
 
 This file is both the module ``contact_fmu.fmu.slave`` (driven directly in tests, using the
 host's ``contact_fmu``) and the template of the slave script inside a built FMU.  The build
@@ -145,6 +150,8 @@ LAW_NAMES = {
 # finite there is no response: Real outputs are NaN, discrete ones report the committed state.
 _INITIAL_STATE = {"in_contact": False, "events": 0, "small_strain_ok": True}
 
+#: largest finite float: ``-_BIG <= v <= _BIG`` is a finiteness test (false for NaN)
+_BIG = sys.float_info.max
 _CONVERT = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 _STATE_FORMAT = "contact_fmu-fmu-state-1"
 _UNSET = object()
@@ -302,8 +309,7 @@ def _parameter_setter(me, name: str):
                      f"(attempt to change it from {getattr(me, name)!r} to {value!r})",
                      RuntimeError)
         setattr(me, name, value)
-        me._law = None    # rebuilt from the new values on next use
-        me._cx = me._co = None
+        me._forget_law()    # rebuilt from the new values on next use
     return set_parameter
 
 
@@ -363,10 +369,12 @@ class ContactFMUSlave(Fmi2Slave):
         self._xi = None             # ... and its position in _inputs
         self._inputs = [float(v.start) for v in INPUTS]   # input values, INPUTS order
         self._cx = None             # input of the cached response ...
-        self._co = None             # ... and the response (LawOutput)
+        self._cs = None             # ... the response state (LawState, maybe deferred) ...
+        self._co = None             # ... and its LawOutput, made when first asked for
         self._last_x = None         # last committed input
         self._terminated = False    # fmi2Terminate was called
-        self._t_end = None          # end of the last step (first: the start time), or None
+        self._ready = False         # initialized and not terminated: doStep may step
+        self._t_end = -math.inf     # end of the last step (first: the start time; -inf: none)
         self._h_last = 0.0          # size of the last step
         self._get = {t: {} for t in _TYPES}   # type -> value reference -> getter
         self._set = {t: {} for t in _TYPES}   # type -> value reference -> setter
@@ -376,7 +384,7 @@ class ContactFMUSlave(Fmi2Slave):
         # as [vr] lists (pythonfmu passes a fresh list each call; list == list is one C
         # compare) with the input position / LawOutput attribute they stand for.
         self._hot_set = self._hot_get = None
-        self._hot_index = self._hot_attr = None
+        self._hot_index = self._hot_attr = self._hot_read = None
         # The accessors reach the instance through a weak proxy: no reference cycle, so the
         # instance is freed as soon as the importer frees it, not at some later collection.
         me = weakref.proxy(self)
@@ -418,11 +426,22 @@ class ContactFMUSlave(Fmi2Slave):
             # Hot path: the one law output read last time.  Only for a list (what pythonfmu
             # passes): an array's == would compare element-wise.
             if type(vrs) is list and vrs == self._hot_get:
-                # _hot_get is set only once the law exists, so _xname is set; _cx is None
-                # whenever the law is (re)built, so a stale _xname cannot match the cache.
+                # _hot_get is set only once the law exists and cleared whenever it is
+                # dropped or rebuilt (_forget_law, _make_law), so _xi and _hot_read (the
+                # law's reader of that output) belong to the present law.
                 x = self._inputs[self._xi]
-                out = self._co if x == self._cx else self._response()
-                return [math.nan if out is None else getattr(out, self._hot_attr)]
+                if x == self._cx:
+                    st = self._cs
+                elif -_BIG <= x <= _BIG:       # _state(), written out for a finite input
+                    try:
+                        st = self._law.respond(x)
+                    except ValueError:
+                        st = self._state()     # (reports the rejected input)
+                    else:
+                        self._cx, self._cs, self._co = x, st, None
+                else:
+                    st = None
+                return [math.nan if st is None else self._hot_read(st, x)]
             # Law outputs share one response per call; others use their getter.
             outputs, out, attr = self._real_outputs, _UNSET, None
             values = []
@@ -435,6 +454,7 @@ class ContactFMUSlave(Fmi2Slave):
                         out = self._response()
                     values.append(math.nan if out is None else getattr(out, attr))
             if len(vrs) == 1 and attr is not None:
+                self._hot_read = self._law.reader(attr)
                 self._hot_get, self._hot_attr = list(vrs), attr
             return values
         except BaseException as exc:
@@ -563,25 +583,43 @@ class ContactFMUSlave(Fmi2Slave):
         self._law = law
         self._xname = CONTROL_INPUT[control]
         self._xi = INPUT_INDEX[self._xname]
-        self._cx = self._co = None
+        self._cx = self._cs = self._co = None
+        self._hot_get = None
         return law
 
-    def _response(self):
-        """LawOutput for the current input (None if it is not finite); cached per input."""
+    def _forget_law(self):
+        """Drop the law (parameters changed or restored) and everything cached from it."""
+        self._law = None
+        self._cx = self._cs = self._co = None
+        self._hot_get = None
+
+    def _state(self):
+        """The law's state for the current input (None if it is not finite); cached per
+        input.  It may be deferred: read it through the law's readers."""
         law = self._law or self._make_law()
         x = self._inputs[self._xi]
         if x == self._cx:
-            return self._co
+            return self._cs
         if not math.isfinite(x):
             return None
         try:
-            out = law.peek(x)
+            st = law.respond(x)
         except ValueError as exc:
             # An input the law rejects (e.g. beyond its representable range): no response,
             # like a non-finite one; doStep will refuse it.  Reported once per input value.
             self.log(f"input {self._xname} = {x!r}: {exc}", Fmi2Status.warning)
-            out = None
-        self._cx, self._co = x, out
+            st = None
+        self._cx, self._cs, self._co = x, st, None
+        return st
+
+    def _response(self):
+        """LawOutput for the current input (None if it is not finite); cached per input."""
+        st = self._state()
+        if st is None:
+            return None
+        out = self._co
+        if out is None:
+            out = self._co = self._law.output(st, self._cx)
         return out
 
     def _committed(self):
@@ -597,7 +635,8 @@ class ContactFMUSlave(Fmi2Slave):
     # message is logged at error category (libcosim shows no discard-category message).
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         # The first doStep must not start before the start time.
-        self._t_end = float(start_time) if math.isfinite(start_time) else None
+        self._t_end = float(start_time) if math.isfinite(start_time) else -math.inf
+        self._h_last = 0.0
 
     def enter_initialization_mode(self):
         pass
@@ -608,6 +647,7 @@ class ContactFMUSlave(Fmi2Slave):
     def _exit_initialization_mode(self):
         law = self._law or self._make_law()
         self._initialized = True
+        self._ready = not self._terminated
         package = sys.modules.get(law.__class__.__module__.split(".")[0])
         version = getattr(package, "__version__", "?")
         where = getattr(package, "__path__", ["?"])[0]
@@ -617,6 +657,22 @@ class ContactFMUSlave(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
+            # The usual step, with the checks of _do_step in one condition: initialized,
+            # not terminated, 0 < h < inf, t_end <= t < inf (NaN fails each compare), a
+            # finite input; anything else takes _do_step, which refuses it with a message
+            # (or accepts a t a rounding error before t_end).
+            law = self._law
+            if self._ready and law is not None and 0.0 < step_size <= _BIG \
+                    and self._t_end <= current_time <= _BIG:
+                x = self._inputs[self._xi]
+                if -_BIG <= x <= _BIG:
+                    try:
+                        st = law.advance(x)
+                    except ValueError:
+                        return self._do_step(current_time, step_size)   # (refuses it)
+                    self._cx, self._cs, self._co, self._last_x = x, st, None, x
+                    self._t_end, self._h_last = current_time + step_size, step_size
+                    return True
             return self._do_step(current_time, step_size)
         except BaseException as exc:
             self._raised(exc)
@@ -640,8 +696,7 @@ class ContactFMUSlave(Fmi2Slave):
         if not math.isfinite(current_time):
             return self._refuse(current_time, "communication point must be finite")
         t_end = self._t_end
-        if t_end is not None and current_time < t_end - (
-                1e-9 * self._h_last + 1e-12 * abs(t_end)):
+        if current_time < t_end - (1e-9 * self._h_last + 1e-12 * abs(t_end)):
             return self._refuse(current_time, f"communication time goes backwards (the "
                                 f"previous step ended at t = {t_end!r}; restore an FMU state "
                                 "to go back)")
@@ -651,15 +706,16 @@ class ContactFMUSlave(Fmi2Slave):
         if not math.isfinite(x):
             return self._refuse(current_time, f"input {name} must be finite (got {x})")
         try:
-            out = law.step(x)
+            st = law.advance(x)
         except ValueError as exc:
             return self._refuse(current_time, f"input {name}: {exc}")
-        self._cx, self._co, self._last_x = x, out, x
+        self._cx, self._cs, self._co, self._last_x = x, st, None, x
         self._t_end, self._h_last = current_time + step_size, step_size
         return True
 
     def terminate(self):
         self._terminated = True
+        self._ready = False
 
     # --- FMU state (fmi2Get/SetFMUstate, serialization) ---------------------------------------
     def _get_fmu_state(self) -> dict:
@@ -700,9 +756,9 @@ class ContactFMUSlave(Fmi2Slave):
             if self._law is None or any(saved[k] != v for k, v in params.items()):
                 for k, v in params.items():
                     setattr(self, k, v)
-                self._law = None
+                self._forget_law()
             if law_state is None:
-                self._law = None    # captured before the law was built: rebuild lazily
+                self._forget_law()    # captured before the law was built: rebuild lazily
             else:
                 law = self._law or self._make_law()
                 try:
@@ -712,20 +768,22 @@ class ContactFMUSlave(Fmi2Slave):
         except BaseException:
             for k, v in saved.items():
                 setattr(self, k, v)
+            self._forget_law()
             self._law = saved_law
             self._xname, self._xi = saved_x
             if saved_law is not None:
                 saved_law.set_state(saved_law_state)
-            self._cx = self._co = None
             raise
         self._inputs[:] = inputs
         self._initialized = initialized
+        self._ready = initialized and not self._terminated
         self._last_x = last_x
         # A restored state sets the clock free: the master may resume it at any time (a
         # rewind, or a warm start of another instance); the time checks resume after its
         # first step.  (Time does not enter the quasi-static law.)
-        self._t_end, self._h_last = None, 0.0
-        self._cx = self._co = None
+        self._t_end, self._h_last = -math.inf, 0.0
+        self._cx = self._cs = self._co = None
+        self._hot_get = None
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes):

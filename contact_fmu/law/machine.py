@@ -107,10 +107,15 @@ class LawState(NamedTuple):
     base: float             # work − Π(X), Π the branch potential: constant along the branch
     #                         (table / closed-form paths: W_ext = base + Π(X) without
     #                         accumulated rounding); = work out of contact
+    table_u: float | None = None
+    #                         None: every field is a value.  A float u: a deferred state on
+    #                         the branch table at u = √(X − X_end) (made by advance() and
+    #                         respond() only): a, P, d, S, work are NaN until read through
+    #                         ContactLaw.reader() or ContactLaw.full_state()
 
 
 _INITIAL = LawState(False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE, 0.0, None,
-                    0.0)
+                    0.0, None)
 _new_state = tuple.__new__
 
 _FIELDS = ("force", "radius", "depth", "in_contact", "events", "last_event", "step_events",
@@ -147,6 +152,94 @@ for _i, _name in enumerate(_FIELDS):
     setattr(LawOutput, _name, property(operator.itemgetter(_i)))
 del _i, _name
 _new_out = tuple.__new__
+
+
+_NAN = math.nan
+
+
+def _column(tab: BranchTable, c: int, u: float) -> float:
+    """Column ``c`` (0: ã, 1: the conjugate output y) of the branch table at u, evaluated
+    exactly as :meth:`ContactLaw._follow` evaluates it (same panel, same Horner order)."""
+    i = bisect_right(tab.u_edges, u) - 1
+    col = tab.cols[c]
+    g, o, c0, c1, c2, c3, c4, c5, c6, c7 = col[i] if i < len(col) else col[-1]
+    t = u * g - o
+    return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * (c6 + t * c7))))))
+
+
+def _make_reader(law: "ContactLaw", field: str):
+    """The function (state, x) -> LawOutput field of :meth:`ContactLaw.reader`.
+
+    Mirrors :meth:`ContactLaw._output` field by field (tests/test_law_readers.py checks
+    them against it bit for bit); a deferred state's ã and y come from :func:`_column`.
+    """
+    m, F, D, L, E = law._mode, law._F, law._D, law._L, law._E
+    k_si = law._k_si
+    # the conjugate output y of the table: P̃ (displacement, compliant with a stiff support,
+    # state field 3) or δ̃ (load, compliant with a soft support, field 4)
+    iy = 3 if m == DISPLACEMENT or (m == COMPLIANT and law._ik <= 1.0) else 4
+
+    def y(st):
+        u = st[14]
+        return st[iy] if u is None else _column(law._tab, 1, u)
+
+    def radius(st, x):
+        u = st[14]
+        return (st[1] if u is None else _column(law._tab, 0, u)) * L
+
+    def xf(x):
+        return x if type(x) is float else float(x)
+
+    if field == "force":
+        if m == DISPLACEMENT:
+            def force(st, x):
+                u = st[14]
+                return (st[3] if u is None else _column(law._tab, 1, u)) * F
+        elif m == LOAD:
+            def force(st, x):
+                return xf(x) if st[0] else 0.0
+        elif law._ik <= 1.0:
+            def force(st, x):
+                if not st[0]:
+                    return 0.0
+                u = st[14]
+                return (st[3] if u is None else _column(law._tab, 1, u)) * F
+        else:
+            def force(st, x):
+                if not st[0]:
+                    return 0.0
+                u = st[14]
+                d = st[4] if u is None else _column(law._tab, 1, u)
+                return k_si * ((x if type(x) is float else float(x)) - d * D)
+        return force
+    if field == "depth":
+        if m == DISPLACEMENT:
+            return lambda st, x: xf(x)
+        if m == LOAD:
+            return lambda st, x: y(st) * D if st[0] else 0.0
+        if law._ik <= 1.0:
+            return lambda st, x: xf(x) - y(st) * F / k_si if st[0] else xf(x)
+        return lambda st, x: y(st) * D if st[0] else xf(x)
+    if field == "radius":
+        return radius
+    if field == "small_strain_ok":
+        R5 = law._R5
+        return lambda st, x: radius(st, x) <= R5
+    if field == "in_contact":
+        return lambda st, x: st[0]
+    if field == "events":
+        return lambda st, x: st[9]
+    if field == "last_event":
+        return lambda st, x: st[10]
+    if field == "energy_released":
+        return lambda st, x: st[8] * E
+    if field == "omega":
+        omega = law._omega
+        return lambda st, x: omega
+    if field == "input":
+        return lambda st, x: x
+    i = _FIELDS.index(field)            # stiffness, external_work: the whole output
+    return lambda st, x: law._output(st, (), x)[i]
 
 
 def _jkr_potential(a: float, adhesive: bool) -> float:
@@ -276,10 +369,13 @@ class ContactLaw:
             X = self._normalize(x)          # raises the right error
         pk = self._peeked
         if pk is not None and pk[0] == X and self.cache:
-            return pk[2]
+            out = pk[3]
+            if out is None:                 # peeked by respond(): no output made yet
+                out = pk[3] = self._output(pk[1], pk[2], x)
+            return out
         new, ev = self._transition(self._st, X)
         out = self._output(new, ev, x)
-        self._peeked = (X, new, out)
+        self._peeked = [X, new, ev, out]
         return out
 
     def _transition(self, st: LawState, X: float):
@@ -299,17 +395,91 @@ class ContactLaw:
             self._peeked = None
             if pk[0] == X and self.cache:
                 self._st = pk[1]
-                return pk[2]
+                out = pk[3]
+                return out if out is not None else self._output(pk[1], pk[2], x)
         st, ev = self._transition(self._st, X)
         self._st = st
         return self._output(st, ev, x)
 
-    _STATE_KEYS = LawState._fields
+    # --- for hosts that read a few outputs per step (the FMU) ---------------------------
+    def respond(self, x: float) -> LawState:
+        """The state that input x would lead to, without committing it (like :meth:`peek`,
+        cached for a repeated x, and committed by :meth:`step` or :meth:`advance` at the
+        same x).  It may be deferred (``table_u`` set): read it with :meth:`reader`."""
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if not -X_MAX <= X <= X_MAX:        # NaN, inf or out of range
+            X = self._normalize(x)          # raises the right error
+        pk = self._peeked
+        if pk is not None and pk[0] == X and self.cache:
+            return pk[1]
+        new, ev = self._deferred(self._st, X)
+        self._peeked = [X, new, ev, None]
+        return new
+
+    def advance(self, x: float) -> LawState:
+        """Advance to input x like :meth:`step` and return the new state instead of a
+        :class:`LawOutput`: on the branch table nothing but the table's reach is evaluated
+        (the state is deferred); :meth:`reader` functions then read just the outputs a host
+        asks for.  Same states, same outputs, bit for bit, as :meth:`step`."""
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if not -X_MAX <= X <= X_MAX:        # NaN, inf or out of range
+            X = self._normalize(x)          # raises the right error
+        pk = self._peeked
+        if pk is not None:
+            self._peeked = None
+            if pk[0] == X and self.cache:
+                self._st = st = pk[1]
+                return st
+        st = self._deferred(self._st, X)[0]
+        self._st = st
+        return st
+
+    def _deferred(self, st: LawState, X: float):
+        """:meth:`_transition`, but a step that stays inside the built branch table returns
+        a deferred state: its values are those :meth:`_follow` would give, evaluated when
+        read (:meth:`full_state`, :meth:`reader`)."""
+        if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
+            tab = self._tab
+            if tab is not None:
+                u2 = X - tab.X_end
+                u = math.sqrt(u2) if u2 > 0.0 else 0.0
+                edges = tab.u_edges
+                if edges[0] <= u <= edges[-1]:
+                    return _new_state(LawState, (
+                        True, _NAN, X, _NAN, _NAN, _NAN, 0.0, _NAN, st[8], st[9], st[10],
+                        0.0, None, st[13], u)), ()
+            return self._follow(st, X), ()
+        return self._advance(st, X)
+
+    def full_state(self, st: LawState) -> LawState:
+        """``st`` with every field a value (a deferred state evaluated; others unchanged)."""
+        return st if st[14] is None else self._follow(st, st[2])
+
+    def output(self, st: LawState, x: float) -> LawOutput:
+        """The :class:`LawOutput` of state ``st`` (from :meth:`advance` or :meth:`respond`)
+        as the response to input x, as :meth:`step` returned it — but with step_events
+        empty (the events of the step that made a state are not part of it)."""
+        return self._output(st, (), x)
+
+    def reader(self, field: str):
+        """A function ``f(state, x)`` giving the :class:`LawOutput` field ``field`` [SI] of
+        the response ``state`` (from :meth:`advance` or :meth:`respond`) to the input x —
+        the value :meth:`step` / :meth:`peek` return, bit for bit.  force, radius, depth,
+        small_strain_ok and the counters read a deferred state's table column directly
+        (one polynomial); stiffness and external_work evaluate it whole.  step_events is
+        not part of a state (use :meth:`step`)."""
+        if field not in _FIELDS or field == "step_events":
+            raise ValueError(f"no reader for {field!r}: one of "
+                             f"{', '.join(f for f in _FIELDS if f != 'step_events')}")
+        return _make_reader(self, field)
+
+    # (table_u is not saved: a deferred state is saved with its values)
+    _STATE_KEYS = LawState._fields[:-1]
 
     def get_state(self) -> dict[str, Any]:
         """All mutable state as a JSON-serializable dict (exact round trip)."""
         d = {"version": STATE_VERSION, "fingerprint": self._fingerprint()}
-        d.update(zip(self._STATE_KEYS, self._st))
+        d.update(zip(self._STATE_KEYS, self.full_state(self._st)))
         return d
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -327,7 +497,7 @@ class ContactLaw:
                 float(state["P"]), float(state["d"]), float(state["S"]), float(state["Fp"]),
                 float(state["work"]), float(state["released"]), int(state["events"]),
                 str(state["last_event"]), float(state["a_prev"]),
-                None if x1 is None else float(x1), float(state["base"]))
+                None if x1 is None else float(x1), float(state["base"]), None)
         except (KeyError, TypeError) as exc:
             raise ValueError(f"state is not a ContactLaw state ({exc!r})") from None
         numbers = (st.a, st.P, st.d, st.S, st.Fp, st.work, st.released, st.a_prev,
@@ -452,10 +622,10 @@ class ContactLaw:
                     Pi -= 0.5 * self._ik * P * P
                 return _new_state(LawState, (
                     True, a, X, P, d, S, 0.0, st[13] + Pi, st[8], st[9], st[10], 0.0,
-                    None, st[13]))
+                    None, st[13], None))
         elif self._closed:
             return self._from_closed_form(st, X)
-        return self._from_iteration(st, X)
+        return self._from_iteration(self.full_state(st), X)
 
     def _end_slope(self) -> float:
         e = self._end
@@ -472,7 +642,7 @@ class ContactLaw:
         Pi = _jkr_potential(a, kern.adhesive)
         return _new_state(LawState, (
             True, a, X, P, d, S, 0.0, st.base + Pi, st.released, st.events, st.last_event,
-            0.0, None, st.base))
+            0.0, None, st.base, None))
 
     def _from_iteration(self, st: LawState, X: float) -> LawState:
         """Warm-started Newton from st (:mod:`.solve`): the reference path, and the
@@ -503,7 +673,7 @@ class ContactLaw:
             work = base + Pi
         return _new_state(LawState, (
             True, a2, X, P2, d2, S2, Fp2, work, st.released, st.events, st.last_event,
-            st.a if inc else 0.0, st.x if inc else None, base))
+            st.a if inc else 0.0, st.x if inc else None, base, None))
 
     def _at_end(self, st: LawState) -> LawState:
         """The state moved along the branch to its end (about to pull off)."""
@@ -545,7 +715,7 @@ class ContactLaw:
         Fp = control(self._mode, self._ik, e.P_in, e.dP_in, e.d_in, e.dd_in)[1]
         return _new_state(LawState, (
             True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp, st.work, st.released,
-            st.events, st.last_event, 0.0, None, st.work - Pi))
+            st.events, st.last_event, 0.0, None, st.work - Pi, None))
 
     # --- the state machine ------------------------------------------------------------
     def _advance(self, st: LawState, X: float):
@@ -588,7 +758,7 @@ class ContactLaw:
             st = _new_state(LawState, (
                 False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, st.work + w_off,
                 st.released + r_off, st.events + 1, EVENT_PULL_OFF, 0.0, None,
-                st.work + w_off))
+                st.work + w_off, None))
         raise RuntimeError("event loop did not settle")  # pragma: no cover
 
     def _to_zero(self, st: LawState) -> LawState:
@@ -604,9 +774,11 @@ class ContactLaw:
     def _out_of_contact(st: LawState, X: float) -> LawState:
         return _new_state(LawState, (
             False, 0.0, X, 0.0, 0.0, 0.0, 0.0, st.work, st.released, st.events,
-            st.last_event, 0.0, None, st.work))
+            st.last_event, 0.0, None, st.work, None))
 
     def _output(self, st: LawState, events, x) -> LawOutput:
+        if st[14] is not None:            # a deferred state (advance / respond)
+            st = self._follow(st, st[2])
         inc = st[0]
         radius = st[1] * self._L
         m = self._mode
