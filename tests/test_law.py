@@ -15,7 +15,6 @@ from contact_fmu.law import (EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, ContactL
                              ContactParameters, LawOutput)
 from contact_fmu.law import energy
 from contact_fmu.law.kernel import COMPLIANT, DISPLACEMENT, LOAD, jkr_depth_root
-from contact_fmu.law.solve import S_TOL as _S_TOL
 
 R, MU, W = 1e-3, 1e5, 0.05
 
@@ -524,10 +523,8 @@ def _assert_same_runs(r1, r2, law, rel):
     for a, b in zip(r1, r2):
         for k in a:
             if isinstance(a[k], float):
-                # the stiffness is Taylor-corrected to the root with a secant slope, good
-                # to ~_S_TOL of its scale; everything else to O(1e-14)
-                floor = 10 * _S_TOL if k == "stiffness" else 1e-12
-                assert a[k] == pytest.approx(b[k], rel=rel, abs=floor * sc[k]), k
+                # (the iterative path evaluates the stiffness at its root, like the rest)
+                assert a[k] == pytest.approx(b[k], rel=rel, abs=1e-12 * sc[k]), k
             else:
                 assert a[k] == b[k], k
 

@@ -15,9 +15,12 @@ every quantity on the branch is a smooth (analytic) function of u, including at 
 * the conjugate output: P̃(u) (displacement), δ̃(u) (load); under compliant control P̃(u)
   for a stiff support (k̃ ≥ 1) and δ̃(u) for a soft one, the other following from
   P̃ = k̃(z̃ − δ̃) without cancellation;
-* its u-derivative, from which the stiffness dP/dδ follows without differencing:
-  (dP̃/du)/(2u) (displacement, → −∞ at the end as it should), 2u/(dδ̃/du) (load, → 0),
-  (dP̃/du)/(dδ̃/du) (compliant, → −k̃);
+* its u-derivative times u, v = u·dy/du, from which the stiffness dP/dδ follows without
+  differencing, with dX = 2u du: v/(2u²) (displacement, → −∞ at the end as it should),
+  2u²/v (load, → 0), u·(dP̃/du)/(u·dδ̃/du) (compliant, → −k̃).  (u·dy/du rather than dy/du:
+  the β-tables' derivatives, from which it is computed, put the end ~1e-11 beside the fold
+  of their values, which adds a term ∝ 1/u to dy/du that a polynomial cannot follow, but
+  only a constant to u·dy/du);
 * the branch work Π(u) = ∫ P̃ dδ̃ from the branch end, so that the work of any step along the
   branch telescopes exactly: Π(u₂) − Π(u₁).  It is integrated from values only (dX = 2u du
   exactly, and Π = Xδ̃ − ∫δ̃ 2u du under load control, ∫P̃ 2u du − P̃²/(2k̃) under compliant
@@ -59,7 +62,8 @@ from bisect import bisect_right
 
 from .. import tables
 from .energy import branch_work
-from .kernel import COMPLIANT, DISPLACEMENT, LOAD, BranchEnd, Kernel, branch_end, control
+from .kernel import (COMPLIANT, DISPLACEMENT, LOAD, BranchEnd, Kernel, branch_end, control,
+                     root_between)
 
 __all__ = ["BranchTable", "BranchRecord", "branch_record", "NODES", "SUBPANELS", "CHUNK_PANELS",
            "MAX_CHUNKS", "cache_clear", "cache_info"]
@@ -146,7 +150,7 @@ class BranchTable:
     X_end : float
         Input at the branch end (0 for W = 0) [1].
     ncol : int
-        Columns per panel: ã, then the conjugate outputs and their u-derivatives, then Π.
+        Columns per panel: ã, the conjugate output y, u·dy/du, then the potential column C.
     """
 
     def __init__(self, kern: Kernel, mode: int, ik: float, end: BranchEnd):
@@ -174,7 +178,7 @@ class BranchTable:
         self.u_edges: list[float] = []
         self.a_edges: list[float] = []
         self.rows: list[tuple] = []
-        #: the same panels a column at a time, (g, o, coefficients…) each: ã, y, dy/du, C
+        #: the same panels a column at a time, (g, o, coefficients…) each: ã, y, u·dy/du, C
         #: (for readers of one output, :func:`.machine.ContactLaw.reader`)
         self.cols: tuple[list[tuple], ...] = ([], [], [], [])
         self._chunks = 0
@@ -188,40 +192,6 @@ class BranchTable:
     def _edge(self, k: int) -> float:
         """k-th anchored radius edge: exp(anchor_log + k·h/SUBPANELS)."""
         return math.exp(self._anchor_log + k * self._q_log)
-
-    def _X(self, a: float):
-        vals = self.kern.eval(a)
-        return vals, control(self.mode, self.ik, *vals)
-
-    def _solve(self, X: float, lo: float, hi: float, a: float):
-        """ã on [lo, hi] with X(ã) = X and the branch values (P, dP, δ, dδ) there.
-
-        Newton, bisection when a step leaves the bracket.  Accepted when the correction is
-        below 1e-13·ã: the values are then moved along by it (first order; what is left is
-        ~1e-26), the derivatives are those at the last evaluation (off by ~1e-13 of
-        themselves).  A tighter test would chase the equations' own rounding noise (~1e-16
-        in X), where Newton steps of a few ulps no longer converge.
-        """
-        for _ in range(200):
-            vals, (F, Fp) = self._X(a)
-            r = F - X
-            if r > 0.0:
-                hi = a
-            elif r < 0.0:
-                lo = a
-            else:
-                return a, vals
-            step = -r / Fp if Fp > 0.0 else math.inf
-            if abs(step) <= 1e-13 * a:
-                P, dP, d, dd = vals
-                return a + step, (P + dP * step, dP, d + dd * step, dd)
-            an = a + step
-            if not lo < an < hi:
-                an = 0.5 * (lo + hi)
-                if hi - lo <= 1e-15 * hi:
-                    return a, vals
-            a = an
-        return a, vals                          # pragma: no cover - bisection terminates
 
     def _panel(self, a0: float, a1: float, W0: float, u0: float):
         """Row (g, o, coefficients…) of the panel [a0, a1] in ã whose left edge has work W0
@@ -244,26 +214,27 @@ class BranchTable:
                 (ap, up, sp), (_, upp, spp) = pred
                 du = u - up
                 a = ap + sp * du + 0.5 * (sp - spp) / (up - upp) * du * du
-            a, (P, dP, d, dd) = self._solve(X, a0, a1, min(max(a, a0), a1))
+            a, (P, dP, d, dd) = root_between(self.kern, mode, ik, X, a0, a1,
+                                              min(max(a, a0), a1))
             Xp = control(mode, ik, P, dP, d, dd)[1]
             da_du = 2.0 * u / Xp                    # dã/du = 2u / (dX/dã)
             if pred is None:
                 pred = ((a, u, da_du), (a0, u0, da_du * 0.999999))
             else:
                 pred = ((a, u, da_du), pred[0])
-            if mode == DISPLACEMENT:
-                c = (a, P, dP * da_du)
-                dd_du = 2.0 * u
-            elif mode == LOAD:
-                c = (a, d, dd * da_du)
-                dd_du = dd * da_du
-                P = X
-            elif self.stiff:                        # δ, dδ/du follow from z = δ + P/k̃
-                c = (a, P, dP * da_du)
-                dd_du = dd * da_du
-            else:                                   # P, dP/du follow from P = k̃(z − δ)
-                c = (a, d, dd * da_du)
-                dd_du = dd * da_du
+            # third column: u·dy/du = y'(ã)·2u²/X'(ã), smooth where dy/du is not — the
+            # β-tables' derivatives put the zero of X'(ã) (the end â_lo, u = 0) ~1e-11 beside
+            # the fold of their values, so dy/du ≈ s(u) + y'ε/u near u = 0, which no
+            # polynomial follows (it cost 1e-7 of the stiffness at 1e-4 X from the end);
+            # u·dy/du ≈ u·s(u) + y'ε is a polynomial's business, and the stiffness is the
+            # β-tables' y'/X' to ~1e-14 up to the end
+            q = u * da_du
+            if mode == DISPLACEMENT or (mode == COMPLIANT and self.stiff):
+                c = (a, P, dP * q)                  # (stiff support: δ follows from z = δ + P/k̃)
+            else:                                   # load; soft support: P = k̃(z − δ)
+                c = (a, d, dd * q)
+                if mode == LOAD:
+                    P = X
             for col, v in zip(cols, c):
                 col.append(v)
             # the potential column C(u), from values only (the β-tables' separately
@@ -378,7 +349,7 @@ class BranchTable:
         return row, u * row[0] - row[1]
 
     def values(self, u: float) -> tuple[float, ...]:
-        """All columns at u: ã, the conjugate outputs, their u-derivatives, Π."""
+        """All columns at u: ã, the conjugate output y, u·dy/du, the potential column C."""
         row, t = self.locate(u)
         out = []
         n = NODES
@@ -418,12 +389,15 @@ class BranchRecord:
     end and touch landing, the table (None where closed forms serve) and the jump energies
     (filled in at the first jump of each kind).  Shared by laws with equal parameters."""
 
-    __slots__ = ("end", "table", "energies")
+    __slots__ = ("end", "table", "energies", "reference")
 
     def __init__(self, end: BranchEnd, table: BranchTable | None):
         self.end = end
         self.table = table
         self.energies: dict[str, tuple[float, float]] = {}
+        #: the iterative path's potential (:class:`.reference.ReferencePotential`), made by
+        #: the first law that needs it
+        self.reference = None
 
 
 _CACHE: dict[tuple, BranchRecord] = {}

@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 from .. import tables, theory
 
-__all__ = ["Kernel", "BranchEnd", "branch_end", "slope", "jkr_depth_root", "jkr_load_root",
+__all__ = ["Kernel", "BranchEnd", "branch_end", "root_between", "slope", "jkr_depth_root", "jkr_load_root",
            "DISPLACEMENT", "LOAD", "COMPLIANT", "MODES"]
 
 #: control modes, as indices into :data:`MODES`
@@ -95,6 +95,41 @@ def control(mode: int, ik: float, P: float, dP: float, d: float, dd: float):
     if mode == LOAD:
         return P, dP
     return d + P * ik, dd + dP * ik
+
+
+def root_between(kern: Kernel, mode: int, ik: float, X: float, lo: float, hi: float,
+                 a: float):
+    """ã on [lo, hi] with X(ã) = X for control ``mode`` and the branch values (P̃, dP̃/dã,
+    δ̃, dδ̃/dã) there, from the guess ``a``; ``ik`` = 1/k̃ (compliant).
+
+    Newton, bisection when a step leaves the bracket.  Accepted when the correction is
+    below 1e-13·ã: the values are then moved along by it (first order; what is left is
+    ~1e-26), the derivatives are those at the last evaluation (off by ~1e-13 of
+    themselves).  A tighter test would chase the equations' own rounding noise (~1e-16
+    in X), where Newton steps of a few ulps no longer converge.
+    """
+    ev = kern.eval
+    for _ in range(200):
+        vals = ev(a)
+        F, Fp = control(mode, ik, *vals)
+        r = F - X
+        if r > 0.0:
+            hi = a
+        elif r < 0.0:
+            lo = a
+        else:
+            return a, vals
+        step = -r / Fp if Fp > 0.0 else math.inf
+        if abs(step) <= 1e-13 * a:
+            P, dP, d, dd = vals
+            return a + step, (P + dP * step, dP, d + dd * step, dd)
+        an = a + step
+        if not lo < an < hi:
+            an = 0.5 * (lo + hi)
+            if hi - lo <= 1e-15 * hi:
+                return a, vals
+        a = an
+    return a, vals                          # pragma: no cover - bisection terminates
 
 
 def slope(dP: float, dd: float, a: float) -> float:

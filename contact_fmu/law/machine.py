@@ -53,6 +53,7 @@ from .branch import NODES, BranchTable
 from .energy import branch_work, jump_energy
 from .kernel import COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, control, slope
 from .parameters import ContactParameters, finite
+from .reference import ReferencePotential
 from .solve import solve, step_work
 
 __all__ = ["ContactLaw", "LawOutput", "LawState", "EVENT_NONE", "EVENT_JUMP_IN",
@@ -85,7 +86,7 @@ K_HAT_RANGE = (1e-16, 1e16)
 OMEGA_MAX = 1e12
 
 #: version of the dict written by :meth:`ContactLaw.get_state`
-STATE_VERSION = 2
+STATE_VERSION = 3
 
 
 class LawState(NamedTuple):
@@ -104,9 +105,11 @@ class LawState(NamedTuple):
     last_event: str
     a_prev: float           # the state before on the branch (iterative predictor) ...
     x_prev: float | None    # ... and its input
-    base: float             # work − Π(X), Π the branch potential: constant along the branch
-    #                         (table / closed-form paths: W_ext = base + Π(X) without
-    #                         accumulated rounding); = work out of contact
+    base: float             # work − released − Π(X), Π the branch potential: constant
+    #                         along the branch, changed only by jumps (W_ext = released +
+    #                         (base + Π(X)), no accumulated rounding); out of contact
+    #                         work − released.  Kept apart from released, which grows
+    #                         cycle by cycle, so that it stays O(E_s) and its rounding with it
     table_u: float | None = None
     #                         None: every field is a value.  A float u: a deferred state on
     #                         the branch table at u = √(X − X_end) (made by advance() and
@@ -341,6 +344,7 @@ class ContactLaw:
         self._kern: Kernel | None = None
         self._end: BranchEnd | None = None
         self._tab: BranchTable | None = None
+        self._ref: ReferencePotential | None = None   # the iterative path's Π (W > 0)
         self._closed = False                 # JKR closed forms (σ = 0, not compliant)
         self._energies: dict[str, tuple[float, float]] = {}
         self._X_min = 0.0                    # branch end input (set with _end)
@@ -562,6 +566,10 @@ class ContactLaw:
         rec = _branch.branch_record(kern, self._mode, self._ik,
                                     self.branch_tables and not self._closed)
         self._tab = rec.table
+        if rec.table is None and not self._closed and kern.adhesive:
+            if rec.reference is None:
+                rec.reference = ReferencePotential(kern, self._mode, self._ik, rec.end)
+            self._ref = rec.reference
         self._energies = rec.energies
         self._X_min = rec.end.X_min
         self._end = rec.end
@@ -599,30 +607,32 @@ class ContactLaw:
                 t = u * g - o
                 a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
                 y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
-                yu = v0 + t * (v1 + t * (v2 + t * (v3 + t * (v4 + t * (v5 + t * (v6 + t * v7))))))
+                # v = u·dy/du, w = u·dX/du = 2u² (see branch.py); Pi: the potential column
+                v = v0 + t * (v1 + t * (v2 + t * (v3 + t * (v4 + t * (v5 + t * (v6 + t * v7))))))
                 Pi = p0 + t * (p1 + t * (p2 + t * (p3 + t * (p4 + t * (p5 + t * (p6 + t * (
                     p7 + t * p8)))))))
-                m = self._mode                 # (Pi: the potential column, see branch.py)
+                w = 2.0 * u * u
+                m = self._mode
                 if m == DISPLACEMENT:
                     P, d = y, X
-                    S = yu / (2.0 * u) if u > 0.0 else self._end_slope()
+                    S = v / w if u > 0.0 else self._end_slope()
                 elif m == LOAD:
                     P, d = X, y
-                    S = 2.0 * u / yu
+                    S = w / v if u > 0.0 else 0.0
                     Pi = X * y - Pi
                 elif tab.stiff:
                     ik = self._ik
                     P, d = y, X - ik * y
-                    S = yu / (2.0 * u - ik * yu)
+                    S = v / (w - ik * v) if u > 0.0 else -self._k
                     Pi -= 0.5 * ik * P * P
                 else:
                     k = self._k
                     P, d = k * (X - y), y
-                    S = k * (2.0 * u - yu) / yu
+                    S = k * (w - v) / v if u > 0.0 else -k
                     Pi -= 0.5 * self._ik * P * P
                 return _new_state(LawState, (
-                    True, a, X, P, d, S, 0.0, st[13] + Pi, st[8], st[9], st[10], 0.0,
-                    None, st[13], None))
+                    True, a, X, P, d, S, 0.0, st[8] + (st[13] + Pi), st[8], st[9], st[10],
+                    0.0, None, st[13], None))
         elif self._closed:
             return self._from_closed_form(st, X)
         return self._from_iteration(self.full_state(st), X)
@@ -633,16 +643,15 @@ class ContactLaw:
 
     def _from_closed_form(self, st: LawState, X: float) -> LawState:
         kern = self._kern
-        a, P, dP, d, dd, S = solve(kern, self._mode, 0.0, X, 0.0, 0.0, None, 0.0, 0.0, None,
-                                   0.0)
+        a, P, dP, d, dd, S = solve(kern, self._mode, 0.0, X, 0.0, 0.0, None, 0.0, None, 0.0)
         if self._mode == DISPLACEMENT:
             d = X
         else:
             P = X
         Pi = _jkr_potential(a, kern.adhesive)
         return _new_state(LawState, (
-            True, a, X, P, d, S, 0.0, st.base + Pi, st.released, st.events, st.last_event,
-            0.0, None, st.base, None))
+            True, a, X, P, d, S, 0.0, st.released + (st.base + Pi), st.released, st.events,
+            st.last_event, 0.0, None, st.base, None))
 
     def _from_iteration(self, st: LawState, X: float) -> LawState:
         """Warm-started Newton from st (:mod:`.solve`): the reference path, and the
@@ -653,7 +662,7 @@ class ContactLaw:
         inc = st.in_contact
         a2, P2, dP2, d2, dd2, S2 = solve(kern, m, ik, X, st.a if inc else 0.0,
                                          st.Fp if inc else 0.0, st.x if inc else None,
-                                         st.S, st.a_prev, st.x_prev, a_lo)
+                                         st.a_prev, st.x_prev, a_lo)
         if m == DISPLACEMENT:
             d2 = X
         elif m == LOAD:
@@ -661,22 +670,27 @@ class ContactLaw:
         Fp2 = control(m, ik, P2, dP2, d2, dd2)[1]
         tab = self._tab
         if tab is None:
-            work = st.work + step_work(kern, end.d_end, st.a, st.P, st.d, st.S, a2, P2, d2, S2) \
-                if inc else st.work + branch_work(kern, 0.0, a2)
-            base = 0.0                      # (accumulated: no potential on this path)
+            ref = self._ref
+            if ref is not None:             # W > 0: the potential from values (.reference)
+                base = st.base
+                work = st.released + (base + ref.potential(X, a2, P2, d2))
+            else:                           # W = 0: accumulated step by step
+                work = st.work + step_work(kern, end.d_end, st.a, st.P, st.d, st.S, a2, P2,
+                                           d2, S2) if inc else st.work + branch_work(kern, 0.0, a2)
+                base = 0.0                  # (set when the contact ends: _to_zero)
         else:
             if a2 >= tab.a_edges[-1]:       # beyond the table: continue its potential
                 Pi = tab.top_potential() + branch_work(kern, tab.a_edges[-1], a2)
             else:                           # W = 0 below the table: from ã = 0
                 Pi = branch_work(kern, 0.0, a2)
             base = st.base
-            work = base + Pi
+            work = st.released + (base + Pi)
         return _new_state(LawState, (
             True, a2, X, P2, d2, S2, Fp2, work, st.released, st.events, st.last_event,
             st.a if inc else 0.0, st.x if inc else None, base, None))
 
-    def _at_end(self, st: LawState) -> LawState:
-        """The state moved along the branch to its end (about to pull off)."""
+    def _at_end(self, st: LawState):
+        """(the state moved along the branch to its end, about to pull off; its base + Π)."""
         e = self._end
         X = e.X_min
         if self._tab is not None:
@@ -688,22 +702,22 @@ class ContactLaw:
             # depth, X·Δδ at fixed load, (P₁² − P₂²)/(2k̃) at fixed support.
             t = self._follow(st, X)             # (u = 0: always in the table)
             m = self._mode
+            Pi = self._tab.potential(0.0)
             if m == LOAD:
-                work = t.work + X * (e.d_lo - t.d)
+                Pi += X * (e.d_lo - t.d)
             elif m == COMPLIANT:
-                work = t.work + 0.5 * self._ik * (t.P * t.P - e.P_lo * e.P_lo)
-            else:
-                work = t.work
-            return t._replace(a=e.a_lo, P=e.P_lo, d=e.d_lo, work=work)
+                Pi += 0.5 * self._ik * (t.P * t.P - e.P_lo * e.P_lo)
+            b = st.base + Pi
+            return t._replace(a=e.a_lo, P=e.P_lo, d=e.d_lo, work=st.released + b), b
         if self._closed:
-            work = st.base + _jkr_potential(e.a_lo, True)
+            b = st.base + _jkr_potential(e.a_lo, True)
         else:
-            work = st.work + step_work(self._kern, e.d_end, st.a, st.P, st.d, st.S, e.a_lo,
-                                       e.P_lo, e.d_lo, slope(e.dP_lo, e.dd_lo, e.a_lo))
-        return st._replace(a=e.a_lo, x=X, P=e.P_lo, d=e.d_lo, work=work)
+            b = st.base + self._ref.potential(X, e.a_lo, e.P_lo, e.d_lo)
+        return st._replace(a=e.a_lo, x=X, P=e.P_lo, d=e.d_lo, work=st.released + b), b
 
     def _landing(self, st: LawState) -> LawState:
-        """The state just after the jump-in at the touch input X = 0 (adhesive)."""
+        """The state just after the jump-in at the touch input X = 0 (adhesive), from the
+        out-of-contact state st with the jump's work and release booked."""
         e = self._end
         if self._tab is not None:
             # Π at the landing as the table has it (its work then telescopes exactly)
@@ -711,11 +725,12 @@ class ContactLaw:
         elif self._closed:
             Pi = _jkr_potential(e.a_in, True)
         else:
-            Pi = st.work                    # (iterative path: base unused, 0)
+            Pi = self._ref.potential(0.0, e.a_in, e.P_in, e.d_in)
         Fp = control(self._mode, self._ik, e.P_in, e.dP_in, e.d_in, e.dd_in)[1]
         return _new_state(LawState, (
-            True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp, st.work, st.released,
-            st.events, st.last_event, 0.0, None, st.work - Pi, None))
+            True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp,
+            st.released + st.base, st.released, st.events, st.last_event, 0.0, None,
+            st.base - Pi, None))
 
     # --- the state machine ------------------------------------------------------------
     def _advance(self, st: LawState, X: float):
@@ -743,7 +758,8 @@ class ContactLaw:
                     w_in, r_in = self._jump_energy("in")
                     st = self._landing(st._replace(
                         work=st.work + w_in, released=st.released + r_in,
-                        events=st.events + 1, last_event=EVENT_JUMP_IN))
+                        base=st.base + (w_in - r_in), events=st.events + 1,
+                        last_event=EVENT_JUMP_IN))
                     events.append(EVENT_JUMP_IN)
                     if X == 0.0:
                         return st, tuple(events)
@@ -752,13 +768,14 @@ class ContactLaw:
             if X >= e.X_min:
                 return self._follow(st, X), tuple(events)
             # the step passes the branch end: move there, then pull off
-            st = self._at_end(st)
+            st, b = self._at_end(st)
             w_off, r_off = self._jump_energy("off")
             events.append(EVENT_PULL_OFF)
+            released = st.released + r_off
+            base = b + (w_off - r_off)
             st = _new_state(LawState, (
-                False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, st.work + w_off,
-                st.released + r_off, st.events + 1, EVENT_PULL_OFF, 0.0, None,
-                st.work + w_off, None))
+                False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, released + base, released,
+                st.events + 1, EVENT_PULL_OFF, 0.0, None, base, None))
         raise RuntimeError("event loop did not settle")  # pragma: no cover
 
     def _to_zero(self, st: LawState) -> LawState:
@@ -766,15 +783,14 @@ class ContactLaw:
         if self._tab is None and not self._closed:
             work = st.work + step_work(self._kern, 0.0, st.a, st.P, st.d, st.S, 0.0, 0.0, 0.0,
                                        0.0)
-        else:
-            work = st.base                    # Π(0) = 0
-        return st._replace(work=work)
+            return st._replace(work=work, base=work - st.released)
+        return st._replace(work=st.released + st.base)    # Π(0) = 0
 
     @staticmethod
     def _out_of_contact(st: LawState, X: float) -> LawState:
         return _new_state(LawState, (
             False, 0.0, X, 0.0, 0.0, 0.0, 0.0, st.work, st.released, st.events,
-            st.last_event, 0.0, None, st.work, None))
+            st.last_event, 0.0, None, st.base, None))
 
     def _output(self, st: LawState, events, x) -> LawOutput:
         if st[14] is not None:            # a deferred state (advance / respond)

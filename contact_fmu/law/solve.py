@@ -7,9 +7,13 @@ W = 0 radii below 10⁻⁴ R).  Hui et al. (2015), (28a), (33) in the units of :
 Numerics: safeguarded Newton in ã (bracketed by the branch end and the evaluated points,
 bisection or doubling when a step leaves the bracket), warm-started by a quadratic predictor
 through the last two states, so that a smooth drive costs about one table evaluation per
-step.  ã, P and δ are accurate to ~1e-14 relative, the stiffness to ~1e-9 of its scale
-(:data:`S_TOL`).  The work of a step is the two-point Hermite rule for short steps and
-composite Gauss–Legendre in ã (:func:`.energy.branch_work`) otherwise.
+step.  Once Newton's correction is below :data:`NEWTON_TOL`, the branch is evaluated once
+more at the corrected root and one last Newton step taken, so that ã, P and δ are accurate
+to rounding and the stiffness dP/dδ = (dP/dã)/(dδ/dã) is the one at the root (near the branch
+end, where it diverges like (X − X_end)^{-1/2}, an error δã in the root moves it by
+δã/(ã − ã_end) relative).  The work: the branch potential of :mod:`.reference` for W > 0
+(W_ext = base + Π, nothing accumulates); for W = 0, per step, the two-point Hermite rule for
+short steps and composite Gauss–Legendre in ã (:func:`.energy.branch_work`) otherwise.
 """
 
 from __future__ import annotations
@@ -17,16 +21,14 @@ from __future__ import annotations
 import math
 
 from .energy import branch_work
-from .kernel import DISPLACEMENT, LOAD, Kernel, jkr_depth_root, jkr_load_root, slope
+from .kernel import DISPLACEMENT, Kernel, jkr_depth_root, jkr_load_root, slope
+from .kernel import control as _control
 
-__all__ = ["solve", "step_work", "NEWTON_TOL", "S_TOL", "HERMITE_FRAC"]
+__all__ = ["solve", "step_work", "NEWTON_TOL", "HERMITE_FRAC"]
 
-#: Newton accepts when the last correction is below this fraction of ã; the outputs are
-#: then Taylor-corrected to the new root, leaving an error of order (1e-7)².
+#: Newton is converged to first order when its correction is below this fraction of ã; one
+#: evaluation at the corrected root and a last step follow (error ~ (1e-7)⁴ relative).
 NEWTON_TOL = 1e-7
-#: ... and when |correction|·|ã − ã_prev| < this·ã², so that the secant-corrected
-#: stiffness is good to ~this fraction of its scale (errors ~ ½ S''·|ã − ã_prev|·|corr|).
-S_TOL = 1e-9
 #: Two-point Hermite rule for ∫P dδ is used when the step h is below this fraction of the
 #: distance ℓ to the end of the P(δ) curve (δ̂_c, where P ~ √(δ − δ_c)); its truncation
 #: error scales like (h/ℓ)⁴ and was measured ≤ 4e-11 of |h|·max|P| at h/ℓ = 1e-2 for
@@ -35,14 +37,13 @@ HERMITE_FRAC = 1e-2
 
 
 def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
-          X0: float | None, S0: float, a1: float, X1: float | None, a_lo: float):
+          X0: float | None, a1: float, X1: float | None, a_lo: float):
     """Stable root of X(ã) = X on (a_lo, ∞); returns (ã, P, dP/dã, δ, dδ/dã, S = dP/dδ).
 
-    Warm start from the previous state (a0, X'(a0), X0, S0) and the one before it
-    (a1, X1): a quadratic predictor in X, then safeguarded Newton in ã.  The last Newton
-    correction is applied to the outputs to first order; S is corrected with the secant
-    slope dS/dã between the last two evaluations (or the previous state).  X0 = None: no
-    warm start (bracketed search from ã = 1, or 1.5 a_lo).  ``ik`` = 1/k̃ (compliant).
+    Warm start from the previous state (a0, X'(a0), X0) and the one before it (a1, X1): a
+    quadratic predictor in X, then safeguarded Newton in ã, finished as the module
+    docstring says.  X0 = None: no warm start (bracketed search from ã = 1, or 1.5 a_lo).
+    ``ik`` = 1/k̃ (compliant).
     """
     if kern.jkr and mode != 2:
         if mode == DISPLACEMENT:
@@ -64,19 +65,12 @@ def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
                     a += corr
         if not a > lo:
             a = 0.5 * (lo + a0)
-        prev = (a0, S0) if abs(S0) < math.inf else None
     else:
         a = a0 if a0 > a_lo else (1.5 * a_lo if a_lo > 0.0 else 1.0)
-        prev = None
     ev = kern.eval
     for _ in range(3000):
         P, dP, d, dd = ev(a)
-        if mode == DISPLACEMENT:
-            F, Fp = d, dd
-        elif mode == LOAD:
-            F, Fp = P, dP
-        else:
-            F, Fp = d + P * ik, dd + dP * ik
+        F, Fp = _control(mode, ik, P, dP, d, dd)
         r = F - X
         if r > 0.0:
             hi = a
@@ -87,21 +81,17 @@ def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
         if Fp > 0.0:
             step = -r / Fp
             an = a + step
-            # accept when the first-order update is accurate: ã, P, δ to O(step²), S to
-            # O(step·|ã − ã_prev|) through the secant slope dS/dã (checked before the
-            # bracket: a correction below one ulp leaves ã unchanged)
-            st = abs(step)
-            if st <= NEWTON_TOL * a and st * (
-                    abs(a - prev[0]) if prev is not None else a) <= S_TOL * a * a:
-                S = dP / dd
-                if prev is not None and prev[0] != a:   # secant dS/dã
-                    S += (S - prev[1]) / (a - prev[0]) * step
-                return an, P + dP * step, dP, d + dd * step, dd, S
+            if abs(step) <= NEWTON_TOL * a:
+                # converged to first order: evaluate at the corrected root and take one
+                # more Newton step (left: ~(1e-7)⁴ relative), so that the derivatives — the
+                # stiffness, ill-conditioned near the branch end — are those at the root
+                P, dP, d, dd = ev(an)
+                F, Fp = _control(mode, ik, P, dP, d, dd)
+                s2 = (X - F) / Fp if Fp > 0.0 else 0.0
+                return an + s2, P + dP * s2, dP, d + dd * s2, dd, slope(dP, dd, an)
             if lo < an < hi:
-                prev = (a, slope(dP, dd, a))
                 a = an
                 continue
-        prev = (a, dP / dd) if dd != 0.0 else None
         if hi == math.inf:
             a = 2.0 * a
         else:       # (W = 0, lo = 0: halving, ~3.3 steps a decade towards tiny radii)
