@@ -13,8 +13,8 @@ __all__ = ["write", "PLOTS", "fmt_time", "fmt_err"]
 PLOTS = {"factors": "pareto_factors.png", "law": "law_step_cost.png", "fmu": "fmu_step_cost.png"}
 _GOALS_TEXT = {
     "solver": "accurate solver ≤ 0.2 s per β at ≤ 1e-9 relative error",
-    "table_call": "table scalar call ≤ 2 µs",
-    "table_load": "loading the table ≤ 50 ms",
+    "table_call": "table scalar call ≤ 1.5 µs (plain Python float)",
+    "table_load": "loading the table ≤ 30 ms",
     "law_ratio": "law step in contact ≤ 3× the closed-form JKR law of the same mode, every "
                  "mode, every step h = 1e-6 … 1 X and random input (branch tables on)",
     "law_time": "law step in contact ≤ 10 µs median, every mode and input set (branch "

@@ -43,7 +43,7 @@ SECTIONS = ("factors", "law", "fmu")
 
 #: Speed, memory and accuracy goals of the project (times in s, memory in bytes, errors as
 #: fractions of the law's scales).
-GOALS = {"solver_s": 0.2, "solver_err": 1e-9, "table_call_s": 2e-6, "table_load_s": 0.05,
+GOALS = {"solver_s": 0.2, "solver_err": 1e-9, "table_call_s": 1.5e-6, "table_load_s": 0.03,
          "law_step_s": 10e-6, "law_ratio": 3.0, "fmu_ratio": 1.3, "setup_new_s": 20e-3,
          "setup_seen_s": 1e-3, "memory_bytes": 300 * 1024, "acc_F": 1e-12, "acc_a": 1e-12,
          "acc_stiffness": 1e-9, "acc_work": 1e-12, "quick_s": 60.0, "full_s": 360.0}
