@@ -51,7 +51,7 @@ from xml.etree import ElementTree as ET
 __all__ = ["HOST_SOURCE", "FmuInfo", "HostRun", "find_c_compiler", "find_libpython",
            "compile_host", "host_env", "read_fmu_info", "extract_fmu", "default_case",
            "cycle_inputs", "host_command", "run_host", "parse_results", "exit_label",
-           "runtime_imports_numpy", "build_trivial_fmu", "main"]
+           "runtime_imports_numpy", "build_trivial_fmu", "host_build_problem", "main"]
 
 HOST_SOURCE = Path(__file__).resolve().parents[2] / "tests" / "c_host" / "fmu_host.c"
 
@@ -95,6 +95,19 @@ def compile_host(dest: Path, cc: str | None = None, source: Path = HOST_SOURCE) 
     if proc.returncode != 0:
         raise RuntimeError(f"compiling {source} failed:\n{proc.stderr}")
     return exe
+
+
+def host_build_problem() -> str | None:
+    """Why the C host cannot be built and run here (no C compiler, no shared libpython, no
+    source tree), or None when it can.  The same checks as :func:`measure`'s, in one place
+    for the other users of the host (``contact_fmu.bench.c_host_step``, the tests)."""
+    if find_c_compiler() is None:
+        return "no C compiler (cc, gcc or $CC) found"
+    if find_libpython() is None:
+        return "this Python has no shared libpython to preload into a C host (Linux only)"
+    if not HOST_SOURCE.is_file():
+        return f"host source not found (needs the source tree): {HOST_SOURCE}"
+    return None
 
 
 def host_env(libpython: Path) -> dict[str, str]:

@@ -19,16 +19,36 @@
  *   h                  communication step size [s]; default 1e-3
  *   dlclose            1 (default) to dlclose the FMU binary before returning, 0 to leave it
  *                      to the dynamic linker at exit
+ *   cycles             approach-retract cycles run one after the other on the same instance
+ *                      (delta jumps from end back to start, time keeps increasing: step k
+ *                      of the run starts at t = k*h); default 1.  The steps line counts all
+ *                      cycles' steps: cycles*(2*steps + 1)
+ *   order              FMI calls of a communication step: 0 (default) setReal(delta), doStep,
+ *                      reads; 1 setReal(delta), reads, doStep (outputs read before the step,
+ *                      at the new input: they are the same for a direct-feedthrough output)
+ *   reads              0 (default) reads per step: getReal(F, E_released) and
+ *                      getInteger(events); 1 only getReal(F), one value, as a co-simulation
+ *                      master usually does (E_released and events are then read once after
+ *                      the last step, outside the timed loop, for the output lines)
+ *   time               1 to time the step loop with clock_gettime(CLOCK_MONOTONIC), one
+ *                      reading at the start of every communication step and one after the
+ *                      last; default 0 (no clock reads, no extra output)
  *
  *   pythonfmu's binary does not link libpython: run with
  *     LD_PRELOAD=/path/to/libpython3.X.so.1.0 PYTHONHOME=<sys.base_prefix> fmu_host ...
  *
  * Output on stdout, one "name value" line each, reals with %.17g so that they read back as
  * the same doubles:  steps, F_min (the most tensile force, F < 0 pulls the sphere),
- * E_released (last value), events (last value).  FMU log messages go to stderr.
+ * E_released (last value), events (last value).  FMU log messages go to stderr.  With time=1
+ * two more lines follow: step_ns, the median wall time of one communication step [ns] (all
+ * the FMI calls of the step, as chosen by order and reads, plus the host's own few
+ * arithmetic operations), and step_ns_mean, the whole loop's wall time divided by its number
+ * of steps [ns] (includes the first, cold steps and any preemption; the median does not).
+ * Without the new options (cycles, order, reads, time) the output is what it always was.
  *
- * Exit status: 0 done; 2 usage; 3 dlopen/dlsym failed; 4 fmi2Instantiate failed;
- * 5 an FMI call returned fmi2Error/fmi2Fatal (or fmi2Discard from doStep).
+ * Exit status: 0 done; 2 usage (or no memory for time=1's clock readings); 3 dlopen/dlsym
+ * failed; 4 fmi2Instantiate failed; 5 an FMI call returned fmi2Error/fmi2Fatal (or
+ * fmi2Discard from doStep).
  */
 #define _XOPEN_SOURCE 700 /* realpath() (XSI), PATH_MAX */
 
@@ -37,6 +57,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* ---- the FMI 2.0 declarations this host needs (FMI 2.0 standard, section 2.1) ---------- */
 typedef void *fmi2Component;
@@ -118,7 +139,8 @@ typedef struct {
 
 enum {
     VR_R, VR_MU, VR_SIGMA, VR_W, VR_DELTA, VR_F, VR_E_RELEASED, VR_EVENTS,
-    P_R, P_MU, P_SIGMA, P_W, C_START, C_TURN, C_END, C_STEPS, C_H, DO_DLCLOSE, N_OPTIONS
+    P_R, P_MU, P_SIGMA, P_W, C_START, C_TURN, C_END, C_STEPS, C_H, DO_DLCLOSE,
+    C_CYCLES, S_ORDER, S_READS, T_TIME, N_OPTIONS
 };
 
 /* Defaults: the FMU's start values, and the approach-retract cycle of tests/test_fmu_cosim.py
@@ -135,6 +157,8 @@ static Option options[N_OPTIONS] = {
     [C_END] = {"end", -1.2277228507842907e-06, 0, 0},
     [C_STEPS] = {"steps", 20, 0, 0},    [C_H] = {"h", 1.0e-3, 0, 0},
     [DO_DLCLOSE] = {"dlclose", 1, 0, 0},
+    [C_CYCLES] = {"cycles", 1, 0, 0},   [S_ORDER] = {"order", 0, 0, 0},
+    [S_READS] = {"reads", 0, 0, 0},     [T_TIME] = {"time", 0, 0, 0},
 };
 
 static int parse_options(int argc, char **argv)
@@ -170,6 +194,24 @@ static int parse_options(int argc, char **argv)
     if (options[C_STEPS].value < 1) {
         fprintf(stderr, "fmu_host: steps must be >= 1\n");
         return 0;
+    }
+    const double cycles = options[C_CYCLES].value;
+    if (!(cycles >= 1 && cycles == (double)(long)cycles)) {
+        fprintf(stderr, "fmu_host: cycles must be a whole number >= 1\n");
+        return 0;
+    }
+    /* the step counter is an int: 2*steps + 1 steps per cycle, cycles of them */
+    if ((2.0 * options[C_STEPS].value + 1.0) * cycles > 1.0e9) {
+        fprintf(stderr, "fmu_host: cycles*(2*steps + 1) must be <= 1e9\n");
+        return 0;
+    }
+    const int flags[] = {S_ORDER, S_READS, T_TIME};
+    for (size_t f = 0; f < sizeof flags / sizeof flags[0]; f++) {
+        const double v = options[flags[f]].value;
+        if (v != 0 && v != 1) {
+            fprintf(stderr, "fmu_host: %s must be 0 or 1\n", options[flags[f]].name);
+            return 0;
+        }
     }
     return 1;
 }
@@ -223,6 +265,30 @@ static double delta_at(int i, int steps, double start, double turn, double end)
     return turn + (end - turn) * (i - steps) / steps;
 }
 
+/* The reads of one communication step: F and E_released and events, or F alone. */
+static int read_outputs(const Fmi2Api *api, fmi2Component c, int F_only,
+                        const fmi2ValueReference out_vr[2], fmi2ValueReference events_vr,
+                        fmi2Real out[2], fmi2Integer *events)
+{
+    if (F_only) return ok(api->getReal(c, out_vr, 1, out), "fmi2GetReal(F)");
+    return ok(api->getReal(c, out_vr, 2, out), "fmi2GetReal(F, E_released)")
+           && ok(api->getInteger(c, &events_vr, 1, events), "fmi2GetInteger(events)");
+}
+
+/* CLOCK_MONOTONIC [ns] */
+static long long now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
+static int compare_ll(const void *a, const void *b)
+{
+    const long long x = *(const long long *)a, y = *(const long long *)b;
+    return (x > y) - (x < y);
+}
+
 /* The whole FMI session on one instance; returns the exit status. */
 static int run(const Fmi2Api *api, const char *guid, const char *resource_uri)
 {
@@ -245,6 +311,18 @@ static int run(const Fmi2Api *api, const char *guid, const char *resource_uri)
     const fmi2ValueReference events_vr = vr(VR_EVENTS);
     double F_min = 0.0, out[2] = {0.0, 0.0};
     fmi2Integer events = 0;
+    const int per_cycle = 2 * steps + 1;
+    const int total = per_cycle * (int)options[C_CYCLES].value;
+    const int after = options[S_ORDER].value != 0;   /* order=1: reads before doStep */
+    const int F_only = options[S_READS].value != 0;
+    const int timing = options[T_TIME].value != 0;
+    long long *stamp = NULL;   /* time=1: clock at the start of step k, and after the last */
+
+    if (timing && !(stamp = malloc(((size_t)total + 1) * sizeof *stamp))) {
+        fprintf(stderr, "fmu_host: no memory for %d clock readings\n", total + 1);
+        status = 2;
+        goto done;
+    }
 
     /* The parameters have variability "fixed": set them in initialization mode. */
     if (!ok(api->setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment")
@@ -253,27 +331,42 @@ static int run(const Fmi2Api *api, const char *guid, const char *resource_uri)
         || !ok(api->exitInitializationMode(c), "fmi2ExitInitializationMode"))
         goto done;
 
-    for (int i = 0; i <= 2 * steps; i++) {
-        const double delta = delta_at(i, steps, options[C_START].value, options[C_TURN].value,
-                                      options[C_END].value);
+    for (int i = 0; i < total; i++) {
+        if (timing) stamp[i] = now_ns();
+        const double delta = delta_at(i % per_cycle, steps, options[C_START].value,
+                                      options[C_TURN].value, options[C_END].value);
         /* doStep's fmi2Discard means "could not complete the step": a master stops there. */
         if (!ok(api->setReal(c, &in_vr, 1, &delta), "fmi2SetReal(delta)")
+            || (after && !read_outputs(api, c, F_only, out_vr, events_vr, out, &events))
             || api->doStep(c, i * h, h, fmi2True) != fmi2OK
-            || !ok(api->getReal(c, out_vr, 2, out), "fmi2GetReal(F, E_released)")
-            || !ok(api->getInteger(c, &events_vr, 1, &events), "fmi2GetInteger(events)")) {
+            || (!after && !read_outputs(api, c, F_only, out_vr, events_vr, out, &events))) {
             fprintf(stderr, "fmu_host: stopped at step %d\n", i);
             goto done;
         }
         if (i == 0 || out[0] < F_min) F_min = out[0];
     }
+    if (timing) stamp[total] = now_ns();
+    /* reads=1: the last E_released and events, read once, untimed, for the output lines */
+    if (F_only && !read_outputs(api, c, 0, out_vr, events_vr, out, &events)) goto done;
     if (!ok(api->terminate(c), "fmi2Terminate")) goto done;
 
-    printf("steps %d\n", 2 * steps + 1);
+    printf("steps %d\n", total);
     printf("F_min %.17g\n", F_min);
     printf("E_released %.17g\n", out[1]);
     printf("events %d\n", (int)events);
+    if (timing) {
+        const double mean = (double)(stamp[total] - stamp[0]) / total;
+        for (int i = 0; i < total; i++) stamp[i] = stamp[i + 1] - stamp[i];  /* durations */
+        qsort(stamp, (size_t)total, sizeof *stamp, compare_ll);
+        const int m = total / 2;
+        const double median = total % 2 ? (double)stamp[m]
+                                        : 0.5 * ((double)stamp[m - 1] + (double)stamp[m]);
+        printf("step_ns %.17g\n", median);
+        printf("step_ns_mean %.17g\n", mean);
+    }
     status = 0;
 done:
+    free(stamp);
     api->freeInstance(c);
     return status;
 }
@@ -284,7 +377,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: fmu_host FMU_DIR MODEL_IDENTIFIER GUID vr.R=.. vr.mu=.. "
                         "vr.sigma=.. vr.W=.. vr.delta=.. vr.F=.. vr.E_released=.. "
                         "vr.events=.. [R= mu= sigma= W= start= turn= end= steps= h= "
-                        "dlclose=0|1]\n");
+                        "dlclose=0|1 cycles= order=0|1 reads=0|1 time=0|1]\n");
         return 2;
     }
     char dir[PATH_MAX], so[PATH_MAX + 64], uri[3 * PATH_MAX + 32];
