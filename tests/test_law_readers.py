@@ -66,15 +66,18 @@ def test_readers_equal_step_and_peek_bit_for_bit(mode, k, sigma, W):
         out, st = ref.step(xi), law.advance(xi)
         deferred += st.table_u is not None
         events += bool(out.step_events)
+        direct = {f: getattr(out, f) for f in FIELDS}     # read before it is evaluated whole
+        values = dict(zip(_FIELDS, out))                   # the whole output, one evaluation
         for f in FIELDS:
-            assert _same(read[f](st, xi), getattr(out, f)), (n, f)
+            assert _same(read[f](st, xi), values[f]), (n, f)
+            assert _same(direct[f], values[f]), (n, f, "LawOutput field")
         whole = law.output(st, xi)
         assert whole.step_events == ()             # (not part of a state)
         assert all(_same(getattr(whole, f), getattr(out, f)) for f in FIELDS), n
         if n % 100 == 0:
             assert law.get_state() == ref.get_state()
     assert law.get_state() == ref.get_state()
-    assert law.full_state(law._st) == ref._st
+    assert law.full_state(law._st) == ref.full_state(ref._st)
     if W > 0.0:
         assert events > 10                         # the walk crossed jumps
     if W > 0.0 and sigma > 0.0:
@@ -88,10 +91,11 @@ def test_a_deferred_state_holds_no_values_until_read():
     X = _scale(law)
     law.step(0.0)
     st = law.advance(0.5 * X)
-    assert st.table_u is not None and math.isnan(st.a) and math.isnan(st.work)
+    assert st.table_u is not None and math.isnan(st.S) and math.isnan(st.work)
     full = law.full_state(st)
-    assert full.table_u is None and full.a > 0.0 and math.isfinite(full.work)
-    assert law.reader("radius")(st, 0.5 * X) == full.a * law._L
+    assert full.table_u is None and math.isfinite(full.S) and math.isfinite(full.work)
+    assert (st.a, st.P, st.d) == (full.a, full.P, full.d)
+    assert law.reader("external_work")(st, 0.5 * X) == full.work * law._E
 
 
 def test_deferred_state_round_trips_through_get_state():
@@ -112,3 +116,22 @@ def test_reader_rejects_unknown_fields():
     for bad in ("step_events", "Force", ""):
         with pytest.raises(ValueError, match="no reader"):
             law.reader(bad)
+
+
+def test_law_output_is_a_sequence_of_its_values():
+    law = _laws("compliant", 0.1, 0.02, 1e-4)[0]
+    X = _scale(law)
+    law.step(0.0)
+    out = law.step(0.4 * X)
+    values = tuple(out)
+    assert len(out) == len(values) == 13 and out == values and values == tuple(out)
+    assert out[0] == out.force and out[-1] == out.input == 0.4 * X
+    assert out.as_dict() == dict(zip(_FIELDS, values))
+    assert out == law.peek(0.4 * X) and hash(out) == hash(values)
+    made = type(out)(*values)
+    assert made == out and made.stiffness == out.stiffness
+    import pickle
+    assert pickle.loads(pickle.dumps(out)) == out
+    assert out != values[:-1] and "stiffness=" in repr(out)
+    with pytest.raises(TypeError):
+        type(out)(*values[:-1])

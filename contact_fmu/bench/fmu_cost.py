@@ -40,8 +40,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .law_cost import (BENCH_PARAMS, CHUNK, MODES, RANDOM, SEED, contact_walk, input_set,
-                       make_law)
+from .law_cost import (BENCH_PARAMS, CHUNK, MODES, RANDOM, SEED, contact_walk,
+                       force_and_radius, input_set, make_law)
 from .timing import interleaved_loop_times, median_loop_time, median_ratio
 
 __all__ = ["FMUCostConfig", "run_fmu_cost", "rss_bytes", "ORDERS", "summarize_fmu"]
@@ -193,7 +193,7 @@ def _law_alone(mode: str, xs_warm, xs, repeat: int, sigma=None) -> float:
     law = make_law(mode, sigma=sigma)
     for x in xs_warm:
         law.step(x)
-    return median_loop_time(lambda: xs, law.step, repeat=repeat)[0]
+    return median_loop_time(lambda: xs, force_and_radius(law), repeat=repeat)[0]
 
 
 def _instances(fmu: _FMU, params, count: int) -> dict[str, Any]:

@@ -8,8 +8,9 @@ control mode (δ_c, P_off or z_off), and every input set below is defined relati
   mode, for every input set: triangle walks on the stable branch with a fixed step
   h = 10⁻⁶ X … X (centred at 0.7 X, inside [0.6 x_off, 2X]) and seeded uniform random
   inputs over [0.6 x_off, 2X]; against the minimal closed-form JKR law of the same mode
-  (:mod:`.jkr_reference`), walked over the same relative inputs on its own JKR scales.  The
-  law runs with ``branch_tables=True`` and, as reference, ``branch_tables=False`` (the
+  (:mod:`.jkr_reference`), walked over the same relative inputs on its own JKR scales; a
+  timed step returns the force and the radius, for every law (:func:`force_and_radius`).
+  The law runs with ``branch_tables=True`` and, as reference, ``branch_tables=False`` (the
   iterative path) when the constructor has that keyword (:func:`supports_branch_tables`;
   before it existed the default law is timed alone);
 * **fast paths** — every mode with ``jkr_fast_path``, ``cache`` and
@@ -51,6 +52,7 @@ from .timing import (interleaved_loop_times, median_loop_time, median_ratio, per
                      quantiles)
 
 __all__ = ["BENCH_PARAMS", "MODES", "RANDOM", "LawCostConfig", "run_law_cost", "summarize",
+           "force_and_radius",
            "make_law", "reference_law", "supports_branch_tables", "contact_walk",
            "random_inputs", "input_set", "input_label", "accuracy_walk", "cycle_walk"]
 
@@ -191,6 +193,24 @@ def cycle_walk(x_off: float, n: int) -> list[float]:
                            np.linspace(2.0 * X, 1.5 * x_off, n - half)]).tolist()
 
 
+def force_and_radius(law):
+    """The timed call of a law: one step, returning the contact force and radius.
+
+    That is all the closed-form JKR reference computes (its step returns (P, a)); a
+    ContactLaw's step returns a LawOutput whose fields are computed when read, so they are
+    read here, force and radius, the same way for every law."""
+    step = law.step
+    if hasattr(law, "peek"):                    # a ContactLaw: LawOutput fields by name
+        def call(x):
+            out = step(x)
+            return out.force, out.radius
+    else:                                       # the JKR reference: the (P, a) tuple
+        def call(x):
+            out = step(x)
+            return out[0], out[1]
+    return call
+
+
 def _enter_contact(step, start: float) -> None:
     """Touch (jump-in at input 0) and move to the walk's start."""
     step(0.0)
@@ -216,11 +236,11 @@ def _timed_group(entries, make_inputs, repeat: int):
     for _, law, x_off in entries:
         walk = make_inputs(x_off)
         _enter_contact(law.step, walk[0])
-        cases.append((walk, law.step, None))
+        cases.append((walk, force_and_radius(law), None))
         walks.append(walk)
     stats: list = []
     reps = interleaved_loop_times(cases, repeat, chunk=CHUNK, stats=stats)
-    return [(fields, walk, r, quantiles(per_item_times(walk, law.step)), st)
+    return [(fields, walk, r, quantiles(per_item_times(walk, force_and_radius(law))), st)
             for (fields, law, _), walk, r, st in zip(entries, walks, reps, stats)]
 
 
@@ -304,13 +324,13 @@ def _fast_path_rows(cfg: LawCostConfig, log) -> list[dict[str, Any]]:
             law = make_law(mode, fast)
             X = abs(law.critical_inputs()["pull_off"])
             away = np.linspace(-3.0 * X, -2.0 * X, cfg.steps).tolist()
-            med, reps = median_loop_time(lambda: away, law.step, repeat=cfg.repeat)
+            med, reps = median_loop_time(lambda: away, force_and_radius(law), repeat=cfg.repeat)
             rows.append(_row("out of contact", mode, fast, law.omega, med, reps,
                              law="table law, omega~1"))
             law = make_law(mode, fast)
             _enter_contact(law.step, 0.7 * X)
             same = [0.7 * X] * cfg.steps
-            med, reps = median_loop_time(lambda: same, law.step, repeat=cfg.repeat)
+            med, reps = median_loop_time(lambda: same, force_and_radius(law), repeat=cfg.repeat)
             rows.append(_row("unchanged input", mode, fast, law.omega, med, reps,
                              law="table law, omega~1"))
     return rows
@@ -322,7 +342,7 @@ def _cycles(cfg: LawCostConfig, log) -> list[dict[str, Any]]:
         for mode in MODES:
             xs_ref = cycle_walk(reference_law(mode).pull_off_input, N)
             med, _ = median_loop_time(lambda: xs_ref, None, repeat=cfg.cycle_repeat,
-                                      setup=lambda: reference_law(mode).step)
+                                      setup=lambda: force_and_radius(reference_law(mode)))
             cycles.append({"mode": mode, "law": "closed-form JKR reference",
                            "fast_paths": None, "fresh": True, "steps": N,
                            "per_cycle_s": med * N, "per_step_s": med, "events": 2.0,
@@ -332,11 +352,12 @@ def _cycles(cfg: LawCostConfig, log) -> list[dict[str, Any]]:
                 xs = cycle_walk(probe.critical_inputs()["pull_off"], N)
                 # a fresh law per repeat: includes the lazily computed critical points
                 med_f, _ = median_loop_time(lambda: xs, None, repeat=cfg.cycle_repeat,
-                                            setup=lambda: make_law(mode, fast).step)
+                                            setup=lambda: force_and_radius(make_law(mode, fast)))
                 # steady state: the same law cycles again and again
                 law = make_law(mode, fast)
                 ev0 = [law.step(x) for x in xs][-1].events
-                med_s, _ = median_loop_time(lambda: xs, law.step, repeat=cfg.cycle_repeat)
+                med_s, _ = median_loop_time(lambda: xs, force_and_radius(law),
+                                            repeat=cfg.cycle_repeat)
                 events = (law.peek(xs[-1]).events - ev0) / cfg.cycle_repeat
                 for fresh, med in ((True, med_f), (False, med_s)):
                     cycles.append({"mode": mode, "law": "table law, omega~1",

@@ -11,10 +11,10 @@ No physics here.  The slave maps FMU variables to a :class:`~contact_fmu.law.Con
   currently set (computed on the first read, cached per input, never changing state);
 * ``do_step`` commits the hysteresis state with ``law.advance(x)``.
 
-Both return a law state that on the branch table is deferred (nothing evaluated but the
-table's reach), and a one-output getReal — the co-simulation loop's usual call — reads it
-with ``law.reader(output)``, one table column; getReals of several outputs share one whole
-``law.output``.  Values are bit for bit those of ``law.peek`` / ``law.step``.
+Both return a law state that on the branch table is deferred (radius, force and depth
+evaluated, stiffness and work when read), and a one-output getReal — the co-simulation
+loop's usual call — reads it with ``law.reader(output)``; getReals of several outputs share
+one whole ``law.output``.  Values are bit for bit those of ``law.peek`` / ``law.step``.
 
 This file is both the module ``contact_fmu.fmu.slave`` (driven directly in tests, using the
 host's ``contact_fmu``) and the template of the slave script inside a built FMU.  The build

@@ -178,9 +178,9 @@ class BranchTable:
         self.u_edges: list[float] = []
         self.a_edges: list[float] = []
         self.rows: list[tuple] = []
-        #: the same panels a column at a time, (g, o, coefficients…) each: ã, y, u·dy/du, C
-        #: (for readers of one output, :func:`.machine.ContactLaw.reader`)
-        self.cols: tuple[list[tuple], ...] = ([], [], [], [])
+        #: the same panels' (g, o, coefficients of ã, of y): what a step needs for the radius
+        #: and the conjugate output, the rest being deferred (:meth:`.machine.ContactLaw.advance`)
+        self.rows_ay: list[tuple] = []
         self._chunks = 0
         #: compliant: the table holds P̃ (stiff support, k̃ ≥ 1) or δ̃ (soft), the other follows
         #: from P̃ = k̃(z̃ − δ̃) without cancellation, and the two are consistent by construction
@@ -291,8 +291,7 @@ class BranchTable:
         for _ in range(CHUNK_PANELS):
             a1 = self._edge(k)
             row, W1, u1 = self._panel(a0, a1, W0, self.u_edges[-1])
-            for c, col in enumerate(self.cols):
-                col.append(row[:2] + row[2 + c * NODES: 2 + (c + 1) * NODES + (c == 3)])
+            self.rows_ay.append(row[:2 + 2 * NODES])
             self.rows.append(row)
             self.u_edges.append(u1)
             self.a_edges.append(a1)
@@ -370,8 +369,8 @@ class BranchTable:
         """Approximate memory held by the panels [bytes] (floats and tuples)."""
         import sys
         return sum(sys.getsizeof(r) + 24 * len(r) for r in self.rows) + \
-            sum(sys.getsizeof(r) for col in self.cols for r in col) + \
-            32 * (len(self.u_edges) + len(self.a_edges))     # (cols share rows' floats)
+            sum(sys.getsizeof(r) for r in self.rows_ay) + \
+            32 * (len(self.u_edges) + len(self.a_edges))     # (rows_ay shares rows' floats)
 
 
 def _x0() -> float:

@@ -43,7 +43,6 @@ the first step that can reach the branch, each jump's energy at the first jump o
 from __future__ import annotations
 
 import math
-import operator
 from bisect import bisect_right
 from typing import Any, NamedTuple
 
@@ -112,9 +111,9 @@ class LawState(NamedTuple):
     #                         cycle by cycle, so that it stays O(E_s) and its rounding with it
     table_u: float | None = None
     #                         None: every field is a value.  A float u: a deferred state on
-    #                         the branch table at u = √(X − X_end) (made by advance() and
-    #                         respond() only): a, P, d, S, work are NaN until read through
-    #                         ContactLaw.reader() or ContactLaw.full_state()
+    #                         the branch table at u = √(X − X_end) (the in-contact steps of
+    #                         step, peek, advance, respond): S and work are NaN until read
+    #                         (LawOutput fields, ContactLaw.reader, ContactLaw.full_state)
 
 
 _INITIAL = LawState(False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE, 0.0, None,
@@ -126,108 +125,144 @@ _FIELDS = ("force", "radius", "depth", "in_contact", "events", "last_event", "st
            "input")
 
 
-class LawOutput(tuple):
-    """Response of the law to one input (SI units); immutable, attributes by name.
+#: LawOutput fields read straight from the state, deferred or not; the others (stiffness,
+#: external_work) come from one evaluation of the whole output
+_DIRECT = frozenset(("force", "radius", "depth", "in_contact", "events", "last_event",
+                     "step_events", "energy_released", "omega", "small_strain_ok", "input"))
+
+
+class LawOutput:
+    """Response of the law to one input (SI units); immutable, fields by name or position.
 
     force [N] (> 0 pushes the sphere into the substrate), radius [m], depth [m] (δ > 0 into
     the substrate), in_contact, events (jump-ins + pull-offs so far), last_event,
     step_events (this step's events, in order), stiffness [N/m] (dP/dδ along the branch),
     external_work [J] (accumulated ∫P dδ), energy_released [J] (accumulated at jumps),
     omega [1], small_strain_ok (a/R ≤ 0.2), input (the x it responds to).
+
+    A sequence of those 13 values (iteration, indexing, ``len``, ``==`` with tuples and other
+    outputs, hashing, pickling), but computed when read: the fields of :data:`_DIRECT`
+    straight from the law's state, stiffness, external_work and any use as a sequence
+    from one evaluation of the whole response (on the branch table the state's deferred
+    stiffness and work columns), kept.  Either way the values are the same, bit for bit (tests/test_law_readers.py).
+    ``LawOutput(*values)`` makes one from its 13 values.
     """
 
-    __slots__ = ()
+    __slots__ = ("_src", "_vals")
     _fields = _FIELDS
 
-    def __new__(cls, *values):
+    def __init__(self, *values):
         if len(values) != len(_FIELDS):
             raise TypeError(f"LawOutput takes {len(_FIELDS)} values")
-        return tuple.__new__(cls, values)
+        self._src = None
+        self._vals = values
+
+    def _values(self) -> tuple:
+        v = self._vals
+        if v is None:
+            law, st, ev, x = self._src
+            v = self._vals = law._output_values(st, ev, x)
+        return v
+
+    def __iter__(self):
+        return iter(self._values())
+
+    def __len__(self) -> int:
+        return len(_FIELDS)
+
+    def __getitem__(self, i):
+        return self._values()[i]
+
+    def __eq__(self, other):
+        if isinstance(other, LawOutput):
+            return self._values() == other._values()
+        if isinstance(other, tuple):
+            return self._values() == other
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._values())
+
+    def __reduce__(self):
+        return LawOutput, self._values()
 
     def as_dict(self) -> dict[str, Any]:
-        return dict(zip(_FIELDS, self))
+        return dict(zip(_FIELDS, self._values()))
 
     def __repr__(self) -> str:
-        return "LawOutput(" + ", ".join(f"{k}={v!r}" for k, v in zip(_FIELDS, self)) + ")"
+        return "LawOutput(" + ", ".join(
+            f"{k}={v!r}" for k, v in zip(_FIELDS, self._values())) + ")"
+
+
+def _field(i: int, name: str):
+    if name == "step_events":
+        def get(self):
+            v = self._vals
+            return v[i] if v is not None else self._src[2]
+    elif name in _DIRECT:
+        def get(self):
+            v = self._vals
+            if v is not None:
+                return v[i]
+            law, st, _, x = self._src
+            return law._readers[i](st, x)
+    else:
+        def get(self):
+            return self._values()[i]
+    get.__name__ = name
+    return property(get)
 
 
 for _i, _name in enumerate(_FIELDS):
-    setattr(LawOutput, _name, property(operator.itemgetter(_i)))
+    setattr(LawOutput, _name, _field(_i, _name))
 del _i, _name
-_new_out = tuple.__new__
+_alloc = object.__new__
+
+
+def _lazy_output(law: "ContactLaw", st: "LawState", events, x) -> LawOutput:
+    out = _alloc(LawOutput)
+    out._src = (law, st, events, x)
+    out._vals = None
+    return out
 
 
 _NAN = math.nan
 
 
-def _column(tab: BranchTable, c: int, u: float) -> float:
-    """Column ``c`` (0: ã, 1: the conjugate output y) of the branch table at u, evaluated
-    exactly as :meth:`ContactLaw._follow` evaluates it (same panel, same Horner order)."""
-    i = bisect_right(tab.u_edges, u) - 1
-    col = tab.cols[c]
-    g, o, c0, c1, c2, c3, c4, c5, c6, c7 = col[i] if i < len(col) else col[-1]
-    t = u * g - o
-    return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * (c6 + t * c7))))))
-
-
 def _make_reader(law: "ContactLaw", field: str):
     """The function (state, x) -> LawOutput field of :meth:`ContactLaw.reader`.
 
-    Mirrors :meth:`ContactLaw._output` field by field (tests/test_law_readers.py checks
-    them against it bit for bit); a deferred state's ã and y come from :func:`_column`.
+    Mirrors :meth:`ContactLaw._output_values` field by field, for a deferred state too
+    (whose radius, force and depth are values; tests/test_law_readers.py checks them
+    against it bit for bit); stiffness and external_work evaluate the whole output.
     """
     m, F, D, L, E = law._mode, law._F, law._D, law._L, law._E
-    k_si = law._k_si
-    # the conjugate output y of the table: P̃ (displacement, compliant with a stiff support,
-    # state field 3) or δ̃ (load, compliant with a soft support, field 4)
-    iy = 3 if m == DISPLACEMENT or (m == COMPLIANT and law._ik <= 1.0) else 4
-
-    def y(st):
-        u = st[14]
-        return st[iy] if u is None else _column(law._tab, 1, u)
-
-    def radius(st, x):
-        u = st[14]
-        return (st[1] if u is None else _column(law._tab, 0, u)) * L
+    k_si, stiff = law._k_si, law._ik <= 1.0
 
     def xf(x):
         return x if type(x) is float else float(x)
 
     if field == "force":
         if m == DISPLACEMENT:
-            def force(st, x):
-                u = st[14]
-                return (st[3] if u is None else _column(law._tab, 1, u)) * F
-        elif m == LOAD:
-            def force(st, x):
-                return xf(x) if st[0] else 0.0
-        elif law._ik <= 1.0:
-            def force(st, x):
-                if not st[0]:
-                    return 0.0
-                u = st[14]
-                return (st[3] if u is None else _column(law._tab, 1, u)) * F
-        else:
-            def force(st, x):
-                if not st[0]:
-                    return 0.0
-                u = st[14]
-                d = st[4] if u is None else _column(law._tab, 1, u)
-                return k_si * ((x if type(x) is float else float(x)) - d * D)
-        return force
+            return lambda st, x: st[3] * F
+        if m == LOAD:
+            return lambda st, x: xf(x) if st[0] else 0.0
+        if stiff:
+            return lambda st, x: st[3] * F if st[0] else 0.0
+        return lambda st, x: k_si * (xf(x) - st[4] * D) if st[0] else 0.0
     if field == "depth":
         if m == DISPLACEMENT:
             return lambda st, x: xf(x)
         if m == LOAD:
-            return lambda st, x: y(st) * D if st[0] else 0.0
-        if law._ik <= 1.0:
-            return lambda st, x: xf(x) - y(st) * F / k_si if st[0] else xf(x)
-        return lambda st, x: y(st) * D if st[0] else xf(x)
+            return lambda st, x: st[4] * D if st[0] else 0.0
+        if stiff:
+            return lambda st, x: xf(x) - st[3] * F / k_si if st[0] else xf(x)
+        return lambda st, x: st[4] * D if st[0] else xf(x)
     if field == "radius":
-        return radius
+        return lambda st, x: st[1] * L
     if field == "small_strain_ok":
         R5 = law._R5
-        return lambda st, x: radius(st, x) <= R5
+        return lambda st, x: st[1] * L <= R5
     if field == "in_contact":
         return lambda st, x: st[0]
     if field == "events":
@@ -242,7 +277,7 @@ def _make_reader(law: "ContactLaw", field: str):
     if field == "input":
         return lambda st, x: x
     i = _FIELDS.index(field)            # stiffness, external_work: the whole output
-    return lambda st, x: law._output(st, (), x)[i]
+    return lambda st, x: law._output_values(st, (), x)[i]
 
 
 def _jkr_potential(a: float, adhesive: bool) -> float:
@@ -348,6 +383,9 @@ class ContactLaw:
         self._closed = False                 # JKR closed forms (σ = 0, not compliant)
         self._energies: dict[str, tuple[float, float]] = {}
         self._X_min = 0.0                    # branch end input (set with _end)
+        # readers of the LawOutput fields, by position (step_events: the output's own)
+        self._readers = tuple(None if f == "step_events" else _make_reader(self, f)
+                              for f in _FIELDS)
         self.reset()
 
     # ------------------------------------------------------------------ public API
@@ -375,19 +413,12 @@ class ContactLaw:
         if pk is not None and pk[0] == X and self.cache:
             out = pk[3]
             if out is None:                 # peeked by respond(): no output made yet
-                out = pk[3] = self._output(pk[1], pk[2], x)
+                out = pk[3] = _lazy_output(self, pk[1], pk[2], x)
             return out
-        new, ev = self._transition(self._st, X)
-        out = self._output(new, ev, x)
+        new, ev = self._deferred(self._st, X)
+        out = _lazy_output(self, new, ev, x)
         self._peeked = [X, new, ev, out]
         return out
-
-    def _transition(self, st: LawState, X: float):
-        """(new state, events) for input X: the in-contact hot path directly, else
-        :meth:`_advance` (a pure function of st and X either way)."""
-        if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
-            return self._follow(st, X), ()       # the hot path: stay on the branch
-        return self._advance(st, X)
 
     def step(self, x: float) -> LawOutput:
         """Advance the hysteresis state to input x (δ [m], P [N] or z [m]) and return it."""
@@ -400,10 +431,10 @@ class ContactLaw:
             if pk[0] == X and self.cache:
                 self._st = pk[1]
                 out = pk[3]
-                return out if out is not None else self._output(pk[1], pk[2], x)
-        st, ev = self._transition(self._st, X)
+                return out if out is not None else _lazy_output(self, pk[1], pk[2], x)
+        st, ev = self._deferred(self._st, X)
         self._st = st
-        return self._output(st, ev, x)
+        return _lazy_output(self, st, ev, x)
 
     # --- for hosts that read a few outputs per step (the FMU) ---------------------------
     def respond(self, x: float) -> LawState:
@@ -422,9 +453,9 @@ class ContactLaw:
 
     def advance(self, x: float) -> LawState:
         """Advance to input x like :meth:`step` and return the new state instead of a
-        :class:`LawOutput`: on the branch table nothing but the table's reach is evaluated
-        (the state is deferred); :meth:`reader` functions then read just the outputs a host
-        asks for.  Same states, same outputs, bit for bit, as :meth:`step`."""
+        :class:`LawOutput` (on the branch table a deferred one: radius, force and depth
+        evaluated, stiffness and work when read); :meth:`reader` functions read the outputs
+        a host asks for.  Same states, same outputs, bit for bit, as :meth:`step`."""
         X = (x if type(x) is float else self._to_float(x)) * self._in_scale
         if not -X_MAX <= X <= X_MAX:        # NaN, inf or out of range
             X = self._normalize(x)          # raises the right error
@@ -439,9 +470,11 @@ class ContactLaw:
         return st
 
     def _deferred(self, st: LawState, X: float):
-        """:meth:`_transition`, but a step that stays inside the built branch table returns
-        a deferred state: its values are those :meth:`_follow` would give, evaluated when
-        read (:meth:`full_state`, :meth:`reader`)."""
+        """(new state, events) for input X, a pure function of st and X: the in-contact hot
+        path directly — a step that stays inside the built branch table returns a deferred
+        state, whose values are those :meth:`_follow` would give, evaluated when read
+        (:meth:`full_state`, :meth:`reader`, the LawOutput's fields) — else
+        :meth:`_advance`."""
         if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
             tab = self._tab
             if tab is not None:
@@ -449,9 +482,27 @@ class ContactLaw:
                 u = math.sqrt(u2) if u2 > 0.0 else 0.0
                 edges = tab.u_edges
                 if edges[0] <= u <= edges[-1]:
+                    # radius and conjugate output as _follow evaluates them (same panel,
+                    # same Horner order); the stiffness and the work are deferred
+                    i = bisect_right(edges, u) - 1
+                    rows = tab.rows_ay
+                    (g, o, a0, a1, a2, a3, a4, a5, a6, a7,
+                     y0, y1, y2, y3, y4, y5, y6, y7) = rows[i] if i < len(rows) else rows[-1]
+                    t = u * g - o
+                    a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
+                    y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
+                    m = self._mode
+                    if m == DISPLACEMENT:
+                        P, d = y, X
+                    elif m == LOAD:
+                        P, d = X, y
+                    elif tab.stiff:
+                        P, d = y, X - self._ik * y
+                    else:
+                        P, d = self._k * (X - y), y
                     return _new_state(LawState, (
-                        True, _NAN, X, _NAN, _NAN, _NAN, 0.0, _NAN, st[8], st[9], st[10],
-                        0.0, None, st[13], u)), ()
+                        True, a, X, P, d, _NAN, 0.0, _NAN, st[8], st[9], st[10], 0.0, None,
+                        st[13], u)), ()
             return self._follow(st, X), ()
         return self._advance(st, X)
 
@@ -463,15 +514,14 @@ class ContactLaw:
         """The :class:`LawOutput` of state ``st`` (from :meth:`advance` or :meth:`respond`)
         as the response to input x, as :meth:`step` returned it — but with step_events
         empty (the events of the step that made a state are not part of it)."""
-        return self._output(st, (), x)
+        return _lazy_output(self, st, (), x)
 
     def reader(self, field: str):
         """A function ``f(state, x)`` giving the :class:`LawOutput` field ``field`` [SI] of
         the response ``state`` (from :meth:`advance` or :meth:`respond`) to the input x —
-        the value :meth:`step` / :meth:`peek` return, bit for bit.  force, radius, depth,
-        small_strain_ok and the counters read a deferred state's table column directly
-        (one polynomial); stiffness and external_work evaluate it whole.  step_events is
-        not part of a state (use :meth:`step`)."""
+        the value :meth:`step` / :meth:`peek` return, bit for bit.  stiffness and
+        external_work evaluate a deferred state whole; the others read its fields.
+        step_events is not part of a state (use :meth:`step`)."""
         if field not in _FIELDS or field == "step_events":
             raise ValueError(f"no reader for {field!r}: one of "
                              f"{', '.join(f for f in _FIELDS if f != 'step_events')}")
@@ -792,7 +842,8 @@ class ContactLaw:
             False, 0.0, X, 0.0, 0.0, 0.0, 0.0, st.work, st.released, st.events,
             st.last_event, 0.0, None, st.base, None))
 
-    def _output(self, st: LawState, events, x) -> LawOutput:
+    def _output_values(self, st: LawState, events, x) -> tuple:
+        """The 13 values of the LawOutput of state st (deferred or not) for input x."""
         if st[14] is not None:            # a deferred state (advance / respond)
             st = self._follow(st, st[2])
         inc = st[0]
@@ -811,7 +862,6 @@ class ContactLaw:
         else:
             depth = st[4] * self._D
             force = self._k_si * (xf - depth)
-        return _new_out(LawOutput, (
-            force, radius, depth, inc, st[9], st[10], events,
-            st[5] * self._S if inc else 0.0, st[7] * self._E, st[8] * self._E,
-            self._omega, radius <= self._R5, x))
+        return (force, radius, depth, inc, st[9], st[10], events,
+                st[5] * self._S if inc else 0.0, st[7] * self._E, st[8] * self._E,
+                self._omega, radius <= self._R5, x)
