@@ -280,6 +280,49 @@ def _make_reader(law: "ContactLaw", field: str):
     return lambda st, x: law._output_values(st, (), x)[i]
 
 
+def _no_table_step(st: "LawState", X: float) -> None:
+    return None
+
+
+def _table_step(law: "ContactLaw", tab: BranchTable):
+    """The in-contact step on the branch table, as one function over the law's and the
+    table's constants: ``(st, X)`` → the deferred state at input X (the radius and the
+    conjugate output evaluated as :meth:`ContactLaw._follow` evaluates them — same panel,
+    same Horner order — the stiffness and the work deferred), or None where it does not
+    apply (out of contact, below the branch end, the input of st, beyond the built table).
+    A pure function of st and X (the table's lists only grow, in a fixed order).
+    """
+    X_end, X_min = tab.X_end, law._X_min
+    edges, rows = tab.u_edges, tab.rows_ay
+    m, ik, k, stiff = law._mode, law._ik, law._k, tab.stiff
+    sqrt, new, nan = math.sqrt, _new_state, _NAN
+
+    def step(st, X):
+        if not (st[0] and X >= X_min and X != st[2]):
+            return None
+        u2 = X - X_end
+        u = sqrt(u2) if u2 > 0.0 else 0.0
+        if not edges[0] <= u <= edges[-1]:
+            return None
+        i = bisect_right(edges, u) - 1
+        (g, o, a0, a1, a2, a3, a4, a5, a6, a7,
+         y0, y1, y2, y3, y4, y5, y6, y7) = rows[i] if i < len(rows) else rows[-1]
+        t = u * g - o
+        a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
+        y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
+        if m == DISPLACEMENT:
+            P, d = y, X
+        elif m == LOAD:
+            P, d = X, y
+        elif stiff:
+            P, d = y, X - ik * y
+        else:
+            P, d = k * (X - y), y
+        return new(LawState, (True, a, X, P, d, nan, 0.0, nan, st[8], st[9], st[10], 0.0,
+                              None, st[13], u))
+    return step
+
+
 def _jkr_potential(a: float, adhesive: bool) -> float:
     """Closed-form branch potential Π(ã) with dΠ = P̃ dδ̃ on the JKR / Hertz branch [E_s].
 
@@ -383,6 +426,7 @@ class ContactLaw:
         self._closed = False                 # JKR closed forms (σ = 0, not compliant)
         self._energies: dict[str, tuple[float, float]] = {}
         self._X_min = 0.0                    # branch end input (set with _end)
+        self._hot = _no_table_step           # the in-contact table step (_table_step)
         # readers of the LawOutput fields, by position (step_events: the output's own)
         self._readers = tuple(None if f == "step_events" else _make_reader(self, f)
                               for f in _FIELDS)
@@ -415,7 +459,11 @@ class ContactLaw:
             if out is None:                 # peeked by respond(): no output made yet
                 out = pk[3] = _lazy_output(self, pk[1], pk[2], x)
             return out
-        new, ev = self._deferred(self._st, X)
+        st = self._st
+        new = self._hot(st, X)
+        ev = ()
+        if new is None:
+            new, ev = self._deferred(st, X)
         out = _lazy_output(self, new, ev, x)
         self._peeked = [X, new, ev, out]
         return out
@@ -432,9 +480,13 @@ class ContactLaw:
                 self._st = pk[1]
                 out = pk[3]
                 return out if out is not None else _lazy_output(self, pk[1], pk[2], x)
-        st, ev = self._deferred(self._st, X)
-        self._st = st
-        return _lazy_output(self, st, ev, x)
+        st = self._st
+        new = self._hot(st, X)
+        ev = ()
+        if new is None:
+            new, ev = self._deferred(st, X)
+        self._st = new
+        return _lazy_output(self, new, ev, x)
 
     # --- for hosts that read a few outputs per step (the FMU) ---------------------------
     def respond(self, x: float) -> LawState:
@@ -447,7 +499,11 @@ class ContactLaw:
         pk = self._peeked
         if pk is not None and pk[0] == X and self.cache:
             return pk[1]
-        new, ev = self._deferred(self._st, X)
+        st = self._st
+        new = self._hot(st, X)
+        ev = ()
+        if new is None:
+            new, ev = self._deferred(st, X)
         self._peeked = [X, new, ev, None]
         return new
 
@@ -465,44 +521,21 @@ class ContactLaw:
             if pk[0] == X and self.cache:
                 self._st = st = pk[1]
                 return st
-        st = self._deferred(self._st, X)[0]
-        self._st = st
-        return st
+        st = self._st
+        new = self._hot(st, X)
+        if new is None:
+            new = self._deferred(st, X)[0]
+        self._st = new
+        return new
 
     def _deferred(self, st: LawState, X: float):
         """(new state, events) for input X, a pure function of st and X: the in-contact hot
         path directly — a step that stays inside the built branch table returns a deferred
-        state, whose values are those :meth:`_follow` would give, evaluated when read
-        (:meth:`full_state`, :meth:`reader`, the LawOutput's fields) — else
-        :meth:`_advance`."""
+        state (:func:`_table_step`) — else :meth:`_follow` or :meth:`_advance`."""
+        new = self._hot(st, X)
+        if new is not None:
+            return new, ()
         if st[0] and X >= self._X_min and X != st[2] and self._adhesive:
-            tab = self._tab
-            if tab is not None:
-                u2 = X - tab.X_end
-                u = math.sqrt(u2) if u2 > 0.0 else 0.0
-                edges = tab.u_edges
-                if edges[0] <= u <= edges[-1]:
-                    # radius and conjugate output as _follow evaluates them (same panel,
-                    # same Horner order); the stiffness and the work are deferred
-                    i = bisect_right(edges, u) - 1
-                    rows = tab.rows_ay
-                    (g, o, a0, a1, a2, a3, a4, a5, a6, a7,
-                     y0, y1, y2, y3, y4, y5, y6, y7) = rows[i] if i < len(rows) else rows[-1]
-                    t = u * g - o
-                    a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
-                    y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
-                    m = self._mode
-                    if m == DISPLACEMENT:
-                        P, d = y, X
-                    elif m == LOAD:
-                        P, d = X, y
-                    elif tab.stiff:
-                        P, d = y, X - self._ik * y
-                    else:
-                        P, d = self._k * (X - y), y
-                    return _new_state(LawState, (
-                        True, a, X, P, d, _NAN, 0.0, _NAN, st[8], st[9], st[10], 0.0, None,
-                        st[13], u)), ()
             return self._follow(st, X), ()
         return self._advance(st, X)
 
@@ -623,6 +656,8 @@ class ContactLaw:
         self._energies = rec.energies
         self._X_min = rec.end.X_min
         self._end = rec.end
+        if rec.table is not None and kern.adhesive:
+            self._hot = _table_step(self, rec.table)
         return rec.end
 
     def _jump_energy(self, kind: str) -> tuple[float, float]:
