@@ -230,7 +230,7 @@ def test_single_value_reads_follow_rebuilt_law_and_restored_state():
 
 class CountingLaw:
     """Forwards to a law, counting the calls that solve for an input: peeks (peek,
-    respond) and steps (step, advance)."""
+    respond) and steps (step, advance, a commit that commits)."""
 
     def __init__(self, law):
         self.law, self.peeks, self.steps = law, 0, 0
@@ -250,6 +250,11 @@ class CountingLaw:
     def advance(self, x):
         self.steps += 1
         return self.law.advance(x)
+
+    def commit(self, st):
+        done = self.law.commit(st)
+        self.steps += done
+        return done
 
     def __getattr__(self, name):
         return getattr(self.law, name)

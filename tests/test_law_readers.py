@@ -135,3 +135,23 @@ def test_law_output_is_a_sequence_of_its_values():
     assert out != values[:-1] and "stiffness=" in repr(out)
     with pytest.raises(TypeError):
         type(out)(*values[:-1])
+
+
+def test_commit_takes_only_the_pending_response():
+    ref, law = _laws("displacement", None, 0.02, 1e-4)
+    X = _scale(law)
+    for L in (ref, law):
+        L.step(0.0)
+    st = law.respond(0.3 * X)
+    assert law.commit(st) and not law.commit(st)          # once, then nothing is pending
+    ref.advance(0.3 * X)
+    assert law.get_state() == ref.get_state()
+    old = law.respond(0.4 * X)
+    law.respond(0.5 * X)                                  # a newer look replaces it
+    assert not law.commit(old)
+    assert law.get_state() == ref.get_state()             # nothing committed
+    stale = law.respond(0.7 * X)
+    law.advance(0.8 * X)                                  # stepped since: not pending
+    ref.advance(0.8 * X)
+    assert not law.commit(stale)
+    assert law.get_state() == ref.get_state()

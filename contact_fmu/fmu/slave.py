@@ -665,6 +665,10 @@ class ContactFMUSlave(Fmi2Slave):
             if self._ready and law is not None and 0.0 < step_size <= _BIG \
                     and self._t_end <= current_time <= _BIG:
                 x = self._inputs[self._xi]
+                if x == self._cx and law.commit(self._cs):   # the response just read
+                    self._last_x = x
+                    self._t_end, self._h_last = current_time + step_size, step_size
+                    return True
                 if -_BIG <= x <= _BIG:
                     try:
                         st = law.advance(x)

@@ -528,6 +528,17 @@ class ContactLaw:
         self._st = new
         return new
 
+    def commit(self, st: LawState) -> bool:
+        """Commit ``st`` if it is the response :meth:`respond` returned last and nothing has
+        been stepped since — what :meth:`advance` at that input would do, without looking at
+        the input again; True if committed, False (nothing changed) otherwise."""
+        pk = self._peeked
+        if pk is not None and pk[1] is st and self.cache:
+            self._st = st
+            self._peeked = None
+            return True
+        return False
+
     def _deferred(self, st: LawState, X: float):
         """(new state, events) for input X, a pure function of st and X: the in-contact hot
         path directly — a step that stays inside the built branch table returns a deferred
