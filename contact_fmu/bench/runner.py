@@ -109,7 +109,10 @@ def machine_info() -> dict[str, Any]:
         except Exception:  # noqa: BLE001 - a missing optional package is reported as such
             versions[mod] = None
     from .. import __version__
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
+    # uncommitted changes to what is measured (the package, its tables, its build), not to
+    # the committed report folder that a rerun overwrites
+    dirty = _git("status", "--porcelain", "--untracked-files=no", "--",
+                 "contact_fmu", "tables", "pyproject.toml")
     return {"cpu": cpu_model or processor or platform.machine() or "?",
             "cpu_model": cpu_model, "processor": processor, "arch": platform.machine(),
             "cores": os.cpu_count(), "affinity": len(os.sched_getaffinity(0))
