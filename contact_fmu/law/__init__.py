@@ -9,6 +9,9 @@ in the order the data flows:
 * :mod:`.branch` — per-parameter branch tables: an in-contact step is one interpolation;
 * :mod:`.solve` — the iterative path (reference, and the tables' fallback);
 * :mod:`.energy` — work along the branch, energy released at jumps;
+* :mod:`.reference` — the iterative path's branch potential (values only, independent of
+  the tables);
+* :mod:`.output` — :class:`LawOutput`, the response to one input, computed when read;
 * :mod:`.machine` — :class:`ContactLaw`: control modes, events, state.
 
 Plain Python floats throughout: the FMU's runtime imports no NumPy.
