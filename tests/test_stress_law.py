@@ -25,6 +25,7 @@ side).  Every step is checked against what the path requires:
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -172,6 +173,19 @@ def check_walk(law, xs, label):
             finite_s = math.isfinite(prev.stiffness) and math.isfinite(o.stiffness)
             lo, hi = sorted((prev.stiffness * dd, o.stiffness * dd)) if finite_s else (-1, 1)
             tol = 1e-9 * abs(dF) + 1e-12 * (F_scale + abs(o.force))
+            if mode == "compliant":
+                # F = k(z − δ) exactly: one of force and depth comes from the branch table
+                # (rounding ~ a few ε of its scale, P_s or δ_s, and of |F| or |δ|, |z|), the
+                # other from the identity, so each one's rounding moves into the other's
+                # difference: dd carries dF's rounding / k, dF carries k × dd's.  Over the
+                # tiny steps of the soak (1e-13 of δ_s) where the P(δ) curve is nearly
+                # vertical (dδ/dz ~ 1e-4, at the compliant landing) that is the whole of dd.
+                # (Found by the soak: 1.5e-32 N at z = 7.8e-16 m; 2.7e-27 N at the landing
+                # of ω ≈ 3e5 — the same in the previous landing.)
+                eps = sys.float_info.epsilon
+                rF = 8 * eps * (law.params.P_scale + abs(o.force))
+                rd = 8 * eps * (law.params.delta_scale + abs(o.depth) + abs(x))
+                tol += abs(o.stiffness) * (rd + rF / k) + rF + k * rd
             assert not finite_s or lo - tol <= dF <= hi + tol, \
                 (f"force change {dF!r} outside [{lo!r}, {hi!r}] (stiffness {prev.stiffness!r} "
                  f"→ {o.stiffness!r}, depth change {dd!r}) at {where}")

@@ -660,8 +660,13 @@ class ContactLaw:
         out-of-contact state st with the jump's work and release booked."""
         e = self._end
         if self._tab is not None:
-            # Π at the landing as the table has it (its work then telescopes exactly)
+            # the landing as the table has it — Π (its work then telescopes exactly) and the
+            # radius, force, depth, stiffness the next steps continue from (the root at
+            # X = 0 gives the same radius, but where P(ã) is ill-conditioned, at large ω,
+            # a force a rounding of ã away: 1e-11 of P at ω ≈ 5e4, a jump of 7e-13 P_s
+            # into the first step that the soak test found)
             Pi = self._follow(_INITIAL, 0.0).work
+            return self._follow(st._replace(base=st.base - Pi), 0.0)
         elif self._closed:
             Pi = _jkr_potential(e.a_in, True)
         else:
