@@ -24,13 +24,19 @@ contact for positive input), both zero Hertz.
 How a step on the branch is computed (``branch_tables``):
 
 * ``True`` (default): the per-parameter branch table of :mod:`.branch` — one interpolation,
-  whatever the step size, with the work telescoping exactly along the branch
-  (W_ext += Π(x₂) − Π(x₁)).  σ = 0 in displacement or load control needs no table: the
-  JKR closed forms (Ferrari's quartic for (3c), a quadratic for (3b)) and the closed-form
-  branch potential Π = 6â⁵/5 − 4â^{7/2} + 2â² are exact.  Beyond the table's reach (see
-  :mod:`.branch`) the iterative path answers.
-* ``False``: the iterative path of :mod:`.solve` (warm-started Newton, work by quadrature) —
-  the exact reference the tables are tested against.
+  whatever the step size (:func:`_table_step`: radius and force or depth evaluated, the
+  stiffness and the work deferred until read), with the work telescoping exactly along the
+  branch (W_ext = E_released + (base + Π(x))).  σ = 0 in displacement or load control needs
+  no table: the JKR closed forms (Ferrari's quartic for (3c), a quadratic for (3b)) and the
+  closed-form branch potential Π = 6â⁵/5 − 4â^{7/2} + 2â² are exact.  Beyond the table's
+  reach (see :mod:`.branch`) the iterative path answers.
+* ``False``: the iterative path of :mod:`.solve` (warm-started Newton to rounding, the
+  stiffness at the root, the work as the branch potential of :mod:`.reference`) — the exact
+  reference the tables are tested against.
+
+Outputs: :class:`~.output.LawOutput`, computed when read; hosts that read one output per
+step use :meth:`ContactLaw.advance` / :meth:`ContactLaw.respond` and
+:meth:`ContactLaw.reader`.
 
 Energies: :mod:`.energy` (release at jumps, independent of the work, so that over any closed
 cycle external_work = energy_released is a real check).
