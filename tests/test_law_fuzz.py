@@ -103,3 +103,33 @@ def test_support_stiffness_outside_its_range_is_refused_by_name(k_hat):
                           work_of_adhesion=1e-4)
     with pytest.raises(ValueError, match="support_stiffness must be within"):
         ContactLaw(p, control="compliant", support_stiffness=k_hat * p.P_scale / p.delta_scale)
+
+
+@pytest.mark.parametrize("sigma", (0.02, 0.0))
+@pytest.mark.parametrize("control,k", [("displacement", None), ("load", None),
+                                       ("compliant", 0.1), ("compliant", 1e-9),
+                                       ("compliant", 1e3)])
+def test_adhesionless_contact_at_tiny_inputs_keeps_its_power_law(control, k, sigma):
+    """W = 0 down to 1e-300 of the input scale: F >= 0, and a and F grow with the input as
+    the surface-tension (σ > 0: a ∝ √x, F ∝ x) or Hertz (σ = 0) limits say.  Before:
+    P = ã³P̄_H underflowed in ã³ (load: the radius stuck at 9e-113 m below 1e-250 of the
+    scale; displacement: F < 0 at 1e-300), and a soft support took the force from
+    k(z − δ), all rounding for a tiny contact (F < 0 at z ~ 1e-100 m)."""
+    p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=sigma,
+                          work_of_adhesion=0.0)
+    law = ContactLaw(p, control=control, support_stiffness=k)
+    scale = 16.0 * p.shear_modulus * p.radius ** 2 / 3.0 if control == "load" else p.radius
+    prev = None
+    for e in range(-300, -99, 10):
+        x = 10.0 ** e * scale
+        o = law.step(x)
+        assert o.in_contact and o.force >= 0.0 and o.radius > 0.0, (e, o)
+        if prev is not None:
+            # ten decades of input: the radius grows by 3 (Hertz, load) … 5 (√x) decades,
+            # the force by 10 (σ > 0 or load) … 15 (Hertz in displacement) decades
+            da = math.log10(o.radius / prev.radius)
+            assert 3.0 <= da <= 5.1, (e, da)
+            if prev.force > 0.0:
+                dF = math.log10(o.force / prev.force)
+                assert 9.9 <= dF <= 15.1, (e, dF)
+        prev = o

@@ -82,7 +82,7 @@ class Kernel:
         else:   # the β·d/dβ products vanish at β = 0 (the derivatives alone diverge)
             bP = bD = bphi = gL = 0.0
         iL = 1.0 / math.sqrt(Lam)
-        return (a * a * a * Pb - cA * a * sa * iL,
+        return (a * a * (a * Pb) - cA * a * sa * iL,
                 a * a * (3.0 * Pb - bP) - 0.5 * cA * sa * iL * (3.0 + gL),
                 cD * a * a * Db - cB * phi * sa * iL,
                 cD * a * (2.0 * Db - bD) - 0.5 * cB * iL / sa * (phi - 2.0 * bphi + phi * gL))

@@ -57,7 +57,7 @@ from . import branch as _branch
 from .branch import NODES, BranchTable
 from .energy import branch_work, jump_energy
 from .kernel import COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, control, slope
-from .output import _FIELDS, LawOutput, _lazy_output, _make_reader
+from .output import _FIELDS, LawOutput, _force_side, _lazy_output, _make_reader
 from .parameters import ContactParameters, finite
 from .reference import ReferencePotential
 from .solve import solve, step_work
@@ -757,9 +757,9 @@ class ContactLaw:
             force, depth = (xf, st[4] * self._D) if inc else (0.0, 0.0)
         elif not inc:                     # out of contact the sphere follows the support
             force, depth = 0.0, xf
-        elif self._ik <= 1.0:             # F = k (z − depth) to rounding, each computed
-            force = st[3] * self._F       # from the better-conditioned side: the force
-            depth = xf - force / self._k_si   # for a stiff support, the depth for a soft one
+        elif _force_side(st, self._ik):   # F = k (z − depth) to rounding, one computed
+            force = st[3] * self._F       # from the branch, the other from z: see
+            depth = xf - force / self._k_si   # _force_side
         else:
             depth = st[4] * self._D
             force = self._k_si * (xf - depth)

@@ -125,6 +125,23 @@ def _lazy_output(law: "ContactLaw", st: "LawState", events, x) -> LawOutput:
     return out
 
 
+def _force_side(st: "LawState", ik: float) -> bool:
+    """Compliant control, in contact: whether the force comes from the branch (and the depth
+    from z = δ + P/k̃), rather than the depth (and the force from P = k̃(z − δ)).
+
+    Whichever of δ and P/k̃ is the smaller part of z comes from the branch, the larger one
+    from z by subtraction, which is then well conditioned.  A state of the branch table
+    (Fp = 0) holds one of them as a table column and the other already derived, so it
+    follows the table's choice (P for k̃ ≥ 1, :attr:`.branch.BranchTable.stiff`); an
+    iterative state has both from its root and picks by size — a tiny Hertz contact has
+    P/k̃ ~ ã³ ≪ δ ~ ã², where F = k(z − δ) would be all rounding (negative forces at
+    z ~ 1e-100 m before).
+    """
+    if st[6] == 0.0:
+        return ik <= 1.0
+    return abs(st[3]) * ik <= abs(st[4])
+
+
 def _make_reader(law: "ContactLaw", field: str):
     """The function (state, x) -> LawOutput field of :meth:`ContactLaw.reader`.
 
@@ -133,7 +150,7 @@ def _make_reader(law: "ContactLaw", field: str):
     against it bit for bit); stiffness and external_work evaluate the whole output.
     """
     m, F, D, L, E = law._mode, law._F, law._D, law._L, law._E
-    k_si, stiff = law._k_si, law._ik <= 1.0
+    k_si, ik = law._k_si, law._ik
 
     def xf(x):
         return x if type(x) is float else float(x)
@@ -143,17 +160,15 @@ def _make_reader(law: "ContactLaw", field: str):
             return lambda st, x: st[3] * F
         if m == LOAD:
             return lambda st, x: xf(x) if st[0] else 0.0
-        if stiff:
-            return lambda st, x: st[3] * F if st[0] else 0.0
-        return lambda st, x: k_si * (xf(x) - st[4] * D) if st[0] else 0.0
+        return lambda st, x: ((st[3] * F if _force_side(st, ik) else
+                               k_si * (xf(x) - st[4] * D)) if st[0] else 0.0)
     if field == "depth":
         if m == DISPLACEMENT:
             return lambda st, x: xf(x)
         if m == LOAD:
             return lambda st, x: st[4] * D if st[0] else 0.0
-        if stiff:
-            return lambda st, x: xf(x) - st[3] * F / k_si if st[0] else xf(x)
-        return lambda st, x: st[4] * D if st[0] else xf(x)
+        return lambda st, x: ((xf(x) - st[3] * F / k_si if _force_side(st, ik) else
+                               st[4] * D) if st[0] else xf(x))
     if field == "radius":
         return lambda st, x: st[1] * L
     if field == "small_strain_ok":
