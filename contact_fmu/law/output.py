@@ -160,8 +160,15 @@ def _make_reader(law: "ContactLaw", field: str):
             return lambda st, x: st[3] * F
         if m == LOAD:
             return lambda st, x: xf(x) if st[0] else 0.0
-        return lambda st, x: ((st[3] * F if _force_side(st, ik) else
-                               k_si * (xf(x) - st[4] * D)) if st[0] else 0.0)
+        stiff = ik <= 1.0
+
+        def force(st, x):           # (_force_side, written out: the FMU's usual read)
+            if not st[0]:
+                return 0.0
+            if stiff if st[6] == 0.0 else abs(st[3]) * ik <= abs(st[4]):
+                return st[3] * F
+            return k_si * ((x if type(x) is float else float(x)) - st[4] * D)
+        return force
     if field == "depth":
         if m == DISPLACEMENT:
             return lambda st, x: xf(x)
