@@ -3,8 +3,8 @@
 Hui et al. (2015) in SI units; the state it is read from is :class:`.machine.LawState`
 (normalized as :mod:`.kernel`).  A LawOutput is computed when read: most fields straight
 from the state, stiffness and external work — on the branch table the state's deferred
-columns — from one evaluation of the whole response (:meth:`.machine.ContactLaw._output_values`),
-kept.  :func:`_make_reader` gives the same values one field at a time, for hosts that read one
+columns — from one evaluation of the whole response
+(:meth:`.machine.ContactLaw._output_values`), kept.  :func:`_make_reader` gives the same values one field at a time, for hosts that read one
 output per step (the FMU).  Plain Python (no NumPy in the FMU runtime).
 """
 
@@ -43,8 +43,8 @@ class LawOutput:
     outputs, hashing, pickling), but computed when read: the fields of :data:`_DIRECT`
     straight from the law's state, stiffness, external_work and any use as a sequence
     from one evaluation of the whole response (on the branch table the state's deferred
-    stiffness and work columns), kept.  Either way the values are the same, bit for bit (tests/test_law_readers.py).
-    ``LawOutput(*values)`` makes one from its 13 values.
+    stiffness and work columns), kept.  Either way the values are the same, bit for bit
+    (tests/test_law_readers.py).  ``LawOutput(*values)`` makes one from its 13 values.
     """
 
     __slots__ = ("_src", "_vals")
