@@ -17,6 +17,20 @@ from ..hertz.generate_tables import positive_int
 
 KEYS = ("beta", "P_H", "delta_H", "phi", "Lambda")
 
+#: β > 0 over which each solver method answers as validated (β = 0, the Hertz limit, is exact
+#: for both).  accurate: P̄_H, δ̄_H, φ, Λ within ~1e-11 of the tables' asymptotic series at
+#: both ends (tests/test_cli_hertz.py); beyond 1e60 the derivatives of the large-β series
+#: overflow first (β⁻⁴ terms), below 1e-40 the graded mesh underflows.  paper: the scheme
+#: S1–S3 has a uniform mesh of n subintervals, which cannot resolve the contact-edge layer
+#: of width ~β below β ~ 1e-2 (n = 20: P̄_H 10 % high there, 15 % at β = 1e-4); above
+#: 1e150, Λ = φ + βφ' from its central differences loses every digit (1e-4 at 1e160,
+#: 400× too large at 1e180).  --source table answers at any finite β ≥ 0.
+VALIDATED_BETA = {"accurate": (1e-40, 1e60), "paper": (1e-2, 1e150)}
+#: Largest --n per method: the accurate method's memory grows like n³ (n = 64: 0.5 GB;
+#: n = 1000 would need 26 GB), the paper scheme's time like n² (n = 160: 17 s a solve,
+#: five solves per β).  Both converge well below: the accurate default 14 is at rounding.
+MAX_N = {"accurate": 64, "paper": 320}
+
 
 def _beta(text: str) -> float:
     """argparse type for BETA: a finite number ≥ 0."""
@@ -27,6 +41,30 @@ def _beta(text: str) -> float:
     if not math.isfinite(value) or value < 0.0:
         raise argparse.ArgumentTypeError(f"BETA must be finite and >= 0, got {text!r}")
     return value
+
+
+def _range_text(method: str) -> str:
+    lo, hi = VALIDATED_BETA[method]
+    return f"{lo:g} <= beta <= {hi:g}"
+
+
+def check_solver_request(betas, method: str, n: int | None) -> None:
+    """Refuse (ValueError, one line) a β or a resolution ``n`` outside what ``method`` is
+    validated for (:data:`VALIDATED_BETA`, :data:`MAX_N`), before any solve starts."""
+    if n is not None and not 2 <= n <= MAX_N[method]:
+        raise ValueError(f"--n {n} is outside 2 ... {MAX_N[method]} for --method {method} "
+                         f"(memory or time grows like a power of n; the default "
+                         f"resolution is already converged)")
+    lo, hi = VALIDATED_BETA[method]
+    bad = [b for b in betas if b != 0.0 and not lo <= b <= hi]
+    if bad:
+        if method == "paper" and bad[0] < lo:
+            hint = ("; its uniform mesh cannot resolve the contact-edge layer of width "
+                    "~beta there: use --method accurate")
+        else:
+            hint = "; --source table answers at any finite beta >= 0"
+        raise ValueError(f"beta = {bad[0]:g} is outside the range where --method {method} "
+                         f"is validated (beta = 0 or {_range_text(method)}){hint}")
 
 
 def register(subparsers) -> None:
@@ -42,10 +80,13 @@ def register(subparsers) -> None:
     p.add_argument("--method", choices=("accurate", "paper"), default="accurate",
                    help="solver method: the project's accurate one or the paper's scheme "
                         "S1–S3 (default accurate; with 'paper', φ and Λ use central "
-                        "differences of the scheme in ln β, 5 solves per β)")
+                        "differences of the scheme in ln β, 5 solves per β).  Accepted β: "
+                        f"0 and {_range_text('accurate')} (accurate), "
+                        f"{_range_text('paper')} (paper)")
     p.add_argument("--n", type=positive_int, default=None,
-                   help="solver resolution (for 'paper': number of subintervals; "
-                        "default: the method's own)")
+                   help="solver resolution (for 'accurate': nodes per panel, 2 ... "
+                        f"{MAX_N['accurate']}; for 'paper': number of subintervals, 2 ... "
+                        f"{MAX_N['paper']}; default: the method's own)")
     p.add_argument("--source", choices=("solver", "table"), default="solver",
                    help="solve at each β (default) or evaluate the committed table")
     p.add_argument("--json", action="store_true",
@@ -82,6 +123,7 @@ def hertz_rows(betas, method: str = "accurate", n: int | None = None,
         return rows
     if source != "solver":
         raise ValueError(f"source must be 'solver' or 'table', got {source!r}")
+    check_solver_request(betas, method, n)
     from ..hertz import compliance_factors, solve
     for b in betas:
         if b == 0.0:  # the Hertz limit (19): exactly 1; the β-derivatives diverge there

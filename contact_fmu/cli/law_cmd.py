@@ -17,6 +17,8 @@ import numpy as np
 
 from .. import theory
 
+#: Most rows ``curve`` writes (a million rows of text is ~80 MB; a plot needs a few hundred).
+MAX_POINTS = 1_000_000
 #: JSON keys of ``critical`` (normalized per (27)), in output order.
 CRITICAL_KEYS = ("omega", "a0", "a_off", "P_off", "a_c", "delta_c", "P_c", "a_in", "P_in")
 
@@ -50,8 +52,11 @@ def register(subparsers) -> None:
         "(dP/ddelta).")
     c.add_argument("--omega", type=_omega, required=True, help="ω >= 0")
     c.add_argument("--mode", choices=("load", "displacement"), default="load")
-    c.add_argument("--points", type=int, default=101, help="number of points (>= 2)")
-    c.add_argument("--a-max", type=float, default=None, help="largest normalized radius")
+    c.add_argument("--points", type=int, default=101,
+                   help=f"number of points (2 ... {MAX_POINTS}; default %(default)s)")
+    c.add_argument("--a-max", type=float, default=None,
+                   help="largest normalized radius (default 3 a0; refused where the load or "
+                        "depth would overflow, about a-max > 1e100 a0)")
     fmt = c.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true", help="JSON: arrays per column")
     fmt.add_argument("--csv", action="store_true", help="CSV with a header line")
@@ -79,8 +84,8 @@ def run_critical(args) -> int:
 def curve_table(omega: float, mode: str = "load", points: int = 101,
                 a_max: float | None = None) -> dict[str, np.ndarray]:
     """The stable branch at ω under ``mode`` control: columns a, P, delta, stiffness."""
-    if points < 2:
-        raise ValueError(f"points must be >= 2 (got {points})")
+    if not 2 <= points <= MAX_POINTS:
+        raise ValueError(f"--points must be within 2 ... {MAX_POINTS} (got {points})")
     cp = theory.critical_points(omega)
     a_min = cp.a_off if mode == "load" else cp.a_c
     if a_max is None:
@@ -88,12 +93,18 @@ def curve_table(omega: float, mode: str = "load", points: int = 101,
     if not (math.isfinite(a_max) and a_max > a_min):
         raise ValueError(f"a-max must be finite and > {a_min:.6g} (got {a_max})")
     a = a_min * (a_max / a_min) ** np.linspace(0.0, 1.0, points)
-    br = theory.branch(a, omega)
-    with np.errstate(divide="ignore"):
+    with np.errstate(over="ignore", invalid="ignore"):   # overflow is refused below
+        br = theory.branch(a, omega)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         stiff = np.where(br.ddelta > 0.0, br.dP / np.where(br.ddelta > 0, br.ddelta, 1.0),
                          np.inf)
     if mode == "displacement":
         stiff[0] = -np.inf   # at â_c, dδ̂/dâ = 0 while dP̂/dâ < 0
+    finite = np.isfinite(br.P) & np.isfinite(br.delta) & (np.isfinite(stiff) | (a == a_min))
+    if not finite.all():
+        first = float(a[np.argmin(finite)])
+        raise ValueError(f"--a-max {a_max:g}: the branch's load or depth overflows a double "
+                         f"from a = {first:.6g} on (omega = {omega:g}); give a smaller --a-max")
     return {"a": a, "P": br.P, "delta": br.delta, "stiffness": stiff}
 
 

@@ -147,10 +147,9 @@ def ensure_fmu(out_dir: str | os.PathLike, fmu: str | os.PathLike | None = None,
     0.6 s here, plus about a second for the first import of matplotlib in a process.
     """
     if fmu is not None:
-        path = Path(fmu)
-        if not path.is_file():
-            raise FileNotFoundError(f"fmu file not found: {path}")
-        return path
+        from ..fmu.check import check_contact_fmu
+
+        return check_contact_fmu(fmu)   # a one-line error for a file that is not one
     from ..fmu.build import build_fmu
 
     t0 = time.perf_counter()

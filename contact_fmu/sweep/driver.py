@@ -54,9 +54,9 @@ def prepare_fmu(spec: SweepSpec, out_dir: Path, fmu: str | Path | None = None,
     (built once with ``contact-fmu build``'s builder; reused on resume unless ``rebuild``)."""
     path = Path(fmu) if fmu is not None else spec.fmu_path
     if path is not None:
-        if not path.is_file():
-            raise FileNotFoundError(f"FMU not found: {path}")
-        return path
+        from ..fmu.check import check_contact_fmu
+
+        return check_contact_fmu(path, option="--fmu" if fmu is not None else "fmu.path")
     path = Path(out_dir) / FMU_NAME
     if rebuild or not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
