@@ -29,7 +29,7 @@ VALIDATED_BETA = {"accurate": (1e-40, 1e60), "paper": (1e-2, 1e150)}
 #: Largest --n per method: the accurate method's memory grows like n³ (n = 64: 0.5 GB;
 #: n = 1000 would need 26 GB), the paper scheme's time like n² (n = 160: 17 s a solve,
 #: five solves per β).  Both converge well below: the accurate default 14 is at rounding.
-MAX_N = {"accurate": 64, "paper": 320}
+MAX_N = {"accurate": 64, "paper": 160}
 
 
 def _beta(text: str) -> float:

@@ -192,12 +192,25 @@ def _write(out: Path, runs, traces, show: bool) -> list[Path]:
                "Approach–retract in displacement control\n(▼ pull-off)", True)
     files.append(finish_figure(fig, out / f"{NAME}_P_delta.png", show))
 
+    # a(F): every jump starts or ends out of contact, at the one point a = 0, F = 0, so
+    # drawn as lines the jumps of all cases fan out of that corner over the branches (and the
+    # jump-ins of displacement control, at delta = 0, all lie on one line through it).  Mark
+    # only where each jump lands on (▲) or leaves (▼) its branch; the origin once.
     fig, ax = new_figure(show)
-    for case, (mat, tr) in enumerate(traces):
-        plot_with_jumps(ax, tr.column("F") / sF, tr.column("a") / sa, tr.column("new_events"),
-                        lw=1.2, label=f"ω = {mat.omega:g}", case=case, cases=len(traces))
+    for mat, tr in traces:
+        F, a = tr.column("F") / sF, tr.column("a") / sa
+        ne, touching = tr.column("new_events"), tr.column("in_contact").astype(bool)
+        line, = ax.plot(np.where(touching, F, np.nan), np.where(touching, a, np.nan), lw=1.2,
+                        label=f"ω = {mat.omega:g}")
+        lands = [i for i in range(1, len(F)) if ne[i] and touching[i]]
+        leaves = [i - 1 for i in range(1, len(F)) if ne[i] and not touching[i]]
+        ax.plot(F[lands], a[lands], "^", color=line.get_color(), ms=6, ls="none")
+        ax.plot(F[leaves], a[leaves], "v", color=line.get_color(), ms=6, ls="none")
+    ax.plot([0.0], [0.0], "o", color="k", ms=5, ls="none", label="out of contact (a = 0, F = 0)")
+    ax.axvline(0.0, color="k", lw=0.5)
     label_axes(ax, f"force F [{uF}]", f"contact radius a [{ua}]",
-               "Contact radius vs force, displacement control", True)
+               "Contact radius vs force, displacement control\n"
+               "(▲ jump-in lands, ▼ pull-off leaves: both jump from or to a = 0, F = 0)", True)
     files.append(finish_figure(fig, out / f"{NAME}_a_P.png", show))
     return files
 

@@ -61,6 +61,10 @@ def _split_plot(ax, x, y, stable, color, label):
     ax.plot(np.where(edge, x, np.nan), np.where(edge, y, np.nan), "--", color=color, lw=1.0)
 
 
+#: where the Fig. 3 insets sit, in axes fractions (x0, y0, width, height)
+_INSET = (0.56, 0.12, 0.4, 0.4)
+
+
 def fig3(out: Path, show: bool, material: Material) -> list[Path]:
     m = material
     a_jkr = np.linspace(1e-3, 2.5, 400) * m.a_s
@@ -88,8 +92,10 @@ def fig3(out: Path, show: bool, material: Material) -> list[Path]:
     ax.set_xlabel("P / (3πRW/2) [1]")
     ax.set_ylabel("a / a_s [1]   (a_s: (10a))")
     ax.set_title("(a) JKR limit")
-    ax.legend(loc="lower right", fontsize=8)
-    ins = ax.inset_axes([0.1, 0.55, 0.38, 0.38])
+    # The branches rise from the origin to the upper right; the insets go in the empty lower
+    # right, the legends in the upper left (the insets used to sit on the curves).
+    ax.legend(loc="upper left", fontsize=8)
+    ins = ax.inset_axes(_INSET)
     ins.plot(X_jkr, Y_jkr, color="C0")
     ins.set_xlabel("P/(4√(2πμWa³))", fontsize=7)
     ins.set_ylabel(r"$(a/R)^{3/2}$", fontsize=7)
@@ -100,8 +106,8 @@ def fig3(out: Path, show: bool, material: Material) -> list[Path]:
     bx.set_xlabel("P / (πRW) [1]")
     bx.set_ylabel("a / a₀ [1]   (a₀ = R√(2W/σ), (9))")
     bx.set_title("(b) partial-wetting liquid-like limit")
-    bx.legend(loc="lower right", fontsize=8)
-    ins = bx.inset_axes([0.1, 0.55, 0.38, 0.38])
+    bx.legend(loc="upper left", fontsize=8)
+    ins = bx.inset_axes(_INSET)
     ins.plot(X_liq, Y_liq, color="C1")
     ins.set_xlabel("P/(2πaσ)", fontsize=7)
     ins.set_ylabel("a/R", fontsize=7)
