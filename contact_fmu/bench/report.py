@@ -82,13 +82,26 @@ def _plt():
 
 
 def _plain_log_ticks(ax, axis="y"):
-    """Log axis with plain tick labels (1, 3, 10 instead of 10^0, 3×10^0)."""
-    from matplotlib.ticker import FuncFormatter
-    fmt = FuncFormatter(lambda v, _: f"{v:g}")
+    """Log axis with plain tick labels (1, 3, 10 instead of 10^0, 3×10^0), and enough of
+    them to read a value: on a span of less than a decade (a ratio axis from 1 to 1.3, a time
+    axis from 3 to 15 µs) matplotlib's log locator labels one tick or none, so such an axis
+    gets 4–8 evenly spaced plain ticks instead; a wider one 1-2-5 ticks per decade, or
+    decades only beyond six of them.  Call it once the axis limits are final."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator, NullLocator
     target = ax.yaxis if axis == "y" else ax.xaxis
-    target.set_major_formatter(fmt)
-    target.set_minor_formatter(FuncFormatter(
-        lambda v, _: f"{v:g}" if f"{v:g}"[0] in "25" else ""))
+    lo, hi = sorted(ax.get_ylim() if axis == "y" else ax.get_xlim())
+    if not (lo > 0.0 and math.isfinite(hi)):
+        return
+    if hi / lo < 10.0:
+        ticks = [t for t in MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+                 if lo <= t <= hi]
+    else:
+        decades = range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+        subs = (1.0,) if len(decades) > 6 else (1.0, 2.0, 5.0)
+        ticks = [m * 10.0 ** d for d in decades for m in subs if lo <= m * 10.0 ** d <= hi]
+    target.set_major_locator(FixedLocator(ticks))
+    target.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.6g}"))
+    target.set_minor_locator(NullLocator())
 
 
 def _pareto(points):
