@@ -264,3 +264,34 @@ def test_branch_tables_is_passed_only_if_the_law_takes_it(monkeypatch):
     with pytest.raises(ValueError, match="branch_tables"):
         law_cost.make_law("compliant", branch_tables=False)
     assert [bt for _, bt in law_cost._law_variants()] == [None]
+
+
+@pytest.mark.slow
+def test_quick_bench_says_how_long_it_will_take(quick_run):
+    res, _ = quick_run
+    first = res.stdout.splitlines()[0]
+    assert "--quick: expected about" in first and " s (" in first, first
+
+
+def test_expected_run_time_scales_with_the_load_beyond_the_cores():
+    from contact_fmu.bench.progress import REFERENCE_S, expected_seconds, load_factor
+
+    assert load_factor(0.5, 2) == 1.0 and load_factor(2.0, 2) == 1.0
+    assert load_factor(8.0, 2) == 4.0
+    full = expected_seconds(("factors", "law", "fmu"), quick=False)
+    assert full == REFERENCE_S["full"]
+    assert expected_seconds(("law",), quick=True, factor=3.0) == \
+        {"law": 3.0 * REFERENCE_S["quick"]["law"]}
+
+
+def test_progress_bar_reaches_each_sections_expected_end():
+    from contact_fmu.bench.progress import SectionProgress
+
+    with SectionProgress({"a": 1.0, "b": 2.0}) as bar:
+        assert bar._bar is not None          # tqdm is a main dependency
+        bar.start("a")
+        bar.done("a")
+        assert bar._bar.n == 1.0
+        bar.start("b")
+        bar.done("b")
+        assert bar._bar.n == 3.0

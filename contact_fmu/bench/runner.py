@@ -295,12 +295,30 @@ def evaluate_goals(results: dict[str, Any]) -> dict[str, Any]:
 def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SECTIONS,
         baseline: str | os.PathLike | None = None, command: str | None = None,
         profile: bool = True, baseline_label: str | None = None,
-        log=print) -> dict[str, Any]:
+        log=None, progress: bool = True) -> dict[str, Any]:
     """Run the selected sections, write REPORT.md, results.json and PNGs into ``out``.
 
+    Prints the expected run time first and, with ``progress``, shows a progress bar on
+    stderr (:mod:`.progress`); ``log`` (default: print above the bar) receives the lines.
     Returns the results dict; ``results["errors"]`` lists sections that failed (their
     traceback is in the report) — the CLI then exits with status 1.
     """
+    from .progress import REFERENCE_MACHINE, SectionProgress, expected_seconds, load_factor
+
+    factor = load_factor()
+    expected = expected_seconds(only, quick, factor)
+    with SectionProgress(expected, enabled=progress and log is None) as bar:
+        say = log or bar.write
+        idle = sum(expected_seconds(only, quick).values())
+        parts = ", ".join(f"{k} {v:.0f} s" for k, v in expected.items())
+        why = (f"{REFERENCE_MACHINE}: {idle:.0f} s" + ("" if factor == 1.0 else
+               f"; x{factor:.1f} for the present load average"))
+        say(f"contact-fmu bench{' --quick' if quick else ''}: expected about "
+            f"{sum(expected.values()):.0f} s ({parts}; {why})")
+        return _run(out, quick, only, baseline, command, profile, baseline_label, say, bar)
+
+
+def _run(out, quick, only, baseline, command, profile, baseline_label, log, bar):
     from . import report
     from .factors import run_factors
     from .fmu_cost import run_fmu_cost
@@ -327,6 +345,7 @@ def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SEC
                                "started": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
     for section in only:
         log(f"[{section}]")
+        bar.start(section)
         t0 = time.perf_counter()
         load0 = load_average()
         try:
@@ -344,7 +363,9 @@ def run(out: str | os.PathLike, quick: bool = False, only: tuple[str, ...] = SEC
         except Exception as exc:  # noqa: BLE001 - a failing section is reported, not fatal
             results["errors"][section] = "".join(traceback.format_exception(exc))
             log(f"  FAILED: {type(exc).__name__}: {exc}")
+            bar.done(section)
             continue
+        bar.done(section)
         res["seconds"] = time.perf_counter() - t0
         res["load_average"] = {"start": load0, "end": load_average()}
         results[section] = res
