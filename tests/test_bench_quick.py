@@ -161,8 +161,9 @@ def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
             assert m["events"][0] == m["events"][1] > 2   # the walks pull off and jump in
 
     fmu = results["fmu"]
+    fmu_inputs = inputs + ["events"]      # the FMU also runs the event-heavy coarse cycle
     for mode in MODES:
-        for spec in inputs:
+        for spec in fmu_inputs:
             for order in fmu["orders"]:
                 sel = {r["fmu"]: r for r in fmu["grid"] if r["mode"] == mode
                        and r["input"] == spec and r["order"] == order}
@@ -181,7 +182,7 @@ def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
         else:
             assert isinstance(g["met"], bool), key
     assert goals["law_ratio"]["cases"] == 3 * len(inputs)
-    assert goals["fmu_ratio"]["cases"] == 3 * len(inputs) * 2
+    assert goals["fmu_ratio"]["cases"] == 3 * len(fmu_inputs) * 2
 
 
 @pytest.mark.slow
@@ -295,3 +296,17 @@ def test_progress_bar_reaches_each_sections_expected_end():
         bar.start("b")
         bar.done("b")
         assert bar._bar.n == 3.0
+
+
+@pytest.mark.parametrize("mode", sorted(MODES))
+def test_event_heavy_cycle_jumps_every_fifth_step(mode):
+    """The FMU bench's event-heavy input set: each leg of 5 steps crosses one event."""
+    from contact_fmu.bench.law_cost import EVENT_LEG, event_cycle, make_law
+
+    law = make_law(mode)
+    xs = event_cycle(law.critical_inputs()["pull_off"], 100)
+    law.step(0.0)
+    law.step(xs[-1])
+    assert law.step(xs[-1]).in_contact            # where the warm-up leaves it
+    events = [bool(law.step(x).step_events) for x in xs]
+    assert len(xs) == 100 and sum(events) == len(xs) // EVENT_LEG, events

@@ -40,8 +40,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .law_cost import (BENCH_PARAMS, CHUNK, MODES, RANDOM, SEED, contact_walk,
-                       force_and_radius, input_set, make_law)
+from .law_cost import (BENCH_PARAMS, CHUNK, EVENTS, MODES, RANDOM, SEED, contact_walk,
+                       force_and_radius, input_set, is_coarse, make_law)
 from .timing import interleaved_loop_times, median_loop_time, median_ratio
 
 __all__ = ["FMUCostConfig", "run_fmu_cost", "rss_bytes", "ORDERS", "summarize_fmu"]
@@ -57,12 +57,14 @@ class FMUCostConfig:
     # preemptions; 520 steps are one whole period over the branch at h = 1e-2 X
     def __init__(self, steps: int = 520, coarse_steps: int = 520, repeat: int = 15,
                  instances: int = 20, sweep: tuple = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0),
-                 random_input: bool = True, fine: float = 1e-4, cold_steps: int = 4000,
+                 random_input: bool = True, event_cycle: bool = True,
+                 fine: float = 1e-4, cold_steps: int = 4000,
                  cold_repeat: int = 3, seed: int = SEED, data_dir: str | None = None):
         self.data_dir = data_dir   # tables folder to bundle (default: this installation's)
         self.steps, self.coarse_steps, self.repeat = steps, coarse_steps, repeat
         self.instances = instances
         self.sweep, self.random_input, self.fine = tuple(sweep), random_input, fine
+        self.event_cycle = event_cycle   # also time the event-heavy coarse cycle
         self.cold_steps, self.cold_repeat = cold_steps, cold_repeat
         self.seed = seed
 
@@ -218,14 +220,15 @@ def _instances(fmu: _FMU, params, count: int) -> dict[str, Any]:
 def _grid(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> list[dict]:
     from ..fmu.slave import CONTROL_INPUT
 
-    specs = list(cfg.sweep) + ([RANDOM] if cfg.random_input else [])
+    specs = list(cfg.sweep) + ([RANDOM] if cfg.random_input else []) + \
+        ([EVENTS] if cfg.event_cycle else [])
     rows: list[dict[str, Any]] = []
     for i, mode in enumerate(MODES):
         x_off = make_law(mode).critical_inputs()["pull_off"]
         fmu_params = dict(params, control=mode)
         parts = []
         for spec in specs:
-            n = cfg.coarse_steps if spec == RANDOM or spec >= 1e-3 else cfg.steps
+            n = cfg.coarse_steps if is_coarse(spec) else cfg.steps
             xs = input_set(x_off, spec, n, cfg.seed + i)
             warm = [0.0, xs[-1]]     # jump-in, then where the walk comes from
             loops, fields = [], []
@@ -236,7 +239,7 @@ def _grid(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> list
                                    order))
                 fields.append({"fmu": "contact", "order": order})
             reps, stats = _timed_loops(loops, cfg.repeat)
-            base = {"mode": mode, "input": spec if spec == RANDOM else float(spec),
+            base = {"mode": mode, "input": spec if isinstance(spec, str) else float(spec),
                     "steps": len(xs)}
             by_order = {}
             for f, r, st in zip(fields, reps, stats):
@@ -247,7 +250,7 @@ def _grid(cfg: FMUCostConfig, trivial: _FMU, contact: _FMU, params, log) -> list
             for order, pair in by_order.items():
                 pair["contact"]["ratio_to_trivial"] = median_ratio(
                     pair["contact"]["repeats_s"], pair["trivial"]["repeats_s"])
-            parts.append(f"{'rnd' if spec == RANDOM else f'{spec:g}'} " + "/".join(
+            parts.append(f"{spec[:3] if isinstance(spec, str) else f'{spec:g}'} " + "/".join(
                 f"{by_order[o]['contact']['ratio_to_trivial']:.2f}" for o in ORDERS))
         log(f"  {mode} (contact/trivial, both orders): " + ", ".join(parts))
     return rows

@@ -51,7 +51,7 @@ from .jkr_reference import jkr_reference_law
 from .timing import (interleaved_loop_times, median_loop_time, median_ratio, per_item_times,
                      quantiles)
 
-__all__ = ["BENCH_PARAMS", "MODES", "RANDOM", "LawCostConfig", "run_law_cost", "summarize",
+__all__ = ["BENCH_PARAMS", "MODES", "RANDOM", "EVENTS", "LawCostConfig", "run_law_cost", "summarize",
            "force_and_radius",
            "make_law", "reference_law", "supports_branch_tables", "contact_walk",
            "random_inputs", "input_set", "input_label", "accuracy_walk", "cycle_walk"]
@@ -62,6 +62,10 @@ BENCH_PARAMS = {"R": 1.0e-4, "mu": 1.0e3, "sigma": 0.02, "W": 1.0e-4, "k_support
 MODES = ("displacement", "load", "compliant")
 #: The input set of uniform random inputs over [0.6 x_off, 2X] (the others are step sizes).
 RANDOM = "random"
+#: Name of the event-heavy input set: a coarse approach–retract cycle, a jump every 5 steps.
+EVENTS = "events"
+#: Steps per leg of the event-heavy cycle.
+EVENT_LEG = 5
 #: Seed of the random input sets (one per mode: seed + mode index).
 SEED = 20150923
 #: Steps per slice of the interleaved timings (:func:`.timing.interleaved_loop_times`): the
@@ -160,14 +164,38 @@ def random_inputs(x_off: float, n: int, seed: int) -> list[float]:
     return (X * (-0.6 + 2.6 * u)).tolist()
 
 
+def event_cycle(x_off: float, n: int, leg: int = EVENT_LEG) -> list[float]:
+    """Whole approach–retract cycles of ``leg`` steps per leg between 0.6|x_off| (in
+    contact) and 1.3 x_off (beyond the pull-off input x_off < 0): each leg crosses an event
+    (the pull-off going down, the jump-in at the touch input 0 going up), so a jump every
+    ``leg`` steps.  Starts at the top; its last input (one step below the top) is in
+    contact.  At most ``n`` steps, at least one cycle."""
+    X = abs(x_off)
+    hi, lo = 0.6 * X, -1.3 * X
+    d = (hi - lo) / leg
+    period = [hi - k * d for k in range(leg)] + [lo + k * d for k in range(leg)]
+    return period * max(1, n // len(period))
+
+
+def is_coarse(spec) -> bool:
+    """Whether an input set is timed over the coarse step count (h >= 1e-3 X, random and
+    event-heavy inputs)."""
+    return isinstance(spec, str) or spec >= 1e-3
+
+
 def input_set(x_off: float, spec, n: int, seed: int) -> list[float]:
-    """The inputs of one input set: a triangle walk of step ``spec`` X, or :data:`RANDOM`."""
+    """The inputs of one input set: a triangle walk of step ``spec`` X, :data:`RANDOM` or
+    :data:`EVENTS`."""
     if spec == RANDOM:
         return random_inputs(x_off, n, seed)
+    if spec == EVENTS:
+        return event_cycle(x_off, n)
     return contact_walk(x_off, float(spec), n)
 
 
 def input_label(spec) -> str:
+    if spec == EVENTS:
+        return f"event-heavy cycle ({EVENT_LEG} steps a leg)"
     return "random" if spec == RANDOM else f"h = {float(spec):g} X"
 
 

@@ -20,7 +20,8 @@ _GOALS_TEXT = {
     "law_time": "law step in contact ≤ 10 µs median, every mode and input set (branch "
                 "tables on)",
     "fmu_ratio": "FMU loop setReal, doStep, getReal (fmpy FMU2Slave) ≤ 1.3× the same loop on "
-                 "a trivial pythonfmu FMU, every mode, input set and both call orders",
+                 "a trivial pythonfmu FMU, every mode, input set (event-heavy cycle included) "
+                 "and both call orders",
     "setup_new": "new parameter set to its first in-contact step ≤ 20 ms (median)",
     "setup_seen": "already-seen parameter set to its first in-contact step ≤ 1 ms (median)",
     "memory": "memory per distinct parameter set ≤ 300 KiB (tracemalloc)",
@@ -166,7 +167,7 @@ def _plot_factors(fac: dict[str, Any], path: Path) -> Path:
 
 
 def _input_tick(spec) -> str:
-    return "random" if spec == "random" else f"{float(spec):g}"
+    return spec if isinstance(spec, str) else f"{float(spec):g}"
 
 
 def _grid_inputs(rows) -> list:
@@ -232,7 +233,7 @@ def _finish_step_axes(ax, bx, x, specs, title: str) -> None:
     bx.grid(True, which="major", alpha=0.3)
     bx.set_xticks(x)
     bx.set_xticklabels([_input_tick(s) for s in specs], fontsize=8)
-    bx.set_xlabel("input set: step h / X, or random")
+    bx.set_xlabel("input set: step h / X, random" + (", events" if "events" in specs else ""))
 
 
 def _plot_fmu(fmu: dict[str, Any], path: Path) -> Path:
@@ -306,6 +307,8 @@ def _where(at: dict | None) -> str:
 
 
 def _input_label(spec) -> str:
+    if spec == "events":
+        return "event-heavy cycle (a jump every 5 steps)"
     return "random input" if spec == "random" else f"h = {float(spec):g} X"
 
 
@@ -621,7 +624,9 @@ def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
              + "; the trivial FMU is `contact_fmu.fmu.bench`'s pythonfmu slave (y = x), "
              "built in the same run and fed the same inputs in the same order.  The contact "
              "FMU runs in each control mode (parameter `control`; input `delta`, "
-             "`F_applied` or `z`; output `F`) on the input sets of section 2.  Each loop has "
+             "`F_applied` or `z`; output `F`) on the input sets of section 2, plus an "
+             "event-heavy coarse cycle: 5 steps a leg between 0.6|x_off| and 1.3 x_off, so "
+             "that every fifth step is a jump-in or a pull-off.  Each loop has "
              "its own instance, initialized, jumped into contact and warmed up untimed; the "
              "four loops of a (mode, input set) are timed interleaved, repeat by repeat and "
              "in slices of 50 steps taken in turn "
