@@ -142,6 +142,29 @@ def test_fmpy_validate_reports_no_problems(built_fmu):
     assert validate_fmu(str(built_fmu)) == []
 
 
+def test_display_units_are_declared_and_fit_the_start_values(built_fmu):
+    """Tool GUIs show nm, µm, nN, fJ ...: every variable with a unit names a display unit of
+    that unit (DisplayUnit, FMI 2.0 section 2.2.2), and a parameter's start value reads
+    between 0.1 and 1000 in it."""
+    md = read_model_description(str(built_fmu))
+    shown = {u.name: {d.name: d.factor for d in u.displayUnits} for u in md.unitDefinitions}
+    assert {k: v for k, v in shown.items() if v} == fmu_build.DISPLAY_UNITS
+    prefix = {"n": 1e9, "u": 1e6, "m": 1e3, "k": 1e-3, "M": 1e-6, "a": 1e18, "f": 1e15,
+              "p": 1e12}
+    for unit, table in shown.items():
+        for name, factor in table.items():   # the factor is the prefix's, nothing else
+            assert name[1:] == unit and factor == prefix[name[0]], (unit, name, factor)
+    spec = {v.name: v for v in fmu_slave.PARAMETERS + fmu_slave.INPUTS}
+    for v in md.modelVariables:
+        if v.unit in (None, "1"):
+            assert v.displayUnit is None, v.name
+            continue
+        assert v.displayUnit in shown[v.unit], (v.name, v.unit, v.displayUnit)
+        start = spec[v.name].start if v.name in spec else None
+        if isinstance(start, float) and start != 0.0:
+            assert 0.1 <= abs(start) * shown[v.unit][v.displayUnit] < 1000, (v.name, start)
+
+
 def test_model_description_units_structure_and_experiment(built_fmu):
     md = read_model_description(str(built_fmu))
     assert md.modelName == "ContactFMU" and md.coSimulation.modelIdentifier == "ContactFMU"

@@ -13,8 +13,8 @@ The build
 3. renders the slave script (:mod:`contact_fmu.fmu.slave`) with a unique module and class
    name derived from a hash of everything bundled, runs it on the staged bundle for a few
    steps (a bundle that cannot run fails the build), and lets pythonfmu package it;
-4. rewrites ``modelDescription.xml``: units (UnitDefinitions with SI base-unit exponents),
-   bounds, version, and a complete ModelStructure (Outputs and InitialUnknowns with their
+4. rewrites ``modelDescription.xml``: units (UnitDefinitions with SI base-unit exponents
+   and display units), bounds, version, and a complete ModelStructure (Outputs and InitialUnknowns with their
    dependencies), which pythonfmu 0.7 does not write;
 5. adds the FMU's own documentation (FMI 2.0, section 2.2.1): ``documentation/index.html``
    (what it models, the variable table generated from the slave's PARAMETERS, INPUTS and
@@ -57,6 +57,25 @@ UNITS = {
     "N": {"kg": 1, "m": 1, "s": -2},
     "J": {"kg": 1, "m": 2, "s": -2},
     "1": {},
+}
+#: Display units of each unit, FMI 2.0 section 2.2.2 (value shown = factor × value in the
+#: unit), so that tool GUIs show 250 nm rather than 2.5e-07 m: the prefixes that the
+#: quantities of a soft contact (µm spheres and radii, nm depths, nN forces, fJ-aJ energies)
+#: actually take.  ASCII names ("um"), as Modelica tools spell them.
+DISPLAY_UNITS = {
+    "m": {"nm": 1e9, "um": 1e6, "mm": 1e3},
+    "Pa": {"kPa": 1e-3, "MPa": 1e-6},
+    "N/m": {"mN/m": 1e3},
+    "J/m2": {"mJ/m2": 1e3},
+    "N": {"nN": 1e9, "uN": 1e6, "mN": 1e3},
+    "J": {"aJ": 1e18, "fJ": 1e15, "pJ": 1e12},
+}
+#: The display unit a tool shows first for each variable (its start values' order of size).
+DISPLAY_UNIT_OF = {
+    "R": "um", "mu": "kPa", "sigma": "mN/m", "W": "mJ/m2", "k_support": "mN/m",
+    "delta": "nm", "F_applied": "nN", "z": "nm",
+    "F": "nN", "a": "um", "depth": "nm", "k_contact": "mN/m", "W_ext": "fJ",
+    "E_released": "fJ",
 }
 
 # What the law imports at run time (plain Python: the FMU's host needs no NumPy); the solver,
@@ -296,6 +315,8 @@ def patch_model_description(xml: bytes, version: str) -> bytes:
     for unit, exponents in UNITS.items():
         u = ET.SubElement(units, "Unit", name=unit)
         ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
+        for shown, factor in DISPLAY_UNITS.get(unit, {}).items():
+            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
     children = list(root)
     root.insert(children.index(root.find("CoSimulation")) + 1, units)
 
@@ -311,6 +332,12 @@ def patch_model_description(xml: bytes, version: str) -> bytes:
             if v.unit not in UNITS:
                 raise BuildError(f"variable {name}: unit {v.unit!r} has no definition")
             typed.set("unit", v.unit)
+            shown = DISPLAY_UNIT_OF.get(name)
+            if shown is not None:
+                if shown not in DISPLAY_UNITS.get(v.unit, {}):
+                    raise BuildError(f"variable {name}: display unit {shown!r} is not one of "
+                                     f"unit {v.unit!r}")
+                typed.set("displayUnit", shown)
         if v.min is not None:
             typed.set("min", repr(float(v.min)))
         if v.max is not None:
