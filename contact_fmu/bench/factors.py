@@ -218,9 +218,11 @@ def run_factors(cfg: FactorsConfig, log=print) -> dict[str, Any]:
         table_entries.append((f"table, {per_decade} nodes/decade (in memory, built in "
                               f"{built:.0f} s)", tables.HertzTable(doc)))
     # scalar calls: every (table, β) batch timed once per round, rounds interleaved, so a
-    # slow spell of the shared machine lands in one round of all of them, not in one β
-    timers = [[timeit.Timer(lambda s=tab.scalar, b=b: s(b)) for b in betas]
-              for _, tab in table_entries]
+    # slow spell of the shared machine lands in one round of all of them, not in one β; in
+    # CPU time of this process (time.process_time), so that on a loaded machine the time
+    # spent waiting for a core is not counted as the call's
+    timers = [[timeit.Timer(lambda s=tab.scalar, b=b: s(b), timer=time.process_time)
+               for b in betas] for _, tab in table_entries]
     number = max(1, int(0.01 / max(timers[0][0].timeit(1000) / 1000, 1e-9)))
     rounds: list[list[list[float]]] = [[[] for _ in betas] for _ in table_entries]
     for _ in range(cfg.table_repeat):

@@ -13,8 +13,8 @@ __all__ = ["write", "PLOTS", "fmt_time", "fmt_err"]
 PLOTS = {"factors": "pareto_factors.png", "law": "law_step_cost.png", "fmu": "fmu_step_cost.png"}
 _GOALS_TEXT = {
     "solver": "accurate solver ≤ 0.2 s per β at ≤ 1e-9 relative error",
-    "table_call": "table scalar call ≤ 1.5 µs (plain Python float)",
-    "table_load": "loading the table ≤ 30 ms",
+    "table_call": "table scalar call ≤ 1.5 µs (plain Python float; CPU time)",
+    "table_load": "loading the table ≤ 30 ms (CPU time)",
     "law_ratio": "law step in contact ≤ 3× the closed-form JKR law of the same mode, every "
                  "mode, every step h = 1e-6 … 1 X and random input (branch tables on)",
     "law_time": "law step in contact ≤ 10 µs median, every mode and input set (branch "
@@ -791,7 +791,10 @@ def write(results: dict[str, Any], out: Path, baseline: dict | None = None,
              f"at commit {m['git_commit']}" + (" (with uncommitted changes)" if m["git_dirty"]
                                                else ""),
              "- timing: `time.perf_counter` / `timeit`, garbage collector off inside timed "
-             "batches (as timeit does), `time.thread_time` to tell preempted slices; memory: "
+             "batches (as timeit does), `time.thread_time` to tell preempted slices; the "
+             "table's scalar call and load in CPU time (`time.process_time`), so that a "
+             "loaded machine's wait for a core does not count against their absolute goals "
+             "(the ratio goals compare interleaved loops and need no such care); memory: "
              "`tracemalloc`", ""]
     lines += ["## Goals", "",
               "Generated from the results of this run.  h is the input step of the in-contact "

@@ -125,16 +125,20 @@ def machine_info() -> dict[str, Any]:
 
 
 def _table_load(repeat: int) -> dict[str, Any]:
-    """Time to read, verify and prepare the committed table (tables.load), median."""
+    """Time to read, verify and prepare the committed table (tables.load), median, in CPU
+    time of this process (a loaded machine's wait for a core is not counted); the wall time
+    beside it."""
     import statistics
 
     from .. import tables
-    times = []
+    times, walls = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, w0 = time.process_time(), time.perf_counter()
         tables.load()
-        times.append(time.perf_counter() - t0)
-    return {"median_s": statistics.median(times), "repeat": repeat}
+        times.append(time.process_time() - t0)
+        walls.append(time.perf_counter() - w0)
+    return {"median_s": statistics.median(times), "wall_median_s": statistics.median(walls),
+            "clock": "process_time", "repeat": repeat}
 
 
 def _profiles(results: dict[str, Any], quick: bool) -> dict[str, str]:
