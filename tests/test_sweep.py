@@ -459,6 +459,140 @@ def test_resume_refuses_another_fmu_or_a_table_without_meta(tmp_path):
     assert len(read_table_rows(path)) == 1
 
 
+# --- text on one line; a torn last row, whatever it holds ----------------------------------
+#: Texts that break naive CSV handling: record separators of every kind (csv's \\r and \\n,
+#: and what str.splitlines also splits at), quotes, commas, NUL, non-ASCII.
+NASTY = ["line 1\nline 2", "a\r\nb", "cr\ronly", 'say "hi", then\n"quote', "nul\x00byte",
+         "tab\there", "ls\u2028ps\u2029nel\x85vt\x0bff\x0c", "µ = −5 Pa, ünïcode ✓", "\n",
+         '"', '",\n"']
+
+
+def table_bytes(rows, writer=None):
+    """Header + rows, as ResultsTable writes them (or with a plain csv writer: an older
+    table, whose quoted fields could hold line breaks)."""
+    import csv
+    import io
+
+    from contact_fmu.sweep.output import _header, format_row
+    buf = io.StringIO()
+    buf.write(_header())
+    for r in rows:
+        if writer is None:
+            buf.write(format_row(r))
+        else:
+            csv.writer(buf, lineterminator="\n").writerow([r.get(c, "") for c in COLUMN_NAMES])
+    return buf.getvalue().encode("utf-8")
+
+
+def test_error_text_is_written_on_one_line(tmp_path):
+    """Every text column (error, warnings, …) is one physical line and reads back as the
+    escaped text: nothing a message holds can split a row."""
+    from contact_fmu.sweep.output import ResultsTable, format_row, one_line
+
+    for text in NASTY:
+        esc = one_line(text)
+        assert len(esc.splitlines()) <= 1 and "\x00" not in esc
+        line = format_row({"case_id": "c000001", "status": "error", "error": text,
+                           "warnings": text})
+        assert line.endswith("\n") and line.count("\n") == 1 and "\r" not in line
+    assert one_line("plain text, µ ✓") == "plain text, µ ✓"          # nothing to escape
+    assert one_line("a\nb\x00") == "a\\nb\\x00"
+    spec = parse_spec(BASE)
+    path = tmp_path / "results.csv"
+    t = ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    for i, text in enumerate(NASTY):
+        t.append({"case_id": f"c{i:06d}", "status": "error", "error": text})
+    t.close()
+    assert path.read_bytes().count(b"\n") == 1 + len(NASTY)           # header + one per row
+    rows = read_table_rows(path)
+    assert [r["error"] for r in rows] == [one_line(x) for x in NASTY]
+
+
+@pytest.mark.parametrize("writer", [None, "plain csv"])
+def test_resume_drops_a_torn_last_row_whatever_it_holds(tmp_path, writer):
+    """Cut the table at every byte of its last row: resume keeps exactly the rows before it
+    (also in an older table whose quoted errors hold line breaks), then appends cleanly."""
+    from contact_fmu.sweep.output import ResultsTable, intact_length
+
+    spec = parse_spec(BASE)
+    # csv.writer with lineterminator "\\n" leaves a lone "\\r" unquoted, which no csv reader
+    # takes back: an older table never held a readable one, so that text is left out there
+    texts = NASTY if writer is None else [x for x in NASTY if "\r" not in x.replace("\r\n", "")]
+    rows = [{"case_id": f"c{i:06d}", "status": "error", "error": text, "mu_Pa": -5.0}
+            for i, text in enumerate(texts)]
+    whole = table_bytes(rows, writer)
+    assert intact_length(whole) == len(whole)
+    head = table_bytes(rows[:-1], writer)
+    for k in range(len(head), len(whole)):
+        assert intact_length(whole[:k]) == len(head), k
+    path = tmp_path / "results.csv"
+    ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"}).close()   # meta for this spec
+    for k in sorted({len(head) + 1, len(head) + 12, len(whole) - 3, len(whole) - 1}):
+        path.write_bytes(whole[:k])
+        t = ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+        assert list(t.done) == [r["case_id"] for r in rows[:-1]], k
+        assert t.append({"case_id": rows[-1]["case_id"], "status": "ok"})
+        t.close()
+        got = read_table_rows(path)
+        assert len(got) == len(rows) and got[-1]["status"] == "ok"
+
+
+def test_any_text_any_cut_property():
+    """Property: rows of arbitrary text in every text column are one line each and read back
+    as their escapes; a cut at any byte keeps exactly the rows that were complete."""
+    pytest.importorskip("hypothesis")
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from contact_fmu.sweep.output import _header, format_row, intact_length, one_line
+
+    text = st.text(st.characters(codec="utf-8"), max_size=12) | st.sampled_from(NASTY)
+    row = st.fixed_dictionaries({"case_id": text, "status": text, "error": text,
+                                 "warnings": text, "control": text,
+                                 "R_m": st.floats(allow_nan=False)})
+
+    @settings(max_examples=80, deadline=None, derandomize=True)
+    @given(st.lists(row, min_size=1, max_size=4), st.data())
+    def check(rows, data):
+        lines = [format_row(r).encode("utf-8") for r in rows]
+        assert all(ln.count(b"\n") == 1 and ln.endswith(b"\n") for ln in lines)
+        raw = _header().encode() + b"".join(lines)
+        ends = [len(_header().encode())]
+        for ln in lines:
+            ends.append(ends[-1] + len(ln))
+        cut = data.draw(st.integers(ends[0], len(raw)))
+        assert intact_length(raw[:cut]) == max(e for e in ends if e <= cut)
+        import csv
+        import io
+        got = list(csv.reader(io.StringIO(raw.decode("utf-8"), newline="")))[1:]
+        assert [g[1] for g in got] == [one_line(r["status"]) for r in rows]
+        assert [g[2] for g in got] == [one_line(r["error"]) for r in rows]
+
+    check()
+
+
+def test_resume_refuses_a_corrupt_row_before_the_end(tmp_path):
+    """Only the last row can be torn by a kill; a short row further up is corruption."""
+    from contact_fmu.sweep.output import ResultsTable
+
+    spec = parse_spec(BASE)
+    path = tmp_path / "results.csv"
+    ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"}).close()
+    rows = [{"case_id": f"c{i:06d}", "status": "ok"} for i in range(3)]
+    good = table_bytes(rows)
+    lines = good.split(b"\n")
+    lines[2] = lines[2][:10]                      # the 2nd row cut short, rows after it
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(ResumeError, match="line 3 has"):
+        ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    lines = good.split(b"\n")
+    lines[2] = lines[2] + b",extra"                # a row with a field too many, rows after it
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(ResumeError, match="line 3 has"):
+        ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    assert path.read_bytes() == b"\n".join(lines)   # refused: nothing truncated
+
+
 KILL_SPEC = """
 [parameters]
 R = { logspace = [3e-6, 30e-6, 20] }

@@ -3,7 +3,12 @@
 One row per case.  Rows are appended and flushed as cases finish, so a killed sweep keeps
 every finished case; a sidecar ``<table>.meta.json`` records the spec hash and the FMU's
 GUID and digest, which a resume must match.  Floats are written with ``repr`` (exact round
-trip), missing values as empty fields, booleans as ``True``/``False``.  When a sweep
+trip), missing values as empty fields, booleans as ``True``/``False``, and text on one
+line: a line break or other control character in a message (an FMU log, a traceback) is
+written as its backslash escape (``\\n``, ``\\r``, ``\\x00``, …), so that every row is one
+physical line.  A resume keeps the complete rows and drops a torn last row (a kill in the
+middle of a write), whatever it holds — an unclosed quote, a line break inside quotes from
+an older table, a cut multi-byte character.  When a sweep
 completes the table is rewritten sorted by case id (atomically), so the same spec gives
 the same bytes whether it ran serially or on a cluster.
 """
@@ -15,6 +20,7 @@ import io
 import json
 import math
 import os
+import unicodedata
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
@@ -51,7 +57,8 @@ def _param_columns() -> list[Column]:
 COLUMNS: tuple[Column, ...] = tuple(
     [Column("case_id", "str", "", "case id, deterministic from the spec (c000000, ...)"),
      Column("status", "str", "", "ok, or error (the case failed; see error)"),
-     Column("error", "str", "", "error message of a failed case (FMU log and exception)"),
+     Column("error", "str", "", "error message of a failed case (FMU log and exception), on "
+            "one line: line breaks and control characters as backslash escapes"),
      Column("warnings", "str", "", "notes on an ok case, e.g. no zero-load crossing or no "
             "pull-off within the cycle (then the quantities are empty)")]
     + _param_columns()
@@ -90,6 +97,16 @@ class ResumeError(ValueError):
     """An existing table in the output folder belongs to another spec or FMU."""
 
 
+def one_line(text: str) -> str:
+    """``text`` with every line break and control character (Unicode categories Cc, Zl, Zp:
+    ``\\n``, ``\\r``, ``\\t``, NUL, U+2028, …) replaced by its backslash escape, so that a
+    CSV field holds no record separator and the row stays one physical line."""
+    if text.isprintable():             # the usual case: nothing to escape
+        return text
+    return "".join(ch.encode("unicode_escape").decode("ascii")
+                   if unicodedata.category(ch) in ("Cc", "Zl", "Zp") else ch for ch in text)
+
+
 def _format(value: Any, dtype: str) -> str:
     if value is None:
         return ""
@@ -100,7 +117,7 @@ def _format(value: Any, dtype: str) -> str:
         return str(int(value))
     if dtype == "bool":
         return "True" if value else "False"
-    return str(value)
+    return one_line(str(value))
 
 
 def _parse(text: str, dtype: str):
@@ -210,7 +227,11 @@ class ResultsTable:
 
     def _load_existing(self) -> None:
         raw = self.path.read_bytes()
-        cut = raw.rfind(b"\n") + 1
+        try:
+            cut = intact_length(raw)
+        except ValueError as exc:
+            raise ResumeError(f"{self.path}: {exc}; use another --out folder or --no-resume "
+                              "to start afresh") from None
         if cut < len(raw):                  # killed in the middle of a row: drop the fragment
             with open(self.path, "r+b") as fh:
                 fh.truncate(cut)
@@ -259,6 +280,43 @@ def _write_json(path: Path, data: dict) -> None:
     tmp = path.with_name(path.name + ".partial")
     tmp.write_text(json.dumps(data, indent=1, sort_keys=False) + "\n", encoding="utf-8")
     os.replace(tmp, path)
+
+
+def intact_length(raw: bytes) -> int:
+    """Length in bytes of the header and the complete rows at the start of a table's bytes.
+
+    A row is complete when it has every column and ends with a newline outside quotes.  Only
+    the last record may be incomplete (torn by a kill during its write): its length is left
+    out, whatever it contains.  An incomplete record followed by more data is corruption,
+    not a torn write, and raises ValueError (naming the line).
+    """
+    pos = 0
+
+    def lines():
+        nonlocal pos
+        for line in io.BytesIO(raw):     # splits after b"\n" only, never inside a character
+            pos += len(line)
+            yield line.decode("utf-8", "surrogateescape")
+
+    reader = csv.reader(lines(), strict=True)
+    good, line_no, ncols = 0, 1, None
+    while True:
+        try:
+            record = next(reader)
+        except StopIteration:
+            return good
+        except csv.Error as exc:         # an unclosed quote: torn if it runs to the end
+            if pos == len(raw):
+                return good
+            raise ValueError(f"line {line_no}: {exc}") from None
+        if ncols is None:
+            ncols = len(record)          # the header
+        if len(record) != ncols or raw[pos - 1:pos] != b"\n":
+            if pos == len(raw):
+                return good
+            raise ValueError(f"line {line_no} has {len(record)} fields, expected {ncols}")
+        good = pos
+        line_no = reader.line_num + 1
 
 
 def read_table_rows(path: str | os.PathLike) -> list[dict[str, Any]]:
