@@ -205,6 +205,123 @@ def test_spec_errors_name_the_key(path, value, message):
     assert str(err.value).startswith("t.toml: ")
 
 
+def _peak_parse(data, **kw):
+    """parse_spec's result (or SpecError) and the peak memory it allocated [bytes]."""
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        try:
+            out = parse_spec(data, where="t.toml", **kw)
+        except SpecError as exc:
+            out = exc
+        return out, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize("path, value, n, memory", [
+    ("parameters.R", {"linspace": [1e-6, 1e-5, 10**10]}, "at least 10000000000 cases",
+     "~25 TB"),
+    ("parameters.mu", {"logspace": [1e3, 1e5, 100_001]}, "at least 100001 cases", "~250 MB"),
+    ("sweep.samples", 10**12, "1000000000000 cases", "~2.5 PB"),
+])
+def test_impossible_case_counts_are_refused_before_anything_is_built(path, value, n, memory):
+    """Issue 15 item 12: a spec beyond the stated case limit is a spec error that names the
+    count and the memory it would need, found before any axis or case is built."""
+    d = mutate(path, value)
+    if path == "sweep.samples":
+        d["parameters"]["mu"] = {"uniform": [1e3, 2e3]}
+    err, peak = _peak_parse(d)
+    assert isinstance(err, SpecError), err
+    msg = str(err)
+    assert msg.startswith("t.toml: ") and n in msg and "exceed the limit of 100000" in msg
+    assert memory in msg and "max_cases" in msg and "--max-cases" in msg
+    assert peak < 1_000_000
+
+
+def test_two_long_axes_are_refused_and_the_limit_can_be_raised():
+    """Two 1e5-point axes (1e10 cases): refused, though each axis alone is within the limit;
+    a raised limit (the spec's [sweep] max_cases, or the caller's) admits a big sweep,
+    whose expansion is then only as large as its cases."""
+    from contact_fmu.sweep.spec import MAX_CASES
+    axis = [1e-6 * (1 + i / 1e5) for i in range(100_000)]
+    d = mutate("parameters.R", axis)
+    d["parameters"]["mu"] = [1e3 + i for i in range(100_000)]
+    err, _ = _peak_parse(d)
+    assert isinstance(err, SpecError) and "10000000000 cases (R 100000 x mu 100000)" in str(err)
+    d["parameters"]["mu"] = [1e3, 2e3, 3e3]            # 300 000 cases
+    assert isinstance(_peak_parse(d)[0], SpecError)
+    d.setdefault("sweep", {})["max_cases"] = 300_000
+    spec = parse_spec(d)
+    assert spec.n_cases == 300_000 and spec.max_cases == 300_000
+    assert spec.sha256 == parse_spec(d, max_cases=10**6).sha256    # the limit is not hashed
+    assert isinstance(_peak_parse(d, max_cases=299_999)[0], SpecError)  # the caller overrides
+    assert parse_spec(BASE).max_cases == MAX_CASES
+    for bad in (0, -1, 1.5, "many", True):
+        err, _ = _peak_parse(mutate("sweep.max_cases", bad))
+        assert isinstance(err, SpecError) and "sweep.max_cases: must be an integer >= 1" in str(err)
+
+
+@pytest.mark.parametrize("steps", [10**11, [10, 10**9], {"values": [2, 1_000_001]}])
+def test_steps_are_capped_with_the_memory_needed(steps):
+    from contact_fmu.sweep.spec import MAX_STEPS
+    err, peak = _peak_parse(mutate("cycle.steps", steps))
+    assert isinstance(err, SpecError), err
+    msg = str(err)
+    assert msg.startswith("t.toml: cycle.steps: ") and f"exceed the cap of {MAX_STEPS}" in msg
+    assert " of memory for its input samples" in msg and peak < 1_000_000
+    assert parse_spec(mutate("cycle.steps", MAX_STEPS)).cases()[0]["steps"] == MAX_STEPS
+
+
+@pytest.mark.parametrize("key", ["start", "approach", "retract"])
+@pytest.mark.parametrize("value", [math.inf, -math.inf, math.nan])
+def test_cycle_inputs_must_be_finite(key, value):
+    err, _ = _peak_parse(mutate(f"cycle.{key}", [1.0, value]))
+    assert isinstance(err, SpecError) and f"cycle.{key}: must be a finite number" in str(err)
+
+
+def test_case_limit_property():
+    """Property: whatever the grid sizes (up to 1e12 per axis), samples and limit, a spec is
+    accepted exactly when its cases fit the limit, n_cases is their product, and parsing
+    allocates in proportion to what was accepted, never to what was asked."""
+    import re
+
+    pytest.importorskip("hypothesis")
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    size = st.integers(1, 10**12) | st.integers(1, 40)
+    axis = st.tuples(st.sampled_from(["linspace", "logspace"]), size)
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(st.dictionaries(st.sampled_from(["R", "mu", "sigma", "W", "nu"]), axis, max_size=4),
+           st.integers(1, 10**6) | st.integers(1, 30), st.integers(1, 5000),
+           st.booleans())
+    def check(axes, samples, limit, in_spec):
+        d = mutate("parameters.R", 1e-5)
+        for k, (form, n) in axes.items():
+            d["parameters"][k] = {form: [0.1, 0.4, n]}
+        if samples > 1:
+            d["parameters"]["nu"] = {"uniform": [0.3, 0.5]}
+            d["sweep"] = {"samples": samples}
+        if in_spec:
+            d.setdefault("sweep", {})["max_cases"] = limit
+        got, peak = _peak_parse(d, **({} if in_spec else {"max_cases": limit}))
+        want = math.prod(n for k, (_, n) in axes.items() if not (k == "nu" and samples > 1))
+        want *= samples
+        if want > limit:
+            assert isinstance(got, SpecError), got
+            m = re.search(r": (at least )?(\d+) cases \(", str(got))
+            assert m and limit < int(m[2]) <= want and (int(m[2]) == want or m[1]), got
+            assert f"exceed the limit of {limit}:" in str(got)
+        else:
+            assert not isinstance(got, SpecError), got
+            assert got.n_cases == want
+        assert peak < 200_000 + 200 * min(want, limit)
+
+    check()
+
+
 def test_physically_invalid_values_are_cases_not_spec_errors():
     s = parse_spec(mutate("parameters.mu", [-1.0, 0.0, 1e3]))
     assert [c["mu"] for c in s.cases()] == [-1.0, 0.0, 1e3]
@@ -353,6 +470,18 @@ def test_adhesionless_case_and_a_cycle_that_does_not_turn(digest):
     assert row["a_max_m"] > 0.0 and abs(row["W_ext_J"]) <= 1e-9 * E, (row["W_ext_J"], E)
     bad = sweep_runner.run_case(one_case(approach=-5.0), digest, OPTS)
     assert bad["status"] == "error" and "approach (-5.0) must exceed start" in bad["error"]
+
+
+def test_a_case_beyond_the_step_cap_given_directly_is_refused_not_allocated(digest):
+    """run_case is public: steps beyond the cap become an error row with the memory needed,
+    without building the inputs (a spec refuses them before any case)."""
+    import tracemalloc
+    tracemalloc.start()
+    row = sweep_runner.run_case(one_case(steps=10**11), digest, OPTS)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert row["status"] == "error" and "exceed the cap of 1000000" in row["error"]
+    assert "of memory for its input samples" in row["error"] and peak < 10_000_000
 
 
 def test_unregistered_fmu_is_a_recorded_error():
@@ -760,3 +889,24 @@ def test_cli_sweep_exit_status_says_whether_every_case_ran_ok(tmp_path, built_fm
         assert "1 of 2 cases failed" in captured.err and "exit status 1" in captured.err
     else:
         assert "failed" not in captured.err
+
+
+def test_cli_refuses_an_impossible_spec_before_any_work(tmp_path, capsys):
+    """Too many cases (--max-cases) or steps: exit 2 with the spec error, and no output
+    folder, FMU build or table."""
+    from contact_fmu.cli import build_parser, main
+    from contact_fmu.sweep.spec import MAX_CASES
+
+    spec = write_spec(tmp_path, KILL_SPEC)                      # 60 cases
+    out = tmp_path / "o"
+    assert main(["sweep", str(spec), "--serial", "--out", str(out), "--max-cases", "59"]) == 2
+    err = capsys.readouterr().err
+    assert "60 cases (R 20 x mu 3) exceed the limit of 59" in err and "memory" in err
+    big = write_spec(tmp_path, KILL_SPEC.replace("steps = 12", "steps = 100000000000"), "b.toml")
+    assert main(["sweep", str(big), "--serial", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "cycle.steps: 100000000000 steps per leg exceed the cap" in err and "TB" in err
+    assert not out.exists()
+    sub = next(a for a in build_parser()._subparsers._group_actions[0].choices.items()
+               if a[0] == "sweep")[1]
+    assert f"else {MAX_CASES})" in " ".join(sub.format_help().split())

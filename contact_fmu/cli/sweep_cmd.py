@@ -40,6 +40,9 @@ def register(subparsers) -> None:
                    "(default); --no-resume starts afresh")
     p.add_argument("--fmu", metavar="PATH", default=None,
                    help="FMU to run (default: the spec's fmu.path, else build OUT/ContactFMU.fmu)")
+    p.add_argument("--max-cases", type=int, default=None, metavar="N",
+                   help="refuse a spec of more than N cases (default: the spec's "
+                   "[sweep] max_cases, else 100000); the refusal gives the memory needed")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -48,7 +51,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..sweep import load_spec, run_sweep
 
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, max_cases=args.max_cases)
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
     if args.batch < 1:

@@ -295,6 +295,10 @@ class CaseRunner:
         control = case["control"]
         start, approach, retract, steps = (case["start"], case["approach"], case["retract"],
                                            int(case["steps"]))
+        from .spec import steps_refusal
+        why = steps_refusal(steps)
+        if why:                 # a spec refuses it; a case given directly is refused here
+            raise _CaseFailed(f"cycle: {why}")
         if not (approach > start and approach > retract):
             raise _CaseFailed(f"cycle: approach ({approach!r}) must exceed start ({start!r}) "
                               f"and retract ({retract!r})")

@@ -7,6 +7,7 @@ approach–retract cycle each case runs::
     name = "fig10"              # default: the file's stem (output folder out/<name>)
     samples = 20                # random draws per grid point (required if any key is sampled)
     seed = 0                    # numpy default_rng seed
+    max_cases = 100000          # refuse a spec of more cases (default MAX_CASES)
 
     [parameters]                # R, mu, sigma, W required; nu = 0.5, control = "displacement",
     R = ...                     # jkr_fast_path = true by default; k_support required if a
@@ -46,8 +47,13 @@ case ids ``c000000, c000001, …`` and values are deterministic functions of the
 
 Physical validity (μ > 0, …) is *not* checked here: an invalid value becomes a case that
 fails in the FMU and is recorded with its error.  Structure is checked strictly: unknown
-sections or keys, wrong types, empty or inverted ranges and missing fields raise
-:class:`SpecError` naming the key.
+sections or keys, wrong types, empty or inverted ranges, non-finite cycle inputs and
+missing fields raise :class:`SpecError` naming the key.
+
+A spec that cannot run is refused here too, before anything is allocated, with the memory
+it would need: more than ``max_cases`` cases (:data:`MAX_CASES` unless the spec's
+``[sweep] max_cases`` or the caller raises it; the grid sizes are multiplied before any
+axis is built), or more than :data:`MAX_STEPS` steps per leg.
 """
 
 from __future__ import annotations
@@ -64,13 +70,28 @@ from typing import Any
 import numpy as np
 
 __all__ = ["SpecError", "SweepSpec", "Param", "PARAMETERS", "CYCLE", "CONTROL_MODES",
-           "load_spec", "parse_spec", "SPEC_FORMAT"]
+           "load_spec", "parse_spec", "SPEC_FORMAT", "MAX_CASES", "MAX_STEPS"]
 
 #: Bumped when the meaning of a spec (and so of its hash) changes.
 SPEC_FORMAT = "contact_fmu-sweep-spec-1"
 
 CONTROL_MODES = ("displacement", "load", "compliant")
 _REQUIRED = object()
+
+#: Default limit on the cases of one sweep (``[sweep] max_cases``, ``--max-cases`` raise it):
+#: about 250 MB of memory at :data:`CASE_MEMORY_BYTES` a case.
+MAX_CASES = 100_000
+#: Cap on ``cycle.steps`` (communication steps per leg): a case at the cap holds ~48 MB of
+#: input samples and makes 2·10⁶ FMU steps (about a minute).
+MAX_STEPS = 1_000_000
+#: Memory a sweep holds per case (measured: its expanded case ~0.6 kB, and its row read back
+#: to sort the table and draw the plots ~1.6 kB, plus the resume index).
+CASE_MEMORY_BYTES = 2_500
+#: Bytes of CSV table per case (measured: ~430 for an ok row with every column).
+ROW_BYTES = 430
+#: Peak bytes of input samples per step of a leg while a case runs (each leg's np.linspace,
+#: their concatenation and its scaled copy: 8 + 8 + 16 + 16).
+STEP_MEMORY_BYTES = 48
 
 
 @dataclass(frozen=True)
@@ -115,7 +136,7 @@ _BY_NAME = {p.name: p for p in PARAMETERS + CYCLE}
 CYCLE_UNITS = ("jkr", "si")
 
 _SECTIONS = {
-    "sweep": {"name", "samples", "seed"},
+    "sweep": {"name", "samples", "seed", "max_cases"},
     "parameters": {p.name for p in PARAMETERS},
     "cycle": {p.name for p in CYCLE} | {"units", "dt"},
     "output": {"theory", "plots", "refine"},
@@ -157,6 +178,8 @@ class SweepSpec:
         FMU to use (default: build one into the output folder).
     source : Path or None
         The file the spec was read from.
+    max_cases : int
+        The case limit this spec was checked against (not part of its hash).
     """
 
     name: str
@@ -172,6 +195,7 @@ class SweepSpec:
     refine: bool = True
     fmu_path: Path | None = None
     source: Path | None = None
+    max_cases: int = MAX_CASES
     _cases: list | None = field(default=None, repr=False, compare=False)
 
     # -------------------------------------------------------------------------------
@@ -206,8 +230,10 @@ class SweepSpec:
 # ----------------------------------------------------------------------------------------
 # Reading
 # ----------------------------------------------------------------------------------------
-def load_spec(path: str | os.PathLike) -> SweepSpec:
+def load_spec(path: str | os.PathLike, *, max_cases: int | None = None) -> SweepSpec:
     """Read and validate a sweep spec (TOML; YAML if the file ends in .yaml/.yml).
+
+    ``max_cases`` overrides the spec's ``[sweep] max_cases`` (default :data:`MAX_CASES`).
 
     Raises
     ------
@@ -242,7 +268,7 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
             data = tomllib.loads(text.decode("utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise SpecError(f"{where}: not valid TOML: {exc}") from None
-    spec = parse_spec(data, where=where, default_name=path.stem)
+    spec = parse_spec(data, where=where, default_name=path.stem, max_cases=max_cases)
     spec.source = path
     if spec.fmu_path is not None and not spec.fmu_path.is_absolute():
         spec.fmu_path = (path.parent / spec.fmu_path).resolve()
@@ -268,8 +294,13 @@ def _yaml_loader(yaml):
     return Loader
 
 
-def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep") -> SweepSpec:
-    """Validate a spec given as a dict (the parsed TOML/YAML); see the module docstring."""
+def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep",
+               max_cases: int | None = None) -> SweepSpec:
+    """Validate a spec given as a dict (the parsed TOML/YAML); see the module docstring.
+
+    ``max_cases`` overrides the spec's ``[sweep] max_cases`` (default :data:`MAX_CASES`): a
+    spec of more cases is refused (:class:`SpecError`, with the memory it would need).
+    """
     if not isinstance(data, dict):
         raise SpecError(f"{where}: the spec must be a table of sections (got {type(data).__name__})")
     for sec, val in data.items():
@@ -295,6 +326,12 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep") 
     seed = sweep.get("seed", 0)
     if not _is_int(seed) or seed < 0:
         raise err("sweep.seed", f"must be an integer >= 0 (got {seed!r})")
+    if max_cases is None:
+        max_cases = sweep.get("max_cases", MAX_CASES)
+        if not _is_int(max_cases) or max_cases < 1:
+            raise err("sweep.max_cases", f"must be an integer >= 1 (got {max_cases!r})")
+    elif not _is_int(max_cases) or max_cases < 1:
+        raise SpecError(f"{where}: the case limit must be an integer >= 1 (got {max_cases!r})")
 
     axes: dict[str, list] = {}
     sampled: dict[str, tuple[str, list]] = {}
@@ -308,7 +345,10 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep") 
                     raise err(key, "missing (required)")
                 fixed[p.name] = p.default
                 continue
-            form, values = _parse_value(p, given[p.name], lambda m, k=key: err(k, m))
+            form, values = _parse_value(p, given[p.name], lambda m, k=key: err(k, m),
+                                        limit=max_cases,
+                                        too_many=lambda n, k=p.name: _too_many(
+                                            where, {k: n}, n, max_cases, True))
             if form == "fixed":
                 fixed[p.name] = values
             elif form in _GRID_FORMS:
@@ -336,6 +376,12 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep") 
                   f"({', '.join(sampled)})")
     else:
         samples = 1
+    n_cases = math.prod(len(v) for v in axes.values()) * samples
+    if n_cases > max_cases:
+        sizes = {k: len(v) for k, v in axes.items()}
+        if samples > 1:
+            sizes["samples"] = samples
+        raise _too_many(where, sizes, n_cases, max_cases)
 
     # control modes used, and what they need
     modes = set(_all_values("control", fixed, axes, sampled))
@@ -370,7 +416,40 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep") 
         fmu_path = Path(fmu_path)
 
     return SweepSpec(name=name, axes=axes, sampled=sampled, fixed=fixed, samples=samples,
-                     seed=int(seed), units=units, dt=float(dt), fmu_path=fmu_path, **opts)
+                     seed=int(seed), units=units, dt=float(dt), fmu_path=fmu_path,
+                     max_cases=int(max_cases), **opts)
+
+
+def _size(n: float) -> str:
+    """A byte count for a message: 3 significant digits, decimal units."""
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n < 999.5 or unit == "PB":
+            return f"{n:.3g} {unit}"
+        n /= 1000.0
+    raise AssertionError  # pragma: no cover
+
+
+def _too_many(where: str, sizes: dict[str, int], n: int, limit: int,
+              at_least: bool = False) -> SpecError:
+    """The refusal of a spec of ``n`` > ``limit`` cases (``at_least``: ``n`` is one axis,
+    refused before the others are read), with the memory and disk it needs."""
+    product = " x ".join(f"{k} {v}" for k, v in sizes.items())
+    return SpecError(
+        f"{where}: {'at least ' if at_least else ''}{n} cases ({product}) exceed the limit "
+        f"of {limit}: the sweep would hold "
+        f"~{_size(n * CASE_MEMORY_BYTES)} of memory ({CASE_MEMORY_BYTES} B a case) and "
+        f"write ~{_size(n * ROW_BYTES)} of table; split it, or raise the limit with "
+        "[sweep] max_cases = N in the spec or --max-cases N")
+
+
+def steps_refusal(steps: int) -> str | None:
+    """Why ``steps`` points per leg cannot run (None if they can): above :data:`MAX_STEPS`,
+    with the memory one case would need for its input samples."""
+    if steps <= MAX_STEPS:
+        return None
+    return (f"{steps} steps per leg exceed the cap of {MAX_STEPS}: one case would need "
+            f"~{_size(steps * STEP_MEMORY_BYTES)} of memory for its input samples "
+            f"({STEP_MEMORY_BYTES} B a step) and {2 * steps - 1} FMU steps")
 
 
 def _all_values(name, fixed, axes, sampled):
@@ -395,10 +474,15 @@ def _scalar(p: Param, v, err):
     if p.kind == "real":
         if not _is_real(v):
             raise err(f"must be a number [{p.unit}] (got {v!r})")
+        if p.unit == "cycle" and not math.isfinite(v):
+            raise err(f"must be a finite number (got {v!r})")
         return float(v)
     if p.kind == "int":
         if not _is_int(v) or v < 2:
             raise err(f"must be an integer >= 2 (got {v!r})")
+        why = steps_refusal(v)
+        if why:
+            raise err(why)
         return int(v)
     if p.kind == "bool":
         if not isinstance(v, bool):
@@ -411,8 +495,9 @@ def _scalar(p: Param, v, err):
     raise AssertionError(p.kind)  # pragma: no cover
 
 
-def _parse_value(p: Param, raw, err) -> tuple[str, Any]:
-    """(form, value): form "fixed" (value), a grid form (list) or a random form (args)."""
+def _parse_value(p: Param, raw, err, limit: int, too_many) -> tuple[str, Any]:
+    """(form, value): form "fixed" (value), a grid form (list) or a random form (args).
+    A grid axis longer than ``limit`` raises ``too_many(n)`` before it is built."""
     if isinstance(raw, list):
         raw = {"values": raw}
     if not isinstance(raw, dict):
@@ -424,6 +509,8 @@ def _parse_value(p: Param, raw, err) -> tuple[str, Any]:
     if form in ("values", "choice"):
         if not isinstance(args, list) or not args:
             raise err(f"{form} must be a non-empty list (got {args!r})")
+        if form == "values" and len(args) > limit:
+            raise too_many(len(args))
         return form, [_scalar(p, v, err) for v in args]
     if form not in _GRID_FORMS + _RANDOM_FORMS:
         raise err(f"unknown form {form!r} (allowed: {', '.join(_GRID_FORMS + _RANDOM_FORMS)})")
@@ -438,6 +525,8 @@ def _parse_value(p: Param, raw, err) -> tuple[str, Any]:
             raise err(f"{form} ends must be finite (got {args!r})")
         if n < 1:
             raise err(f"{form} needs n >= 1 (got {n})")
+        if n > limit:
+            raise too_many(n)
         if n > 1 and lo == hi:
             raise err(f"{form} with n = {n} needs start != stop (got {args!r})")
         if form == "logspace":
