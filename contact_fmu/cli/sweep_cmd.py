@@ -20,7 +20,9 @@ def register(subparsers) -> None:
         "both need the sweep extra (pip install \"contact_fmu[sweep]\"), --serial does not.",
         epilog="Exit status: 0 when every case ran ok; 1 when some case failed (status = "
         "error in the table; the summary names them) or the sweep is incomplete; 2 on a "
-        "bad spec or argument, or when Dask is not installed; 130 when interrupted.")
+        "bad spec (too many cases or steps: the message gives the memory needed) or "
+        "argument, or when Dask is not installed; 130 when interrupted (Ctrl-C): the case "
+        "in progress is not recorded, and a rerun resumes with it.")
     p.add_argument("spec", metavar="SPEC", help="sweep spec (.toml, .yaml)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="output folder (default: out/<sweep name>)")
@@ -49,6 +51,20 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    state: dict = {}
+    try:
+        return _run(args, state)
+    except KeyboardInterrupt:
+        # Ctrl-C anywhere (spec, FMU build, cases, plots) stops with 130; no case is
+        # recorded as failed by it (the serial path raises it between FMI calls, and the
+        # case in progress is not written), so a rerun resumes with that case
+        where = f" in {state['out'] / 'results.csv'}" if "out" in state else ""
+        print(f"\ninterrupted: the finished cases are{where}; rerun the same command to "
+              "resume", file=sys.stderr)
+        return 130
+
+
+def _run(args: argparse.Namespace, state: dict) -> int:
     from ..sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec, max_cases=args.max_cases)
@@ -59,19 +75,15 @@ def run(args: argparse.Namespace) -> int:
     if not args.serial:
         _require_dask()
     out = Path(args.out) if args.out else Path("out") / spec.name
+    state["out"] = out
     where = ("serially" if args.serial else f"on {args.scheduler}" if args.scheduler
              else f"on a local Dask cluster of {args.workers} workers")
     print(f"sweep {spec.name}: {spec.n_cases} cases {where} -> {out}", file=sys.stderr)
-    try:
-        res = run_sweep(spec, out, serial=args.serial, scheduler=args.scheduler,
-                        workers=args.workers, processes=not args.threads,
-                        resume=args.resume, fmu=args.fmu, batch=args.batch,
-                        progress=not args.no_progress,
-                        plots=False if args.no_plots else None)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: the finished cases are in {out / 'results.csv'}; rerun the "
-              "same command to resume", file=sys.stderr)
-        return 130
+    res = run_sweep(spec, out, serial=args.serial, scheduler=args.scheduler,
+                    workers=args.workers, processes=not args.threads,
+                    resume=args.resume, fmu=args.fmu, batch=args.batch,
+                    progress=not args.no_progress,
+                    plots=False if args.no_plots else None)
     print(res.summary())
     _report(res)
     # a sweep is a batch job: a script or CI must see failed cases without parsing the table

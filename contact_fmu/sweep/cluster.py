@@ -68,6 +68,10 @@ def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
                                        processes=processes, dashboard_address=None,
                                        silence_logs=logging.ERROR)
             client = own_client = Client(own_cluster)
+            if processes:
+                # A Ctrl-C reaches the whole process group: this process stops the sweep
+                # and closes the cluster, the workers (ours alone) need not see it too
+                client.run(_ignore_sigint)
     plugin = FMUPlugin(Path(fmu_path).read_bytes(), digest)
     futures: dict[str, tuple] = {}
     try:
@@ -115,6 +119,18 @@ def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def _ignore_sigint() -> bool:
+    """Run on a worker of our own LocalCluster (in its main thread, where signal handlers
+    are set): ignore SIGINT, which the interrupted parent handles for the whole cluster."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return True
 
 
 def _error_row(case: dict, opts: dict, message: str) -> dict:

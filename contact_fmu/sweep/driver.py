@@ -4,7 +4,10 @@ Both paths run the same case function (:func:`contact_fmu.sweep.runner.run_case`
 write the same table through :class:`~contact_fmu.sweep.output.ResultsTable`: one row per
 finished case, appended and flushed as it arrives, so an interrupted sweep resumes where
 it stopped.  Case ids are deterministic from the spec; a resume skips the ids already in
-the table and refuses a table made by another spec or FMU.
+the table and refuses a table made by another spec or FMU.  A Ctrl-C raises
+KeyboardInterrupt out of :func:`run_sweep` (the serial path holds it back while an FMI
+call runs, :mod:`.interrupt`) without recording the case in progress, which a resume
+reruns.
 
 The dask path is :mod:`contact_fmu.sweep.cluster` (imported only when used).
 """
@@ -17,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from . import runner
+from . import interrupt, runner
 from .output import ResultsTable
 from .spec import SweepSpec
 
@@ -163,9 +166,13 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, serial: bool = False,
         try:
             if serial:
                 digest = runner.register_fmu(fmu_path)
-                for case in todo:
-                    write(runner.run_case(case, digest, opts))
-                    bar.update(1)
+                # Ctrl-C is held back while the FMU (Python, on this thread) runs and raised
+                # between its calls: the case in progress is not written, a resume reruns it
+                with interrupt.deferred():
+                    for case in todo:
+                        interrupt.check()
+                        write(runner.run_case(case, digest, opts))
+                        bar.update(1)
             else:
                 from .cluster import run_on_dask
                 run_on_dask(todo, fmu_path, info["sha256"], opts, write, bar, spec,

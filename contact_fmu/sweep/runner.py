@@ -32,6 +32,8 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from . import interrupt
+
 __all__ = ["register_fmu", "install_fmu_bytes", "run_case", "run_cases", "fmu_info",
            "release", "cache_info", "CaseRunner"]
 
@@ -248,6 +250,13 @@ class CaseRunner:
 
     # --- one case -----------------------------------------------------------------------
     def run(self, case: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
+        """Run one case; return its row.  A Ctrl-C (SIGINT, main thread) is held back while
+        an FMI call runs and raised between two calls (:mod:`.interrupt`): the case is then
+        abandoned, no row."""
+        with interrupt.deferred():
+            return self._run_row(case, options)
+
+    def _run_row(self, case: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
         from fmpy.fmi1 import FMICallException
 
         row = _base_row(case, options)
@@ -323,7 +332,10 @@ class CaseRunner:
         dt = float(opts.get("dt", 1e-3))
         R = float(case["R"])
 
+        check = interrupt.check
+
         def peek(x):
+            check()                 # a deferred Ctrl-C stops the case here, between calls
             f.setReal(vx, [x])
             F, a, d = f.getReal(vreal)
             inc, ok = f.getBoolean(vbool)
