@@ -262,6 +262,19 @@ def test_two_long_axes_are_refused_and_the_limit_can_be_raised():
         assert isinstance(err, SpecError) and "sweep.max_cases: must be an integer >= 1" in str(err)
 
 
+def test_a_raised_limit_still_refuses_what_memory_cannot_hold(monkeypatch):
+    from contact_fmu.sweep import spec as spec_mod
+    d = mutate("parameters.R", {"logspace": [1e-6, 1e-5, 4000]})
+    d["sweep"] = {"max_cases": 10**12}
+    assert parse_spec(d).n_cases == 4000
+    monkeypatch.setattr(spec_mod, "physical_memory", lambda: 8_000_000)   # 8 MB
+    err, _ = _peak_parse(d)
+    assert isinstance(err, SpecError)
+    assert "4000 cases (R 4000) would hold ~10 MB of memory" in str(err)
+    assert "more than this machine's 8 MB" in str(err)
+    assert parse_spec(mutate("parameters.R", [1e-6, 2e-6])).n_cases == 2
+
+
 @pytest.mark.parametrize("steps", [10**11, [10, 10**9], {"values": [2, 1_000_001]}])
 def test_steps_are_capped_with_the_memory_needed(steps):
     from contact_fmu.sweep.spec import MAX_STEPS

@@ -53,7 +53,8 @@ missing fields raise :class:`SpecError` naming the key.
 A spec that cannot run is refused here too, before anything is allocated, with the memory
 it would need: more than ``max_cases`` cases (:data:`MAX_CASES` unless the spec's
 ``[sweep] max_cases`` or the caller raises it; the grid sizes are multiplied before any
-axis is built), or more than :data:`MAX_STEPS` steps per leg.
+axis is built), more cases than this machine's memory holds whatever the limit, or more
+than :data:`MAX_STEPS` steps per leg.
 """
 
 from __future__ import annotations
@@ -377,11 +378,18 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep",
     else:
         samples = 1
     n_cases = math.prod(len(v) for v in axes.values()) * samples
+    sizes = {k: len(v) for k, v in axes.items()}
+    if samples > 1:
+        sizes["samples"] = samples
     if n_cases > max_cases:
-        sizes = {k: len(v) for k, v in axes.items()}
-        if samples > 1:
-            sizes["samples"] = samples
         raise _too_many(where, sizes, n_cases, max_cases)
+    ram = physical_memory()
+    if ram and n_cases * CASE_MEMORY_BYTES > ram:      # a raised limit cannot make it fit
+        product = " x ".join(f"{k} {v}" for k, v in sizes.items())
+        raise SpecError(f"{where}: {n_cases} cases ({product}) would hold "
+                        f"~{_size(n_cases * CASE_MEMORY_BYTES)} of memory "
+                        f"({CASE_MEMORY_BYTES} B a case), more than this machine's "
+                        f"{_size(ram)}: split the sweep")
 
     # control modes used, and what they need
     modes = set(_all_values("control", fixed, axes, sampled))
@@ -418,6 +426,14 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep",
     return SweepSpec(name=name, axes=axes, sampled=sampled, fixed=fixed, samples=samples,
                      seed=int(seed), units=units, dt=float(dt), fmu_path=fmu_path,
                      max_cases=int(max_cases), **opts)
+
+
+def physical_memory() -> int | None:
+    """This machine's physical memory [bytes], or None where the OS does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return None
 
 
 def _size(n: float) -> str:
