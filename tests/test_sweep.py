@@ -95,7 +95,14 @@ def test_example_specs_parse():
     R = sorted({c["R"] for c in fig10.cases()})
     assert len(R) == 10 and R[0] == 3e-6 and R[-1] == 30e-6
     assert np.allclose(np.diff(np.log(R)), math.log(10) / 9, rtol=1e-12)
-    assert {c["sigma"] for c in fig10.cases()} == {0.0, 0.02}
+    assert {c["sigma"] for c in fig10.cases()} == {0.0, 0.042}
+    assert small.warnings == fig10.warnings == []
+    # the paper's text: alpha = sigma/(2 mu R) of the 1 kPa gel is at least ~0.7, and
+    # Young-Dupre W <= 2 sigma holds for every case with surface tension
+    gel = [c for c in fig10.cases() if c["sigma"] > 0.0]
+    assert min(c["sigma"] / (2 * c["mu"] * c["R"]) for c in gel if c["mu"] == 1e3) == \
+        pytest.approx(0.7, rel=1e-12)
+    assert all(c["W"] <= 2 * c["sigma"] for c in gel)
 
 
 def test_grid_expansion_order_ids_and_defaults():
@@ -335,6 +342,43 @@ def test_case_limit_property():
     check()
 
 
+@pytest.mark.parametrize("sigma, W, warn", [
+    (0.02, 0.05, "W up to 0.05 J/m^2 exceeds 2 sigma = 0.04 N/m"),
+    (0.0, 0.05, None),                                       # JKR: the tension neglected
+    ([0.0, 0.03], [0.05, 0.07], "W up to 0.07 J/m^2 exceeds 2 sigma = 0.06 N/m"),
+    ([0.0, 0.03], [0.05, 0.06], None),                       # W = 2 sigma: complete wetting
+    ({"uniform": [0.01, 0.1]}, 0.03, "exceeds 2 sigma = 0.02 N/m"),
+    ({"uniform": [0.0, 0.1]}, 1e-6, "exceeds 2 sigma = 0.0 N/m"),   # draws near 0
+    ({"loguniform": [0.02, 0.1]}, {"uniform": [0.01, 0.04]}, None),
+    ({"choice": [0.0, 0.01]}, {"loguniform": [0.001, 0.03]}, "W up to 0.03 J/m^2"),
+    (0.042, 0.071, None),                                    # the gel of sweeps/fig10.toml
+])
+def test_young_dupre_warning(sigma, W, warn):
+    """W > 2 sigma (sigma > 0) breaks Young-Dupre (5)-(6): a warning, not an error."""
+    d = mutate("parameters.sigma", sigma)
+    d["parameters"]["W"] = W
+    if any(isinstance(v, dict) and set(v) & {"uniform", "loguniform", "choice"}
+           for v in (sigma, W)):
+        d["sweep"] = {"samples": 3}
+    spec = parse_spec(d, where="t.toml")
+    if warn is None:
+        assert spec.warnings == []
+    else:
+        assert len(spec.warnings) == 1 and warn in spec.warnings[0]
+        assert spec.warnings[0].startswith("t.toml: parameters.W: ")
+        assert "Young-Dupre" in spec.warnings[0]
+
+
+def test_cli_prints_spec_warnings(tmp_path, capsys):
+    from contact_fmu.cli import main
+    spec = write_spec(tmp_path, KILL_SPEC.replace("sigma = 0.0", "sigma = 0.01"))
+    assert main(["sweep", str(spec), "--serial", "--out", str(tmp_path / "o"),
+                 "--fmu", str(tmp_path / "none.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert "contact-fmu sweep: warning: spec.toml: parameters.W: W up to 0.05" in err
+    assert "FMU not found" in err
+
+
 def test_physically_invalid_values_are_cases_not_spec_errors():
     s = parse_spec(mutate("parameters.mu", [-1.0, 0.0, 1e3]))
     assert [c["mu"] for c in s.cases()] == [-1.0, 0.0, 1e3]
@@ -358,8 +402,8 @@ def test_yaml_and_toml_give_the_same_spec(tmp_path):
           R: {logspace: [3.0e-6, 30.0e-6, 2]}
           mu: [1.0e3, 167.0e3]
           nu: 0.5
-          sigma: [0.0, 0.02]
-          W: 0.05
+          sigma: [0.0, 0.042]
+          W: 0.071
           control: [displacement, load]
         cycle: {units: jkr, start: -2.0, approach: 4.0, retract: -4.0, steps: 60}
     """, "small.yaml")

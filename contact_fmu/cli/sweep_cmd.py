@@ -68,6 +68,8 @@ def _run(args: argparse.Namespace, state: dict) -> int:
     from ..sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec, max_cases=args.max_cases)
+    for w in spec.warnings:
+        print(f"contact-fmu sweep: warning: {w}", file=sys.stderr)
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
     if args.batch < 1:

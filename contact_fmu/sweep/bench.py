@@ -4,7 +4,7 @@
                                       [--workers 2] [--batch 1 8]
 
 The default workload is the Fig.-10 sweep (``sweeps/fig10.toml`` if present, else the
-same grid built in code: 80 load-controlled cycles, half JKR, half σ = 0.02 N/m).  Each
+same grid built in code: 80 load-controlled cycles, half JKR, half σ = 0.042 N/m).  Each
 figure is the median over ``--repeats`` runs of the full :func:`run_sweep` path (cases,
 CSV rows, no plots) timed with ``time.perf_counter``:
 
@@ -34,7 +34,7 @@ from .spec import SweepSpec, load_spec, parse_spec
 FIG10 = {
     "sweep": {"name": "bench-fig10"},
     "parameters": {"R": {"logspace": [3e-6, 30e-6, 10]}, "mu": [1e3, 10e3, 50e3, 167e3],
-                   "nu": 0.5, "sigma": [0.0, 0.02], "W": 0.05, "control": "load"},
+                   "nu": 0.5, "sigma": [0.0, 0.042], "W": 0.071, "control": "load"},
     "cycle": {"units": "jkr", "start": -0.5, "approach": 1.0, "retract": -1.5, "steps": 30},
 }
 

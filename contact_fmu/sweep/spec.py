@@ -181,6 +181,9 @@ class SweepSpec:
         The file the spec was read from.
     max_cases : int
         The case limit this spec was checked against (not part of its hash).
+    warnings : list of str
+        Physically doubtful but runnable choices (a work of adhesion beyond Young–Dupré's
+        2σ); ``contact-fmu sweep`` prints them.
     """
 
     name: str
@@ -197,6 +200,7 @@ class SweepSpec:
     fmu_path: Path | None = None
     source: Path | None = None
     max_cases: int = MAX_CASES
+    warnings: list[str] = field(default_factory=list, compare=False)
     _cases: list | None = field(default=None, repr=False, compare=False)
 
     # -------------------------------------------------------------------------------
@@ -425,7 +429,38 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep",
 
     return SweepSpec(name=name, axes=axes, sampled=sampled, fixed=fixed, samples=samples,
                      seed=int(seed), units=units, dt=float(dt), fmu_path=fmu_path,
-                     max_cases=int(max_cases), **opts)
+                     max_cases=int(max_cases),
+                     warnings=_young_dupre(where, fixed, axes, sampled), **opts)
+
+
+def _young_dupre(where, fixed, axes, sampled) -> list[str]:
+    """A warning if some case may have W > 2σ with σ > 0.
+
+    Young–Dupré, W = σ + γ_RA − γ_RS = σ (1 − cos θ_p) (the paper's (5)–(6), θ_p the angle
+    of the substrate's surface at the contact line), bounds the work of adhesion of a
+    substrate with surface tension σ by 2σ (θ_p = π).  The law is
+    defined beyond it, but no sphere–substrate pair has such values.  σ = 0 is JKR, where
+    the substrate's tension is neglected on purpose: exempt.  Ranges count by their ends.
+    """
+    def reach(name):
+        if name in sampled and sampled[name][0] in ("uniform", "loguniform"):
+            return list(sampled[name][1])
+        return [v for v in _all_values(name, fixed, axes, sampled)
+                if _is_real(v) and math.isfinite(v)]
+
+    sigmas = reach("sigma")
+    ranged = "sigma" in sampled and sampled["sigma"][0] != "choice"
+    positive = [x for x in sigmas if x > 0.0] + ([sigmas[0]] if ranged else [])
+    Ws = reach("W")
+    if not positive or not Ws:
+        return []
+    s_min, W_max = min(positive), max(Ws)
+    if not W_max > 2.0 * s_min:
+        return []
+    return [f"{where}: parameters.W: W up to {W_max!r} J/m^2 exceeds 2 sigma = "
+            f"{2.0 * s_min!r} N/m for some case with sigma > 0: Young-Dupre "
+            "(W = sigma (1 - cos theta_p) <= 2 sigma, eqs. (5)-(6)) admits no such sphere and "
+            "substrate (sigma = 0, the JKR limit, is exempt)"]
 
 
 def physical_memory() -> int | None:
