@@ -97,7 +97,7 @@ def _assert_clean_stop(rc, err, table: Path, before: list):
     bad = [(r["case_id"], r["error"]) for r in rows if r["status"] != "ok"]
     assert not bad, (bad, err)
     if rc == 130:
-        assert "interrupted: the finished cases are in" in err, err
+        assert "interrupted: any finished cases are in" in err, err
     return [r["case_id"] for r in rows]
 
 

@@ -58,9 +58,11 @@ def run(args: argparse.Namespace) -> int:
         # Ctrl-C anywhere (spec, FMU build, cases, plots) stops with 130; no case is
         # recorded as failed by it (the serial path raises it between FMI calls, and the
         # case in progress is not written), so a rerun resumes with that case
-        where = f" in {state['out'] / 'results.csv'}" if "out" in state else ""
-        print(f"\ninterrupted: the finished cases are{where}; rerun the same command to "
-              "resume", file=sys.stderr)
+        if "out" in state:
+            print(f"\ninterrupted: any finished cases are in {state['out'] / 'results.csv'}; "
+                  "rerun the same command to resume", file=sys.stderr)
+        else:
+            print("\ninterrupted before the sweep started", file=sys.stderr)
         return 130
 
 
@@ -68,6 +70,7 @@ def _run(args: argparse.Namespace, state: dict) -> int:
     from ..sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec, max_cases=args.max_cases)
+    out = state["out"] = Path(args.out) if args.out else Path("out") / spec.name
     for w in spec.warnings:
         print(f"contact-fmu sweep: warning: {w}", file=sys.stderr)
     if args.workers < 1:
@@ -76,8 +79,6 @@ def _run(args: argparse.Namespace, state: dict) -> int:
         raise ValueError(f"--batch must be >= 1 (got {args.batch})")
     if not args.serial:
         _require_dask()
-    out = Path(args.out) if args.out else Path("out") / spec.name
-    state["out"] = out
     where = ("serially" if args.serial else f"on {args.scheduler}" if args.scheduler
              else f"on a local Dask cluster of {args.workers} workers")
     print(f"sweep {spec.name}: {spec.n_cases} cases {where} -> {out}", file=sys.stderr)

@@ -46,7 +46,8 @@ then :data:`CYCLE`), each repeated ``[sweep] samples`` times with fresh random d
 case ids ``c000000, c000001, …`` and values are deterministic functions of the spec.
 
 Physical validity (μ > 0, …) is *not* checked here: an invalid value becomes a case that
-fails in the FMU and is recorded with its error.  Structure is checked strictly: unknown
+fails in the FMU and is recorded with its error; a work of adhesion beyond Young–Dupré's
+W <= 2σ (σ > 0) runs, with a warning in :attr:`SweepSpec.warnings`.  Structure is checked strictly: unknown
 sections or keys, wrong types, empty or inverted ranges, non-finite cycle inputs and
 missing fields raise :class:`SpecError` naming the key.
 
