@@ -300,6 +300,28 @@ def test_cycle_inputs_must_be_finite(key, value):
     assert isinstance(err, SpecError) and f"cycle.{key}: must be a finite number" in str(err)
 
 
+@pytest.mark.parametrize("path, value, message", [
+    ("cycle.retract", -1e308, "cycle.retract: the span from -1e+308 to approach 1e+308"),
+    ("cycle.start", [-1.0, -1e308], "cycle.start: the span from -1e+308"),
+    ("cycle.dt", 1e308, "cycle.dt: 1e+308 s x (2 steps - 1) = inf"),
+    ("cycle.retract", {"uniform": [-1e308, -1.0]}, "cycle.retract: the span from -1e+308"),
+])
+def test_cycles_whose_inputs_or_clock_overflow_are_spec_errors(path, value, message):
+    d = mutate(path, value)
+    d["cycle"]["approach"] = 1e308 if path != "cycle.dt" else 3.0
+    if isinstance(value, dict):
+        d["sweep"] = {"samples": 2}
+    err, _ = _peak_parse(d)
+    assert isinstance(err, SpecError) and message in str(err), err
+    d["cycle"]["approach"] = 3.0
+    if path == "cycle.dt":
+        d["cycle"]["dt"] = 1e300                   # 19 steps of 1e300 s: finite
+    else:
+        d["cycle"][path.split(".")[1]] = -4.0
+        d.pop("sweep", None)
+    assert parse_spec(d).n_cases >= 1
+
+
 def test_case_limit_property():
     """Property: whatever the grid sizes (up to 1e12 per axis), samples and limit, a spec is
     accepted exactly when its cases fit the limit, n_cases is their product, and parsing

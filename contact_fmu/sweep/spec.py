@@ -406,6 +406,18 @@ def parse_spec(data: dict, *, where: str = "spec", default_name: str = "sweep",
         if any(w == 0.0 for w in Ws):
             raise err("cycle.units", "'jkr' scales the cycle by the JKR pull-off scales, "
                       "which vanish for W = 0: use units = 'si' for adhesionless cases")
+    # the inputs span [min start/retract, max approach] and the clock runs to dt (2 steps - 1):
+    # both must be finite numbers, or every case's inputs or times overflow
+    ends = {k: _reach(k, fixed, axes, sampled) for k in ("start", "approach", "retract", "steps")}
+    if ends["approach"]:
+        top = max(ends["approach"])
+        for k in ("start", "retract"):
+            if ends[k] and not math.isfinite(top - min(ends[k])):
+                raise err(f"cycle.{k}", f"the span from {min(ends[k])!r} to approach "
+                          f"{top!r} overflows")
+    if ends["steps"] and not math.isfinite(dt * (2 * max(ends["steps"]) - 1)):
+        raise err("cycle.dt", f"{dt!r} s x (2 steps - 1) = inf: the cycle's end time "
+                  "overflows")
     # a cycle must turn at 'approach': check wherever all three are fixed
     start = fixed.get("start")
     if all(k in fixed for k in ("approach", "retract")):
@@ -443,16 +455,10 @@ def _young_dupre(where, fixed, axes, sampled) -> list[str]:
     defined beyond it, but no sphere–substrate pair has such values.  σ = 0 is JKR, where
     the substrate's tension is neglected on purpose: exempt.  Ranges count by their ends.
     """
-    def reach(name):
-        if name in sampled and sampled[name][0] in ("uniform", "loguniform"):
-            return list(sampled[name][1])
-        return [v for v in _all_values(name, fixed, axes, sampled)
-                if _is_real(v) and math.isfinite(v)]
-
-    sigmas = reach("sigma")
+    sigmas = [v for v in _reach("sigma", fixed, axes, sampled) if math.isfinite(v)]
     ranged = "sigma" in sampled and sampled["sigma"][0] != "choice"
     positive = [x for x in sigmas if x > 0.0] + ([sigmas[0]] if ranged else [])
-    Ws = reach("W")
+    Ws = [v for v in _reach("W", fixed, axes, sampled) if math.isfinite(v)]
     if not positive or not Ws:
         return []
     s_min, W_max = min(positive), max(Ws)
@@ -511,6 +517,14 @@ def _all_values(name, fixed, axes, sampled):
         form, args = sampled[name]
         return list(args) if form == "choice" else []
     return [fixed.get(name)]
+
+
+def _reach(name, fixed, axes, sampled) -> list:
+    """The numbers a key takes in some case: its fixed, grid or choice values, or the ends
+    of its random range."""
+    if name in sampled and sampled[name][0] in ("uniform", "loguniform"):
+        return list(sampled[name][1])
+    return [v for v in _all_values(name, fixed, axes, sampled) if _is_real(v)]
 
 
 def _is_int(v) -> bool:
