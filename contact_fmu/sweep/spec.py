@@ -47,9 +47,10 @@ case ids ``c000000, c000001, …`` and values are deterministic functions of the
 
 Physical validity (μ > 0, …) is *not* checked here: an invalid value becomes a case that
 fails in the FMU and is recorded with its error; a work of adhesion beyond Young–Dupré's
-W <= 2σ (σ > 0) runs, with a warning in :attr:`SweepSpec.warnings`.  Structure is checked strictly: unknown
-sections or keys, wrong types, empty or inverted ranges, non-finite cycle inputs and
-missing fields raise :class:`SpecError` naming the key.
+W <= 2σ (σ > 0) runs, with a warning in :attr:`SweepSpec.warnings`.  Structure is checked
+strictly: unknown sections or keys, wrong types, empty or inverted ranges, non-finite or
+overflowing cycle inputs and times, and missing fields raise :class:`SpecError` naming the
+key.
 
 A spec that cannot run is refused here too, before anything is allocated, with the memory
 it would need: more than ``max_cases`` cases (:data:`MAX_CASES` unless the spec's
