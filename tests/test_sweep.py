@@ -95,7 +95,14 @@ def test_example_specs_parse():
     R = sorted({c["R"] for c in fig10.cases()})
     assert len(R) == 10 and R[0] == 3e-6 and R[-1] == 30e-6
     assert np.allclose(np.diff(np.log(R)), math.log(10) / 9, rtol=1e-12)
-    assert {c["sigma"] for c in fig10.cases()} == {0.0, 0.02}
+    assert {c["sigma"] for c in fig10.cases()} == {0.0, 0.042}
+    assert small.warnings == fig10.warnings == []
+    # the paper's text: alpha = sigma/(2 mu R) of the 1 kPa gel is at least ~0.7, and
+    # Young-Dupre W <= 2 sigma holds for every case with surface tension
+    gel = [c for c in fig10.cases() if c["sigma"] > 0.0]
+    assert min(c["sigma"] / (2 * c["mu"] * c["R"]) for c in gel if c["mu"] == 1e3) == \
+        pytest.approx(0.7, rel=1e-12)
+    assert all(c["W"] <= 2 * c["sigma"] for c in gel)
 
 
 def test_grid_expansion_order_ids_and_defaults():
@@ -205,6 +212,195 @@ def test_spec_errors_name_the_key(path, value, message):
     assert str(err.value).startswith("t.toml: ")
 
 
+def _peak_parse(data, **kw):
+    """parse_spec's result (or SpecError) and the peak memory it allocated [bytes]."""
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        try:
+            out = parse_spec(data, where="t.toml", **kw)
+        except SpecError as exc:
+            out = exc
+        return out, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize("path, value, n, memory", [
+    ("parameters.R", {"linspace": [1e-6, 1e-5, 10**10]}, "at least 10000000000 cases",
+     "~25 TB"),
+    ("parameters.mu", {"logspace": [1e3, 1e5, 100_001]}, "at least 100001 cases", "~250 MB"),
+    ("sweep.samples", 10**12, "1000000000000 cases", "~2.5 PB"),
+])
+def test_impossible_case_counts_are_refused_before_anything_is_built(path, value, n, memory):
+    """Issue 15 item 12: a spec beyond the stated case limit is a spec error that names the
+    count and the memory it would need, found before any axis or case is built."""
+    d = mutate(path, value)
+    if path == "sweep.samples":
+        d["parameters"]["mu"] = {"uniform": [1e3, 2e3]}
+    err, peak = _peak_parse(d)
+    assert isinstance(err, SpecError), err
+    msg = str(err)
+    assert msg.startswith("t.toml: ") and n in msg and "exceed the limit of 100000" in msg
+    assert memory in msg and "max_cases" in msg and "--max-cases" in msg
+    assert peak < 1_000_000
+
+
+def test_two_long_axes_are_refused_and_the_limit_can_be_raised():
+    """Two 1e5-point axes (1e10 cases): refused, though each axis alone is within the limit;
+    a raised limit (the spec's [sweep] max_cases, or the caller's) admits a big sweep,
+    whose expansion is then only as large as its cases."""
+    from contact_fmu.sweep.spec import MAX_CASES
+    axis = [1e-6 * (1 + i / 1e5) for i in range(100_000)]
+    d = mutate("parameters.R", axis)
+    d["parameters"]["mu"] = [1e3 + i for i in range(100_000)]
+    err, _ = _peak_parse(d)
+    assert isinstance(err, SpecError) and "10000000000 cases (R 100000 x mu 100000)" in str(err)
+    d["parameters"]["mu"] = [1e3, 2e3, 3e3]            # 300 000 cases
+    assert isinstance(_peak_parse(d)[0], SpecError)
+    d.setdefault("sweep", {})["max_cases"] = 300_000
+    spec = parse_spec(d)
+    assert spec.n_cases == 300_000 and spec.max_cases == 300_000
+    assert spec.sha256 == parse_spec(d, max_cases=10**6).sha256    # the limit is not hashed
+    assert isinstance(_peak_parse(d, max_cases=299_999)[0], SpecError)  # the caller overrides
+    assert parse_spec(BASE).max_cases == MAX_CASES
+    for bad in (0, -1, 1.5, "many", True):
+        err, _ = _peak_parse(mutate("sweep.max_cases", bad))
+        assert isinstance(err, SpecError) and "sweep.max_cases: must be an integer >= 1" in str(err)
+
+
+def test_a_raised_limit_still_refuses_what_memory_cannot_hold(monkeypatch):
+    from contact_fmu.sweep import spec as spec_mod
+    d = mutate("parameters.R", {"logspace": [1e-6, 1e-5, 4000]})
+    d["sweep"] = {"max_cases": 10**12}
+    assert parse_spec(d).n_cases == 4000
+    monkeypatch.setattr(spec_mod, "physical_memory", lambda: 8_000_000)   # 8 MB
+    err, _ = _peak_parse(d)
+    assert isinstance(err, SpecError)
+    assert "4000 cases (R 4000) would hold ~10 MB of memory" in str(err)
+    assert "more than this machine's 8 MB" in str(err)
+    assert parse_spec(mutate("parameters.R", [1e-6, 2e-6])).n_cases == 2
+
+
+@pytest.mark.parametrize("steps", [10**11, [10, 10**9], {"values": [2, 1_000_001]}])
+def test_steps_are_capped_with_the_memory_needed(steps):
+    from contact_fmu.sweep.spec import MAX_STEPS
+    err, peak = _peak_parse(mutate("cycle.steps", steps))
+    assert isinstance(err, SpecError), err
+    msg = str(err)
+    assert msg.startswith("t.toml: cycle.steps: ") and f"exceed the cap of {MAX_STEPS}" in msg
+    assert " of memory for its input samples" in msg and peak < 1_000_000
+    assert parse_spec(mutate("cycle.steps", MAX_STEPS)).cases()[0]["steps"] == MAX_STEPS
+
+
+@pytest.mark.parametrize("key", ["start", "approach", "retract"])
+@pytest.mark.parametrize("value", [math.inf, -math.inf, math.nan])
+def test_cycle_inputs_must_be_finite(key, value):
+    err, _ = _peak_parse(mutate(f"cycle.{key}", [1.0, value]))
+    assert isinstance(err, SpecError) and f"cycle.{key}: must be a finite number" in str(err)
+
+
+@pytest.mark.parametrize("path, value, message", [
+    ("cycle.retract", -1e308, "cycle.retract: the span from -1e+308 to approach 1e+308"),
+    ("cycle.start", [-1.0, -1e308], "cycle.start: the span from -1e+308"),
+    ("cycle.dt", 1e308, "cycle.dt: 1e+308 s x (2 steps - 1) = inf"),
+    ("cycle.retract", {"uniform": [-1e308, -1.0]}, "cycle.retract: the span from -1e+308"),
+])
+def test_cycles_whose_inputs_or_clock_overflow_are_spec_errors(path, value, message):
+    d = mutate(path, value)
+    d["cycle"]["approach"] = 1e308 if path != "cycle.dt" else 3.0
+    if isinstance(value, dict):
+        d["sweep"] = {"samples": 2}
+    err, _ = _peak_parse(d)
+    assert isinstance(err, SpecError) and message in str(err), err
+    d["cycle"]["approach"] = 3.0
+    if path == "cycle.dt":
+        d["cycle"]["dt"] = 1e300                   # 19 steps of 1e300 s: finite
+    else:
+        d["cycle"][path.split(".")[1]] = -4.0
+        d.pop("sweep", None)
+    assert parse_spec(d).n_cases >= 1
+
+
+def test_case_limit_property():
+    """Property: whatever the grid sizes (up to 1e12 per axis), samples and limit, a spec is
+    accepted exactly when its cases fit the limit, n_cases is their product, and parsing
+    allocates in proportion to what was accepted, never to what was asked."""
+    import re
+
+    pytest.importorskip("hypothesis")
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    size = st.integers(1, 10**12) | st.integers(1, 40)
+    axis = st.tuples(st.sampled_from(["linspace", "logspace"]), size)
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(st.dictionaries(st.sampled_from(["R", "mu", "sigma", "W", "nu"]), axis, max_size=4),
+           st.integers(1, 10**6) | st.integers(1, 30), st.integers(1, 5000),
+           st.booleans())
+    def check(axes, samples, limit, in_spec):
+        d = mutate("parameters.R", 1e-5)
+        for k, (form, n) in axes.items():
+            d["parameters"][k] = {form: [0.1, 0.4, n]}
+        if samples > 1:
+            d["parameters"]["nu"] = {"uniform": [0.3, 0.5]}
+            d["sweep"] = {"samples": samples}
+        if in_spec:
+            d.setdefault("sweep", {})["max_cases"] = limit
+        got, peak = _peak_parse(d, **({} if in_spec else {"max_cases": limit}))
+        want = math.prod(n for k, (_, n) in axes.items() if not (k == "nu" and samples > 1))
+        want *= samples
+        if want > limit:
+            assert isinstance(got, SpecError), got
+            m = re.search(r": (at least )?(\d+) cases \(", str(got))
+            assert m and limit < int(m[2]) <= want and (int(m[2]) == want or m[1]), got
+            assert f"exceed the limit of {limit}:" in str(got)
+        else:
+            assert not isinstance(got, SpecError), got
+            assert got.n_cases == want
+        assert peak < 200_000 + 200 * min(want, limit)
+
+    check()
+
+
+@pytest.mark.parametrize("sigma, W, warn", [
+    (0.02, 0.05, "W up to 0.05 J/m^2 exceeds 2 sigma = 0.04 N/m"),
+    (0.0, 0.05, None),                                       # JKR: the tension neglected
+    ([0.0, 0.03], [0.05, 0.07], "W up to 0.07 J/m^2 exceeds 2 sigma = 0.06 N/m"),
+    ([0.0, 0.03], [0.05, 0.06], None),                       # W = 2 sigma: complete wetting
+    ({"uniform": [0.01, 0.1]}, 0.03, "exceeds 2 sigma = 0.02 N/m"),
+    ({"uniform": [0.0, 0.1]}, 1e-6, "exceeds 2 sigma = 0.0 N/m"),   # draws near 0
+    ({"loguniform": [0.02, 0.1]}, {"uniform": [0.01, 0.04]}, None),
+    ({"choice": [0.0, 0.01]}, {"loguniform": [0.001, 0.03]}, "W up to 0.03 J/m^2"),
+    (0.042, 0.071, None),                                    # the gel of sweeps/fig10.toml
+])
+def test_young_dupre_warning(sigma, W, warn):
+    """W > 2 sigma (sigma > 0) breaks Young-Dupre (5)-(6): a warning, not an error."""
+    d = mutate("parameters.sigma", sigma)
+    d["parameters"]["W"] = W
+    if any(isinstance(v, dict) and set(v) & {"uniform", "loguniform", "choice"}
+           for v in (sigma, W)):
+        d["sweep"] = {"samples": 3}
+    spec = parse_spec(d, where="t.toml")
+    if warn is None:
+        assert spec.warnings == []
+    else:
+        assert len(spec.warnings) == 1 and warn in spec.warnings[0]
+        assert spec.warnings[0].startswith("t.toml: parameters.W: ")
+        assert "Young-Dupre" in spec.warnings[0]
+
+
+def test_cli_prints_spec_warnings(tmp_path, capsys):
+    from contact_fmu.cli import main
+    spec = write_spec(tmp_path, KILL_SPEC.replace("sigma = 0.0", "sigma = 0.01"))
+    assert main(["sweep", str(spec), "--serial", "--out", str(tmp_path / "o"),
+                 "--fmu", str(tmp_path / "none.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert "contact-fmu sweep: warning: spec.toml: parameters.W: W up to 0.05" in err
+    assert "FMU not found" in err
+
+
 def test_physically_invalid_values_are_cases_not_spec_errors():
     s = parse_spec(mutate("parameters.mu", [-1.0, 0.0, 1e3]))
     assert [c["mu"] for c in s.cases()] == [-1.0, 0.0, 1e3]
@@ -228,8 +424,8 @@ def test_yaml_and_toml_give_the_same_spec(tmp_path):
           R: {logspace: [3.0e-6, 30.0e-6, 2]}
           mu: [1.0e3, 167.0e3]
           nu: 0.5
-          sigma: [0.0, 0.02]
-          W: 0.05
+          sigma: [0.0, 0.042]
+          W: 0.071
           control: [displacement, load]
         cycle: {units: jkr, start: -2.0, approach: 4.0, retract: -4.0, steps: 60}
     """, "small.yaml")
@@ -355,6 +551,18 @@ def test_adhesionless_case_and_a_cycle_that_does_not_turn(digest):
     assert bad["status"] == "error" and "approach (-5.0) must exceed start" in bad["error"]
 
 
+def test_a_case_beyond_the_step_cap_given_directly_is_refused_not_allocated(digest):
+    """run_case is public: steps beyond the cap become an error row with the memory needed,
+    without building the inputs (a spec refuses them before any case)."""
+    import tracemalloc
+    tracemalloc.start()
+    row = sweep_runner.run_case(one_case(steps=10**11), digest, OPTS)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert row["status"] == "error" and "exceed the cap of 1000000" in row["error"]
+    assert "of memory for its input samples" in row["error"] and peak < 10_000_000
+
+
 def test_unregistered_fmu_is_a_recorded_error():
     row = sweep_runner.run_case(one_case(), "0" * 64, OPTS)
     assert row["status"] == "error" and "not registered" in row["error"]
@@ -457,6 +665,140 @@ def test_resume_refuses_another_fmu_or_a_table_without_meta(tmp_path):
     with pytest.raises(ResumeError, match="without results.csv.meta.json"):
         ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
     assert len(read_table_rows(path)) == 1
+
+
+# --- text on one line; a torn last row, whatever it holds ----------------------------------
+#: Texts that break naive CSV handling: record separators of every kind (csv's \\r and \\n,
+#: and what str.splitlines also splits at), quotes, commas, NUL, non-ASCII.
+NASTY = ["line 1\nline 2", "a\r\nb", "cr\ronly", 'say "hi", then\n"quote', "nul\x00byte",
+         "tab\there", "ls\u2028ps\u2029nel\x85vt\x0bff\x0c", "µ = −5 Pa, ünïcode ✓", "\n",
+         '"', '",\n"']
+
+
+def table_bytes(rows, writer=None):
+    """Header + rows, as ResultsTable writes them (or with a plain csv writer: an older
+    table, whose quoted fields could hold line breaks)."""
+    import csv
+    import io
+
+    from contact_fmu.sweep.output import _header, format_row
+    buf = io.StringIO()
+    buf.write(_header())
+    for r in rows:
+        if writer is None:
+            buf.write(format_row(r))
+        else:
+            csv.writer(buf, lineterminator="\n").writerow([r.get(c, "") for c in COLUMN_NAMES])
+    return buf.getvalue().encode("utf-8")
+
+
+def test_error_text_is_written_on_one_line(tmp_path):
+    """Every text column (error, warnings, …) is one physical line and reads back as the
+    escaped text: nothing a message holds can split a row."""
+    from contact_fmu.sweep.output import ResultsTable, format_row, one_line
+
+    for text in NASTY:
+        esc = one_line(text)
+        assert len(esc.splitlines()) <= 1 and "\x00" not in esc
+        line = format_row({"case_id": "c000001", "status": "error", "error": text,
+                           "warnings": text})
+        assert line.endswith("\n") and line.count("\n") == 1 and "\r" not in line
+    assert one_line("plain text, µ ✓") == "plain text, µ ✓"          # nothing to escape
+    assert one_line("a\nb\x00") == "a\\nb\\x00"
+    spec = parse_spec(BASE)
+    path = tmp_path / "results.csv"
+    t = ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    for i, text in enumerate(NASTY):
+        t.append({"case_id": f"c{i:06d}", "status": "error", "error": text})
+    t.close()
+    assert path.read_bytes().count(b"\n") == 1 + len(NASTY)           # header + one per row
+    rows = read_table_rows(path)
+    assert [r["error"] for r in rows] == [one_line(x) for x in NASTY]
+
+
+@pytest.mark.parametrize("writer", [None, "plain csv"])
+def test_resume_drops_a_torn_last_row_whatever_it_holds(tmp_path, writer):
+    """Cut the table at every byte of its last row: resume keeps exactly the rows before it
+    (also in an older table whose quoted errors hold line breaks), then appends cleanly."""
+    from contact_fmu.sweep.output import ResultsTable, intact_length
+
+    spec = parse_spec(BASE)
+    # csv.writer with lineterminator "\\n" leaves a lone "\\r" unquoted, which no csv reader
+    # takes back: an older table never held a readable one, so that text is left out there
+    texts = NASTY if writer is None else [x for x in NASTY if "\r" not in x.replace("\r\n", "")]
+    rows = [{"case_id": f"c{i:06d}", "status": "error", "error": text, "mu_Pa": -5.0}
+            for i, text in enumerate(texts)]
+    whole = table_bytes(rows, writer)
+    assert intact_length(whole) == len(whole)
+    head = table_bytes(rows[:-1], writer)
+    for k in range(len(head), len(whole)):
+        assert intact_length(whole[:k]) == len(head), k
+    path = tmp_path / "results.csv"
+    ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"}).close()   # meta for this spec
+    for k in sorted({len(head) + 1, len(head) + 12, len(whole) - 3, len(whole) - 1}):
+        path.write_bytes(whole[:k])
+        t = ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+        assert list(t.done) == [r["case_id"] for r in rows[:-1]], k
+        assert t.append({"case_id": rows[-1]["case_id"], "status": "ok"})
+        t.close()
+        got = read_table_rows(path)
+        assert len(got) == len(rows) and got[-1]["status"] == "ok"
+
+
+def test_any_text_any_cut_property():
+    """Property: rows of arbitrary text in every text column are one line each and read back
+    as their escapes; a cut at any byte keeps exactly the rows that were complete."""
+    pytest.importorskip("hypothesis")
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from contact_fmu.sweep.output import _header, format_row, intact_length, one_line
+
+    text = st.text(st.characters(codec="utf-8"), max_size=12) | st.sampled_from(NASTY)
+    row = st.fixed_dictionaries({"case_id": text, "status": text, "error": text,
+                                 "warnings": text, "control": text,
+                                 "R_m": st.floats(allow_nan=False)})
+
+    @settings(max_examples=80, deadline=None, derandomize=True)
+    @given(st.lists(row, min_size=1, max_size=4), st.data())
+    def check(rows, data):
+        lines = [format_row(r).encode("utf-8") for r in rows]
+        assert all(ln.count(b"\n") == 1 and ln.endswith(b"\n") for ln in lines)
+        raw = _header().encode() + b"".join(lines)
+        ends = [len(_header().encode())]
+        for ln in lines:
+            ends.append(ends[-1] + len(ln))
+        cut = data.draw(st.integers(ends[0], len(raw)))
+        assert intact_length(raw[:cut]) == max(e for e in ends if e <= cut)
+        import csv
+        import io
+        got = list(csv.reader(io.StringIO(raw.decode("utf-8"), newline="")))[1:]
+        assert [g[1] for g in got] == [one_line(r["status"]) for r in rows]
+        assert [g[2] for g in got] == [one_line(r["error"]) for r in rows]
+
+    check()
+
+
+def test_resume_refuses_a_corrupt_row_before_the_end(tmp_path):
+    """Only the last row can be torn by a kill; a short row further up is corruption."""
+    from contact_fmu.sweep.output import ResultsTable
+
+    spec = parse_spec(BASE)
+    path = tmp_path / "results.csv"
+    ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"}).close()
+    rows = [{"case_id": f"c{i:06d}", "status": "ok"} for i in range(3)]
+    good = table_bytes(rows)
+    lines = good.split(b"\n")
+    lines[2] = lines[2][:10]                      # the 2nd row cut short, rows after it
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(ResumeError, match="line 3 has"):
+        ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    lines = good.split(b"\n")
+    lines[2] = lines[2] + b",extra"                # a row with a field too many, rows after it
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(ResumeError, match="line 3 has"):
+        ResultsTable(path, spec, {"guid": "{a}", "sha256": "aa"})
+    assert path.read_bytes() == b"\n".join(lines)   # refused: nothing truncated
 
 
 KILL_SPEC = """
@@ -626,3 +968,24 @@ def test_cli_sweep_exit_status_says_whether_every_case_ran_ok(tmp_path, built_fm
         assert "1 of 2 cases failed" in captured.err and "exit status 1" in captured.err
     else:
         assert "failed" not in captured.err
+
+
+def test_cli_refuses_an_impossible_spec_before_any_work(tmp_path, capsys):
+    """Too many cases (--max-cases) or steps: exit 2 with the spec error, and no output
+    folder, FMU build or table."""
+    from contact_fmu.cli import build_parser, main
+    from contact_fmu.sweep.spec import MAX_CASES
+
+    spec = write_spec(tmp_path, KILL_SPEC)                      # 60 cases
+    out = tmp_path / "o"
+    assert main(["sweep", str(spec), "--serial", "--out", str(out), "--max-cases", "59"]) == 2
+    err = capsys.readouterr().err
+    assert "60 cases (R 20 x mu 3) exceed the limit of 59" in err and "memory" in err
+    big = write_spec(tmp_path, KILL_SPEC.replace("steps = 12", "steps = 100000000000"), "b.toml")
+    assert main(["sweep", str(big), "--serial", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "cycle.steps: 100000000000 steps per leg exceed the cap" in err and "TB" in err
+    assert not out.exists()
+    sub = next(a for a in build_parser()._subparsers._group_actions[0].choices.items()
+               if a[0] == "sweep")[1]
+    assert f"else {MAX_CASES})" in " ".join(sub.format_help().split())

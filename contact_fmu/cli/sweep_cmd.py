@@ -20,7 +20,9 @@ def register(subparsers) -> None:
         "both need the sweep extra (pip install \"contact_fmu[sweep]\"), --serial does not.",
         epilog="Exit status: 0 when every case ran ok; 1 when some case failed (status = "
         "error in the table; the summary names them) or the sweep is incomplete; 2 on a "
-        "bad spec or argument, or when Dask is not installed; 130 when interrupted.")
+        "bad spec (too many cases or steps: the message gives the memory needed) or "
+        "argument, or when Dask is not installed; 130 when interrupted (Ctrl-C): the case "
+        "in progress is not recorded, and a rerun resumes with it.")
     p.add_argument("spec", metavar="SPEC", help="sweep spec (.toml, .yaml)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="output folder (default: out/<sweep name>)")
@@ -40,35 +42,51 @@ def register(subparsers) -> None:
                    "(default); --no-resume starts afresh")
     p.add_argument("--fmu", metavar="PATH", default=None,
                    help="FMU to run (default: the spec's fmu.path, else build OUT/ContactFMU.fmu)")
+    p.add_argument("--max-cases", type=int, default=None, metavar="N",
+                   help="refuse a spec of more than N cases (default: the spec's "
+                   "[sweep] max_cases, else 100000); the refusal gives the memory needed")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    state: dict = {}
+    try:
+        return _run(args, state)
+    except KeyboardInterrupt:
+        # Ctrl-C anywhere (spec, FMU build, cases, plots) stops with 130; no case is
+        # recorded as failed by it (the serial path raises it between FMI calls, and the
+        # case in progress is not written), so a rerun resumes with that case
+        if "out" in state:
+            print(f"\ninterrupted: any finished cases are in {state['out'] / 'results.csv'}; "
+                  "rerun the same command to resume", file=sys.stderr)
+        else:
+            print("\ninterrupted before the sweep started", file=sys.stderr)
+        return 130
+
+
+def _run(args: argparse.Namespace, state: dict) -> int:
     from ..sweep import load_spec, run_sweep
 
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec, max_cases=args.max_cases)
+    out = state["out"] = Path(args.out) if args.out else Path("out") / spec.name
+    for w in spec.warnings:
+        print(f"contact-fmu sweep: warning: {w}", file=sys.stderr)
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
     if args.batch < 1:
         raise ValueError(f"--batch must be >= 1 (got {args.batch})")
     if not args.serial:
         _require_dask()
-    out = Path(args.out) if args.out else Path("out") / spec.name
     where = ("serially" if args.serial else f"on {args.scheduler}" if args.scheduler
              else f"on a local Dask cluster of {args.workers} workers")
     print(f"sweep {spec.name}: {spec.n_cases} cases {where} -> {out}", file=sys.stderr)
-    try:
-        res = run_sweep(spec, out, serial=args.serial, scheduler=args.scheduler,
-                        workers=args.workers, processes=not args.threads,
-                        resume=args.resume, fmu=args.fmu, batch=args.batch,
-                        progress=not args.no_progress,
-                        plots=False if args.no_plots else None)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: the finished cases are in {out / 'results.csv'}; rerun the "
-              "same command to resume", file=sys.stderr)
-        return 130
+    res = run_sweep(spec, out, serial=args.serial, scheduler=args.scheduler,
+                    workers=args.workers, processes=not args.threads,
+                    resume=args.resume, fmu=args.fmu, batch=args.batch,
+                    progress=not args.no_progress,
+                    plots=False if args.no_plots else None)
     print(res.summary())
     _report(res)
     # a sweep is a batch job: a script or CI must see failed cases without parsing the table
