@@ -147,3 +147,21 @@ def test_fmu_option_with_a_file_that_is_not_the_contact_fmu(capsys, tmp_path, no
         assert str(path) in err and "--fmu" in err, err
         assert ("not an FMU" in err) if what != "lacks the variables" else \
             ("not a contact_fmu FMU" in err and "R, mu" in err), (what, err)
+
+
+def test_ctrl_c_anywhere_in_the_cli_is_exit_130_without_a_traceback(capsys, monkeypatch):
+    """A KeyboardInterrupt while the command line is set up (importing the commands'
+    modules) or inside any command: one line on stderr, status 130."""
+    import contact_fmu.cli as cli
+
+    def interrupted(*_):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "build_parser", interrupted)
+    assert main(["hertz", "1"]) == 130
+    assert capsys.readouterr().err.strip() == "contact-fmu: interrupted"
+    monkeypatch.undo()
+    from contact_fmu.cli import hertz_cmd
+    monkeypatch.setattr(hertz_cmd, "hertz_rows", interrupted)
+    assert main(["hertz", "1"]) == 130
+    assert "Traceback" not in capsys.readouterr().err

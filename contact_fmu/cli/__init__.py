@@ -74,6 +74,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run ``contact-fmu ARGV``; return the exit status (see the module docstring)."""
     try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        # Ctrl-C while the command's modules are imported, or in a command that does not
+        # handle it itself: one line and the shell's status for SIGINT, not a traceback.
+        print("contact-fmu: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
+    try:
         parser = build_parser()
     except ImportError as exc:   # a command module's import: an incomplete installation
         msg = missing_module_message(exc)
