@@ -164,7 +164,7 @@ def plot_omega_summary(t: dict[str, np.ndarray], path: Path) -> Path | None:
                      linestyle="none", label=f"FMU, {mode}, ω = 0 (at the edge)")
     for ax in (ax1, ax2):
         ax.set_xscale("log")
-        ax.set_xlabel("ω = σ / [(μR)^{2/3} (9πW/4)^{1/3}]")
+        ax.set_xlabel(r"ω = σ / [(μR)$^{2/3}$ (9πW/4)$^{1/3}$]")   # mathtext exponents
         ax.grid(True, which="both", alpha=0.25)
         ax.legend(fontsize=7)
     ax1.set_ylabel("â0 = a0 / a_s")
