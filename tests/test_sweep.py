@@ -989,3 +989,15 @@ def test_cli_refuses_an_impossible_spec_before_any_work(tmp_path, capsys):
     sub = next(a for a in build_parser()._subparsers._group_actions[0].choices.items()
                if a[0] == "sweep")[1]
     assert f"else {MAX_CASES})" in " ".join(sub.format_help().split())
+
+
+def test_auto_batch_keeps_four_tasks_per_worker_and_at_most_32_cases():
+    from contact_fmu.sweep.cluster import MAX_AUTO_BATCH, TASKS_PER_WORKER, auto_batch
+
+    assert auto_batch(80, 2) == 10 and auto_batch(16, 2) == 2 and auto_batch(3, 2) == 1
+    assert auto_batch(10**6, 2) == MAX_AUTO_BATCH and auto_batch(0, 4) == 1
+    for n in (1, 7, 80, 1000):
+        for w in (1, 2, 8):
+            b = auto_batch(n, w)
+            assert 1 <= b <= MAX_AUTO_BATCH
+            assert b == 1 or -(-n // b) >= TASKS_PER_WORKER * w     # tasks per worker

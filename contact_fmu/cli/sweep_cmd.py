@@ -35,8 +35,9 @@ def register(subparsers) -> None:
                    help="workers of the local Dask cluster (default: %(default)s)")
     p.add_argument("--threads", action="store_true",
                    help="local cluster workers as threads of one process instead of processes")
-    p.add_argument("--batch", type=int, default=1, metavar="K",
-                   help="cases per Dask task (default: %(default)s)")
+    p.add_argument("--batch", type=int, default=None, metavar="K",
+                   help="cases per Dask task (default: chosen from the case and worker "
+                        "counts, at least 4 tasks per worker and at most 32 cases a task)")
     p.add_argument("--resume", action=argparse.BooleanOptionalAction, default=True,
                    help="keep the cases already in OUT/results.csv and run only the rest "
                    "(default); --no-resume starts afresh")
@@ -75,7 +76,7 @@ def _run(args: argparse.Namespace, state: dict) -> int:
         print(f"contact-fmu sweep: warning: {w}", file=sys.stderr)
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
-    if args.batch < 1:
+    if args.batch is not None and args.batch < 1:
         raise ValueError(f"--batch must be >= 1 (got {args.batch})")
     if not args.serial:
         _require_dask()

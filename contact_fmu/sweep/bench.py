@@ -28,6 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from .cluster import auto_batch
 from .driver import run_sweep
 from .spec import SweepSpec, load_spec, parse_spec
 
@@ -55,6 +56,16 @@ def _time_sweep(spec, out, **kw) -> float:
     return dt
 
 
+def _batch(text: str) -> int | None:
+    """argparse type of --batch: a positive integer, or "auto" (None)."""
+    if text == "auto":
+        return None
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"batch must be >= 1 or auto (got {text!r})")
+    return value
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m contact_fmu.sweep.bench",
                                  description=__doc__.split("\n\n")[0])
@@ -62,8 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--spec", default=None, help="sweep spec (default: the Fig.-10 sweep)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--batch", type=int, nargs="+", default=[1, 8],
-                    help="cases per dask task to compare (default: 1 8)")
+    ap.add_argument("--batch", type=_batch, nargs="+", default=[1, 8, None],
+                    help="cases per dask task to compare, or auto (the CLI's default; "
+                         "default: 1 8 auto)")
     ap.add_argument("--steps", type=int, default=None,
                     help="override cycle.steps (per leg) to make each case dearer")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold (own cluster) run")
@@ -115,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
             for b in args.batch:
                 ts = [_time_sweep(spec, tmp / f"dask{b}_{k}", client=client, fmu=fmu, batch=b)
                       for k in range(args.repeats)]
-                rows.append((f"dask {args.workers} workers, warm, batch {b}",
+                label = b if b is not None else \
+                    f"auto = {auto_batch(n, args.workers)}"
+                rows.append((f"dask {args.workers} workers, warm, batch {label}",
                              statistics.median(ts), ts))
         print(f"LocalCluster({args.workers} processes) start-up: {start:.2f} s; "
               f"first sweep on it (ships the FMU): {warm:.2f} s")

@@ -15,7 +15,7 @@ from typing import Callable
 
 from . import runner
 
-__all__ = ["FMUPlugin", "run_on_dask"]
+__all__ = ["FMUPlugin", "run_on_dask", "auto_batch", "MAX_AUTO_BATCH"]
 
 try:  # dask is optional: only the cluster path needs it
     from distributed.diagnostics.plugin import WorkerPlugin as _WorkerPlugin
@@ -42,15 +42,34 @@ class FMUPlugin(_WorkerPlugin):
         pass
 
 
+#: Largest automatic batch: a task of 32 cases of the Fig.-10 sweep runs ~0.3 s, long
+#: enough that the scheduler's ~10 ms per task is lost in it, short enough for a live
+#: progress bar and for a Ctrl-C to cost little work.
+MAX_AUTO_BATCH = 32
+#: Tasks per worker the automatic batch leaves at least, so that the workers stay evenly
+#: loaded to the end.
+TASKS_PER_WORKER = 4
+
+
+def auto_batch(n_cases: int, n_workers: int) -> int:
+    """Cases per task for ``n_cases`` on ``n_workers`` workers: as many as keep at least
+    :data:`TASKS_PER_WORKER` tasks per worker, 1 … :data:`MAX_AUTO_BATCH`.  (Measured on
+    2 cores, Fig.-10 sweep: batch 1 ran 31 cases/s, batch 8 ran 54; see
+    ``python -m contact_fmu.sweep.bench``.)"""
+    per_task = n_cases // max(1, TASKS_PER_WORKER * n_workers)
+    return max(1, min(MAX_AUTO_BATCH, per_task))
+
+
 def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
                 write: Callable[[dict], None], bar, spec, *, scheduler: str | None = None,
                 client=None, workers: int = 2, processes: bool = True,
-                batch: int = 1) -> None:
+                batch: int | None = None) -> None:
     """Run ``todo`` cases on dask and pass each result row to ``write`` as it arrives.
 
     Uses ``client`` if given (left open), else connects to ``scheduler``, else starts a
     LocalCluster of ``workers`` single-threaded workers (processes unless ``processes``
-    is False), closed afterwards.  ``bar`` is a tqdm bar advanced per row.
+    is False), closed afterwards.  ``bar`` is a tqdm bar advanced per row.  ``batch`` cases
+    go into one task; None chooses it from the case and worker counts (:func:`auto_batch`).
     """
     try:
         from distributed import Client, LocalCluster, as_completed
@@ -76,9 +95,11 @@ def run_on_dask(todo: list[dict], fmu_path: Path, digest: str, opts: dict,
     futures: dict[str, tuple] = {}
     try:
         client.register_plugin(plugin, name=plugin.name)
+        threads = max(1, sum(client.nthreads().values()))
+        if batch is None:
+            batch = auto_batch(len(todo), threads)
         batches = iter([todo[i:i + batch] for i in range(0, len(todo), batch)])
         tag = spec.sha256[:12]
-        threads = max(1, sum(client.nthreads().values()))
         window = max(64, 8 * threads)      # bounded: memory and Ctrl-C stay cheap
 
         def submit_next():

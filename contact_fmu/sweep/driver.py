@@ -97,7 +97,7 @@ def _progress(total: int, initial: int, enabled: bool, desc: str):
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, serial: bool = False,
               scheduler: str | None = None, client=None, workers: int = 2,
               processes: bool = True, resume: bool = True, fmu: str | Path | None = None,
-              batch: int = 1, progress: bool = True, plots: bool | None = None,
+              batch: int | None = None, progress: bool = True, plots: bool | None = None,
               limit: int | None = None,
               on_row: Callable[[dict], None] | None = None) -> SweepResult:
     """Run (or resume) a sweep and write its table (and plots) into ``out_dir``.
@@ -121,8 +121,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, serial: bool = False,
         FMU that was built into ``out_dir``).
     fmu : path, optional
         FMU to use (overrides the spec's ``fmu.path``).
-    batch : int
-        Cases per dask task (1: finest progress and resume granularity).
+    batch : int, optional
+        Cases per dask task (1: finest progress and resume granularity; default: chosen
+        from the case and worker counts, :func:`~contact_fmu.sweep.cluster.auto_batch`).
     progress : bool
         Show a tqdm progress bar (on stderr).
     plots : bool, optional
@@ -139,7 +140,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, serial: bool = False,
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    if batch < 1:
+    if batch is not None and batch < 1:
         raise ValueError(f"batch must be >= 1 (got {batch})")
     if workers < 1:
         raise ValueError(f"workers must be >= 1 (got {workers})")
