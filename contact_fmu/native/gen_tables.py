@@ -94,7 +94,8 @@ def render(table: tables.HertzTable) -> str:
            "",
            "#include <math.h>",
            "",
-           f"/* {len(rows)} intervals of tables.HertzTable._coef_rows, {NCOEF} coefficients each */",
+           f"/* {len(rows)} intervals of tables.HertzTable._coef_rows, "
+           f"{NCOEF} coefficients each */",
            f"static const double coef[{len(rows)}][{NCOEF}] = {{"]
     for i, r in enumerate(rows):
         out.append(f"    {{ /* {i} */")
@@ -120,7 +121,8 @@ def render(table: tables.HertzTable) -> str:
     out.append(_series_c(table.large[1], "large delta_H"))
     out.append("    },")
     out.append(f"    {_values_c(table._zero)}, /* zero */")
-    out.append(f"    {c_double(c1)}, {c_double(c0)}, {c_double(d0)}, /* huge_c1, huge_c0, huge_d0 */")
+    out.append(f"    {c_double(c1)}, {c_double(c0)}, {c_double(d0)}, "
+               "/* huge_c1, huge_c0, huge_d0 */")
     out.append(f'    "{sha}",')
     out.append("};")
     out.append("")
