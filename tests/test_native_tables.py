@@ -28,46 +28,17 @@ from hypothesis import given, settings, strategies as st
 
 from contact_fmu import tables
 from contact_fmu.native import build, gen_tables
+from contact_fmu.native import ctypes_core as cc
 
 FIELDS = tables.HertzValues._fields
 MAX_DOUBLE = 1.7976931348623157e308
 SENTINEL = -12345.5      # written into the output before a refused call; must survive it
 
 
-# --- a ctypes mirror of tables.h ----------------------------------------------------------------
-class HertzValues(ctypes.Structure):
-    _fields_ = [(name, ctypes.c_double) for name in FIELDS]
-
-
-class SeriesTerm(ctypes.Structure):
-    _fields_ = [("k_index", ctypes.c_int), ("j", ctypes.c_int), ("c", ctypes.c_double)]
-
-
-class Series(ctypes.Structure):
-    _fields_ = [("n_exponents", ctypes.c_int),
-                ("exponents", ctypes.c_double * gen_tables.MAX_EXPONENTS),
-                ("jmax", ctypes.c_int),
-                ("n_terms", ctypes.c_int * 4),
-                ("terms", (SeriesTerm * gen_tables.MAX_TERMS) * 4)]
-
-
-class HertzTable(ctypes.Structure):
-    _fields_ = [("x0", ctypes.c_double), ("inv_h", ctypes.c_double), ("last", ctypes.c_int),
-                ("eval_beta_min", ctypes.c_double), ("eval_beta_max", ctypes.c_double),
-                ("huge_beta", ctypes.c_double),
-                ("coef", ctypes.POINTER(ctypes.c_double * gen_tables.NCOEF)),
-                ("small", Series * 2), ("large", Series * 2), ("zero", HertzValues),
-                ("huge_c1", ctypes.c_double), ("huge_c0", ctypes.c_double),
-                ("huge_d0", ctypes.c_double), ("source_sha256", ctypes.c_char_p)]
-
-
-def _bind(lib):
-    lib.cf_hertz_values.argtypes = [ctypes.c_double, ctypes.POINTER(HertzValues)]
-    lib.cf_hertz_values.restype = ctypes.c_int
-    lib.cf_table_values.argtypes = [ctypes.POINTER(HertzTable), ctypes.c_double,
-                                    ctypes.POINTER(HertzValues)]
-    lib.cf_table_values.restype = ctypes.c_int
-    return lib
+#: A prebuilt library to test instead of building one (the sanitizer rerun sets it:
+#: tests/test_native_sanitizers.py).
+LIB_ENV = "CONTACT_FMU_NATIVE_LIB"
+HertzValues, HertzTable, Series = cc.HertzValues, cc.HertzTable, cc.Series
 
 
 def _build_or_skip(dest, **kw):
@@ -80,7 +51,9 @@ def _build_or_skip(dest, **kw):
 @pytest.fixture(scope="module")
 def core(tmp_path_factory):
     """The core as a ctypes library, built from the installed (committed) table."""
-    return _bind(ctypes.CDLL(str(_build_or_skip(tmp_path_factory.mktemp("native_core")))))
+    if os.environ.get(LIB_ENV):
+        return cc.load(os.environ[LIB_ENV])
+    return cc.load(_build_or_skip(tmp_path_factory.mktemp("native_core")))
 
 
 def native(lib, beta: float):
@@ -200,7 +173,7 @@ def test_another_table_file_flows_into_the_c_data(tmp_path):
     path = tmp_path / "changed.json"
     path.write_text(json.dumps(doc), encoding="utf-8")
     changed = tables.load(path)
-    lib = _bind(ctypes.CDLL(str(_build_or_skip(tmp_path / "lib", table_path=path))))
+    lib = cc.load(_build_or_skip(tmp_path / "lib", table_path=path))
     beta = 1e13                    # beyond the tabulated tails: the series itself
     assert changed.scalar(beta).ddelta_H != tables.hertz_values(beta).ddelta_H
     for b in (beta, 1e-13, 3.0, changed.eval_beta_max * 0.999):
@@ -302,6 +275,8 @@ def _writable(section: str) -> bool:
         section.startswith((".bss.", ".data.", ".tbss.", ".tdata."))
 
 
+#: The libm functions the core may call (those its Python counterparts call).
+LIBM = {"log", "pow", "sqrt", "cos", "acos"}
 #: Symbols the linker itself provides (the GOT of position-independent code).
 LINKER_SYMBOLS = {"_GLOBAL_OFFSET_TABLE_"}
 
@@ -330,14 +305,16 @@ def _audit(sources, dest: Path, pic: bool):
 
 @pytest.mark.parametrize("pic", [False, True])
 def test_core_objects_have_no_mutable_globals_and_call_only_libm(tmp_path, pic):
-    """No object in a writable section, and the only outside calls are libm's log and pow:
-    no allocation, no I/O.  Both as a program's code and as a shared library's."""
+    """No object in a writable section, and the only outside calls are to libm (the
+    functions the Python uses: log, pow, sqrt, cos, acos): no allocation, no I/O.  Both as
+    a program's code and as a shared library's."""
     data = build.generate_data(tmp_path)
     sources = [build.NATIVE_DIR / s for s in build.CORE_SOURCES] + [data]
     writable, outside, defined = _audit(sources, tmp_path, pic)
     assert not writable, writable
-    assert {"cf_hertz_table", "cf_hertz_values", "cf_table_values"} <= defined
-    assert outside <= {"log", "pow"}, sorted(outside)
+    assert {"cf_hertz_table", "cf_hertz_values", "cf_table_values", "cf_bracketed_root",
+            "cf_branch", "cf_critical_points", "cf_kernel_eval", "cf_branch_end"} <= defined
+    assert outside <= LIBM, sorted(outside)
 
 
 @pytest.mark.parametrize("pic", [False, True])

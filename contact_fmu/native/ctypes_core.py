@@ -1,0 +1,120 @@
+"""ctypes view of a test build of the native core (the structs of tables.h, theory.h, kernel.h).
+
+:func:`load` opens a library made by :func:`contact_fmu.native.build.build_test_library` and
+declares the argument and result types of its functions; the ``Structure`` classes mirror
+the C structs field for field (ctypes lays them out as the C compiler does).  Used by the
+tests that compare the core with the Python law; nothing here computes physics.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+
+from contact_fmu.native import gen_tables
+
+c_double, c_int = ctypes.c_double, ctypes.c_int
+P = ctypes.POINTER
+
+#: status codes of the core (tables.h, roots.h, theory.h)
+OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET = range(7)
+#: control modes (kernel.h), the values of contact_fmu.law.kernel's
+DISPLACEMENT, LOAD, COMPLIANT = 0, 1, 2
+
+
+def _fields(names: str):
+    return [(n, c_double) for n in names.split()]
+
+
+class HertzValues(ctypes.Structure):
+    _fields_ = _fields("P_H dP_H delta_H ddelta_H phi dphi Lambda dLambda")
+
+
+class SeriesTerm(ctypes.Structure):
+    _fields_ = [("k_index", c_int), ("j", c_int), ("c", c_double)]
+
+
+class Series(ctypes.Structure):
+    _fields_ = [("n_exponents", c_int),
+                ("exponents", c_double * gen_tables.MAX_EXPONENTS),
+                ("jmax", c_int),
+                ("n_terms", c_int * 4),
+                ("terms", (SeriesTerm * gen_tables.MAX_TERMS) * 4)]
+
+
+class HertzTable(ctypes.Structure):
+    _fields_ = [("x0", c_double), ("inv_h", c_double), ("last", c_int),
+                ("eval_beta_min", c_double), ("eval_beta_max", c_double),
+                ("huge_beta", c_double),
+                ("coef", P(c_double * gen_tables.NCOEF)),
+                ("small", Series * 2), ("large", Series * 2), ("zero", HertzValues),
+                ("huge_c1", c_double), ("huge_c0", c_double), ("huge_d0", c_double),
+                ("source_sha256", ctypes.c_char_p)]
+
+
+class Branch(ctypes.Structure):
+    _fields_ = _fields("P dP delta ddelta")
+
+
+class CriticalPoints(ctypes.Structure):
+    _fields_ = _fields("omega a0 a_off P_off a_c delta_c P_c a_in P_in")
+
+
+class Kernel(ctypes.Structure):
+    _fields_ = [("w", c_double), ("adhesive", c_int), ("jkr", c_int),
+                ("cA", c_double), ("cD", c_double), ("cB", c_double)]
+
+
+class KernelValues(ctypes.Structure):
+    _fields_ = _fields("P dP d dd")
+
+
+class BranchEnd(ctypes.Structure):
+    _fields_ = _fields("a_lo X_min P_lo dP_lo d_lo dd_lo a_in P_in dP_in d_in dd_in d_end")
+
+
+def values(s: ctypes.Structure) -> tuple[float, ...]:
+    """The fields of a struct of doubles, in order."""
+    return tuple(getattr(s, name) for name, _ in s._fields_)
+
+
+_SIGNATURES = {
+    "cf_hertz_values": (c_int, [c_double, P(HertzValues)]),
+    "cf_table_values": (c_int, [P(HertzTable), c_double, P(HertzValues)]),
+    "cf_compliance_scaled": (None, [c_double, P(c_double), P(c_double), P(c_double)]),
+    "cf_branch": (c_int, [c_double, c_double, P(Branch)]),
+    "cf_jkr_critical": (None, [P(CriticalPoints)]),
+    "cf_pull_off_load_control": (c_int, [c_double, P(c_double), P(c_double)]),
+    "cf_pull_off_displacement_control": (c_int, [c_double, P(c_double), P(c_double),
+                                                 P(c_double)]),
+    "cf_zero_load_radius": (c_int, [c_double, c_double, P(c_double)]),
+    "cf_jump_in": (c_int, [c_double, c_double, P(c_double), P(c_double)]),
+    "cf_critical_points": (c_int, [c_double, P(CriticalPoints)]),
+    "cf_kernel_init": (None, [P(Kernel), c_double, c_int, c_int]),
+    "cf_kernel_factors": (c_int, [P(Kernel), c_double, P(c_double)]),
+    "cf_kernel_eval": (c_int, [P(Kernel), c_double, P(KernelValues)]),
+    "cf_control": (None, [c_int, c_double, P(KernelValues), P(c_double), P(c_double)]),
+    "cf_root_between": (c_int, [P(Kernel), c_int, c_double, c_double, c_double, c_double,
+                                c_double, P(c_double), P(KernelValues)]),
+    "cf_slope": (c_double, [c_double, c_double, c_double]),
+    "cf_jkr_depth_root": (c_double, [c_double]),
+    "cf_jkr_load_root": (c_double, [c_double]),
+    "cf_branch_end": (c_int, [P(Kernel), c_int, c_double, P(BranchEnd)]),
+}
+
+
+def load(path: str | Path) -> ctypes.CDLL:
+    """The test library at ``path`` with the core's functions typed (those it has)."""
+    lib = ctypes.CDLL(str(path))
+    for name, (res, args) in _SIGNATURES.items():
+        fn = getattr(lib, name, None)
+        if fn is not None:
+            fn.restype, fn.argtypes = res, args
+    return lib
+
+
+def kernel(lib: ctypes.CDLL, w: float, adhesive: bool, jkr: bool) -> Kernel:
+    """A cf_Kernel made by the core's cf_kernel_init."""
+    k = Kernel()
+    lib.cf_kernel_init(ctypes.byref(k), w, int(adhesive), int(jkr))
+    return k
