@@ -339,3 +339,11 @@ def test_no_compiler_gives_one_line_naming_what_to_install(monkeypatch, tmp_path
     msg = str(info.value)
     assert "\n" not in msg and "no C compiler found" in msg and "install" in msg
     assert not list(tmp_path.iterdir())          # nothing generated or half-built
+
+
+def test_two_builds_in_different_folders_give_the_same_bytes(tmp_path):
+    """Reproducible: the same sources and table give the same library, wherever built."""
+    libs = [_build_or_skip(tmp_path / name) for name in ("one", "another_folder")]
+    assert libs[0].read_bytes() == libs[1].read_bytes()
+    assert (tmp_path / "one" / gen_tables.DATA_FILE).read_bytes() == \
+        (tmp_path / "another_folder" / gen_tables.DATA_FILE).read_bytes()

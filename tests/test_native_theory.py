@@ -267,3 +267,26 @@ def test_a_seeded_sweep_of_branch_ends_and_critical_points(core):
                                                                  mode, ik))
                 n += 1
     assert n == 29 * 6
+
+
+# --- the law's own kernels, from the FMU fuzz suite's parameter generator ---------------------
+try:        # tests/test_fmu_fuzz.py (tests/ is on sys.path); it needs pythonfmu and fmpy
+    import test_fmu_fuzz as fuzz
+except (ImportError, pytest.skip.Exception):      # pragma: no cover - they are installed
+    fuzz = None
+
+
+@pytest.mark.skipif(fuzz is None, reason="tests/test_fmu_fuzz.py does not import here")
+@settings(max_examples=120, deadline=None, derandomize=True, database=None)
+@given(p=fuzz.parameter_sets() if fuzz is not None else st.nothing())
+def test_branch_end_of_the_laws_own_kernels(core, p):
+    """Parameter sets drawn by tests/test_fmu_fuzz.py's generator (SI parameters, all modes,
+    both fast-path settings), turned into kernels by the Python law itself."""
+    law = fuzz.accepted(p)
+    if law is None:
+        return                                  # outside the accepted box: refused there
+    pk, mode, ik = law._kernel(), law._mode, law._ik
+    ck = cc.kernel(core, pk.w, pk.adhesive, pk.jkr)
+    out = cc.BranchEnd()
+    assert core.cf_branch_end(byref(ck), mode, ik, byref(out)) == cc.OK
+    assert bits(cc.values(out)) == bits(K.branch_end(pk, mode, ik))
