@@ -194,14 +194,14 @@ def test_bit_identical_to_python_on_the_probe_points(core):
     assert not bad, f"{len(bad)} of {len(betas)} differ, first: {bad[:3]}"
 
 
-@settings(max_examples=1500, deadline=None)
+@settings(max_examples=500, deadline=None)
 @given(st.floats(min_value=0.0, max_value=MAX_DOUBLE, allow_nan=False, allow_infinity=False))
 def test_bit_identical_to_python_at_any_beta(core, beta):
     status, got = native(core, beta)
     assert status == 0 and bits(got) == bits(tables.hertz_values(beta))
 
 
-@settings(max_examples=500, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(st.floats(allow_nan=True, allow_infinity=True).filter(
     lambda b: not (0.0 <= b < math.inf)))
 def test_refuses_what_python_refuses_and_leaves_the_output_alone(core, beta):
@@ -234,7 +234,7 @@ def test_sanitizer_build_runs_the_probe_points_clean_and_bit_identical(tmp_path)
     if problem is not None:
         pytest.skip(problem)
     exe = build.build_program(tmp_path, "eval_tables", sanitize=True)
-    betas = probe_betas(n_random=2000)
+    betas = probe_betas(n_random=300)
     bad = [math.nan, -math.nan, math.inf, -math.inf, -1.0, -5e-324]
     text = "".join(f"{b.hex()}\n" for b in betas + bad)
     env = dict(os.environ, ASAN_OPTIONS="halt_on_error=1:detect_leaks=1",

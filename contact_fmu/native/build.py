@@ -25,7 +25,7 @@ from contact_fmu.native import gen_tables
 #: The folder of the C sources (package data).
 NATIVE_DIR = Path(__file__).resolve().parent
 #: The core's translation units, in link order (the generated data comes last).
-CORE_SOURCES = ("tables.c", "roots.c", "theory.c", "kernel.c")
+CORE_SOURCES = ("tables.c", "roots.c", "theory.c", "kernel.c", "energy.c")
 #: Flags of every build of the core: C99, warnings on, no FMA contraction, no fast math.
 CFLAGS = ("-std=c99", "-pedantic", "-O2", "-ffp-contract=off", "-fno-fast-math",
           "-Wall", "-Wextra", "-Werror=implicit-function-declaration")

@@ -16,8 +16,10 @@ from contact_fmu.native import gen_tables
 c_double, c_int = ctypes.c_double, ctypes.c_int
 P = ctypes.POINTER
 
-#: status codes of the core (tables.h, roots.h, theory.h)
-OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET = range(7)
+#: status codes of the core (tables.h, roots.h, theory.h, energy.h)
+OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER = range(8)
+#: jump kinds of cf_jump_energy (energy.h)
+JUMP_IN, JUMP_OFF = 0, 1
 #: control modes (kernel.h), the values of contact_fmu.law.kernel's
 DISPLACEMENT, LOAD, COMPLIANT = 0, 1, 2
 
@@ -100,6 +102,12 @@ _SIGNATURES = {
     "cf_jkr_depth_root": (c_double, [c_double]),
     "cf_jkr_load_root": (c_double, [c_double]),
     "cf_branch_end": (c_int, [P(Kernel), c_int, c_double, P(BranchEnd)]),
+    "cf_gauss_legendre": (c_int, [c_int, P(c_double), P(c_double)]),
+    "cf_branch_work": (c_int, [P(Kernel), c_double, c_double, P(c_double)]),
+    "cf_jump_integral": (c_int, [P(Kernel), c_int, c_double, c_double, c_double, c_double,
+                                 c_int, c_double, P(c_double)]),
+    "cf_jump_energy": (c_int, [P(Kernel), c_int, c_double, P(BranchEnd), c_int, P(c_double),
+                               P(c_double)]),
 }
 
 
