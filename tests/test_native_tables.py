@@ -277,22 +277,28 @@ def _writable(section: str) -> bool:
 
 #: The libm functions the core may call (those its Python counterparts call).
 LIBM = {"log", "pow", "sqrt", "cos", "acos"}
+#: Warnings beyond build.CFLAGS' -Wall -Wextra that the core must also pass (not
+#: -Wfloat-equal: exact comparisons, as in the Python, are intended)
+EXTRA_WARNINGS = ("-Wshadow", "-Wmissing-prototypes", "-Wstrict-prototypes", "-Wcast-qual",
+                  "-Wdouble-promotion", "-Wundef")
 #: Symbols the linker itself provides (the GOT of position-independent code).
 LINKER_SYMBOLS = {"_GLOBAL_OFFSET_TABLE_"}
 
 
 def _audit(sources, dest: Path, pic: bool):
-    """Compile each source with the core's flags; return (objects in writable sections,
-    names called or used from outside the sources, names defined)."""
+    """Compile each source with the core's flags (and more warnings); return (objects in
+    writable sections, names called or used from outside the sources, names defined, the
+    compiler's warnings)."""
     cc = build.find_compiler()
     if cc is None:
         pytest.skip(build.install_hint())
-    undefined, writable, defined = set(), [], set()
+    undefined, writable, defined, warnings = set(), [], set(), []
     for src in sources:
         obj = dest / (Path(src).stem + ".o")
-        subprocess.run([cc, *build.CFLAGS, "-fPIC" if pic else "-fno-pic", "-I",
-                        str(build.NATIVE_DIR), "-c", "-o", str(obj), str(src)],
-                       check=True, capture_output=True)
+        run = subprocess.run([cc, *build.CFLAGS, *EXTRA_WARNINGS, "-fPIC" if pic else "-fno-pic",
+                              "-I", str(build.NATIVE_DIR), "-c", "-o", str(obj), str(src)],
+                             check=True, capture_output=True, text=True)
+        warnings.append(run.stderr)
         for section, name in _symbols(obj):
             if section == "*UND*":
                 undefined.add(name)
@@ -300,17 +306,18 @@ def _audit(sources, dest: Path, pic: bool):
                 writable.append((Path(src).name, section, name))
             else:
                 defined.add(name)
-    return writable, undefined - defined - LINKER_SYMBOLS, defined
+    return writable, undefined - defined - LINKER_SYMBOLS, defined, "".join(warnings)
 
 
 @pytest.mark.parametrize("pic", [False, True])
 def test_core_objects_have_no_mutable_globals_and_call_only_libm(tmp_path, pic):
     """No object in a writable section, and the only outside calls are to libm (the
     functions the Python uses: log, pow, sqrt, cos, acos): no allocation, no I/O.  Both as
-    a program's code and as a shared library's."""
+    a program's code and as a shared library's, and without a compiler warning."""
     data = build.generate_data(tmp_path)
     sources = [build.NATIVE_DIR / s for s in build.CORE_SOURCES] + [data]
-    writable, outside, defined = _audit(sources, tmp_path, pic)
+    writable, outside, defined, warnings = _audit(sources, tmp_path, pic)
+    assert warnings == "", warnings
     assert not writable, writable
     assert {"cf_hertz_table", "cf_hertz_values", "cf_table_values", "cf_bracketed_root",
             "cf_branch", "cf_critical_points", "cf_kernel_eval", "cf_branch_end"} <= defined
@@ -325,7 +332,7 @@ def test_the_audit_sees_globals_allocation_and_io(tmp_path, pic):
                    "static int calls;\ndouble scale = 2.0;\nconst double *keep;\n"
                    "double *grab(double x) { double *p = malloc(sizeof *p); ++calls;\n"
                    "  printf(\"%g\\n\", x); if (p) *p = x * scale; keep = p; return p; }\n")
-    writable, outside, _ = _audit([src], tmp_path, pic)
+    writable, outside, _, _ = _audit([src], tmp_path, pic)
     assert {name for _, _, name in writable} >= {"calls", "scale", "keep"}
     assert {"malloc", "printf"} <= outside
 

@@ -290,3 +290,36 @@ def test_branch_end_of_the_laws_own_kernels(core, p):
     out = cc.BranchEnd()
     assert core.cf_branch_end(byref(ck), mode, ik, byref(out)) == cc.OK
     assert bits(cc.values(out)) == bits(K.branch_end(pk, mode, ik))
+
+
+def test_two_threads_give_the_sequential_results(core):
+    """No shared mutable state: two threads, each running its own list of branch ends and
+    critical points (ctypes drops the GIL around each call, so the C runs concurrently),
+    give bit for bit the results of running the lists one after the other."""
+    import threading
+
+    rng = random.Random(99)
+    jobs = [[(10.0 ** rng.uniform(-12, 12), rng.randrange(3), 10.0 ** rng.uniform(-8, 8),
+              rng.random() < 0.2) for _ in range(150)] for _ in range(2)]
+
+    def run(job):
+        out = []
+        for w, mode, ik, jkr in job:
+            ck = cc.kernel(core, w, True, jkr)
+            end = cc.BranchEnd()
+            assert core.cf_branch_end(byref(ck), mode, ik, byref(end)) == cc.OK
+            out.append(bits(cc.values(end)) + bits(c_critical(core, w)[1]))
+        return out
+
+    sequential = [run(job) for job in jobs]
+    results = [None, None]
+
+    def worker(i):
+        results[i] = run(jobs[i])
+
+    threads = [threading.Thread(target=worker, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert results == sequential
