@@ -294,6 +294,20 @@ def _load_bundle(resources: str | None):
         raise
 
 
+def _check_tables(slave, law_module) -> None:
+    """Load and verify the β-tables the law reads now, when a law is made (exiting
+    initialization mode), not at the first step that needs them: a damaged table — one that
+    fails its checksum, its layout checks or the digest pinned in the bundled code — is
+    refused here with a message naming the file (fmi2Fatal).  Loaded once per process and
+    bundle; later calls find the evaluator made."""
+    package = law_module.__name__.rpartition(".")[0]
+    tables = importlib.import_module(package + ".tables")
+    try:
+        tables.default_table()
+    except tables.TableFileError as exc:
+        slave._fail(f"{MODEL_NAME}: the bundled β-tables cannot be used: {exc}", RuntimeError)
+
+
 # Accessor factories; `me` is a weak proxy of the slave (see ContactFMUSlave.__init__).
 def _attribute_getter(me, name: str, type_name: str):
     convert = _CONVERT[type_name]
@@ -562,29 +576,37 @@ class ContactFMUSlave(Fmi2Slave):
 
     # --- the law -----------------------------------------------------------------------------
     def _make_law(self):
+        law = self._new_law({v.name: getattr(self, v.name) for v in PARAMETERS})
+        self._law = law
+        self._xname = CONTROL_INPUT[self.control]
+        self._xi = INPUT_INDEX[self._xname]
+        self._cx = self._cs = self._co = None
+        self._hot_get = None
+        return law
+
+    def _new_law(self, p: dict, context: str = ""):
+        """A ContactLaw for the parameter values ``p`` (by FMU name), changing nothing here;
+        invalid parameters or unusable bundled tables are refused with a message (that
+        starts with ``context``)."""
         law_module = _load_bundled_law(self.resources)
-        control = self.control
+        _check_tables(self, law_module)
+        control = p["control"]
         if control not in CONTROL_INPUT:
-            self._fail(f"invalid parameter control: must be one of {', '.join(CONTROL_INPUT)} "
-                       f"(got {control!r})")
+            self._fail(f"{context}invalid parameter control: must be one of "
+                       f"{', '.join(CONTROL_INPUT)} (got {control!r})")
         try:
             params = law_module.ContactParameters(
-                radius=self.R, shear_modulus=self.mu, surface_tension=self.sigma,
-                work_of_adhesion=self.W, poisson_ratio=self.nu)
+                radius=p["R"], shear_modulus=p["mu"], surface_tension=p["sigma"],
+                work_of_adhesion=p["W"], poisson_ratio=p["nu"])
             law = law_module.ContactLaw(
                 params, control=control,
-                support_stiffness=self.k_support if control == "compliant" else None,
-                jkr_fast_path=bool(self.jkr_fast_path))
+                support_stiffness=p["k_support"] if control == "compliant" else None,
+                jkr_fast_path=bool(p["jkr_fast_path"]))
         except ValueError as exc:
             text = str(exc)
             names = [fmu for law_name, fmu in LAW_NAMES.items() if law_name in text]
             where = f"parameter {names[0]}" if names else "parameters"
-            self._fail(f"invalid {where}: {text}")
-        self._law = law
-        self._xname = CONTROL_INPUT[control]
-        self._xi = INPUT_INDEX[self._xname]
-        self._cx = self._cs = self._co = None
-        self._hot_get = None
+            self._fail(f"{context}invalid {where}: {text}")
         return law
 
     def _forget_law(self):
@@ -737,47 +759,33 @@ class ContactFMUSlave(Fmi2Slave):
         self._guard(lambda: self._restore(state))
 
     def _restore(self, state: dict) -> None:
-        """Restore ``state`` completely or not at all (a refused state changes nothing)."""
-        if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT:
-            self._fail(f"not an FMU state of this model: {str(state)[:200]}")
+        """Restore ``state`` completely or not at all: every field is checked (here and by
+        the law's set_state) before anything changes; a refused state is logged and raised
+        (fmi2Fatal) with the instance unchanged."""
+        refused = "FMU state refused, the instance is unchanged: "
         try:
-            params = {v.name: _CONVERT[v.type](state["parameters"][v.name])
-                      for v in PARAMETERS}
-            inputs = [float(state["inputs"][v.name]) for v in INPUTS]
-            initialized = bool(state["initialized"])
-            last_x = state["last_input"]
-            last_x = None if last_x is None else float(last_x)
-            law_state = state["law"]
-            if law_state is not None and not isinstance(law_state, dict):
-                raise TypeError("law state must be a dict")
-        except (KeyError, TypeError, ValueError) as exc:
-            self._fail(f"not an FMU state of this model ({exc!r}): {str(state)[:200]}")
-        saved = {name: getattr(self, name) for name in params}
-        saved_law, saved_law_state = self._law, (
-            None if self._law is None else self._law.get_state())
-        saved_x = (self._xname, self._xi)
-        try:
-            if self._law is None or any(saved[k] != v for k, v in params.items()):
-                for k, v in params.items():
-                    setattr(self, k, v)
-                self._forget_law()
-            if law_state is None:
-                self._forget_law()    # captured before the law was built: rebuild lazily
-            else:
-                law = self._law or self._make_law()
-                try:
-                    law.set_state(copy.deepcopy(law_state))
-                except ValueError as exc:
-                    self._fail(f"FMU state refused, the instance is unchanged: {exc}")
-        except BaseException:
-            for k, v in saved.items():
-                setattr(self, k, v)
-            self._forget_law()
-            self._law = saved_law
-            self._xname, self._xi = saved_x
-            if saved_law is not None:
-                saved_law.set_state(saved_law_state)
-            raise
+            params, inputs, initialized, last_x, law_state = _check_fmu_state(state)
+        except ValueError as exc:
+            self._fail(refused + str(exc))
+        law = None
+        if law_state is not None:
+            same = self._law is not None and all(
+                getattr(self, k) == v for k, v in params.items())
+            # a law for the state's parameters, made aside (invalid ones are refused)
+            law = self._law if same else self._new_law(params, context=refused)
+            try:
+                law.set_state(law_state)     # checks every field before it changes anything
+            except ValueError as exc:
+                self._fail(refused + str(exc))
+        # accepted: from here on nothing can fail
+        for k, v in params.items():
+            setattr(self, k, v)
+        if law is None:
+            self._forget_law()    # captured before the law was built: rebuild lazily
+        else:
+            self._law = law
+            self._xname = CONTROL_INPUT[params["control"]]
+            self._xi = INPUT_INDEX[self._xname]
         self._inputs[:] = inputs
         self._initialized = initialized
         self._ready = initialized and not self._terminated
@@ -791,12 +799,145 @@ class ContactFMUSlave(Fmi2Slave):
 
     @staticmethod
     def _fmu_state_from_bytes(state: bytes):
-        # Called on the class (no instance to report to): never raise here; a bad blob
-        # becomes a marker that _set_fmu_state rejects with a message.
+        # Called on the class, with no instance to report to or to keep alive: an exception
+        # here is fmi2Fatal with pythonfmu's references released, and the next call crashed
+        # the host.  So nothing may escape: a blob that cannot be read (not UTF-8 JSON, too
+        # long, nested too deep — json's RecursionError —, out of memory, even an interrupt)
+        # becomes a marker that fmi2SetFMUstate refuses with its message.
         try:
-            return json.loads(state.decode("utf-8"))
-        except ValueError as exc:
-            return {"format": None, "error": f"cannot deserialize FMU state: {exc}"}
+            return _parse_state_blob(state)
+        except BaseException as exc:  # noqa: BLE001 -- see above
+            return _unreadable_state(f"{type(exc).__name__}: {_brief(exc)}")
+
+
+#: Fields of an FMU state (``_get_fmu_state``), exactly
+_STATE_KEYS = frozenset(("format", "parameters", "inputs", "initialized", "last_input", "law"))
+#: A blob longer than this is refused unread (a real one is about 1 kB) ...
+_STATE_MAX_BYTES = 1 << 16
+#: ... and one nested deeper than this (a real one is 3 deep: state, law, fingerprint), before
+#: anything recursive (repr, deepcopy, ==) walks it
+_STATE_MAX_DEPTH = 6
+
+
+def _brief(value) -> str:
+    """A short repr for a message that never fails (huge ints, deep or long containers are
+    described, not printed)."""
+    if type(value) is int and value.bit_length() > 128:
+        return f"an integer of {value.bit_length()} bits"
+    if isinstance(value, (list, dict, tuple)):
+        return f"a {type(value).__name__} of {len(value)} items"
+    try:
+        text = repr(value) if not isinstance(value, BaseException) else str(value)
+    except Exception:   # noqa: BLE001 -- a value whose repr fails is described instead
+        return f"a {type(value).__name__}"
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _unreadable_state(why: str) -> dict:
+    return {"format": None, "error": f"cannot deserialize FMU state: {why}"}
+
+
+def _too_deep(value, limit: int) -> bool:
+    """Whether JSON data ``value`` nests lists/dicts more than ``limit`` deep (iterative)."""
+    stack = [(value, 1)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, dict):
+            items = v.values()
+        elif isinstance(v, list):
+            items = v
+        else:
+            continue
+        if depth > limit:
+            return True
+        stack.extend((item, depth + 1) for item in items)
+    return False
+
+
+def _parse_state_blob(blob) -> dict:
+    """The JSON document of a serialized FMU state, or an unreadable-state marker."""
+    if not isinstance(blob, (bytes, bytearray, memoryview)):
+        return _unreadable_state(f"a {type(blob).__name__}, not bytes")
+    if len(blob) > _STATE_MAX_BYTES:
+        return _unreadable_state(f"{len(blob)} bytes, more than an FMU state of this model "
+                                 f"can have ({_STATE_MAX_BYTES})")
+    try:
+        doc = json.loads(bytes(blob).decode("utf-8"))
+    except (ValueError, RecursionError) as exc:   # (UnicodeDecodeError is a ValueError)
+        return _unreadable_state(_brief(exc))
+    if _too_deep(doc, _STATE_MAX_DEPTH):
+        return _unreadable_state(f"nested deeper than {_STATE_MAX_DEPTH} levels")
+    return doc
+
+
+def _state_real(where: str, value, finite: bool = False) -> float:
+    """A JSON number as a float (a bool, a string or an int beyond float is refused)."""
+    if type(value) is not float:
+        if type(value) is not int:
+            raise ValueError(f"{where} must be a number (got {_brief(value)})")
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ValueError(f"{where} must be finite (got {_brief(value)})") from None
+    if finite and not -_BIG <= value <= _BIG:
+        raise ValueError(f"{where} must be finite (got {value!r})")
+    return value
+
+
+_STATE_TYPES = {"Real": (float, "a number"), "Boolean": (bool, "true or false"),
+                "String": (str, "a string")}
+
+
+def _check_fmu_state(state):
+    """(parameters, inputs, initialized, last input, law state) of an FMU state, each field
+    of the type and range the instance can hold; a ValueError naming the first that is not.
+    The law state (a dict) is checked by the law's set_state."""
+    if not isinstance(state, dict) or state.get("format") != _STATE_FORMAT:
+        if isinstance(state, dict) and state.get("format") is None and "error" in state:
+            error = state["error"]        # the marker of _fmu_state_from_bytes
+            raise ValueError("not an FMU state of this model: "
+                             + (error[:300] if type(error) is str else _brief(error)))
+        what = (f"format {_brief(state.get('format'))}" if isinstance(state, dict)
+                else _brief(state))
+        raise ValueError(f"not an FMU state of this model ({what})")
+    if _too_deep(state, _STATE_MAX_DEPTH):
+        raise ValueError(f"not an FMU state of this model: nested deeper than "
+                         f"{_STATE_MAX_DEPTH} levels")
+    if set(state) != _STATE_KEYS:
+        raise ValueError(f"not an FMU state of this model: fields "
+                         f"{sorted(map(_brief, state))[:8]}, expected {sorted(_STATE_KEYS)}")
+    groups = {}
+    for group, variables in (("parameters", PARAMETERS), ("inputs", INPUTS)):
+        values = state[group]
+        names = [v.name for v in variables]
+        if type(values) is not dict or set(values) != set(names):
+            raise ValueError(f"{group} must be an object of exactly {', '.join(names)} "
+                             f"(got {_brief(values)})")
+        out = {}
+        for v in variables:
+            value, where = values[v.name], f"{group}.{v.name}"
+            if v.type == "Real":
+                out[v.name] = _state_real(where, value)
+            else:
+                kind, what = _STATE_TYPES[v.type]
+                if type(value) is not kind:
+                    raise ValueError(f"{where} must be {what} (got {_brief(value)})")
+                out[v.name] = value
+        groups[group] = out
+    initialized, last_x, law = state["initialized"], state["last_input"], state["law"]
+    if type(initialized) is not bool:
+        raise ValueError(f"initialized must be true or false (got {_brief(initialized)})")
+    if last_x is not None:
+        last_x = _state_real("last_input", last_x, finite=True)
+    if law is not None and type(law) is not dict:
+        raise ValueError(f"law must be an object or null (got {_brief(law)})")
+    # what an instance can be in: initialized, it has its law; it steps only then
+    if (initialized or last_x is not None) and law is None:
+        raise ValueError("an initialized (or stepped) state must hold the law's state")
+    if last_x is not None and not initialized:
+        raise ValueError("a state stepped before initialization is impossible")
+    return (groups["parameters"], [groups["inputs"][v.name] for v in INPUTS], initialized,
+            last_x, law)
 
 
 def _findclass_locals(namespace: dict, module_globals: dict) -> None:

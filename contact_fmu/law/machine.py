@@ -49,6 +49,7 @@ the first step that can reach the branch, each jump's energy at the first jump o
 from __future__ import annotations
 
 import math
+import sys
 from bisect import bisect_right
 from typing import Any, NamedTuple
 
@@ -63,7 +64,7 @@ from .reference import ReferencePotential
 from .solve import solve, step_work
 
 __all__ = ["ContactLaw", "LawOutput", "LawState", "EVENT_NONE", "EVENT_JUMP_IN",
-           "EVENT_PULL_OFF", "JKR_TOLERANCE", "STATE_VERSION", "X_MAX"]
+           "EVENT_PULL_OFF", "EVENTS_MAX", "JKR_TOLERANCE", "STATE_VERSION", "X_MAX"]
 
 # The in-contact step evaluates the table rows with Horner's rule written out for 8-point
 # panels (degree 7; the potential column degree 8): keep the two in step.
@@ -93,6 +94,8 @@ OMEGA_MAX = 1e12
 
 #: version of the dict written by :meth:`ContactLaw.get_state`
 STATE_VERSION = 3
+#: largest event count a state may hold: what an FMI 2.0 Integer (32-bit signed) holds
+EVENTS_MAX = 2 ** 31 - 1
 
 
 class LawState(NamedTuple):
@@ -123,11 +126,30 @@ class LawState(NamedTuple):
     #                         (LawOutput fields, ContactLaw.reader, ContactLaw.full_state)
 
 
+#: the keys of a :meth:`ContactLaw.get_state` dict (table_u is not saved)
+_STATE_FIELDS = frozenset(("version", "fingerprint") + LawState._fields[:-1])
+
 _INITIAL = LawState(False, 0.0, None, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, EVENT_NONE, 0.0, None,
                     0.0, None)
 _new_state = tuple.__new__
 
 _NAN = math.nan
+_BIG = sys.float_info.max
+_TINY = 5e-324                  # the smallest positive float
+
+
+def _brief(value) -> str:
+    """A short repr of any value for a message (never fails: ints beyond the int-to-str
+    limit and containers of any size or depth are described, not printed)."""
+    if type(value) is int and value.bit_length() > 128:
+        return f"an integer of {value.bit_length()} bits"
+    if isinstance(value, (list, dict, tuple, set)):
+        return f"a {type(value).__name__} of {len(value)} items"
+    try:
+        text = repr(value)
+    except Exception:   # noqa: BLE001 -- a value whose repr fails is described instead
+        return f"a {type(value).__name__}"
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _no_table_step(st: "LawState", X: float) -> None:
@@ -431,32 +453,107 @@ class ContactLaw:
         return d
 
     def set_state(self, state: dict[str, Any]) -> None:
-        """Restore a state from :meth:`get_state` (same parameters and control mode)."""
-        try:
-            if state["version"] != STATE_VERSION:
-                raise ValueError(f"state version must be {STATE_VERSION} "
-                                 f"(got {state['version']!r})")
-            if state["fingerprint"] != self._fingerprint():
-                raise ValueError("state belongs to a law with other parameters or control "
-                                 f"(got {state['fingerprint']!r})")
-            x, x1 = state["x"], state["x_prev"]
-            st = LawState(
-                bool(state["in_contact"]), float(state["a"]), None if x is None else float(x),
-                float(state["P"]), float(state["d"]), float(state["S"]), float(state["Fp"]),
-                float(state["work"]), float(state["released"]), int(state["events"]),
-                str(state["last_event"]), float(state["a_prev"]),
-                None if x1 is None else float(x1), float(state["base"]), None)
-        except (KeyError, TypeError) as exc:
-            raise ValueError(f"state is not a ContactLaw state ({exc!r})") from None
-        numbers = (st.a, st.P, st.d, st.S, st.Fp, st.work, st.released, st.a_prev,
-                   st.base)
-        if st.last_event not in _EVENTS or st.events < 0 or not all(
-                math.isfinite(v) for v in numbers):
-            raise ValueError(f"state has invalid values (got {state!r})")
-        if st.in_contact:
-            self._prepare()       # the in-contact hot path needs the branch end
+        """Restore a state from :meth:`get_state` (same parameters and control mode).
+
+        Every field is checked before anything changes (:meth:`_checked_state`): its type,
+        its range and its agreement with the other fields.  Anything else raises a
+        ValueError naming the field, and the law keeps its state.
+        """
+        st = self._checked_state(state)
         self._st = st
         self._peeked = None
+
+    def _checked_state(self, state) -> LawState:
+        """The :class:`LawState` of a :meth:`get_state` dict, or a ValueError naming what is
+        wrong with it (the law unchanged: only its parameter caches may be built here).
+
+        Checked: the exact key set; ``version``; ``fingerprint`` (this law's parameters and
+        control); the types (bool, int, str, float — a JSON value of another type, a bool
+        where a number belongs, a float where an int belongs are refused); every float
+        finite, and scaled back to SI (radius, force, depth, stiffness, energies) still
+        finite; radii ≥ 0; inputs within ±X_MAX; ``events`` within 0 … EVENTS_MAX, what an
+        FMI Integer holds, and 0 exactly while ``last_event`` is "none"; out of contact the
+        branch fields zero (as every path leaves them) and the input below the touch
+        (< 0, ≤ 0 for W = 0); in contact a positive radius at an input the branch reaches
+        (≥ its end, > 0 for W = 0).
+        """
+        if not isinstance(state, dict):
+            raise ValueError(f"state is not a ContactLaw state: a {type(state).__name__}, "
+                             "not a dict")
+        keys = set(state)
+        if keys != _STATE_FIELDS:
+            missing = sorted(_STATE_FIELDS - keys)
+            extra = sorted((_brief(k) for k in keys - _STATE_FIELDS))
+            raise ValueError("state is not a ContactLaw state: "
+                             + "; ".join(part for part in (
+                                 f"missing {', '.join(missing)}" if missing else "",
+                                 f"unknown {', '.join(extra[:5])}" if extra else "") if part))
+        v = state["version"]
+        if type(v) is not int or v != STATE_VERSION:
+            raise ValueError(f"state version must be {STATE_VERSION} (got {_brief(v)})")
+        fp = state["fingerprint"]
+        if type(fp) is not list or fp != self._fingerprint():
+            raise ValueError("state belongs to a law with other parameters or control "
+                             f"(got {_brief(fp)})")
+
+        def bad(name, why):
+            return ValueError(f"state field {name} {why} (got {_brief(state[name])})")
+
+        def number(name, scale=1.0, low=-math.inf):
+            x = state[name]
+            if type(x) is not float:
+                if type(x) is not int:
+                    raise bad(name, "must be a number")
+                try:
+                    x = float(x)
+                except OverflowError:
+                    raise bad(name, "must be finite") from None
+            if not (-_BIG <= x * scale <= _BIG and -_BIG <= x <= _BIG):
+                raise bad(name, "must be finite (in SI units too)")
+            if x < low:
+                raise bad(name, f"must be >= {low:g}")
+            return x
+
+        def input_or_none(name):
+            if state[name] is None:
+                return None
+            x = number(name)
+            if not -X_MAX <= x <= X_MAX:
+                raise bad(name, f"must lie within ±{X_MAX:g} input scales")
+            return x
+
+        inc = state["in_contact"]
+        if type(inc) is not bool:
+            raise bad("in_contact", "must be true or false")
+        events = state["events"]
+        if type(events) is not int or not 0 <= events <= EVENTS_MAX:
+            raise bad("events", f"must be an integer within 0 … {EVENTS_MAX}")
+        last = state["last_event"]
+        if type(last) is not str or last not in _EVENTS:
+            raise bad("last_event", f"must be one of {', '.join(_EVENTS)}")
+        if (events == 0) != (last == EVENT_NONE):
+            raise bad("events", f"must be 0 exactly when last_event is {EVENT_NONE!r}")
+        L, F, D, E = self._L, self._F, self._D, self._E
+        st = LawState(
+            inc, number("a", L, 0.0), input_or_none("x"), number("P", F), number("d", D),
+            number("S", self._S), number("Fp"), number("work", E), number("released", E),
+            events, last, number("a_prev", L, 0.0), input_or_none("x_prev"),
+            number("base", E), None)
+        touch = 0.0 if self._adhesive else _TINY      # the smallest input in contact
+        if not inc:
+            if any((st.a, st.P, st.d, st.S, st.Fp, st.a_prev)) or st.x_prev is not None:
+                raise ValueError("state out of contact with a nonzero radius, force, depth, "
+                                 "stiffness or predictor (every path sets them to 0)")
+            if st.x is not None and st.x >= touch:
+                raise bad("x", "must be below the touch input out of contact")
+        else:
+            if st.x is None or not st.a > 0.0:
+                raise ValueError("state in contact without an input or a positive radius")
+            self._prepare()               # the in-contact hot path needs the branch end
+            if st.x < (self._X_min if self._adhesive else touch):
+                raise bad("x", "must be an input the branch reaches (in contact, at or "
+                          "above its end)")
+        return st
 
     def critical_inputs(self) -> dict[str, float]:
         """SI inputs and radii of this law's critical points (touch, jump-in, pull-off)."""
