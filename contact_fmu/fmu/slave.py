@@ -769,10 +769,21 @@ class ContactFMUSlave(Fmi2Slave):
             self._fail(refused + str(exc))
         law = None
         if law_state is not None:
-            same = self._law is not None and all(
-                getattr(self, k) == v for k, v in params.items())
+            same = self._law is not None and all(     # (bit for bit: -0.0 is not 0.0)
+                getattr(self, k) == v and repr(getattr(self, k)) == repr(v)
+                for k, v in params.items())
             # a law for the state's parameters, made aside (invalid ones are refused)
             law = self._law if same else self._new_law(params, context=refused)
+            # the committed input is the law state's own (normalized as a step does)
+            x_law = law_state.get("x")
+            try:
+                agree = (x_law is None if last_x is None else
+                         isinstance(x_law, float) and x_law == law.normalized_input(last_x))
+            except ValueError:
+                agree = False
+            if not agree:
+                self._fail(f"{refused}last_input {last_x!r} is not the input of the law's "
+                           f"state (x = {_brief(x_law)} input scales)")
             try:
                 law.set_state(law_state)     # checks every field before it changes anything
             except ValueError as exc:
@@ -820,11 +831,12 @@ _STATE_MAX_DEPTH = 6
 
 
 def _brief(value) -> str:
-    """A short repr for a message that never fails (huge ints, deep or long containers are
-    described, not printed)."""
+    """A short repr of any value for a message that never fails: big ints (beyond the
+    int-to-str limit), containers of more than 16 items and values whose repr fails (too
+    deep) are described, not printed; at most 80 characters."""
     if type(value) is int and value.bit_length() > 128:
         return f"an integer of {value.bit_length()} bits"
-    if isinstance(value, (list, dict, tuple)):
+    if isinstance(value, (list, dict, tuple, set)) and len(value) > 16:
         return f"a {type(value).__name__} of {len(value)} items"
     try:
         text = repr(value) if not isinstance(value, BaseException) else str(value)
@@ -872,13 +884,12 @@ def _parse_state_blob(blob) -> dict:
 
 def _state_real(where: str, value, finite: bool = False) -> float:
     """A JSON number as a float (a bool, a string or an int beyond float is refused)."""
-    if type(value) is not float:
-        if type(value) is not int:
-            raise ValueError(f"{where} must be a number (got {_brief(value)})")
-        try:
-            value = float(value)
-        except OverflowError:
-            raise ValueError(f"{where} must be finite (got {_brief(value)})") from None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{where} must be a number (got {_brief(value)})")
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ValueError(f"{where} must be finite (got {_brief(value)})") from None
     if finite and not -_BIG <= value <= _BIG:
         raise ValueError(f"{where} must be finite (got {value!r})")
     return value

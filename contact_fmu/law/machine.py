@@ -139,17 +139,27 @@ _TINY = 5e-324                  # the smallest positive float
 
 
 def _brief(value) -> str:
-    """A short repr of any value for a message (never fails: ints beyond the int-to-str
-    limit and containers of any size or depth are described, not printed)."""
+    """A short repr of any value for a message that never fails: big ints (beyond the
+    int-to-str limit), containers of more than 16 items and values whose repr fails (too
+    deep) are described, not printed; at most 80 characters."""
     if type(value) is int and value.bit_length() > 128:
         return f"an integer of {value.bit_length()} bits"
-    if isinstance(value, (list, dict, tuple, set)):
+    if isinstance(value, (list, dict, tuple, set)) and len(value) > 16:
         return f"a {type(value).__name__} of {len(value)} items"
     try:
         text = repr(value)
     except Exception:   # noqa: BLE001 -- a value whose repr fails is described instead
         return f"a {type(value).__name__}"
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _count_event(events: int) -> int:
+    """``events`` + 1, or a ValueError (the step refused, the state unchanged) once the
+    count would exceed EVENTS_MAX, the largest an FMI Integer output can report."""
+    if events >= EVENTS_MAX:
+        raise ValueError(f"the event counter is full ({EVENTS_MAX} jump-ins and pull-offs, "
+                         "the most an FMI Integer holds): reset the law to go on")
+    return events + 1
 
 
 def _no_table_step(st: "LawState", X: float) -> None:
@@ -400,6 +410,15 @@ class ContactLaw:
         self._st = new
         return new
 
+    def normalized_input(self, x: float) -> float:
+        """The input x (δ [m], P [N] or z [m]) in the law's normalized units, as a step
+        takes it: the ``x`` of the state it commits.  ValueError if x is not finite or out
+        of range, as for a step."""
+        X = (x if type(x) is float else self._to_float(x)) * self._in_scale
+        if not -X_MAX <= X <= X_MAX:        # NaN, inf or out of range
+            X = self._normalize(x)          # raises the right error
+        return X
+
     def commit(self, st: LawState) -> bool:
         """Commit ``st`` if it is the response :meth:`respond` returned last and nothing has
         been stepped since — what :meth:`advance` at that input would do, without looking at
@@ -489,10 +508,13 @@ class ContactLaw:
                                  f"missing {', '.join(missing)}" if missing else "",
                                  f"unknown {', '.join(extra[:5])}" if extra else "") if part))
         v = state["version"]
-        if type(v) is not int or v != STATE_VERSION:
+        if isinstance(v, bool) or not isinstance(v, int) or v != STATE_VERSION:
             raise ValueError(f"state version must be {STATE_VERSION} (got {_brief(v)})")
         fp = state["fingerprint"]
-        if type(fp) is not list or fp != self._fingerprint():
+        own = self._fingerprint()
+        if not (isinstance(fp, list) and len(fp) == len(own) and all(
+                type(a) is type(b) and a == b and (type(a) is not float or repr(a) == repr(b))
+                for a, b in zip(fp, own))):      # bit for bit, of the same types
             raise ValueError("state belongs to a law with other parameters or control "
                              f"(got {_brief(fp)})")
 
@@ -501,13 +523,12 @@ class ContactLaw:
 
         def number(name, scale=1.0, low=-math.inf):
             x = state[name]
-            if type(x) is not float:
-                if type(x) is not int:
-                    raise bad(name, "must be a number")
-                try:
-                    x = float(x)
-                except OverflowError:
-                    raise bad(name, "must be finite") from None
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise bad(name, "must be a number")
+            try:
+                x = float(x)
+            except OverflowError:
+                raise bad(name, "must be finite") from None
             if not (-_BIG <= x * scale <= _BIG and -_BIG <= x <= _BIG):
                 raise bad(name, "must be finite (in SI units too)")
             if x < low:
@@ -526,7 +547,8 @@ class ContactLaw:
         if type(inc) is not bool:
             raise bad("in_contact", "must be true or false")
         events = state["events"]
-        if type(events) is not int or not 0 <= events <= EVENTS_MAX:
+        if isinstance(events, bool) or not isinstance(events, int) or not (
+                0 <= events <= EVENTS_MAX):
             raise bad("events", f"must be an integer within 0 … {EVENTS_MAX}")
         last = state["last_event"]
         if type(last) is not str or last not in _EVENTS:
@@ -806,7 +828,7 @@ class ContactLaw:
                     w_in, r_in = self._jump_energy("in")
                     st = self._landing(st._replace(
                         work=st.work + w_in, released=st.released + r_in,
-                        base=st.base + (w_in - r_in), events=st.events + 1,
+                        base=st.base + (w_in - r_in), events=_count_event(st.events),
                         last_event=EVENT_JUMP_IN))
                     events.append(EVENT_JUMP_IN)
                     if X == 0.0:
@@ -823,7 +845,7 @@ class ContactLaw:
             base = b + (w_off - r_off)
             st = _new_state(LawState, (
                 False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, released + base, released,
-                st.events + 1, EVENT_PULL_OFF, 0.0, None, base, None))
+                _count_event(st.events), EVENT_PULL_OFF, 0.0, None, base, None))
         raise RuntimeError("event loop did not settle")  # pragma: no cover
 
     def _to_zero(self, st: LawState) -> LawState:
