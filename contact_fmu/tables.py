@@ -63,6 +63,13 @@ FORMAT_VERSION = 1
 TAIL_GRID_DECADES = 6
 #: Above this β only the leading terms are kept (the others are < 1e-147 relative).
 HUGE_BETA = 1e150
+#: SHA-256 (:func:`_payload_digest`) of the table this code goes with: the default table
+#: (the one the law reads) is refused unless it has exactly this digest, so that an edit
+#: whose checksum was recomputed is refused too.  tests/test_tables.py checks that it is
+#: the committed ``tables/hertz_tables.json``'s; a deliberately regenerated table needs the
+#: new digest here (``contact-fmu tables`` prints it).  The FMU build pins the table it
+#: bundles the same way (contact_fmu/fmu/build.py).
+TABLE_SHA256 = "92070ef1e304936e8d80f4846fc329ee4509d5f8d5d0979becf2aa6d391273e5"
 
 #: Columns of the node array in the table file (derivatives are d^k/dβ^k).
 NODE_COLUMNS = (
@@ -399,16 +406,31 @@ def _corrupt(path, why: str) -> TableFileError:
         f"regenerate it with `{REGENERATE_COMMAND}`")
 
 
-def read_table(path: str | Path | None = None) -> dict[str, Any]:
+def read_table(path: str | Path | None = None,
+               expected_sha256: str | None = None) -> dict[str, Any]:
     """Read and validate a β-table file; return its JSON document.
+
+    Parameters
+    ----------
+    path : path, optional
+        The file; default: the installed table (:func:`default_table_path`), which must
+        then have the pinned digest :data:`TABLE_SHA256`.
+    expected_sha256 : str, optional
+        The digest the file must have (default: :data:`TABLE_SHA256` for the default
+        table, none for another file).
 
     Raises
     ------
     TableFileError
-        If the file is missing, unreadable, not valid JSON, fails its checksum or its
-        layout checks.  The message names the file and the command that regenerates it.
+        If the file is missing, unreadable, not valid JSON, fails its checksum, its pinned
+        digest or its layout checks.  The message names the file and the command that
+        regenerates it.
     """
-    path = default_table_path() if path is None else Path(path)
+    if path is None:
+        path = default_table_path()
+        if expected_sha256 is None:
+            expected_sha256 = TABLE_SHA256
+    path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -427,8 +449,16 @@ def read_table(path: str | Path | None = None) -> dict[str, Any]:
     if doc.get("format_version") != FORMAT_VERSION:
         raise _corrupt(path, f"format_version {doc.get('format_version')!r}, "
                              f"expected {FORMAT_VERSION}")
-    if doc.get("sha256") != _payload_digest(doc):
+    digest = _payload_digest(doc)
+    if doc.get("sha256") != digest:
         raise _corrupt(path, "checksum mismatch: the file was edited or truncated")
+    if expected_sha256 is not None and digest != expected_sha256:
+        raise TableFileError(
+            f"β-table file {path} is not the table this code goes with: its digest "
+            f"{digest[:16]}… is not the pinned {expected_sha256[:16]}… (it was edited and "
+            f"its checksum recomputed, or made by another `{REGENERATE_COMMAND}` run); "
+            "reinstall the package, or pin a deliberately regenerated table in "
+            "TABLE_SHA256 (contact_fmu/tables.py)")
     try:
         _validate(doc)
     except (KeyError, TypeError, ValueError, IndexError) as exc:
@@ -816,9 +846,10 @@ _default: HertzTable | None = None
 
 
 def load(path: str | Path | None = None) -> HertzTable:
-    """Build an evaluator from a table file (default: the installed table)."""
-    path = default_table_path() if path is None else Path(path)
+    """Build an evaluator from a table file (default: the installed table, which must have
+    the pinned digest :data:`TABLE_SHA256`)."""
     doc = read_table(path)
+    path = default_table_path() if path is None else Path(path)
     try:
         return HertzTable(doc, path)
     except (KeyError, TypeError, ValueError, IndexError, ArithmeticError) as exc:

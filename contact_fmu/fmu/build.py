@@ -6,7 +6,8 @@ The build
    (``law/``), the tables' evaluator and the theory it uses (``tables.py``, ``theory.py``,
    ``_roots.py``), none of which imports NumPy — with its tables as ``data/``: the bundle
    the FMU runs on (the solver, the generator and the tools that build, drive or
-   benchmark the FMU stay out);
+   benchmark the FMU stay out).  The table is checked and its digest pinned in the bundled
+   ``tables.py`` (:func:`pin_bundled_table`), so that the FMU refuses any later edit of it;
 2. rewrites the bundle's absolute references to ``contact_fmu`` into relative ones, so that
    it works when loaded under a private module name (the host may have another
    ``contact_fmu`` installed);
@@ -113,6 +114,7 @@ def stage_bundle(dest: Path, package_dir: Path | None = None, data_dir: Path | N
 
     default_pkg, default_data = default_sources()
     package_dir = Path(package_dir or default_pkg)
+    own_tables = data_dir is None or Path(data_dir).resolve() == default_data.resolve()
     data_dir = Path(data_dir or default_data)
     if not (package_dir / "__init__.py").is_file():
         raise BuildError(f"package_dir is not a Python package: {package_dir}")
@@ -132,8 +134,41 @@ def stage_bundle(dest: Path, package_dir: Path | None = None, data_dir: Path | N
     shutil.copytree(data_dir, bundle / "data", ignore=_keep_only(_DATA_FILES))
     if not (bundle / "data" / "__init__.py").exists():
         (bundle / "data" / "__init__.py").write_text('"""Tables bundled with the FMU."""\n')
+    pin_bundled_table(bundle, own_tables)
     relocate_bundle(bundle)
     return bundle
+
+
+_PIN = re.compile(r'^TABLE_SHA256 = "([0-9a-f]{64})"$', re.MULTILINE)
+
+
+def pin_bundled_table(bundle: Path, own_tables: bool = True) -> str:
+    """Check the bundled β-table and pin its digest in the bundled code; return the digest.
+
+    The bundled ``tables.py`` refuses a default table whose digest is not its
+    ``TABLE_SHA256``, so that a table edited inside the FMU with its checksum recomputed is
+    refused at initialization.  The package's own tables (``own_tables``) must already have
+    that digest (an edited source table fails the build); tables given explicitly
+    (``data_dir``) are pinned: their digest is written into the bundled ``tables.py``.
+    A table that fails its checks fails the build.
+    """
+    from ..tables import TABLE_FILE, TableFileError, read_table
+
+    code = bundle / "tables.py"
+    text = code.read_text(encoding="utf-8")
+    pins = _PIN.findall(text)
+    if len(pins) != 1:
+        raise BuildError(f"bundled tables.py: expected one line TABLE_SHA256 = \"<sha256>\", "
+                         f"found {len(pins)}")
+    try:
+        doc = read_table(bundle / "data" / TABLE_FILE,
+                         expected_sha256=pins[0] if own_tables else None)
+    except TableFileError as exc:
+        raise BuildError(f"cannot bundle the β-tables: {exc}") from None
+    digest = doc["sha256"]
+    if digest != pins[0]:
+        code.write_text(_PIN.sub(f'TABLE_SHA256 = "{digest}"', text), encoding="utf-8")
+    return digest
 
 
 _SELF = re.compile(r"^contact_fmu(\.|$)")
@@ -733,7 +768,18 @@ after <code>fmi2Terminate</code>, with a step size that is not finite and &gt; 0
 non-finite communication point, or a communication time that goes backwards — returns
 <code>fmi2Discard</code> with a message at category error and changes nothing.</li>
 <li><b>A corrupt FMU state</b> is refused as a whole by <code>fmi2SetFMUstate</code>
-(nothing of it is applied).</li>
+(<code>fmi2Fatal</code>; nothing of it is applied): any blob that is not a state this
+instance can be in — unreadable, truncated, nested or longer than any state, a field
+missing, unknown, of the wrong type or out of range (an Integer beyond 32 bits, a negative
+radius, a value not finite) — with a message naming what is wrong.
+<code>fmi2DeSerializeFMUstate</code> accepts any blob (it has no instance to report to).</li>
+<li><b>A damaged table.</b> The β-table in <code>resources/</code> is loaded and verified
+when the law is made (leaving initialization mode); its digest must be the one pinned in
+the bundled code at build time, so any edit of it — even with its checksum recomputed —
+makes <code>fmi2ExitInitializationMode</code> fail (<code>fmi2Fatal</code>) with a message
+naming the file.</li>
+<li><b>The event counter</b> <code>events</code> holds at most 2147483647 (an FMI
+Integer): a step that would count one more jump is refused (<code>fmi2Discard</code>).</li>
 <li><b>A wrong GUID</b> cannot be refused: pythonfmu 0.7's <code>fmi2Instantiate</code>
 neither compares it nor passes it to the slave.</li>
 <li><b>pythonfmu 0.7's status mapping.</b> Every Python exception in the slave becomes
