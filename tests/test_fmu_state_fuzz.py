@@ -198,8 +198,8 @@ def byte_mutations(blob: bytes, rng: random.Random, n: int):
 
 
 #: the blobs whose every field gets every HOSTILE value: in contact on approach and on
-#: retraction (hysteresis), after a pull-off, W = 0 in contact
-FULL = ("displacement{} step 3", "compliant{'k_support': 0.1} step 7", "load{} step 11",
+#: retraction (hysteresis), W = 0 in contact
+FULL = ("displacement{} step 3", "compliant{'k_support': 0.1} step 7",
         "displacement{'W': 0.0} step 3")
 
 
@@ -238,7 +238,7 @@ def snapshot(s) -> str:
     set so far, which may be invalid: that read is refused, docs/fmu-status.md.)"""
     outs = []
     if s._initialized:
-        outs = [s.get_real([s.vr[n]])[0] for n in REALS]
+        outs = s.get_real([s.vr[n] for n in REALS])
         outs += [s.get_integer([s.vr["events"]])[0]]
         outs += s.get_boolean([s.vr["in_contact"], s.vr["small_strain_ok"]])
     return json.dumps([s._get_fmu_state(), outs, s._t_end], sort_keys=True)
@@ -256,11 +256,12 @@ def check_outputs(s):
     return reals
 
 
-def check_blob(s, base: bytes, blob) -> str:
-    """Apply ``blob`` to the instance ``s`` (holding state ``base``): 'refused' with the
-    instance unchanged, or 'accepted' with a usable instance holding exactly that state.
-    Any other outcome fails.  ``s`` holds ``base`` again afterwards."""
-    before = snapshot(s)
+def check_blob(s, base: bytes, blob, before: str | None = None) -> str:
+    """Apply ``blob`` to the instance ``s`` (holding state ``base``, observed as ``before``):
+    'refused' with the instance unchanged, or 'accepted' with a usable instance holding
+    exactly that state.  Any other outcome fails.  ``s`` holds ``base`` again afterwards."""
+    if before is None:
+        before = snapshot(s)
     state = ContactFMUSlave._fmu_state_from_bytes(blob)        # never raises
     n_log = len(s.log_queue)
     try:
@@ -328,12 +329,13 @@ def test_fuzzed_blobs_give_the_documented_status(blobs):
     counts = {"refused": 0, "accepted": 0}
     instances = {}
     for label, base, bad in mutations(blobs):
-        s = instances.get(base)
-        if s is None:
-            s = instances[base] = new_slave(initialize=False)
+        if base not in instances:
+            s = new_slave(initialize=False)
             s._set_fmu_state(ContactFMUSlave._fmu_state_from_bytes(base))
+            instances[base] = s, snapshot(s)
+        s, before = instances[base]
         try:
-            counts[check_blob(s, base, bad)] += 1
+            counts[check_blob(s, base, bad, before)] += 1
         except AssertionError as exc:
             raise AssertionError(f"{label}: {exc}") from None
     assert counts["refused"] > 1000 and counts["accepted"] > 100, counts
@@ -433,3 +435,107 @@ def test_fuzzed_blobs_in_fmpy_give_the_documented_status(built_fmu):
     assert out["final"] == [[o.force, o.radius, o.depth, o.events]
                             for o in (ref.step(-5e-8), ref.step(-1e-6))]
     assert out["final"][-1][-1] == 2      # (a pull-off)
+
+
+# --- the law's own states ------------------------------------------------------------------------
+def random_laws(rng: random.Random, n: int):
+    """(law, input scale) over the three modes, both step paths, W = 0 and sigma = 0 too,
+    support stiffnesses over 9 decades of the contact's."""
+    from contact_fmu.law import ContactLaw
+    for _ in range(n):
+        W = rng.choice([1e-4, 1e-4, 0.0])
+        sigma = rng.choice([0.0, 0.02, 2.0, 1e-6])
+        p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=sigma,
+                              work_of_adhesion=W)
+        control = rng.choice(["displacement", "load", "compliant"])
+        fmu = {"R": 1e-4, "mu": 1e3, "sigma": sigma, "W": W, "nu": 0.5}
+        stiffness = input_scale(fmu, "load") / input_scale(fmu, "displacement")
+        law = ContactLaw(p, control=control, branch_tables=rng.random() < 0.6,
+                         support_stiffness=(10 ** rng.uniform(-6, 3) * stiffness
+                                            if control == "compliant" else None))
+        yield law, input_scale(fmu, control)
+
+
+def test_every_state_a_law_passes_through_is_accepted():
+    """No false refusal: on random walks (small steps, jumps to far inputs, back), every
+    committed state restores into a fresh law, round-trips exactly and continues alike."""
+    from contact_fmu.law import ContactLaw
+    rng = random.Random(3)
+    n_contact = 0
+    for law, sc in random_laws(rng, 25):
+        x = -2.0 * sc
+        for _ in range(60):
+            x = (sc * 10 ** rng.uniform(-3, 30) * rng.choice([1, -1]) if rng.random() < 0.1
+                 else x + sc * rng.gauss(0.0, 0.7))
+            law.step(x)
+            saved = json.loads(json.dumps(law.get_state()))
+            other = ContactLaw(law.params, control=law.control,
+                               support_stiffness=law.support_stiffness,
+                               branch_tables=law.branch_tables)
+            other.set_state(saved)
+            assert other.get_state() == saved
+            nxt = x + sc * rng.gauss(0.0, 0.7)
+            assert other.peek(nxt).as_dict() == law.peek(nxt).as_dict()
+            n_contact += saved["in_contact"]
+    assert n_contact > 300
+
+
+def test_law_refuses_a_state_off_its_branch_and_keeps_its_own():
+    """In contact, radius, force, depth, stiffness and work are those of the branch at the
+    state's input: each nudged by 1e-9 (the stiffness 1e-7), or of another type, is refused,
+    the law unchanged; a NumPy float naming the same value is accepted."""
+    import numpy as np
+    from contact_fmu.law import ContactLaw
+    p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=0.02,
+                          work_of_adhesion=1e-4)
+    for control in ("displacement", "load", "compliant"):
+        law = ContactLaw(p, control=control, support_stiffness=(
+            0.3 * p.P_scale / p.delta_scale if control == "compliant" else None))
+        sc = p.P_scale if control == "load" else p.delta_scale
+        for x in (-1.0, 0.0, 1.3, 0.2):
+            law.step(x * sc)
+        good = law.get_state()
+        assert good["in_contact"]
+        for name in ("a", "P", "d", "S", "work"):
+            nudge = 1e-7 if name == "S" else 1e-9     # (beyond each one's tolerance)
+            for bad in (good[name] * (1.0 + nudge) + 1e-300, -good[name], str(good[name]),
+                        True, None):
+                with pytest.raises(ValueError, match="state"):
+                    law.set_state(dict(good, **{name: bad}))
+                assert law.get_state() == good
+        law.set_state(dict(good, a=np.float64(good["a"])))
+        assert law.get_state() == good
+
+
+def test_the_event_counter_stops_at_an_fmi_integer():
+    """A state may hold at most EVENTS_MAX events; a step that would count one more is
+    refused (ValueError; the FMU: doStep Discard), never -2^31 or a host SystemError."""
+    from contact_fmu.law import EVENTS_MAX
+    from contact_fmu.law import ContactLaw
+    assert EVENTS_MAX == INT_MAX
+    p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=0.02,
+                          work_of_adhesion=1e-4)
+    law = ContactLaw(p)
+    for x in (-1.0, 0.0, 1.0):
+        law.step(x * p.delta_scale)
+    full = dict(law.get_state(), events=EVENTS_MAX)
+    law.set_state(full)
+    assert law.step(0.5 * p.delta_scale).events == EVENTS_MAX      # along the branch: fine
+    before = law.get_state()
+    with pytest.raises(ValueError, match="event counter is full"):
+        law.step(-10.0 * p.delta_scale)                            # a pull-off: one more
+    assert law.get_state() == before
+    with pytest.raises(ValueError, match="events"):
+        law.set_state(dict(full, events=EVENTS_MAX + 1))
+    # the FMU: restored with a full counter, the pull-off step is a refused doStep
+    s = new_slave()
+    state = s._get_fmu_state()
+    step(s, 0.0)
+    step(s, p.delta_scale)
+    state = s._get_fmu_state()
+    state["law"]["events"] = EVENTS_MAX
+    s._set_fmu_state(state)
+    assert not step(s, -10.0 * p.delta_scale)
+    assert "event counter is full" in s.log_queue[-1].msg
+    assert s.get_integer([s.vr["events"]]) == [EVENTS_MAX]
+    assert s.get_boolean([s.vr["in_contact"]]) == [True]

@@ -41,7 +41,6 @@ instead of a fresh copy of it (about 66 kB per instantiation).
 
 from __future__ import annotations
 
-import copy
 import ctypes
 import hashlib
 import importlib
@@ -752,7 +751,7 @@ class ContactFMUSlave(Fmi2Slave):
             "inputs": {v.name: self._inputs[i] for i, v in enumerate(INPUTS)},
             "initialized": self._initialized,
             "last_input": self._last_x,
-            "law": None if self._law is None else copy.deepcopy(self._law.get_state()),
+            "law": None if self._law is None else self._law.get_state(),   # (a new dict)
         })
 
     def _set_fmu_state(self, state: dict) -> None:
@@ -850,20 +849,17 @@ def _unreadable_state(why: str) -> dict:
 
 
 def _too_deep(value, limit: int) -> bool:
-    """Whether JSON data ``value`` nests lists/dicts more than ``limit`` deep (iterative)."""
-    stack = [(value, 1)]
-    while stack:
-        v, depth = stack.pop()
-        if isinstance(v, dict):
-            items = v.values()
-        elif isinstance(v, list):
-            items = v
-        else:
-            continue
+    """Whether JSON data ``value`` nests lists/dicts more than ``limit`` deep (level by level,
+    no recursion)."""
+    level, depth = [value], 0
+    while True:
+        containers = [v for v in level if isinstance(v, (dict, list))]
+        if not containers:
+            return False
+        depth += 1
         if depth > limit:
             return True
-        stack.extend((item, depth + 1) for item in items)
-    return False
+        level = [x for v in containers for x in (v.values() if isinstance(v, dict) else v)]
 
 
 def _parse_state_blob(blob) -> dict:

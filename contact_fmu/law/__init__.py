@@ -17,9 +17,9 @@ in the order the data flows:
 Plain Python floats throughout: the FMU's runtime imports no NumPy.
 """
 
-from .machine import (EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, JKR_TOLERANCE,
+from .machine import (EVENT_JUMP_IN, EVENT_NONE, EVENT_PULL_OFF, EVENTS_MAX, JKR_TOLERANCE,
                       STATE_VERSION, ContactLaw, LawOutput, LawState)
 from .parameters import ContactParameters
 
 __all__ = ["ContactParameters", "ContactLaw", "LawOutput", "LawState", "EVENT_NONE",
-           "EVENT_JUMP_IN", "EVENT_PULL_OFF", "JKR_TOLERANCE", "STATE_VERSION"]
+           "EVENT_JUMP_IN", "EVENT_PULL_OFF", "EVENTS_MAX", "JKR_TOLERANCE", "STATE_VERSION"]

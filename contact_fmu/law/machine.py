@@ -96,6 +96,9 @@ OMEGA_MAX = 1e12
 STATE_VERSION = 3
 #: largest event count a state may hold: what an FMI 2.0 Integer (32-bit signed) holds
 EVENTS_MAX = 2 ** 31 - 1
+#: a restored in-contact state must agree with the branch at its input to this (relative;
+#: the stiffness to the second): what the iterative path's re-solve leaves is ~1e-15, 2e-13
+_STATE_RTOL, _STATE_RTOL_S = 1e-12, 1e-9
 
 
 class LawState(NamedTuple):
@@ -494,7 +497,8 @@ class ContactLaw:
         FMI Integer holds, and 0 exactly while ``last_event`` is "none"; out of contact the
         branch fields zero (as every path leaves them) and the input below the touch
         (< 0, ≤ 0 for W = 0); in contact a positive radius at an input the branch reaches
-        (≥ its end, > 0 for W = 0).
+        (≥ its end, > 0 for W = 0), and the branch's radius, force, depth, stiffness and
+        work there (:meth:`_check_on_branch`).
         """
         if not isinstance(state, dict):
             raise ValueError(f"state is not a ContactLaw state: a {type(state).__name__}, "
@@ -575,7 +579,31 @@ class ContactLaw:
             if st.x < (self._X_min if self._adhesive else touch):
                 raise bad("x", "must be an input the branch reaches (in contact, at or "
                           "above its end)")
+            self._check_on_branch(st, bad)
         return st
+
+    def _check_on_branch(self, st: LawState, bad) -> None:
+        """An in-contact state's radius, force, depth and stiffness (and, where the branch
+        gives it, its work) must be those of the branch at its input: recomputed (as a step
+        to that input would), they agree to _STATE_RTOL relative (the stiffness to
+        _STATE_RTOL_S: the iterative path re-solves to rounding, ~1e-15 and ~1e-13)."""
+        try:
+            ref = self._follow(st, st.x)
+            a = ref.a
+            scales = {"a": 0.0, "P": a ** 3 + a ** 1.5, "d": a * a + a ** 0.5, "S": a + 1.0}
+        except (ArithmeticError, ValueError, RuntimeError) as exc:
+            raise ValueError(f"state in contact has no branch point at its input ({exc})") \
+                from None
+        for name, m in scales.items():
+            v, r = getattr(st, name), getattr(ref, name)
+            rtol = _STATE_RTOL_S if name == "S" else _STATE_RTOL
+            if not abs(v - r) <= rtol * (abs(v) + abs(r) + m):
+                raise bad(name, f"is not the branch's at the state's input ({r!r})")
+        if self._tab is not None or self._closed:   # (the iterative path accumulates it)
+            if not abs(st.work - ref.work) <= _STATE_RTOL * (
+                    abs(st.work) + abs(st.released) + abs(st.base)):
+                raise bad("work", f"is not released + base + the branch potential "
+                          f"({ref.work!r})")
 
     def critical_inputs(self) -> dict[str, float]:
         """SI inputs and radii of this law's critical points (touch, jump-in, pull-off)."""
