@@ -73,9 +73,9 @@ SPECIAL = (b"", b"null", b"[]", b"{}", b"0", b"NaN", b'"format"', b"\xff\xfe\x00
            b"[" * 500 + b"]" * 500,                   # below json's recursion limit
            b"[" * 2000 + b"]" * 2000,                 # json: RecursionError
            b'{"a":' * 3000 + b"1" + b"}" * 3000,
-           b"[" * 200000 + b"]" * 200000,             # longer than any state
+           b"[" * 600000 + b"]" * 600000,             # longer than any state
            b"1" * 5000,                               # an int beyond the int-to-str limit
-           b'"' + b"x" * 1000000 + b'"',
+           b"\"" + b"x" * 2000000 + b"\"",           # (a JSON string, not a state)
            b'{"format": null, "error": ["%s"]}',      # a forged marker
            "a str, not bytes", None, 12345)
 

@@ -822,8 +822,9 @@ class ContactFMUSlave(Fmi2Slave):
 
 #: Fields of an FMU state (``_get_fmu_state``), exactly
 _STATE_KEYS = frozenset(("format", "parameters", "inputs", "initialized", "last_input", "law"))
-#: A blob longer than this is refused unread (a real one is about 1 kB) ...
-_STATE_MAX_BYTES = 1 << 16
+#: A blob longer than this is refused unread (a real one is about 1 kB; only a control
+#: string of that length, which no law accepts, would make one longer) ...
+_STATE_MAX_BYTES = 1 << 20
 #: ... and one nested deeper than this (a real one is 3 deep: state, law, fingerprint), before
 #: anything recursive (repr, deepcopy, ==) walks it
 _STATE_MAX_DEPTH = 6
