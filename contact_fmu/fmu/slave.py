@@ -41,6 +41,7 @@ instead of a fresh copy of it (about 66 kB per instantiation).
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import hashlib
 import importlib
@@ -751,7 +752,7 @@ class ContactFMUSlave(Fmi2Slave):
             "inputs": {v.name: self._inputs[i] for i, v in enumerate(INPUTS)},
             "initialized": self._initialized,
             "last_input": self._last_x,
-            "law": None if self._law is None else self._law.get_state(),   # (a new dict)
+            "law": None if self._law is None else copy.deepcopy(self._law.get_state()),
         })
 
     def _set_fmu_state(self, state: dict) -> None:
@@ -892,8 +893,8 @@ def _state_real(where: str, value, finite: bool = False) -> float:
     return value
 
 
-_STATE_TYPES = {"Real": (float, "a number"), "Boolean": (bool, "true or false"),
-                "String": (str, "a string")}
+#: the JSON type of a Boolean and a String variable's value in an FMU state
+_STATE_TYPES = {"Boolean": (bool, "true or false"), "String": (str, "a string")}
 
 
 def _check_fmu_state(state):

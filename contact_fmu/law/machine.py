@@ -599,7 +599,9 @@ class ContactLaw:
             rtol = _STATE_RTOL_S if name == "S" else _STATE_RTOL
             if not abs(v - r) <= rtol * (abs(v) + abs(r) + m):
                 raise bad(name, f"is not the branch's at the state's input ({r!r})")
-        if self._tab is not None or self._closed:   # (the iterative path accumulates it)
+        # (not on the iterative path: for W = 0 it accumulates the work step by step, and
+        # its potential from values is ill-conditioned at huge inputs)
+        if self._tab is not None or self._closed:
             if not abs(st.work - ref.work) <= _STATE_RTOL * (
                     abs(st.work) + abs(st.released) + abs(st.base)):
                 raise bad("work", f"is not released + base + the branch potential "
