@@ -734,6 +734,10 @@ non-finite communication point, or a communication time that goes backwards — 
 <code>fmi2Discard</code> with a message at category error and changes nothing.</li>
 <li><b>A corrupt FMU state</b> is refused as a whole by <code>fmi2SetFMUstate</code>
 (nothing of it is applied).</li>
+<li><b>Log messages are printed as written.</b> FMI's logger takes each message as a
+printf format; the FMU doubles every <code>%</code> in its messages (a user's
+<code>control</code> string, a parameter value, an echoed FMU state), so that the importer
+prints the text and reads no arguments.</li>
 <li><b>A wrong GUID</b> cannot be refused: pythonfmu 0.7's <code>fmi2Instantiate</code>
 neither compares it nor passes it to the slave.</li>
 <li><b>pythonfmu 0.7's status mapping.</b> Every Python exception in the slave becomes

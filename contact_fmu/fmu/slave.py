@@ -160,6 +160,31 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
 
+def _printf_literal(text: str) -> str:
+    """``text`` as a printf format that prints it unchanged (every ``%`` doubled)."""
+    return text.replace("%", "%%")
+
+
+def _printf_safe_exception(exc: BaseException) -> None:
+    """Make the text pythonfmu logs for ``exc`` a printf format that prints it as it is.
+
+    When an exception reaches pythonfmu 0.7 and nothing else has cleared it, pythonfmu logs
+    ``"Fatal py exception encountered: ...\n" + repr(exc)`` through the importer's logger,
+    where it is a printf format (see ``ContactFMUSlave.log``).  A builtin exception's repr
+    is made of its arguments, so each argument whose repr holds a ``%`` is replaced by that
+    text with every ``%`` doubled (a string argument keeps its own text).  Once per
+    exception; the exception's type is kept.
+    """
+    if getattr(exc, "fmu_printf_safe", False):
+        return
+    args = exc.args
+    if any("%" in repr(a) for a in args):
+        exc.args = tuple(
+            a if "%" not in repr(a) else _printf_literal(a if isinstance(a, str) else repr(a))
+            for a in args)
+    exc.fmu_printf_safe = True
+
+
 def _keep_alive_after_raise(slave) -> None:
     """Balance pythonfmu 0.7's extra releases when a Python call raises.
 
@@ -533,6 +558,19 @@ class ContactFMUSlave(Fmi2Slave):
             raise
 
     # --- errors ------------------------------------------------------------------------------
+    def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category: str | None = None,
+            debug=None) -> None:
+        """Queue ``msg`` for the importer's logger: the one place where the slave logs.
+
+        FMI 2.0's ``fmi2CallbackLogger`` takes the message as a printf format (the standard's
+        own example passes arguments after it) and pythonfmu passes the text on as that
+        format; fmpy and libcosim both format it.  A ``%`` in the text (a user's control
+        string, a parameter value, a state blob, a folder name) would make the host read
+        arguments that were never passed: garbage, a crash, or with ``%n`` a write.  Every
+        ``%`` is therefore doubled here, which the host's formatting turns back into one.
+        """
+        super().log(_printf_literal(str(msg)), status, category)
+
     def _fail(self, msg: str, kind=ValueError):
         """Log ``msg`` (the importer's only view of it) and raise ``kind(msg)``."""
         self.log(msg, Fmi2Status.error)
@@ -559,6 +597,7 @@ class ContactFMUSlave(Fmi2Slave):
         elif not getattr(exc, "fmu_logged", False):
             self.log(f"{MODEL_NAME}: {type(exc).__name__}: {exc}", Fmi2Status.fatal)
         _keep_alive_after_raise(self)
+        _printf_safe_exception(exc)
 
     # --- the law -----------------------------------------------------------------------------
     def _make_law(self):

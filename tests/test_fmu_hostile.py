@@ -1,0 +1,273 @@
+"""Hostile use of the FMU: log text as printf formats, interrupts inside the slave, partial
+sets, time-check bypasses (issue 15, items 1, 2, 8 and 9; docs/fmu-status.md).
+
+In-process tests drive the slave class directly (``contact_fmu.fmu.slave``); the others run
+the built FMU in a child process (fmpy, libcosim), so that a crash of the host is a result
+(a negative return code) and not the end of the test run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pythonfmu")
+hyp = pytest.importorskip("hypothesis")
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from contact_fmu.fmu import slave as fmu_slave  # noqa: E402
+from contact_fmu.fmu.slave import ContactFMUSlave  # noqa: E402
+
+#: printf directives that read arguments (%s, %d, %x ...), write through one (%n), or take a
+#: width from one (%*d), and a lone % at the end
+EVIL = "%s%s%s%s%s%s%s%s %d%d%d %n %x %p %*d %.500f %ls %"
+#: characters for generated hostile text
+PRINTF_CHARS = "%sdnxpfl*.#-+ 0123456789'\"\\é\n"
+
+
+def printf_output(fmt: str) -> str:
+    """What a printf-style logger prints for ``fmt`` called with no arguments; fails the test
+    if ``fmt`` holds any directive other than ``%%`` (that one would read an argument)."""
+    out, i = [], 0
+    while i < len(fmt):
+        if fmt[i] == "%":
+            assert fmt[i + 1:i + 2] == "%", f"printf directive in a log message: {fmt!r}"
+            out.append("%")
+            i += 2
+        else:
+            out.append(fmt[i])
+            i += 1
+    return "".join(out)
+
+
+def make_slave(**params):
+    s = ContactFMUSlave(instance_name="t", resources=None)
+    s.vr = {v.name: vr for vr, v in s.vars.items()}
+    for name, value in params.items():
+        if isinstance(value, str):
+            s.set_string([s.vr[name]], [value])
+        else:
+            s.set_real([s.vr[name]], [float(value)])
+    s.setup_experiment(0.0, None, None)
+    s.enter_initialization_mode()
+    return s
+
+
+def logged(s) -> list[str]:
+    """Every queued message, as the host's printf prints it (each must be printf-literal)."""
+    return [printf_output(m.msg) for m in s.log_queue]
+
+
+def shows(text: str, messages) -> bool:
+    """Whether one of ``messages`` shows ``text`` (as it is, or as its repr)."""
+    return any(text in m or repr(text)[1:-1] in m for m in messages)
+
+
+def raised_text(call) -> tuple[BaseException, str]:
+    """Run ``call``, which must raise; the exception and the text pythonfmu's fatal report
+    would print for it (its repr, a printf format too)."""
+    with pytest.raises(BaseException) as err:
+        call()
+    return err.value, printf_output(repr(err.value))
+
+
+hostile_text = st.text(alphabet=PRINTF_CHARS, min_size=1, max_size=40).map(lambda t: "%" + t)
+
+
+# --- item 1: every log message and exception text is a printf literal ----------------------------
+def test_printf_output_helper_catches_directives():
+    assert printf_output("a %% b") == "a % b"
+    for bad in ("%s", "x %d", "%n", "100 %", "%%%s"):
+        with pytest.raises(AssertionError):
+            printf_output(bad)
+
+
+@settings(max_examples=200, deadline=None)
+@given(text=st.text(min_size=0, max_size=60))
+def test_log_prints_any_text_unchanged(text):
+    s = ContactFMUSlave(instance_name="t", resources=None)
+    s.log(text, fmu_slave.Fmi2Status.error)
+    assert logged(s) == [text]
+
+
+@settings(max_examples=40, deadline=None)
+@given(text=hostile_text)
+def test_user_text_in_every_message_path_is_printed_literally(text):
+    # invalid control string, at initialization
+    s = make_slave(control=text)
+    exc, report = raised_text(s.exit_initialization_mode)
+    assert isinstance(exc, ValueError)
+    assert shows(text, logged(s)) and "%" in report
+    # the fixed-parameter message (control changed after initialization)
+    s = make_slave()
+    s.exit_initialization_mode()
+    exc, report = raised_text(lambda: s.set_string([s.vr["control"]], [text]))
+    assert isinstance(exc, RuntimeError) and s.control == "displacement"
+    assert shows(text, logged(s)) and "%" in report
+    # a state refused (what a state blob holds is echoed back)
+    for state in ({"format": text}, ContactFMUSlave._fmu_state_from_bytes(
+            json.dumps({"format": text}).encode()), [text]):
+        s.log_queue.clear()
+        exc, report = raised_text(lambda: s._set_fmu_state(state))
+        assert logged(s) and printf_output(repr(exc)) == report
+    # an input out of the law's range is reported with the value (numbers, but the same path)
+    s.set_real([s.vr["delta"]], [1e300])
+    s.log_queue.clear()
+    assert math.isnan(s.get_real([s.vr["F"]])[0])
+    assert logged(s)
+
+
+@settings(max_examples=60, deadline=None)
+@given(text=hostile_text, kind=st.sampled_from([ValueError, RuntimeError, KeyError, TypeError,
+                                                 OSError, ZeroDivisionError, KeyboardInterrupt]))
+def test_any_exception_reaching_pythonfmu_has_a_printf_literal_report(text, kind):
+    """Whatever a slave call raises, pythonfmu may log repr(exception) as a printf format."""
+    s = make_slave()
+
+    def boom():
+        raise kind(text, [text], 7)
+
+    exc, report = raised_text(lambda: s._guard(boom))
+    assert type(exc) is kind and "%" in report
+    assert logged(s) and all(shows(text, [m]) for m in logged(s))
+
+
+# --- item 1 in real hosts (child processes) ---------------------------------------------------------
+def run_child(*args, timeout=120):
+    import contact_fmu
+
+    env = dict(os.environ, PYTHONPATH=str(Path(contact_fmu.__file__).resolve().parents[1]))
+    return subprocess.run([sys.executable, __file__, *map(str, args)], capture_output=True,
+                          text=True, env=env, timeout=timeout)
+
+
+def child_result(proc):
+    assert proc.returncode == 0, (proc.returncode, proc.stdout[-3000:], proc.stderr[-3000:])
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_fmpy_prints_user_text_literally_on_every_path(built_fmu):
+    """fmpy's logger proxy formats each message: the issue's SIGSEGV (simulate_fmu with a
+    %s control string and debug logging) and each other path that echoes user text."""
+    got = child_result(run_child("fmpy-log", built_fmu))
+    assert got["simulate_fmu"] == "FMICallException"
+    for path in ("simulate_fmu", "init", "fixed", "state"):
+        assert any(EVIL in m for m in got["messages"][path]), (path, got["messages"][path])
+
+
+def test_libcosim_prints_user_text_literally(built_fmu):
+    pytest.importorskip("libcosimpy")
+    # a run-time change of the fixed control string: the step fails, the process lives
+    proc = run_child("cosim-log", built_fmu, "fixed")
+    got = child_result(proc)
+    assert got["steps"] == [True, False]
+    assert EVIL in proc.stdout
+    # an invalid control string: libcosim aborts its process at initialization (its way, see
+    # test_fmu_status.py), having printed the message as it is -- not a crash in formatting
+    proc = run_child("cosim-log", built_fmu, "init")
+    assert proc.returncode == -signal.SIGABRT, (proc.returncode, proc.stdout[-2000:])
+    assert EVIL in proc.stdout
+
+
+# --- children ---------------------------------------------------------------------------------------
+def _fmpy_instance(fmu, sink):
+    """An fmpy FMU2Slave whose logger goes through fmpy's printf-formatting proxy and
+    appends each formatted message to the list ``sink[0]``."""
+    from ctypes import byref
+
+    import fmpy
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                           fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+
+    md = read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(
+        lambda env, name, status, cat, msg: sink[0].append(msg.decode("utf-8", "replace")))
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    addLoggerProxy(byref(cb))            # fmpy's own: formats the message as printf does
+    f = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="hostile")
+    f.instantiate(callbacks=cb, loggingOn=True)
+    f.keep_callbacks = cb
+    return f, vr
+
+
+def _fatal(call) -> bool:
+    from fmpy.fmi1 import FMICallException
+
+    try:
+        call()
+    except FMICallException as exc:
+        return exc.status == 4
+    return False
+
+
+def _child_fmpy_log(fmu):
+    from fmpy import simulate_fmu
+
+    messages = {k: [] for k in ("simulate_fmu", "init", "fixed", "state")}
+    result = {"messages": messages}
+    result["simulate_fmu"] = "FMICallException" if _fatal(lambda: simulate_fmu(
+        fmu, stop_time=0.003, output_interval=1e-3, debug_logging=True,
+        start_values={"control": EVIL},
+        logger=lambda env, name, st_, cat, msg: messages["simulate_fmu"].append(
+            msg.decode("utf-8", "replace")))) else "no Fatal"
+    sink = [messages["init"]]
+    f, vr = _fmpy_instance(fmu, sink)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.setString([vr["control"]], [EVIL])
+    assert _fatal(f.exitInitializationMode)
+    f.freeInstance()
+    sink[0] = messages["fixed"]
+    f, vr = _fmpy_instance(fmu, sink)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.doStep(0.0, 1e-3)
+    assert _fatal(lambda: f.setString([vr["control"]], [EVIL]))
+    sink[0] = messages["state"]
+    state = f.deSerializeFMUstate(json.dumps({"format": EVIL}).encode())
+    assert _fatal(lambda: f.setFMUstate(state))
+    f.doStep(1e-3, 1e-3)                     # the instance still works
+    f.freeInstance()
+    print(json.dumps(result))
+
+
+def _child_cosim_log(fmu, case):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.WARNING)
+    ex = CosimExecution.from_step_size(step_size=1_000_000)
+    i = ex.add_local_slave(CosimLocalSlave(fmu_path=fmu, instance_name="hostile"))
+    vr = {v.name.decode(): v.reference for v in ex.slave_variables(i)}
+    man = CosimManipulator.create_override()
+    ex.add_manipulator(manipulator=man)
+    if case == "init":
+        assert ex.string_initial_value(i, vr["control"], EVIL)
+    steps = [bool(ex.step())]
+    man.slave_string_values(i, [vr["control"]], [EVIL])
+    steps.append(bool(ex.step()))
+    sys.stdout.flush()
+    print(json.dumps({"steps": steps}))
+
+
+if __name__ == "__main__":
+    {"fmpy-log": _child_fmpy_log, "cosim-log": _child_cosim_log}[sys.argv[1]](*sys.argv[2:])
