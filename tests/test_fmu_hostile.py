@@ -178,6 +178,177 @@ def test_libcosim_prints_user_text_literally(built_fmu):
     assert EVIL in proc.stdout
 
 
+# --- item 8: the setters are all or nothing -----------------------------------------------------
+class Unconvertible:
+    """A value that no conversion (float, int, bool, str) accepts."""
+
+    def __float__(self):
+        raise ValueError("no float")
+
+    __int__ = __index__ = __float__
+
+    def __bool__(self):
+        raise ValueError("no bool")
+
+    def __str__(self):
+        raise ValueError("no str")
+
+
+SETTERS = {"Real": "set_real", "Integer": "set_integer", "Boolean": "set_boolean",
+           "String": "set_string"}
+
+
+def snapshot(s):
+    """Everything a set could change: parameters, inputs and the law's hidden state."""
+    return json.dumps(s._get_fmu_state(), sort_keys=True, default=repr)
+
+
+def settable(s, kind):
+    return [vr for vr, v in s.vars.items() if type(v).__name__ == kind and v.setter is not None]
+
+
+@st.composite
+def set_calls(draw):
+    """(kind, [(vr or None, value, bad)]) -- vr None stands for a reference that is not a
+    settable variable of that kind; bad marks the entries that must make the call fail."""
+    kind = draw(st.sampled_from(list(SETTERS)))
+    entries = []
+    for _ in range(draw(st.integers(1, 4))):
+        what = draw(st.sampled_from(["good", "good", "bad vr", "bad value", "change"]))
+        good_value = {"Real": st.floats(allow_nan=False, allow_infinity=False, width=32),
+                      "Integer": st.integers(-5, 5), "Boolean": st.booleans(),
+                      "String": st.sampled_from(["load", "displacement", "%s"])}[kind]
+        entries.append((what, draw(st.integers(0, 10)), draw(good_value)))
+    return kind, entries, draw(st.booleans())
+
+
+@settings(max_examples=150, deadline=None)
+@given(call=set_calls())
+def test_a_refused_set_changes_nothing(call):
+    kind, entries, initialized = call
+    s = make_slave()
+    if initialized:
+        s.exit_initialization_mode()
+        s.set_real([s.vr["delta"]], [1e-6])
+        assert s.do_step(0.0, 1e-3)
+    mine = settable(s, kind)
+    outputs = [vr for vr, v in s.vars.items() if type(v).__name__ == kind
+               and v.setter is None]
+    vrs, values, bad = [], [], False
+    for what, pick, value in entries:
+        if what == "bad vr" or not mine:
+            vrs.append(([9999] + outputs)[pick % (1 + len(outputs))])
+            bad = True
+        else:
+            vr = mine[pick % len(mine)]
+            vrs.append(vr)
+            current = s.vars[vr].getter()
+            if what == "bad value":
+                value, bad = Unconvertible(), True
+            elif what == "change" and initialized and vr not in s._real_inputs:
+                bad = bad or value != current
+            elif initialized and vr not in s._real_inputs:
+                value = current          # re-setting a fixed parameter's value is allowed
+        values.append(value)
+    before = snapshot(s)
+    if bad:
+        with pytest.raises(BaseException):
+            getattr(s, SETTERS[kind])(vrs, values)
+        assert snapshot(s) == before
+    else:
+        getattr(s, SETTERS[kind])(vrs, values)
+        last = dict(zip(vrs, values))                 # the last value set wins
+        assert all(s.vars[vr].getter() == type(s.vars[vr].getter())(v)
+                   for vr, v in last.items())
+
+
+def test_fatal_setreal_sets_nothing_in_fmpy(built_fmu):
+    """The issue's case: setReal([delta, 9999], [2e-7, 1.0]) is Fatal and delta is kept; in
+    initialization mode setReal([R, 9999], ...) keeps R."""
+    from fmpy.fmi1 import FMICallException
+
+    from conftest import reference_law
+
+    f, vr = _fmpy_instance(str(built_fmu), [[]])
+    try:
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            f.setReal([vr["R"], 9999], [2e-4, 1.0])
+        assert f.getReal([vr["R"]]) == [1e-4]
+        f.exitInitializationMode()
+        law = reference_law()
+        f.setReal([vr["delta"]], [1e-7])
+        f.doStep(0.0, 1e-3)
+        law.step(1e-7)
+        with pytest.raises(FMICallException):
+            f.setReal([vr["delta"], 9999], [2e-7, 1.0])
+        assert f.getReal([vr["delta"]]) == [1e-7]
+        f.doStep(1e-3, 1e-3)
+        assert f.getReal([vr["F"], vr["depth"]]) == [law.step(1e-7).force, 1e-7]
+    finally:
+        f.freeInstance()
+
+
+# --- item 9: time cannot be made to go backwards ----------------------------------------------------
+def test_a_step_ending_at_inf_is_refused_and_the_clock_holds():
+    s = make_slave()
+    s.exit_initialization_mode()
+    assert s.do_step(0.0, 1e-3)
+    s.log_queue.clear()
+    assert not s.do_step(1e308, 1e308)                 # t + h overflows to inf
+    assert "t + h = inf" in s.log_queue[-1].msg
+    assert not s.do_step(0.0, 1e-3)                    # still refused: time went backwards
+    assert "backwards" in s.log_queue[-1].msg
+    assert s.do_step(1e-3, 1e-3)
+
+
+def test_setup_experiment_after_initialization_is_refused():
+    s = make_slave()
+    with pytest.raises(RuntimeError, match="fmi2SetupExperiment refused"):
+        s.setup_experiment(-100.0, None, None)        # in initialization mode already
+    s.exit_initialization_mode()
+    assert s.do_step(0.0, 1e-3)
+    with pytest.raises(RuntimeError, match="fmi2SetupExperiment refused"):
+        s.setup_experiment(-100.0, None, None)
+    assert "clock is unchanged" in s.log_queue[-1].msg
+    assert not s.do_step(-50.0, 1e-3)                  # the clock was not reset
+    assert s.do_step(1e-3, 1e-3)
+
+
+TIMES = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                  st.sampled_from([0.0, 1e-3, -1.0, 1e308, -1e308, 1.7e308, 5e-324]),
+                  st.floats(-10.0, 10.0))
+
+
+@settings(max_examples=150, deadline=None)
+@given(calls=st.lists(st.tuples(st.sampled_from(["step", "step", "step", "setup"]), TIMES,
+                                TIMES), min_size=1, max_size=12),
+       start=st.floats(-1e3, 1e3))
+def test_no_call_sequence_moves_the_clock_back(calls, start):
+    """The class of item 9: whatever the calls, no accepted step starts before the end of
+    the previous one (beyond the documented rounding tolerance), every accepted step has a
+    finite start and end, and every well-formed forward step is accepted."""
+    s = ContactFMUSlave(instance_name="t", resources=None)
+    s.setup_experiment(start, None, None)
+    s.enter_initialization_mode()
+    s.exit_initialization_mode()
+    end, h_last = start, 0.0
+    for what, t, h in calls:
+        if what == "setup":
+            with pytest.raises(RuntimeError):
+                s.setup_experiment(t, None, None)
+            continue
+        well_formed = 0.0 < h < math.inf and math.isfinite(t) and math.isfinite(t + h)
+        tolerance = 1e-9 * h_last + 1e-12 * abs(end)
+        accepted = s.do_step(t, h)
+        if accepted:
+            assert well_formed and t >= end - tolerance, (t, h, end)
+            end, h_last = t + h, h
+        else:
+            assert not (well_formed and t >= end), (t, h, end)
+
+
 # --- children ---------------------------------------------------------------------------------------
 def _fmpy_instance(fmu, sink):
     """An fmpy FMU2Slave whose logger goes through fmpy's printf-formatting proxy and

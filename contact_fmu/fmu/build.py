@@ -727,11 +727,15 @@ message (<code>input delta must be finite (got nan); state unchanged</code>) and
 state, so a later finite input continues from it.  An input beyond the law's representable
 range (more than 10<sup>90</sup> of its scale) is treated alike, with a warning when read.</li>
 <li><b>A value reference</b> that is not a variable of the called type (or not settable)
-fails the call; the log lists the offending value references.</li>
+fails the call; the log lists the offending value references.  A set is all or nothing: a
+call that fails sets none of its values.</li>
 <li><b>A doStep the FMU cannot take</b> — before <code>fmi2ExitInitializationMode</code>,
 after <code>fmi2Terminate</code>, with a step size that is not finite and &gt; 0, a
-non-finite communication point, or a communication time that goes backwards — returns
+non-finite communication point or end <i>t</i> + <i>h</i>, or a communication time that
+goes backwards — returns
 <code>fmi2Discard</code> with a message at category error and changes nothing.</li>
+<li><b><code>fmi2SetupExperiment</code> after <code>fmi2EnterInitializationMode</code></b>
+fails (FMI allows it only before initialization) and leaves the clock as it was.</li>
 <li><b>A corrupt FMU state</b> is refused as a whole by <code>fmi2SetFMUstate</code>
 (nothing of it is applied).</li>
 <li><b>Log messages are printed as written.</b> FMI's logger takes each message as a

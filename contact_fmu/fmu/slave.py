@@ -326,15 +326,20 @@ def _attribute_getter(me, name: str, type_name: str):
 
 
 def _parameter_setter(me, name: str):
-    def set_parameter(value):
-        if me._initialized:
-            if value == getattr(me, name):
-                return     # re-setting the same value is harmless
+    def check(value):
+        """Refuse (raise) a change of a parameter that is fixed after initialization."""
+        if me._initialized and value != getattr(me, name):
             me._fail(f"parameter {name} is fixed after initialization "
                      f"(attempt to change it from {getattr(me, name)!r} to {value!r})",
                      RuntimeError)
+
+    def set_parameter(value):
+        check(value)
+        if me._initialized:
+            return     # re-setting the same value is harmless
         setattr(me, name, value)
         me._forget_law()    # rebuilt from the new values on next use
+    set_parameter.check = check
     return set_parameter
 
 
@@ -397,6 +402,7 @@ class ContactFMUSlave(Fmi2Slave):
         self._cs = None             # ... the response state (LawState, maybe deferred) ...
         self._co = None             # ... and its LawOutput, made when first asked for
         self._last_x = None         # last committed input
+        self._entered = False       # fmi2EnterInitializationMode was called
         self._terminated = False    # fmi2Terminate was called
         self._ready = False         # initialized and not terminated: doStep may step
         self._t_end = -math.inf     # end of the last step (first: the start time; -inf: none)
@@ -510,6 +516,9 @@ class ContactFMUSlave(Fmi2Slave):
             self._raised(exc, "String", vrs)
             raise
 
+    # The setters are all or nothing: every value reference, every value's conversion and
+    # every fixed-parameter check passes before the first value is set (a refused call,
+    # fmi2Fatal, changes nothing).
     def set_real(self, vrs, values):
         try:
             if type(vrs) is list and vrs == self._hot_set:   # the input set last time
@@ -517,13 +526,16 @@ class ContactFMUSlave(Fmi2Slave):
                     self._inputs[self._hot_index] = float(value)
                     break
                 return
-            inputs, i = self._real_inputs, None
-            for vr, value in zip(vrs, values):
-                i = inputs.get(vr)
-                if i is None:                     # a parameter (guarded setter)
-                    self._set["Real"][vr](float(value))
+            inputs, put, i = self._real_inputs, self._set["Real"], None
+            staged = [(vr, inputs.get(vr), float(value)) for vr, value in zip(vrs, values)]
+            for vr, i, value in staged:
+                if i is None:
+                    put[vr].check(value)          # a parameter (KeyError: not settable)
+            for vr, i, value in staged:
+                if i is None:
+                    put[vr](value)
                 else:                             # an input
-                    self._inputs[i] = float(value)
+                    self._inputs[i] = value
             if len(vrs) == 1 and i is not None:
                 self._hot_set, self._hot_index = list(vrs), i
         except BaseException as exc:
@@ -532,30 +544,34 @@ class ContactFMUSlave(Fmi2Slave):
 
     def set_integer(self, vrs, values):
         try:
-            put = self._set["Integer"]
-            for vr, value in zip(vrs, values):
-                put[vr](int(value))
+            self._set_all("Integer", vrs, values, int)
         except BaseException as exc:
             self._raised(exc, "Integer", vrs, "set")
             raise
 
     def set_boolean(self, vrs, values):
         try:
-            put = self._set["Boolean"]
-            for vr, value in zip(vrs, values):
-                put[vr](bool(value))
+            self._set_all("Boolean", vrs, values, bool)
         except BaseException as exc:
             self._raised(exc, "Boolean", vrs, "set")
             raise
 
     def set_string(self, vrs, values):
         try:
-            put = self._set["String"]
-            for vr, value in zip(vrs, values):
-                put[vr](str(value))
+            self._set_all("String", vrs, values, str)
         except BaseException as exc:
             self._raised(exc, "String", vrs, "set")
             raise
+
+    def _set_all(self, kind: str, vrs, values, convert) -> None:
+        put = self._set[kind]
+        staged = [(put[vr], convert(value)) for vr, value in zip(vrs, values)]
+        for setter, value in staged:
+            check = getattr(setter, "check", None)
+            if check is not None:
+                check(value)
+        for setter, value in staged:
+            setter(value)
 
     # --- errors ------------------------------------------------------------------------------
     def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category: str | None = None,
@@ -673,12 +689,27 @@ class ContactFMUSlave(Fmi2Slave):
     # fmi2Fatal (any exception): a refused doStep is a Discard that changes nothing, its
     # message is logged at error category (libcosim shows no discard-category message).
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        # The first doStep must not start before the start time.
-        self._t_end = float(start_time) if math.isfinite(start_time) else -math.inf
-        self._h_last = 0.0
+        try:
+            if self._entered or self._initialized:
+                # FMI 2.0 allows fmi2SetupExperiment only before initialization; later it
+                # would reset the clock that the backwards-time check of doStep guards.
+                self._fail(f"fmi2SetupExperiment refused: it must come before "
+                           f"fmi2EnterInitializationMode (got startTime = {start_time!r} "
+                           f"after it); the clock is unchanged (fmi2Reset starts afresh)",
+                           RuntimeError)
+            # The first doStep must not start before the start time.
+            self._t_end = float(start_time) if math.isfinite(start_time) else -math.inf
+            self._h_last = 0.0
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def enter_initialization_mode(self):
-        pass
+        try:
+            self._entered = True
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def exit_initialization_mode(self):
         self._guard(self._exit_initialization_mode)
@@ -697,16 +728,18 @@ class ContactFMUSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
             # The usual step, with the checks of _do_step in one condition: initialized,
-            # not terminated, 0 < h < inf, t_end <= t < inf (NaN fails each compare), a
-            # finite input; anything else takes _do_step, which refuses it with a message
-            # (or accepts a t a rounding error before t_end).
+            # not terminated, h > 0, a finite end t + h (so h and t are finite too, with
+            # t > -inf), t_end <= t (NaN fails each compare), a finite input; anything else
+            # takes _do_step, which refuses it with a message (or accepts a t a rounding
+            # error before t_end).
             law = self._law
-            if self._ready and law is not None and 0.0 < step_size <= _BIG \
-                    and self._t_end <= current_time <= _BIG:
+            end = current_time + step_size
+            if self._ready and law is not None and 0.0 < step_size and end <= _BIG \
+                    and -_BIG <= current_time and self._t_end <= current_time:
                 x = self._inputs[self._xi]
                 if x == self._cx and law.commit(self._cs):   # the response just read
                     self._last_x = x
-                    self._t_end, self._h_last = current_time + step_size, step_size
+                    self._t_end, self._h_last = end, step_size
                     return True
                 if -_BIG <= x <= _BIG:
                     try:
@@ -714,7 +747,7 @@ class ContactFMUSlave(Fmi2Slave):
                     except ValueError:
                         return self._do_step(current_time, step_size)   # (refuses it)
                     self._cx, self._cs, self._co, self._last_x = x, st, None, x
-                    self._t_end, self._h_last = current_time + step_size, step_size
+                    self._t_end, self._h_last = end, step_size
                     return True
             return self._do_step(current_time, step_size)
         except BaseException as exc:
@@ -738,6 +771,12 @@ class ContactFMUSlave(Fmi2Slave):
                                 f"> 0 (got {step_size!r})")
         if not math.isfinite(current_time):
             return self._refuse(current_time, "communication point must be finite")
+        if not math.isfinite(current_time + step_size):
+            # The end of this step would be the next step's lower bound: an infinite one
+            # would void the backwards-time check (inf - inf is NaN).
+            return self._refuse(current_time, f"the step would end at t + h = "
+                                f"{current_time + step_size!r} (h = {step_size!r}), beyond "
+                                "the largest float")
         t_end = self._t_end
         if current_time < t_end - (1e-9 * self._h_last + 1e-12 * abs(t_end)):
             return self._refuse(current_time, f"communication time goes backwards (the "
@@ -757,8 +796,12 @@ class ContactFMUSlave(Fmi2Slave):
         return True
 
     def terminate(self):
-        self._terminated = True
-        self._ready = False
+        try:
+            self._terminated = True
+            self._ready = False
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     # --- FMU state (fmi2Get/SetFMUstate, serialization) ---------------------------------------
     def _get_fmu_state(self) -> dict:
