@@ -349,6 +349,48 @@ def test_no_call_sequence_moves_the_clock_back(calls, start):
             assert not (well_formed and t >= end), (t, h, end)
 
 
+# --- item 2: Ctrl-C inside the slave never crashes the host ---------------------------------------
+ENTRY_CALLS = ("doStep", "getReal", "getReal2", "setReal", "getInteger", "getBoolean",
+               "getFMUstate", "terminate")
+
+
+def test_an_interrupt_at_a_calls_first_instruction_never_crashes_the_host(built_fmu):
+    """A SIGINT that is pending when pythonfmu enters the slave (it arrived while the host
+    was in C) raises KeyboardInterrupt at the method's first instruction, before any try:
+    fmi2Fatal, and pythonfmu releases its references uncompensated.  For each kind of call,
+    twice in a row: the instance keeps working as the law, is freed, and the host exits 0."""
+    got = child_result(run_child("entry", built_fmu))
+    assert got["statuses"] == {name: [4, 4] for name in ENTRY_CALLS}
+    assert got["outputs_match_the_law"] and got["init_after_interrupts"] == 0
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_sigints_at_random_times_in_an_fmpy_loop_never_crash_the_host(built_fmu, seed):
+    """The class: Ctrl-C at any moment of a co-simulation loop (in fmpy's Python, in C, in
+    the slave's first instruction or its body), many times over one instance."""
+    import random
+    import time
+
+    rng = random.Random(seed)
+    child = subprocess.Popen([sys.executable, __file__, "storm", str(built_fmu)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env=dict(os.environ, PYTHONPATH=str(
+                                 Path(fmu_slave.__file__).resolve().parents[2])))
+    try:
+        assert child.stdout.readline().strip() == "ready"
+        for _ in range(12):
+            time.sleep(rng.uniform(0.01, 0.08))
+            child.send_signal(signal.SIGINT)
+        child.stdin = None
+        out, err = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert child.returncode == 0, (child.returncode, out[-2000:], err[-2000:])
+    got = json.loads(out.strip().splitlines()[-1])
+    assert got["interrupts"] >= 1 and got["freed"]
+
+
 # --- children ---------------------------------------------------------------------------------------
 def _fmpy_instance(fmu, sink):
     """An fmpy FMU2Slave whose logger goes through fmpy's printf-formatting proxy and
@@ -440,5 +482,91 @@ def _child_cosim_log(fmu, case):
     print(json.dumps({"steps": steps}))
 
 
+def _child_entry(fmu):
+    """Interrupt each kind of call at its first instruction (see the test), then go on."""
+    import ctypes
+    import functools
+    import operator
+
+    from conftest import reference_law
+
+    kill = functools.partial(ctypes.CDLL(None).kill, os.getpid(), signal.SIGINT)
+
+    def interrupted(f, name, *args):
+        """Call fmi2<name> with a SIGINT pending: the slave's first instruction raises."""
+        call = functools.partial(f._functions["fmi2" + name], f.component, *args)
+        return list(map(operator.call, [kill, call]))[1]     # no bytecode in between
+
+    f, vr = _fmpy_instance(fmu, [[]])
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    law, t, ok = reference_law(), 0.0, True
+    one = (ctypes.c_uint * 1)
+    statuses = {}
+    for k, name in enumerate(ENTRY_CALLS):
+        for _ in range(2):
+            x = 1e-7 * math.sin(k + t * 1e3)
+            f.setReal([vr["delta"]], [x])
+            f.doStep(t, 1e-3)
+            t += 1e-3
+            ok &= f.getReal([vr["F"]]) == [law.step(x).force]
+            args = {"doStep": (ctypes.c_double(t), ctypes.c_double(1e-3), 1),
+                    "getReal": (one(vr["F"]), 1, (ctypes.c_double * 1)()),
+                    "getReal2": (one(vr["a"]), 1, (ctypes.c_double * 1)()),
+                    "setReal": (one(vr["delta"]), 1, (ctypes.c_double * 1)(1.0)),
+                    "getInteger": (one(vr["events"]), 1, (ctypes.c_int * 1)()),
+                    "getBoolean": (one(vr["in_contact"]), 1, (ctypes.c_int * 1)()),
+                    "getFMUstate": (ctypes.byref(ctypes.c_void_p()),),
+                    "terminate": ()}[name]
+            statuses.setdefault(name, []).append(
+                interrupted(f, name[0].upper() + name[1:].rstrip("2"), *args))
+    ok &= f.getReal([vr["delta"]]) == [x]             # the interrupted setReal set nothing
+    f.freeInstance()
+    # initialization interrupted, then done again
+    f, vr = _fmpy_instance(fmu, [[]])
+    interrupted(f, "SetupExperiment", 0, ctypes.c_double(0.0), ctypes.c_double(0.0), 0,
+                ctypes.c_double(0.0))
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    interrupted(f, "ExitInitializationMode")
+    init = f.exitInitializationMode()
+    f.setReal([vr["delta"]], [1e-7])
+    f.doStep(0.0, 1e-3)
+    ok &= f.getReal([vr["F"]]) == [reference_law().step(1e-7).force]
+    f.freeInstance()
+    print(json.dumps({"statuses": statuses, "outputs_match_the_law": ok,
+                      "init_after_interrupts": init}))
+
+
+def _child_storm(fmu):
+    """An fmpy loop that goes on after each Ctrl-C until the parent stops sending them."""
+    import time
+
+    from fmpy.fmi1 import FMICallException
+
+    f, vr = _fmpy_instance(fmu, [[]])
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    t, interrupts, last = 0.0, 0, time.monotonic()
+    print("ready", flush=True)
+    while time.monotonic() - last < 0.5:       # 0.5 s without an interrupt: the storm is over
+        try:
+            for _ in range(50):
+                f.setReal([vr["delta"]], [1e-7 * math.sin(t * 300.0)])
+                f.doStep(t, 1e-3)
+                t += 1e-3
+                f.getReal([vr["F"]])
+                f.getInteger([vr["events"]])
+        except (KeyboardInterrupt, FMICallException):
+            interrupts, last = interrupts + 1, time.monotonic()
+            t += 1e-3
+    f.freeInstance()
+    print(json.dumps({"interrupts": interrupts, "freed": True}))
+
+
 if __name__ == "__main__":
-    {"fmpy-log": _child_fmpy_log, "cosim-log": _child_cosim_log}[sys.argv[1]](*sys.argv[2:])
+    sys.path.insert(0, str(Path(__file__).resolve().parent))     # conftest's reference_law
+    {"fmpy-log": _child_fmpy_log, "cosim-log": _child_cosim_log, "entry": _child_entry,
+     "storm": _child_storm}[sys.argv[1]](*sys.argv[2:])

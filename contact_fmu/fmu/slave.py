@@ -52,7 +52,7 @@ import os
 import sys
 import threading
 import weakref
-from collections import namedtuple
+from collections import deque, namedtuple
 from pathlib import Path
 from urllib.parse import unquote
 
@@ -185,6 +185,20 @@ def _printf_safe_exception(exc: BaseException) -> None:
     exc.fmu_printf_safe = True
 
 
+#: Py_IncRef as a C-level callable (the GIL held, no bytecode run: no signal is handled
+#: while it runs)
+_INCREF = ctypes.PYFUNCTYPE(None, ctypes.py_object)(("Py_IncRef", ctypes.pythonapi))
+#: References the slave adds for good once an exception has escaped it uncompensated (see
+#: ``ContactFMUSlave.__del__``): each later one costs pythonfmu one of them.
+_STANDING_CREDIT = 1024
+
+
+def _add_references(objects, n: int = 1) -> None:
+    """Add ``n`` references to each of ``objects``, in one C-level loop (all or none of them
+    before a pending signal can raise KeyboardInterrupt)."""
+    deque(map(_INCREF, [obj for obj in objects for _ in range(n)]), 0)
+
+
 def _keep_alive_after_raise(slave) -> None:
     """Balance pythonfmu 0.7's extra releases when a Python call raises.
 
@@ -193,9 +207,10 @@ def _keep_alive_after_raise(slave) -> None:
     fmi2FreeInstance (and on every further exception), which frees live objects and crashes
     the host later.  One extra reference per exception makes those releases harmless; if the
     importer never frees the instance (the standard's rule after fmi2Fatal) it only leaks it.
+    The three references are added together or not at all (an exception that escapes
+    without them is caught by ``ContactFMUSlave.__del__``).
     """
-    for obj in (slave, type(slave), slave.log_queue):
-        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+    _add_references((slave, slave.__class__, slave.log_queue))
 
 
 def _resources_dir(resources: str) -> Path:
@@ -603,17 +618,56 @@ class ContactFMUSlave(Fmi2Slave):
             raise
 
     def _raised(self, exc: BaseException, kind: str | None = None, vrs=(), access="get"):
-        """Log an exception about to reach pythonfmu (which loses its text) and keep
-        pythonfmu's references valid (see _keep_alive_after_raise)."""
-        if isinstance(exc, KeyError) and kind is not None:
-            table = self._get[kind] if access == "get" else self._set[kind]
-            bad = [vr for vr in vrs if vr not in table]
-            self.log(f"{access}{kind}: value references {bad} are not {kind} variables"
-                     f"{' that can be set' if access == 'set' else ''}", Fmi2Status.error)
-        elif not getattr(exc, "fmu_logged", False):
-            self.log(f"{MODEL_NAME}: {type(exc).__name__}: {exc}", Fmi2Status.fatal)
+        """Keep pythonfmu's references valid (see _keep_alive_after_raise) and log an
+        exception about to reach pythonfmu (which mostly loses its text).
+
+        The references come first: anything after them may itself raise or be interrupted
+        (a KeyboardInterrupt from Ctrl-C, a second one while logging), and an exception that
+        leaves without them frees live objects.  Whatever then replaces ``exc`` reaches
+        pythonfmu as the one exception they balance.
+        """
         _keep_alive_after_raise(self)
+        try:
+            if isinstance(exc, KeyError) and kind is not None:
+                table = self._get[kind] if access == "get" else self._set[kind]
+                bad = [vr for vr in vrs if vr not in table]
+                self.log(f"{access}{kind}: value references {bad} are not {kind} variables"
+                         f"{' that can be set' if access == 'set' else ''}", Fmi2Status.error)
+            elif not getattr(exc, "fmu_logged", False):
+                self.log(f"{MODEL_NAME}: {type(exc).__name__}: {exc}", Fmi2Status.fatal)
+        except Exception:   # noqa: BLE001 -- an unprintable exception still propagates
+            pass
         _printf_safe_exception(exc)
+
+    # --- interrupts at a call's first instruction --------------------------------------------
+    def _get_log_queue(self):
+        # pythonfmu takes its reference to the log list here, once per instance.
+        self._queue_lent = True
+        return self.log_queue
+
+    def __del__(self):
+        """Keep the instance alive if an exception escaped it without _raised.
+
+        A signal that arrives while the host is in C (a Ctrl-C during fmpy's ctypes call)
+        raises KeyboardInterrupt at the first instruction of the slave method pythonfmu
+        calls next, before any ``try`` of it: pythonfmu then releases its references to the
+        instance, its class and its log list uncompensated, and keeps using them.  Its
+        releases come in the order class, instance, list; the escaped frame (in the
+        exception's traceback) still holds the instance, which dies only when pythonfmu
+        drops the exception, after the list.  In fmi2FreeInstance the instance dies before
+        the list is released.  So an instance that dies while pythonfmu holds no reference
+        to its list (the list's count: our dict, this local and getrefcount's argument)
+        died of an escaped exception: it is resurrected with the reference pythonfmu will
+        release at fmi2FreeInstance, and, since __del__ runs once per object, a standing
+        credit for later escapes (the instance then lives on: a leak, only after a Fatal).
+        """
+        try:
+            state = self.__dict__
+            queue = state.get("log_queue")
+            if state.get("_queue_lent") and queue is not None and sys.getrefcount(queue) <= 3:
+                _add_references((self, self.__class__, queue), 1 + _STANDING_CREDIT)
+        except BaseException:   # noqa: BLE001 -- a finalizer must not raise
+            pass
 
     # --- the law -----------------------------------------------------------------------------
     def _make_law(self):
@@ -712,7 +766,11 @@ class ContactFMUSlave(Fmi2Slave):
             raise
 
     def exit_initialization_mode(self):
-        self._guard(self._exit_initialization_mode)
+        try:
+            self._exit_initialization_mode()
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def _exit_initialization_mode(self):
         law = self._law or self._make_law()
