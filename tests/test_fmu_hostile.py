@@ -391,6 +391,28 @@ def test_sigints_at_random_times_in_an_fmpy_loop_never_crash_the_host(built_fmu,
     assert got["interrupts"] >= 1 and got["freed"]
 
 
+# --- Also: omega for W = 0 ---------------------------------------------------------------------
+@pytest.mark.parametrize("sigma,W,omega", [(0.02, 0.0, math.inf), (0.0, 0.0, 0.0),
+                                           (0.0, 1e-4, 0.0)])
+def test_omega_output_at_the_limits_is_as_documented(sigma, W, omega):
+    s = make_slave(sigma=sigma, W=W)
+    s.exit_initialization_mode()
+    assert s.get_real([s.vr["omega"]]) == [omega]
+    description = dict((v.name, v.description) for v, _ in fmu_slave.OUTPUTS)["omega"]
+    assert "+inf when W = 0 < sigma" in description and "0 when sigma = 0" in description
+
+
+def test_fmu_documentation_says_omega_is_infinite_without_adhesion(built_fmu):
+    import zipfile
+
+    from contact_fmu.fmu.build import DOCUMENTATION_FILE
+
+    with zipfile.ZipFile(built_fmu) as z:
+        html = z.read(DOCUMENTATION_FILE).decode()
+        xml = z.read("modelDescription.xml").decode()
+    assert "+∞ when <i>σ</i> &gt; 0" in html and "+inf when W = 0 &lt; sigma" in xml
+
+
 # --- children ---------------------------------------------------------------------------------------
 def _fmpy_instance(fmu, sink):
     """An fmpy FMU2Slave whose logger goes through fmpy's printf-formatting proxy and

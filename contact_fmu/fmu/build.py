@@ -614,7 +614,10 @@ a_s is that radius scale (the JKR pull-off radius).  P̄_H, δ̄_H, φ and Λ ar
 load, depth, compliance factor and Λ = φ + βφ′ of the paper's integral equation (16),
 evaluated from validated tables bundled in <code>resources/</code>.  <i>σ</i> = 0 is exactly
 JKR (pull-off −3πRW/2 under load control); <i>ω</i> → ∞ is the liquid-like limit (−πRW);
-<i>W</i> = 0 is the adhesionless Hertz-like contact (no hysteresis).  A compressible
+<i>W</i> = 0 is the adhesionless Hertz-like contact (no hysteresis; the output
+<code>omega</code> is then +∞ when <i>σ</i> &gt; 0, its scale having <i>W</i> in the
+denominator; the law then scales lengths by <i>R</i>, with β = <i>σ</i>/(2<i>μa</i>)).  A
+compressible
 substrate (<i>ν</i> &lt; 0.5) uses <i>μ</i>/(2(1 − <i>ν</i>)) (paper §5).</p>
 <p>Signs: <i>δ</i> &gt; 0 is indentation into the substrate; a force <i>F</i> &gt; 0 pushes the
 sphere into the substrate (compressive), <i>F</i> &lt; 0 is tensile (adhesion holds the sphere).

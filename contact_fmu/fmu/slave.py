@@ -132,7 +132,8 @@ OUTPUTS = (
          "the contact's own separation energy, which can be negative; over a closed cycle it "
          "equals W_ext)"), "energy_released"),
     (Var("omega", "Real", "output", "1", None, None, None,
-         "Elasto-capillary number sigma/[(mu R)^(2/3) (9 pi W/4)^(1/3)], eq. (29a)"), "omega"),
+         "Elasto-capillary number sigma/[(mu R)^(2/3) (9 pi W/4)^(1/3)], eq. (29a); +inf "
+         "when W = 0 < sigma (no adhesion scale), 0 when sigma = 0"), "omega"),
     (Var("small_strain_ok", "Boolean", "output", None, None, None, None,
          "True while a/R <= 0.2 (the small-strain theory applies)"), "small_strain_ok"),
 )
