@@ -391,6 +391,43 @@ def test_sigints_at_random_times_in_an_fmpy_loop_never_crash_the_host(built_fmu,
     assert got["interrupts"] >= 1 and got["freed"]
 
 
+def _counts(s):
+    return [sys.getrefcount(o) for o in (s, type(s), s.log_queue)]
+
+
+def _give_back(s, n=1):
+    import ctypes
+
+    for o in (s, type(s), s.log_queue):
+        for _ in range(n):
+            ctypes.pythonapi.Py_DecRef(ctypes.py_object(o))
+
+
+@pytest.mark.parametrize("interrupt_the_log", [False, True])
+def test_every_escaping_exception_adds_one_reference_first(interrupt_the_log):
+    """pythonfmu releases the instance, its class and its log list once per exception:
+    _raised must add exactly one reference to each, before anything that can itself raise
+    (here the log, interrupted by a second KeyboardInterrupt)."""
+    s = make_slave()
+    s.exit_initialization_mode()
+    if interrupt_the_log:
+        def log(*args, **kwargs):
+            raise KeyboardInterrupt
+        s.log = log
+    calls = [lambda: s.get_real([9999]), lambda: s.set_real([s.vr["R"]], [1.0]),
+             lambda: s.setup_experiment(0.0, None, None),
+             lambda: s.get_integer([s.vr["F"]])]
+    for call in calls:
+        before, raised = _counts(s), False
+        try:
+            call()
+        except BaseException:     # (its traceback, which holds the slave, is dropped here)
+            raised = True
+        assert raised and _counts(s) == [n + 1 for n in before]
+        _give_back(s)                       # (what pythonfmu's release would do)
+    assert s.do_step(0.0, 1e-3)             # the instance is intact
+
+
 # --- Also: omega for W = 0 ---------------------------------------------------------------------
 @pytest.mark.parametrize("sigma,W,omega", [(0.02, 0.0, math.inf), (0.0, 0.0, 0.0),
                                            (0.0, 1e-4, 0.0)])

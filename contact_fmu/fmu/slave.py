@@ -608,7 +608,14 @@ class ContactFMUSlave(Fmi2Slave):
         self.log(msg, Fmi2Status.error)
         exc = kind(msg)
         exc.fmu_logged = True
-        raise exc
+        try:
+            raise exc
+        finally:
+            # This frame, in the exception's traceback, must not hold the exception: that
+            # cycle would keep the instance alive until a collection, and an instance that
+            # outlives pythonfmu's release of its log list is taken for one whose exception
+            # escaped uncompensated (see __del__), and kept.
+            del exc
 
     def _guard(self, call):
         """Run ``call``; on an exception report it (see _raised) and re-raise."""
