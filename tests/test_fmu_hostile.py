@@ -349,6 +349,68 @@ def test_no_call_sequence_moves_the_clock_back(calls, start):
             assert not (well_formed and t >= end), (t, h, end)
 
 
+# --- items 1, 8, 9 through the binary: hostile calls between good steps ----------------------------
+@pytest.fixture(scope="module")
+def fmpy_instance(built_fmu):
+    sink = [[]]
+    f, vr = _fmpy_instance(str(built_fmu), sink, proxy=False)   # raw: nothing can crash here
+    yield f, vr, sink
+    f.freeInstance()
+
+
+HOSTILE = st.one_of(
+    st.tuples(st.just("set"), st.lists(st.sampled_from(["delta", "R", "F", 9999]),
+                                       min_size=2, max_size=4),
+              st.floats(-1e-6, 1e-6)),
+    st.tuples(st.just("step"), TIMES, TIMES),
+    st.tuples(st.just("setup"), TIMES, st.none()),
+    st.tuples(st.just("control"), hostile_text, st.none()))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None)
+@given(plan=st.lists(st.tuples(st.floats(-3e-7, 3e-7), st.lists(HOSTILE, max_size=3)),
+                     min_size=1, max_size=6))
+def test_hostile_calls_between_steps_change_nothing_in_fmpy(fmpy_instance, plan):
+    """Between good steps, any of: a set mixing good and bad references, a step with any
+    (t, h), a late setupExperiment, a hostile control string.  Each one that is refused
+    leaves no trace: the good steps give the law's outputs for the good inputs alone, and
+    every message the binary passes on is a printf literal."""
+    from fmpy.fmi1 import FMICallException
+
+    from conftest import reference_law
+
+    f, vr, sink = fmpy_instance
+    f.reset()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    law, t = reference_law(), 0.0
+    for x, hostile in plan:
+        for what, a, b in hostile:
+            try:
+                if what == "set":                    # always holds a bad reference
+                    refs = [vr.get(n, 9999) for n in a]
+                    if all(n in ("delta", "R") for n in a):
+                        refs[-1] = vr["F"]            # an output: not settable
+                    f.setReal(refs, [1e-4 if n == "R" else b for n in a])
+                elif what == "step":
+                    f.doStep(a, b)
+                    t = a + b           # accepted: it committed the last input again
+                elif what == "setup":
+                    f.setupExperiment(startTime=a)
+                else:
+                    f.setString([vr["control"]], [a])
+            except FMICallException:
+                pass
+        f.setReal([vr["delta"]], [x])
+        f.doStep(t, 1e-3)
+        t += 1e-3
+        out = law.step(x)
+        assert f.getReal([vr["F"], vr["a"]]) == [out.force, out.radius]
+    assert all(printf_output(m) is not None for m in sink[0])
+    sink[0].clear()
+
+
 # --- item 2: Ctrl-C inside the slave never crashes the host ---------------------------------------
 ENTRY_CALLS = ("doStep", "getReal", "getReal2", "setReal", "getInteger", "getBoolean",
                "getFMUstate", "terminate")
@@ -451,9 +513,9 @@ def test_fmu_documentation_says_omega_is_infinite_without_adhesion(built_fmu):
 
 
 # --- children ---------------------------------------------------------------------------------------
-def _fmpy_instance(fmu, sink):
-    """An fmpy FMU2Slave whose logger goes through fmpy's printf-formatting proxy and
-    appends each formatted message to the list ``sink[0]``."""
+def _fmpy_instance(fmu, sink, proxy=True):
+    """An fmpy FMU2Slave whose logger appends each message to the list ``sink[0]``: as
+    fmpy's printf-formatting proxy prints it, or (``proxy`` false) the raw format."""
     from ctypes import byref
 
     import fmpy
@@ -470,7 +532,8 @@ def _fmpy_instance(fmu, sink):
         lambda env, name, status, cat, msg: sink[0].append(msg.decode("utf-8", "replace")))
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-    addLoggerProxy(byref(cb))            # fmpy's own: formats the message as printf does
+    if proxy:
+        addLoggerProxy(byref(cb))        # fmpy's own: formats the message as printf does
     f = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu),
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="hostile")
     f.instantiate(callbacks=cb, loggingOn=True)
