@@ -671,7 +671,7 @@ def _child_storm(fmu):
     f.setupExperiment(startTime=0.0)
     f.enterInitializationMode()
     f.exitInitializationMode()
-    t, interrupts, last = 0.0, 0, time.monotonic()
+    t, interrupts, fatal, last = 0.0, 0, 0, time.monotonic()
     print("ready", flush=True)
     while time.monotonic() - last < 0.5:       # 0.5 s without an interrupt: the storm is over
         try:
@@ -681,11 +681,12 @@ def _child_storm(fmu):
                 t += 1e-3
                 f.getReal([vr["F"]])
                 f.getInteger([vr["events"]])
-        except (KeyboardInterrupt, FMICallException):
+        except (KeyboardInterrupt, FMICallException) as exc:
             interrupts, last = interrupts + 1, time.monotonic()
+            fatal += isinstance(exc, FMICallException)   # raised inside the slave
             t += 1e-3
     f.freeInstance()
-    print(json.dumps({"interrupts": interrupts, "freed": True}))
+    print(json.dumps({"interrupts": interrupts, "fatal": fatal, "freed": True}))
 
 
 if __name__ == "__main__":
