@@ -443,7 +443,6 @@ def test_sigints_at_random_times_in_an_fmpy_loop_never_crash_the_host(built_fmu,
         for _ in range(12):
             time.sleep(rng.uniform(0.01, 0.08))
             child.send_signal(signal.SIGINT)
-        child.stdin = None
         out, err = child.communicate(timeout=60)
     finally:
         if child.poll() is None:
@@ -673,18 +672,23 @@ def _child_storm(fmu):
     f.exitInitializationMode()
     t, interrupts, fatal, last = 0.0, 0, 0, time.monotonic()
     print("ready", flush=True)
-    while time.monotonic() - last < 0.5:       # 0.5 s without an interrupt: the storm is over
+    while True:
         try:
-            for _ in range(50):
-                f.setReal([vr["delta"]], [1e-7 * math.sin(t * 300.0)])
-                f.doStep(t, 1e-3)
-                t += 1e-3
-                f.getReal([vr["F"]])
-                f.getInteger([vr["events"]])
-        except (KeyboardInterrupt, FMICallException) as exc:
+            while time.monotonic() - last < 0.5:   # 0.5 s without an interrupt: it is over
+                try:
+                    for _ in range(50):
+                        f.setReal([vr["delta"]], [1e-7 * math.sin(t * 300.0)])
+                        f.doStep(t, 1e-3)
+                        t += 1e-3
+                        f.getReal([vr["F"]])
+                        f.getInteger([vr["events"]])
+                except (KeyboardInterrupt, FMICallException) as exc:
+                    interrupts, last = interrupts + 1, time.monotonic()
+                    fatal += isinstance(exc, FMICallException)   # raised inside the slave
+                    t += 1e-3
+            break
+        except KeyboardInterrupt:                  # one that came between the loop's tries
             interrupts, last = interrupts + 1, time.monotonic()
-            fatal += isinstance(exc, FMICallException)   # raised inside the slave
-            t += 1e-3
     f.freeInstance()
     print(json.dumps({"interrupts": interrupts, "fatal": fatal, "freed": True}))
 
