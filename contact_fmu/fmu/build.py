@@ -676,7 +676,10 @@ a_s is that radius scale (the JKR pull-off radius).  P̄_H, δ̄_H, φ and Λ ar
 load, depth, compliance factor and Λ = φ + βφ′ of the paper's integral equation (16),
 evaluated from validated tables bundled in <code>resources/</code>.  <i>σ</i> = 0 is exactly
 JKR (pull-off −3πRW/2 under load control); <i>ω</i> → ∞ is the liquid-like limit (−πRW);
-<i>W</i> = 0 is the adhesionless Hertz-like contact (no hysteresis).  A compressible
+<i>W</i> = 0 is the adhesionless Hertz-like contact (no hysteresis; the output
+<code>omega</code> is then +∞ when <i>σ</i> &gt; 0, its scale having <i>W</i> in the
+denominator; the law then scales lengths by <i>R</i>, with β = <i>σ</i>/(2<i>μa</i>)).  A
+compressible
 substrate (<i>ν</i> &lt; 0.5) uses <i>μ</i>/(2(1 − <i>ν</i>)) (paper §5).</p>
 <p>Signs: <i>δ</i> &gt; 0 is indentation into the substrate; a force <i>F</i> &gt; 0 pushes the
 sphere into the substrate (compressive), <i>F</i> &lt; 0 is tensile (adhesion holds the sphere).
@@ -789,11 +792,15 @@ message (<code>input delta must be finite (got nan); state unchanged</code>) and
 state, so a later finite input continues from it.  An input beyond the law's representable
 range (more than 10<sup>90</sup> of its scale) is treated alike, with a warning when read.</li>
 <li><b>A value reference</b> that is not a variable of the called type (or not settable)
-fails the call; the log lists the offending value references.</li>
+fails the call; the log lists the offending value references.  A set is all or nothing: a
+call that fails sets none of its values.</li>
 <li><b>A doStep the FMU cannot take</b> — before <code>fmi2ExitInitializationMode</code>,
 after <code>fmi2Terminate</code>, with a step size that is not finite and &gt; 0, a
-non-finite communication point, or a communication time that goes backwards — returns
+non-finite communication point or end <i>t</i> + <i>h</i>, or a communication time that
+goes backwards — returns
 <code>fmi2Discard</code> with a message at category error and changes nothing.</li>
+<li><b><code>fmi2SetupExperiment</code> after <code>fmi2EnterInitializationMode</code></b>
+fails (FMI allows it only before initialization) and leaves the clock as it was.</li>
 <li><b>A corrupt FMU state</b> is refused as a whole by <code>fmi2SetFMUstate</code>
 (<code>fmi2Fatal</code>; nothing of it is applied): any blob that is not a state this
 instance can be in — unreadable, truncated, nested or longer than any state, a field
@@ -807,6 +814,10 @@ makes <code>fmi2ExitInitializationMode</code> fail (<code>fmi2Fatal</code>) with
 naming the file.</li>
 <li><b>The event counter</b> <code>events</code> holds at most 2147483647 (an FMI
 Integer): a step that would count one more jump is refused (<code>fmi2Discard</code>).</li>
+<li><b>Log messages are printed as written.</b> FMI's logger takes each message as a
+printf format; the FMU doubles every <code>%</code> in its messages (a user's
+<code>control</code> string, a parameter value, an echoed FMU state), so that the importer
+prints the text and reads no arguments.</li>
 <li><b>A wrong GUID</b> cannot be refused: pythonfmu 0.7's <code>fmi2Instantiate</code>
 neither compares it nor passes it to the slave.</li>
 <li><b>pythonfmu 0.7's status mapping.</b> Every Python exception in the slave becomes

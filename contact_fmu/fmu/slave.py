@@ -52,7 +52,7 @@ import os
 import sys
 import threading
 import weakref
-from collections import namedtuple
+from collections import deque, namedtuple
 from pathlib import Path
 from urllib.parse import unquote
 
@@ -132,7 +132,8 @@ OUTPUTS = (
          "the contact's own separation energy, which can be negative; over a closed cycle it "
          "equals W_ext)"), "energy_released"),
     (Var("omega", "Real", "output", "1", None, None, None,
-         "Elasto-capillary number sigma/[(mu R)^(2/3) (9 pi W/4)^(1/3)], eq. (29a)"), "omega"),
+         "Elasto-capillary number sigma/[(mu R)^(2/3) (9 pi W/4)^(1/3)], eq. (29a); +inf "
+         "when W = 0 < sigma (no adhesion scale), 0 when sigma = 0"), "omega"),
     (Var("small_strain_ok", "Boolean", "output", None, None, None, None,
          "True while a/R <= 0.2 (the small-strain theory applies)"), "small_strain_ok"),
 )
@@ -160,6 +161,45 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 
 
+def _printf_literal(text: str) -> str:
+    """``text`` as a printf format that prints it unchanged (every ``%`` doubled)."""
+    return text.replace("%", "%%")
+
+
+def _printf_safe_exception(exc: BaseException) -> None:
+    """Make the text pythonfmu logs for ``exc`` a printf format that prints it as it is.
+
+    When an exception reaches pythonfmu 0.7 and nothing else has cleared it, pythonfmu logs
+    ``"Fatal py exception encountered: ...\n" + repr(exc)`` through the importer's logger,
+    where it is a printf format (see ``ContactFMUSlave.log``).  A builtin exception's repr
+    is made of its arguments, so each argument whose repr holds a ``%`` is replaced by that
+    text with every ``%`` doubled (a string argument keeps its own text).  Once per
+    exception; the exception's type is kept.
+    """
+    if getattr(exc, "fmu_printf_safe", False):
+        return
+    args = exc.args
+    if any("%" in repr(a) for a in args):
+        exc.args = tuple(
+            a if "%" not in repr(a) else _printf_literal(a if isinstance(a, str) else repr(a))
+            for a in args)
+    exc.fmu_printf_safe = True
+
+
+#: Py_IncRef as a C-level callable (the GIL held, no bytecode run: no signal is handled
+#: while it runs)
+_INCREF = ctypes.PYFUNCTYPE(None, ctypes.py_object)(("Py_IncRef", ctypes.pythonapi))
+#: References the slave adds for good once an exception has escaped it uncompensated (see
+#: ``ContactFMUSlave.__del__``): each later one costs pythonfmu one of them.
+_STANDING_CREDIT = 1024
+
+
+def _add_references(objects, n: int = 1) -> None:
+    """Add ``n`` references to each of ``objects``, in one C-level loop (all or none of them
+    before a pending signal can raise KeyboardInterrupt)."""
+    deque(map(_INCREF, [obj for obj in objects for _ in range(n)]), 0)
+
+
 def _keep_alive_after_raise(slave) -> None:
     """Balance pythonfmu 0.7's extra releases when a Python call raises.
 
@@ -168,9 +208,10 @@ def _keep_alive_after_raise(slave) -> None:
     fmi2FreeInstance (and on every further exception), which frees live objects and crashes
     the host later.  One extra reference per exception makes those releases harmless; if the
     importer never frees the instance (the standard's rule after fmi2Fatal) it only leaks it.
+    The three references are added together or not at all (an exception that escapes
+    without them is caught by ``ContactFMUSlave.__del__``).
     """
-    for obj in (slave, type(slave), slave.log_queue):
-        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+    _add_references((slave, slave.__class__, slave.log_queue))
 
 
 def _resources_dir(resources: str) -> Path:
@@ -315,15 +356,20 @@ def _attribute_getter(me, name: str, type_name: str):
 
 
 def _parameter_setter(me, name: str):
-    def set_parameter(value):
-        if me._initialized:
-            if value == getattr(me, name):
-                return     # re-setting the same value is harmless
+    def check(value):
+        """Refuse (raise) a change of a parameter that is fixed after initialization."""
+        if me._initialized and value != getattr(me, name):
             me._fail(f"parameter {name} is fixed after initialization "
                      f"(attempt to change it from {getattr(me, name)!r} to {value!r})",
                      RuntimeError)
+
+    def set_parameter(value):
+        check(value)
+        if me._initialized:
+            return     # re-setting the same value is harmless
         setattr(me, name, value)
         me._forget_law()    # rebuilt from the new values on next use
+    set_parameter.check = check
     return set_parameter
 
 
@@ -386,6 +432,7 @@ class ContactFMUSlave(Fmi2Slave):
         self._cs = None             # ... the response state (LawState, maybe deferred) ...
         self._co = None             # ... and its LawOutput, made when first asked for
         self._last_x = None         # last committed input
+        self._entered = False       # fmi2EnterInitializationMode was called
         self._terminated = False    # fmi2Terminate was called
         self._ready = False         # initialized and not terminated: doStep may step
         self._t_end = -math.inf     # end of the last step (first: the start time; -inf: none)
@@ -499,6 +546,9 @@ class ContactFMUSlave(Fmi2Slave):
             self._raised(exc, "String", vrs)
             raise
 
+    # The setters are all or nothing: every value reference, every value's conversion and
+    # every fixed-parameter check passes before the first value is set (a refused call,
+    # fmi2Fatal, changes nothing).
     def set_real(self, vrs, values):
         try:
             if type(vrs) is list and vrs == self._hot_set:   # the input set last time
@@ -506,13 +556,16 @@ class ContactFMUSlave(Fmi2Slave):
                     self._inputs[self._hot_index] = float(value)
                     break
                 return
-            inputs, i = self._real_inputs, None
-            for vr, value in zip(vrs, values):
-                i = inputs.get(vr)
-                if i is None:                     # a parameter (guarded setter)
-                    self._set["Real"][vr](float(value))
+            inputs, put, i = self._real_inputs, self._set["Real"], None
+            staged = [(vr, inputs.get(vr), float(value)) for vr, value in zip(vrs, values)]
+            for vr, i, value in staged:
+                if i is None:
+                    put[vr].check(value)          # a parameter (KeyError: not settable)
+            for vr, i, value in staged:
+                if i is None:
+                    put[vr](value)
                 else:                             # an input
-                    self._inputs[i] = float(value)
+                    self._inputs[i] = value
             if len(vrs) == 1 and i is not None:
                 self._hot_set, self._hot_index = list(vrs), i
         except BaseException as exc:
@@ -521,38 +574,62 @@ class ContactFMUSlave(Fmi2Slave):
 
     def set_integer(self, vrs, values):
         try:
-            put = self._set["Integer"]
-            for vr, value in zip(vrs, values):
-                put[vr](int(value))
+            self._set_all("Integer", vrs, values, int)
         except BaseException as exc:
             self._raised(exc, "Integer", vrs, "set")
             raise
 
     def set_boolean(self, vrs, values):
         try:
-            put = self._set["Boolean"]
-            for vr, value in zip(vrs, values):
-                put[vr](bool(value))
+            self._set_all("Boolean", vrs, values, bool)
         except BaseException as exc:
             self._raised(exc, "Boolean", vrs, "set")
             raise
 
     def set_string(self, vrs, values):
         try:
-            put = self._set["String"]
-            for vr, value in zip(vrs, values):
-                put[vr](str(value))
+            self._set_all("String", vrs, values, str)
         except BaseException as exc:
             self._raised(exc, "String", vrs, "set")
             raise
 
+    def _set_all(self, kind: str, vrs, values, convert) -> None:
+        put = self._set[kind]
+        staged = [(put[vr], convert(value)) for vr, value in zip(vrs, values)]
+        for setter, value in staged:
+            check = getattr(setter, "check", None)
+            if check is not None:
+                check(value)
+        for setter, value in staged:
+            setter(value)
+
     # --- errors ------------------------------------------------------------------------------
+    def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category: str | None = None,
+            debug=None) -> None:
+        """Queue ``msg`` for the importer's logger: the one place where the slave logs.
+
+        FMI 2.0's ``fmi2CallbackLogger`` takes the message as a printf format (the standard's
+        own example passes arguments after it) and pythonfmu passes the text on as that
+        format; fmpy and libcosim both format it.  A ``%`` in the text (a user's control
+        string, a parameter value, a state blob, a folder name) would make the host read
+        arguments that were never passed: garbage, a crash, or with ``%n`` a write.  Every
+        ``%`` is therefore doubled here, which the host's formatting turns back into one.
+        """
+        super().log(_printf_literal(str(msg)), status, category)
+
     def _fail(self, msg: str, kind=ValueError):
         """Log ``msg`` (the importer's only view of it) and raise ``kind(msg)``."""
         self.log(msg, Fmi2Status.error)
         exc = kind(msg)
         exc.fmu_logged = True
-        raise exc
+        try:
+            raise exc
+        finally:
+            # This frame, in the exception's traceback, must not hold the exception: that
+            # cycle would keep the instance alive until a collection, and an instance that
+            # outlives pythonfmu's release of its log list is taken for one whose exception
+            # escaped uncompensated (see __del__), and kept.
+            del exc
 
     def _guard(self, call):
         """Run ``call``; on an exception report it (see _raised) and re-raise."""
@@ -563,16 +640,56 @@ class ContactFMUSlave(Fmi2Slave):
             raise
 
     def _raised(self, exc: BaseException, kind: str | None = None, vrs=(), access="get"):
-        """Log an exception about to reach pythonfmu (which loses its text) and keep
-        pythonfmu's references valid (see _keep_alive_after_raise)."""
-        if isinstance(exc, KeyError) and kind is not None:
-            table = self._get[kind] if access == "get" else self._set[kind]
-            bad = [vr for vr in vrs if vr not in table]
-            self.log(f"{access}{kind}: value references {bad} are not {kind} variables"
-                     f"{' that can be set' if access == 'set' else ''}", Fmi2Status.error)
-        elif not getattr(exc, "fmu_logged", False):
-            self.log(f"{MODEL_NAME}: {type(exc).__name__}: {exc}", Fmi2Status.fatal)
+        """Keep pythonfmu's references valid (see _keep_alive_after_raise) and log an
+        exception about to reach pythonfmu (which mostly loses its text).
+
+        The references come first: anything after them may itself raise or be interrupted
+        (a KeyboardInterrupt from Ctrl-C, a second one while logging), and an exception that
+        leaves without them frees live objects.  Whatever then replaces ``exc`` reaches
+        pythonfmu as the one exception they balance.
+        """
         _keep_alive_after_raise(self)
+        try:
+            if isinstance(exc, KeyError) and kind is not None:
+                table = self._get[kind] if access == "get" else self._set[kind]
+                bad = [vr for vr in vrs if vr not in table]
+                self.log(f"{access}{kind}: value references {bad} are not {kind} variables"
+                         f"{' that can be set' if access == 'set' else ''}", Fmi2Status.error)
+            elif not getattr(exc, "fmu_logged", False):
+                self.log(f"{MODEL_NAME}: {type(exc).__name__}: {exc}", Fmi2Status.fatal)
+        except Exception:   # noqa: BLE001 -- an unprintable exception still propagates
+            pass
+        _printf_safe_exception(exc)
+
+    # --- interrupts at a call's first instruction --------------------------------------------
+    def _get_log_queue(self):
+        # pythonfmu takes its reference to the log list here, once per instance.
+        self._queue_lent = True
+        return self.log_queue
+
+    def __del__(self):
+        """Keep the instance alive if an exception escaped it without _raised.
+
+        A signal that arrives while the host is in C (a Ctrl-C during fmpy's ctypes call)
+        raises KeyboardInterrupt at the first instruction of the slave method pythonfmu
+        calls next, before any ``try`` of it: pythonfmu then releases its references to the
+        instance, its class and its log list uncompensated, and keeps using them.  Its
+        releases come in the order class, instance, list; the escaped frame (in the
+        exception's traceback) still holds the instance, which dies only when pythonfmu
+        drops the exception, after the list.  In fmi2FreeInstance the instance dies before
+        the list is released.  So an instance that dies while pythonfmu holds no reference
+        to its list (the list's count: our dict, this local and getrefcount's argument)
+        died of an escaped exception: it is resurrected with the reference pythonfmu will
+        release at fmi2FreeInstance, and, since __del__ runs once per object, a standing
+        credit for later escapes (the instance then lives on: a leak, only after a Fatal).
+        """
+        try:
+            state = self.__dict__
+            queue = state.get("log_queue")
+            if state.get("_queue_lent") and queue is not None and sys.getrefcount(queue) <= 3:
+                _add_references((self, self.__class__, queue), 1 + _STANDING_CREDIT)
+        except BaseException:   # noqa: BLE001 -- a finalizer must not raise
+            pass
 
     # --- the law -----------------------------------------------------------------------------
     def _make_law(self):
@@ -656,15 +773,34 @@ class ContactFMUSlave(Fmi2Slave):
     # fmi2Fatal (any exception): a refused doStep is a Discard that changes nothing, its
     # message is logged at error category (libcosim shows no discard-category message).
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        # The first doStep must not start before the start time.
-        self._t_end = float(start_time) if math.isfinite(start_time) else -math.inf
-        self._h_last = 0.0
+        try:
+            if self._entered or self._initialized:
+                # FMI 2.0 allows fmi2SetupExperiment only before initialization; later it
+                # would reset the clock that the backwards-time check of doStep guards.
+                self._fail(f"fmi2SetupExperiment refused: it must come before "
+                           f"fmi2EnterInitializationMode (got startTime = {start_time!r} "
+                           f"after it); the clock is unchanged (fmi2Reset starts afresh)",
+                           RuntimeError)
+            # The first doStep must not start before the start time.
+            self._t_end = float(start_time) if math.isfinite(start_time) else -math.inf
+            self._h_last = 0.0
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def enter_initialization_mode(self):
-        pass
+        try:
+            self._entered = True
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def exit_initialization_mode(self):
-        self._guard(self._exit_initialization_mode)
+        try:
+            self._exit_initialization_mode()
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     def _exit_initialization_mode(self):
         law = self._law or self._make_law()
@@ -680,16 +816,18 @@ class ContactFMUSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
             # The usual step, with the checks of _do_step in one condition: initialized,
-            # not terminated, 0 < h < inf, t_end <= t < inf (NaN fails each compare), a
-            # finite input; anything else takes _do_step, which refuses it with a message
-            # (or accepts a t a rounding error before t_end).
+            # not terminated, h > 0, a finite end t + h (so h and t are finite too, with
+            # t > -inf), t_end <= t (NaN fails each compare), a finite input; anything else
+            # takes _do_step, which refuses it with a message (or accepts a t a rounding
+            # error before t_end).
             law = self._law
-            if self._ready and law is not None and 0.0 < step_size <= _BIG \
-                    and self._t_end <= current_time <= _BIG:
+            end = current_time + step_size
+            if self._ready and law is not None and 0.0 < step_size and end <= _BIG \
+                    and -_BIG <= current_time and self._t_end <= current_time:
                 x = self._inputs[self._xi]
                 if x == self._cx and law.commit(self._cs):   # the response just read
                     self._last_x = x
-                    self._t_end, self._h_last = current_time + step_size, step_size
+                    self._t_end, self._h_last = end, step_size
                     return True
                 if -_BIG <= x <= _BIG:
                     try:
@@ -697,7 +835,7 @@ class ContactFMUSlave(Fmi2Slave):
                     except ValueError:
                         return self._do_step(current_time, step_size)   # (refuses it)
                     self._cx, self._cs, self._co, self._last_x = x, st, None, x
-                    self._t_end, self._h_last = current_time + step_size, step_size
+                    self._t_end, self._h_last = end, step_size
                     return True
             return self._do_step(current_time, step_size)
         except BaseException as exc:
@@ -721,6 +859,12 @@ class ContactFMUSlave(Fmi2Slave):
                                 f"> 0 (got {step_size!r})")
         if not math.isfinite(current_time):
             return self._refuse(current_time, "communication point must be finite")
+        if not math.isfinite(current_time + step_size):
+            # The end of this step would be the next step's lower bound: an infinite one
+            # would void the backwards-time check (inf - inf is NaN).
+            return self._refuse(current_time, f"the step would end at t + h = "
+                                f"{current_time + step_size!r} (h = {step_size!r}), beyond "
+                                "the largest float")
         t_end = self._t_end
         if current_time < t_end - (1e-9 * self._h_last + 1e-12 * abs(t_end)):
             return self._refuse(current_time, f"communication time goes backwards (the "
@@ -740,8 +884,12 @@ class ContactFMUSlave(Fmi2Slave):
         return True
 
     def terminate(self):
-        self._terminated = True
-        self._ready = False
+        try:
+            self._terminated = True
+            self._ready = False
+        except BaseException as exc:
+            self._raised(exc)
+            raise
 
     # --- FMU state (fmi2Get/SetFMUstate, serialization) ---------------------------------------
     def _get_fmu_state(self) -> dict:
