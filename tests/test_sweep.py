@@ -538,6 +538,14 @@ def test_failed_case_is_recorded_and_the_next_one_runs(digest):
     assert good["status"] == "ok"
 
 
+def test_error_rows_show_the_fmus_messages_as_printed(digest):
+    """The FMU's log messages are printf literals (every % doubled, FMI 2.0 formats them):
+    an error row shows the text a formatting host prints, the user's % included once."""
+    bad = sweep_runner.run_case(one_case(control="50%load"), digest, OPTS)
+    assert bad["status"] == "error"
+    assert "'50%load'" in bad["error"] and "%%" not in bad["error"], bad["error"]
+
+
 def test_adhesionless_case_and_a_cycle_that_does_not_turn(digest):
     si = {**OPTS, "units": "si"}
     row = sweep_runner.run_case(one_case(W=0.0, sigma=0.02, start=-1e-6, approach=2e-6,

@@ -205,7 +205,10 @@ class CaseRunner:
             text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
         except Exception:  # noqa: BLE001
             text = repr(message)
-        self.messages.append((int(status), text))
+        # FMI 2.0 passes the message as a printf format; the contact FMU's messages are
+        # literals with every % doubled (so a host that formats them prints them right),
+        # so rendering one is undoing that doubling
+        self.messages.append((int(status), text.replace("%%", "%")))
 
     def _instance(self):
         if self.fmu is None:
