@@ -274,3 +274,20 @@ def test_fmpy_command_line_with_the_input_file_gives_a_hysteresis_loop(built_fmu
     last = rows[-1]
     assert float(last["E_released"]) > 0.0
     assert float(last["W_ext"]) == pytest.approx(float(last["E_released"]), rel=1e-6)
+
+
+@pytest.mark.parametrize("control", ["displacement", "load", "compliant"])
+def test_the_default_experiment_with_unconnected_inputs_stays_out_of_contact(built_fmu,
+                                                                            control):
+    """What the README, the FMU's documentation and fmpy_input's docstring say: with the
+    inputs at their start values (just out of contact) a default run has no force, no
+    contact radius and no event, in every control mode."""
+    from fmpy import simulate_fmu
+
+    res = simulate_fmu(str(built_fmu), start_values={"control": control},
+                       output=["F", "a", "in_contact", "events"], output_interval=1e-2)
+    assert len(res) > 10
+    assert not res["in_contact"].any() and (res["events"] == 0).all()
+    assert (res["F"] == 0.0).all() and (res["a"] == 0.0).all()
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "default experiment (0–1 s) stays out of contact" in text

@@ -1,7 +1,7 @@
 """Input file for fmpy's command line: one approach–indent–retract cycle in displacement control.
 
-With zero inputs the FMU's default experiment (0 … 1 s) stays out of contact and its outputs
-are flat.  This module writes ``demos/approach_retract_input.csv``, an fmpy input file (a
+With its inputs at their start values (just out of contact: δ = −10 nm) the FMU's default
+experiment (0 … 1 s) stays out of contact and its outputs are flat.  This module writes ``demos/approach_retract_input.csv``, an fmpy input file (a
 ``time`` [s] column and a ``delta`` [m] column, linearly interpolated by fmpy) spanning the
 default experiment, so that
 

@@ -762,8 +762,10 @@ state (<code>canGetAndSetFMUstate</code>, <code>canSerializeFMUstate</code>) inc
 hidden hysteresis state.</p>
 
 <h2 id="usage">Using it</h2>
-<p>With zero inputs the default experiment stays out of contact and the outputs are flat;
-drive <code>delta</code> through a cycle.  With fmpy's command line and an input file (CSV
+<p>With its inputs at their start values — just out of contact: <code>delta</code> =
+−10 nm, <code>F_applied</code> = −1 nN, <code>z</code> = −10 nm (a fresh
+contact touches, and jumps in, at 0) — the default experiment stays out of contact and the
+outputs are flat (F = a = 0, no event); drive <code>delta</code> through a cycle.  With fmpy's command line and an input file (CSV
 with a <code>time</code> [s] column and a <code>delta</code> [m] column, linearly
 interpolated; the contact_fmu repository ships
 <code>demos/approach_retract_input.csv</code>, a cycle over the default experiment):</p>

@@ -104,13 +104,20 @@ PARAMETERS = (
     Var("jkr_fast_path", "Boolean", "parameter", None, True, None, None,
         "Use the closed-form JKR law when sigma = 0 (switch off to exercise the general path)"),
 )
+#: Start values of the inputs: just out of contact, in every mode and for any parameters (a
+#: fresh law touches, and jumps in, at delta = 0, F = 0 or z = 0), so that an FMU run with
+#: its inputs left unconnected stays out of contact — no force, no event — rather than
+#: adhering at a contact it was never driven into.
 INPUTS = (
-    Var("delta", "Real", "input", "m", 0.0, None, None,
-        "Imposed indentation, > 0 into the substrate (control = displacement)"),
-    Var("F_applied", "Real", "input", "N", 0.0, None, None,
-        "Applied load, > 0 pushes the sphere into the substrate (control = load)"),
-    Var("z", "Real", "input", "m", 0.0, None, None,
-        "Displacement of the support, > 0 towards the substrate (control = compliant)"),
+    Var("delta", "Real", "input", "m", -1.0e-8, None, None,
+        "Imposed indentation, > 0 into the substrate (control = displacement; start -10 nm: "
+        "just out of contact)"),
+    Var("F_applied", "Real", "input", "N", -1.0e-9, None, None,
+        "Applied load, > 0 pushes the sphere into the substrate (control = load; start -1 nN: "
+        "out of contact)"),
+    Var("z", "Real", "input", "m", -1.0e-8, None, None,
+        "Displacement of the support, > 0 towards the substrate (control = compliant; start "
+        "-10 nm: out of contact)"),
 )
 #: Outputs: (variable, LawOutput attribute).
 OUTPUTS = (
