@@ -31,7 +31,9 @@ How a step on the branch is computed (``branch_tables``):
   closed-form branch potential Π = 6â⁵/5 − 4â^{7/2} + 2â² are exact.  Beyond the table's
   reach (see :mod:`.branch`) the iterative path answers.
 * ``False``: the iterative path of :mod:`.solve` (warm-started Newton to rounding, the
-  stiffness at the root, the work as the branch potential of :mod:`.reference`) — the exact
+  stiffness at the root, the work as the branch potential of :mod:`.reference` in every
+  mode, W = 0 included; a compliant state takes from the branch whichever of P and δ weighs
+  less rounding into z = δ + P/k, the other from z: :meth:`ContactLaw._split`) — the exact
   reference the tables are tested against.
 
 Outputs: :class:`~.output.LawOutput`, computed when read; hosts that read one output per
@@ -60,7 +62,7 @@ from .kernel import COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, con
 from .output import _FIELDS, LawOutput, _force_side, _lazy_output, _make_reader
 from .parameters import ContactParameters, finite
 from .reference import ReferencePotential
-from .solve import solve, step_work
+from .solve import solve
 
 __all__ = ["ContactLaw", "LawOutput", "LawState", "EVENT_NONE", "EVENT_JUMP_IN",
            "EVENT_PULL_OFF", "JKR_TOLERANCE", "STATE_VERSION", "X_MAX"]
@@ -510,7 +512,7 @@ class ContactLaw:
         rec = _branch.branch_record(kern, self._mode, self._ik,
                                     self.branch_tables and not self._closed)
         self._tab = rec.table
-        if rec.table is None and not self._closed and kern.adhesive:
+        if rec.table is None and not self._closed:
             if rec.reference is None:
                 rec.reference = ReferencePotential(kern, self._mode, self._ik, rec.end)
             self._ref = rec.reference
@@ -613,17 +615,13 @@ class ContactLaw:
             d2 = X
         elif m == LOAD:
             P2 = X
+        else:
+            P2, d2 = self._split(X, a2, P2, d2)
         Fp2 = control(m, ik, P2, dP2, d2, dd2)[1]
         tab = self._tab
-        if tab is None:
-            ref = self._ref
-            if ref is not None:             # W > 0: the potential from values (.reference)
-                base = st.base
-                work = st.released + (base + ref.potential(X, a2, P2, d2))
-            else:                           # W = 0: accumulated step by step
-                work = st.work + step_work(kern, end.d_end, st.a, st.P, st.d, st.S, a2, P2,
-                                           d2, S2) if inc else st.work + branch_work(kern, 0.0, a2)
-                base = 0.0                  # (set when the contact ends: _to_zero)
+        if tab is None:                     # the potential from values (.reference)
+            base = st.base
+            work = st.released + (base + self._ref.potential(X, a2, P2, d2))
         else:
             if a2 >= tab.a_edges[-1]:       # beyond the table: continue its potential
                 Pi = tab.top_potential() + branch_work(kern, tab.a_edges[-1], a2)
@@ -634,6 +632,27 @@ class ContactLaw:
         return _new_state(LawState, (
             True, a2, X, P2, d2, S2, Fp2, work, st.released, st.events, st.last_event,
             st.a if inc else 0.0, st.x if inc else None, base, None))
+
+    def _split(self, X: float, a: float, P: float, d: float):
+        """Compliant control, an iterative state at input z̃ = X and radius ã: (P̃, δ̃) with
+        the one whose rounding weighs less in z̃ = δ̃ + P̃/k̃ taken from the branch values P, d,
+        the other from z̃ (P̃ = k̃(z̃ − δ̃) or δ̃ = z̃ − P̃/k̃).
+
+        The rounding of a branch value is that of its terms, (28a), (33):
+        ã³P̄_H + c_A ã^{3/2}/√Λ for P̃ (times 1/k̃ in z̃), c_D ã²δ̄_H + c_B φ√(ã/Λ) for δ̃ — not
+        of the value, which can be far smaller (P̃ near the zero-load radius: a soft
+        support's landing depth −P̃/k̃ lost 1 % there; δ̃ near first touch: a stiff one's
+        force k̃(z̃ − δ̃) 5 %).
+        """
+        kern, ik = self._kern, self._ik
+        Pb, _, Db, _, phi, _, Lam, _ = kern.factors(a)
+        sa = math.sqrt(a)
+        iL = 1.0 / math.sqrt(Lam)
+        err_P = a * a * (a * Pb) + kern.cA * a * sa * iL
+        err_d = kern.cD * a * a * Db + kern.cB * phi * sa * iL
+        if err_P * ik <= err_d:
+            return P, X - ik * P
+        return self._k * (X - d), d
 
     def _at_end(self, st: LawState):
         """(the state moved along the branch to its end, about to pull off; its base + Π)."""
@@ -675,11 +694,14 @@ class ContactLaw:
             return self._follow(st._replace(base=st.base - Pi), 0.0)
         elif self._closed:
             Pi = _jkr_potential(e.a_in, True)
-        else:
-            Pi = self._ref.potential(0.0, e.a_in, e.P_in, e.d_in)
-        Fp = control(self._mode, self._ik, e.P_in, e.dP_in, e.d_in, e.dd_in)[1]
+        P, d = e.P_in, e.d_in
+        if self._mode == COMPLIANT:
+            P, d = self._split(0.0, e.a_in, P, d)
+        if not self._closed:
+            Pi = self._ref.potential(0.0, e.a_in, P, d)
+        Fp = control(self._mode, self._ik, P, e.dP_in, d, e.dd_in)[1]
         return _new_state(LawState, (
-            True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp,
+            True, e.a_in, 0.0, P, d, e.dP_in / e.dd_in, Fp,
             st.released + st.base, st.released, st.events, st.last_event, 0.0, None,
             st.base - Pi, None))
 
@@ -731,10 +753,6 @@ class ContactLaw:
 
     def _to_zero(self, st: LawState) -> LawState:
         """W = 0: the state moved along the branch back to ã = 0 (X = 0)."""
-        if self._tab is None and not self._closed:
-            work = st.work + step_work(self._kern, 0.0, st.a, st.P, st.d, st.S, 0.0, 0.0, 0.0,
-                                       0.0)
-            return st._replace(work=work, base=work - st.released)
         return st._replace(work=st.released + st.base)    # Π(0) = 0
 
     @staticmethod

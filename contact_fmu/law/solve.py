@@ -11,29 +11,23 @@ step.  Once Newton's correction is below :data:`NEWTON_TOL`, the branch is evalu
 more at the corrected root and one last Newton step taken, so that ã, P and δ are accurate
 to rounding and the stiffness dP/dδ = (dP/dã)/(dδ/dã) is the one at the root (near the branch
 end, where it diverges like (X − X_end)^{-1/2}, an error δã in the root moves it by
-δã/(ã − ã_end) relative).  The work: the branch potential of :mod:`.reference` for W > 0
-(W_ext = base + Π, nothing accumulates); for W = 0, per step, the two-point Hermite rule for
-short steps and composite Gauss–Legendre in ã (:func:`.energy.branch_work`) otherwise.
+δã/(ã − ã_end) relative).  The work is not integrated step by step: it is the branch
+potential of :mod:`.reference` (W_ext = released + (base + Π(X)), W ≥ 0), so that nothing
+accumulates along a walk of any length.
 """
 
 from __future__ import annotations
 
 import math
 
-from .energy import branch_work
 from .kernel import DISPLACEMENT, Kernel, jkr_depth_root, jkr_load_root, slope
 from .kernel import control as _control
 
-__all__ = ["solve", "step_work", "NEWTON_TOL", "HERMITE_FRAC"]
+__all__ = ["solve", "NEWTON_TOL"]
 
 #: Newton is converged to first order when its correction is below this fraction of ã; one
 #: evaluation at the corrected root and a last step follow (error ~ (1e-7)⁴ relative).
 NEWTON_TOL = 1e-7
-#: Two-point Hermite rule for ∫P dδ is used when the step h is below this fraction of the
-#: distance ℓ to the end of the P(δ) curve (δ̂_c, where P ~ √(δ − δ_c)); its truncation
-#: error scales like (h/ℓ)⁴ and was measured ≤ 4e-11 of |h|·max|P| at h/ℓ = 1e-2 for
-#: ω = 0…100 against an mpmath quadrature (2e-8 at 5e-2).
-HERMITE_FRAC = 1e-2
 
 
 def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
@@ -101,16 +95,3 @@ def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
                 return a, P, dP, d, dd, slope(dP, dd, a)
     P, dP, d, dd = ev(a)   # pragma: no cover - bisection always terminates
     return a, P, dP, d, dd, slope(dP, dd, a)
-
-
-def step_work(kern: Kernel, d_end: float, a1, P1, d1, S1, a2, P2, d2, S2) -> float:
-    """∫P dδ along the branch between two states (normalized): the two-point Hermite rule
-    when the step is short against the distance to the end δ̃ = d_end of the P(δ) curve,
-    composite Gauss–Legendre in ã otherwise."""
-    h = d2 - d1
-    if h == 0.0 and a1 == a2:
-        return 0.0
-    if a1 > 0.0 and a2 > 0.0 and abs(h) <= HERMITE_FRAC * (min(d1, d2) - d_end) \
-            and abs(S1) < math.inf and abs(S2) < math.inf:
-        return 0.5 * h * (P1 + P2) + h * h * (S1 - S2) / 12.0
-    return branch_work(kern, a1, a2)
