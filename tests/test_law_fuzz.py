@@ -1,12 +1,14 @@
 """Right or refused: the law over its whole accepted parameter box.
 
 Parameters are drawn log-uniformly over ContactParameters' accepted ranges (R 1e-12…1e3 m,
-μ 1e-6…1e15 Pa, σ 0 or up to 1e9 N/m, W 0 or 1e-15…1e9 J/m², any ν, any support stiffness
-k̃ 1e-16…1e16 of the contact's scale) and at the corners of the box.  Every accepted
+μ 1e-6…1e15 Pa, σ 0 or from the least positive float up to 1e9 N/m, W 0 or 1e-15…1e9 J/m²,
+any ν, any support stiffness k̃ 1e-16…1e16 of the contact's scale) and at the corners of
+the box, on both paths (branch tables and the iterative reference).  Every accepted
 parameter set must give finite outputs with the law's invariants on an approach–retract
-walk; the only refusal allowed is a ValueError that names the parameter (ω above its
-verified range names σ and W).  Before these ranges, 594 of 1800 extreme combinations
-failed with a bare ZeroDivisionError or OverflowError.
+walk; the only refusal allowed is ω above its verified range (OMEGA_MAX), computed here
+independently, and it names σ and W.  Before these ranges, 594 of 1800 extreme combinations
+failed with a bare ZeroDivisionError or OverflowError; before issue 15, any 0 < σ ≲ 1e-272
+was refused (ω below 1e-290, "invalid parameter R").
 """
 
 from __future__ import annotations
@@ -17,19 +19,33 @@ import random
 
 import pytest
 
+from contact_fmu import theory
 from contact_fmu.law import ContactLaw, ContactParameters
+from contact_fmu.law.machine import OMEGA_MAX
 from contact_fmu.law.parameters import RANGES
+
+#: the least positive float: σ is accepted from 0 up, so the box starts there
+TINY = 5e-324
 
 NAMES = ("radius", "shear_modulus", "surface_tension", "work_of_adhesion", "poisson_ratio",
          "support_stiffness")
 
 
-def drive(p: ContactParameters, control: str, k_hat: float):
-    """Build the law and walk it; returns None, or the refusal's message."""
-    scale = p.P_scale / p.delta_scale if p.work_of_adhesion > 0 else p.shear_modulus * p.radius
-    k = k_hat * scale
+def refused(p: ContactParameters) -> bool:
+    """Whether the law must refuse p: ω (29a) above OMEGA_MAX, computed from the SI values."""
+    if p.work_of_adhesion == 0.0 or p.surface_tension == 0.0:
+        return False
+    mu = p.shear_modulus / (2.0 * (1.0 - p.poisson_ratio))
+    return theory.omega_from_si(p.radius, mu, p.surface_tension,
+                                p.work_of_adhesion) > OMEGA_MAX
+
+
+def drive(p: ContactParameters, control: str, k_hat: float, **kw):
+    """Build the law and walk it; returns None, or the refusal's message.  ``k_hat``: the
+    support stiffness in units of the law's stiffness scale (P_s/δ_s, or 16μR/3 for W = 0)."""
     try:
-        law = ContactLaw(p, control=control, support_stiffness=k)
+        k = k_hat * ContactLaw(p)._S
+        law = ContactLaw(p, control=control, support_stiffness=k, **kw)
     except ValueError as exc:
         return str(exc)
     ci = law.critical_inputs()
@@ -59,31 +75,92 @@ def test_random_parameters_over_the_accepted_box():
     def lu(lo, hi):
         return 10.0 ** rng.uniform(math.log10(lo), math.log10(hi))
 
-    refused = 0
-    for _ in range(300):
+    n_refused = 0
+    for i in range(300):
+        # σ over the whole accepted range, half the draws in the decades where ω is not
+        # refused (up to 1e-15 N/m it is always accepted)
+        sig_lo = TINY if rng.random() < 0.5 else 1e-15
         p = ContactParameters(
             radius=lu(*RANGES["radius"][:2]), shear_modulus=lu(*RANGES["shear_modulus"][:2]),
-            surface_tension=0.0 if rng.random() < 0.1 else lu(1e-15, RANGES["surface_tension"][1]),
+            surface_tension=0.0 if rng.random() < 0.1 else lu(sig_lo, RANGES["surface_tension"][1]),
             work_of_adhesion=0.0 if rng.random() < 0.15 else lu(*RANGES["work_of_adhesion"][:2]),
             poisson_ratio=rng.choice([0.0, 0.5, 0.5 * rng.random()]))
-        msg = drive(p, rng.choice(["displacement", "load", "compliant"]), lu(1e-16, 1e16))
-        if msg is not None:
-            refused += 1
-            assert _refusal_ok(msg) and "omega" in msg, msg
-    assert refused < 150      # most of the box is accepted (ω > 1e12 is the refusal)
+        control, k_hat = rng.choice(["displacement", "load", "compliant"]), lu(1e-16, 1e16)
+        # every fourth set on the iterative reference path too
+        for kw in ({}, {"branch_tables": False}) if i % 4 == 0 else ({},):
+            msg = drive(p, control, k_hat, **kw)
+            assert (msg is not None) == refused(p), (p, msg)
+            if msg is not None:
+                n_refused += 1
+                assert "surface_tension" in msg and "work_of_adhesion" in msg, msg
+    assert n_refused < 100    # most of the box is accepted (ω > 1e12 is the refusal)
 
 
-def test_corners_of_the_accepted_box():
+@pytest.mark.parametrize("tables", [True, False])
+def test_corners_of_the_accepted_box(tables):
+    """(For time, the reference path without the k̃ extremes, and σ = the least float on it
+    only: the random sets and the grid below cover the rest.)"""
     ends = {k: v[:2] for k, v in RANGES.items()}
-    for R, mu, s, W, nu in itertools.product(ends["radius"], ends["shear_modulus"],
-                                             (0.0, 1e-15, ends["surface_tension"][1]),
+    sigmas = (0.0, 1e-15 if tables else TINY, ends["surface_tension"][1])
+    for R, mu, s, W, nu in itertools.product(ends["radius"], ends["shear_modulus"], sigmas,
                                              (0.0,) + ends["work_of_adhesion"], (0.0, 0.5)):
         p = ContactParameters(radius=R, shear_modulus=mu, surface_tension=s,
                               work_of_adhesion=W, poisson_ratio=nu)
-        for control, k_hat in (("displacement", 1.0), ("load", 1.0), ("compliant", 1e-16),
-                               ("compliant", 1.0), ("compliant", 1e16)):
-            msg = drive(p, control, k_hat)
+        for control, k_hat in (("displacement", 1.0), ("load", 1.0),
+                               ("compliant", 1.000001e-16), ("compliant", 1.0),
+                               ("compliant", 0.999999e16))[:None if tables else 3]:
+            msg = drive(p, control, k_hat, branch_tables=tables)
+            assert (msg is not None) == refused(p), (p, msg)
             assert msg is None or _refusal_ok(msg), msg
+
+
+def test_no_false_refusal_anywhere_on_a_grid_of_the_box():
+    """Every parameter at its ends and between (σ from the least float up, in decades across
+    the underflow of ω), every mode and the ends of k̃: the law is refused exactly where ω
+    exceeds OMEGA_MAX, and otherwise reaches the branch and its critical points."""
+    grid = {"radius": (1e-12, 1e3), "shear_modulus": (1e-6, 1e15),
+            "surface_tension": (0.0, TINY, 1e-300, 1e-272, 1e-100, 1e-3, 1e9),
+            "work_of_adhesion": (0.0, 1e-15, 1e-3, 1e9), "poisson_ratio": (0.0,)}
+    for values in itertools.product(*grid.values()):
+        p = ContactParameters(**dict(zip(grid, values)))
+        for control, k_hat in (("displacement", None), ("load", None),
+                               ("compliant", 1.000001e-16), ("compliant", 0.999999e16)):
+            try:
+                law = ContactLaw(p, control=control, support_stiffness=None if k_hat is None
+                                 else k_hat * ContactLaw(p)._S)
+            except ValueError as exc:
+                assert refused(p), (p, control, exc)
+                assert "surface_tension" in str(exc) and "work_of_adhesion" in str(exc)
+                continue
+            assert not refused(p), p
+            ci = law.critical_inputs()
+            assert all(math.isfinite(v) for v in ci.values()), (p, ci)
+
+
+@pytest.mark.parametrize("control", ["displacement", "load", "compliant"])
+def test_surface_tension_below_rounding_is_jkr_or_hertz(control):
+    """0 < σ with ω (or σ/2μR) below rounding — subnormal, or 0 by underflow — is the σ = 0
+    law to the last digits (P̂_off + 1 ≈ ω ln(1/ω)/π), on both paths, with the fast path or
+    without; before, any σ ≲ 1e-272 N/m was refused with a message blaming R."""
+    for sigma, W, fast, tables in itertools.product(
+            (TINY, 1e-310, 1e-300, 1e-272, 1e-250), (1e-4, 0.0), (True, False),
+            (True, False)):
+        p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=sigma,
+                              work_of_adhesion=W)
+        q = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=0.0,
+                              work_of_adhesion=W)
+        law = ContactLaw(p, control=control, support_stiffness=0.1, jkr_fast_path=fast,
+                         branch_tables=tables)
+        jkr = ContactLaw(q, control=control, support_stiffness=0.1)
+        s = 1.0 / law._in_scale
+        sc = {"force": law._F, "radius": law._L, "depth": law._D, "external_work": law._E,
+              "energy_released": law._E}
+        for x in (-1.0, 0.0, 0.5, 3.0, 0.1, -0.5, -2.0, 1e-3):
+            o, r = law.step(x * s), jkr.step(x * s)
+            assert (o.in_contact, o.events) == (r.in_contact, r.events), (sigma, W, x)
+            for f, v in sc.items():
+                a, b = getattr(o, f), getattr(r, f)
+                assert abs(a - b) <= 1e-12 * max(v, abs(b)), (sigma, W, fast, tables, x, f)
 
 
 @pytest.mark.parametrize("name, value", [("radius", 1e-13), ("radius", 1e4),

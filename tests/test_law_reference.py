@@ -227,7 +227,7 @@ def _box(rng):
     def lu(lo, hi):
         return 10.0 ** rng.uniform(math.log10(lo), math.log10(hi))
     W = 0.0 if rng.random() < 0.25 else lu(*RANGES["work_of_adhesion"][:2])
-    s = 0.0 if rng.random() < 0.1 else lu(1e-250, RANGES["surface_tension"][1])
+    s = 0.0 if rng.random() < 0.1 else lu(5e-324, RANGES["surface_tension"][1])
     p = ContactParameters(radius=lu(*RANGES["radius"][:2]),
                           shear_modulus=lu(*RANGES["shear_modulus"][:2]), surface_tension=s,
                           work_of_adhesion=W, poisson_ratio=rng.choice([0.0, 0.5, 0.5 * rng.random()]))

@@ -248,11 +248,17 @@ class ContactLaw:
             self._F = 16.0 * mu * R * R / 3.0
         self._E = self._F * self._D
         self._S = self._F / self._D
+        # A guard only: over the accepted box these scales lie within 1e-52 … 1e25 (power
+        # laws of R, μ, W: their extremes are at its corners).  ω (29a), or σ/(2μR) for
+        # W = 0, has no lower bound and is not checked: where it is below rounding —
+        # subnormal, or 0 by underflow for σ > 0 — the β-factors are 1 to the last digit
+        # (P̂_off + 1 ≈ ω ln(1/ω)/π), so the law is JKR (W > 0) or Hertz (W = 0) exactly.
         for name, v in (("length", self._L), ("force", self._F), ("depth", self._D),
-                        ("energy", self._E), ("stiffness", self._S), ("omega", self._w)):
-            if not (math.isfinite(v) and (v >= 1e-290 or (name == "omega" and v == 0.0))):
-                raise ValueError(f"parameters out of the representable range: the {name} "
-                                 f"scale is {v!r} for {params!r}")
+                        ("energy", self._E), ("stiffness", self._S)):
+            if not (math.isfinite(v) and v >= 1e-290):   # pragma: no cover - see above
+                raise ValueError(
+                    f"parameters out of the representable range: the {name} scale is {v!r} "
+                    f"(R = {R!r} m, mu = {mu!r} Pa, W = {W!r} J/m^2)")
         if self._adhesive and self._w > OMEGA_MAX:
             raise ValueError(
                 f"surface_tension too large for work_of_adhesion: omega = {self._w:.6g} "
