@@ -439,7 +439,9 @@ class ContactLaw:
         return d
 
     def set_state(self, state: dict[str, Any]) -> None:
-        """Restore a state from :meth:`get_state` (same parameters and control mode)."""
+        """Restore a state from :meth:`get_state` (same parameters and control mode; and the
+        same ``branch_tables``: the two paths' potentials may differ by a constant, which the
+        state's ``base`` carries)."""
         try:
             if state["version"] != STATE_VERSION:
                 raise ValueError(f"state version must be {STATE_VERSION} "
