@@ -298,17 +298,32 @@ def test_reference_path_agrees_with_the_tables_over_the_box():
             _agree(tab.step(x * X * s), ref.step(x * X * s), tab, 1e-12, skip)
 
 
+def _liquid_params(seed):
+    """Random R, μ, W, ν of the box with σ for ω log-uniform in 1e9 … 1e12 (σ ≤ 1e9 N/m)."""
+    rng = random.Random(seed)
+
+    def lu(lo, hi):
+        return 10.0 ** rng.uniform(math.log10(lo), math.log10(hi))
+    while True:
+        R, mu = lu(*RANGES["radius"][:2]), lu(*RANGES["shear_modulus"][:2])
+        W, nu = lu(*RANGES["work_of_adhesion"][:2]), 0.5 * rng.random()
+        omega = lu(1e9, OMEGA_MAX)
+        sigma = omega * (mu / (2 * (1 - nu)) * R) ** (2 / 3) * (2.25 * math.pi * W) ** (1 / 3)
+        if sigma <= RANGES["surface_tension"][1]:
+            return ContactParameters(radius=R, shear_modulus=mu, surface_tension=sigma,
+                                     work_of_adhesion=W, poisson_ratio=nu)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
 @pytest.mark.parametrize("mode", ["displacement", "load", "compliant"])
-def test_reference_path_in_the_liquid_like_limit(mode):
-    """ω = 1e10: the pull-off load is −2/3 P_s (11b), the force at the reported radius the
-    liquid-like law (8) to rounding, and both paths agree — but for the stiffness of
-    compliant control: the tables' v/(w − v/k̃) cancels where dP/dδ ≫ k̃ (issue 15 item 4,
-    another change: 4e-8 here), so it is checked against the stiffness of displacement
-    control at the same depth (dP/dδ is the branch's, whatever the control)."""
-    R, mu, W = 1e-4, 1e3, 1e-4
-    sigma = 1e10 * (mu * R) ** (2 / 3) * (2.25 * math.pi * W) ** (1 / 3)
-    p = ContactParameters(radius=R, shear_modulus=mu, surface_tension=sigma,
-                          work_of_adhesion=W)
+def test_reference_path_in_the_liquid_like_limit(mode, seed):
+    """ω in 1e9 … 1e12, random R, μ, W, ν of the box: the pull-off load is −2/3 P_s (11b),
+    the force at the reported radius the liquid-like law (8) to rounding, and both paths
+    agree — but for the stiffness of compliant control: the tables' v/(w − v/k̃) cancels
+    where dP/dδ ≫ k̃ (issue 15 item 4, another change: 4e-8 at ω = 1e10), so it is checked
+    against the stiffness of displacement control at the same depth (dP/dδ is the
+    branch's, whatever the control)."""
+    p = _liquid_params(seed)
     k = p.P_scale / p.delta_scale if mode == "compliant" else None
     ref = ContactLaw(p, control=mode, support_stiffness=k, branch_tables=False)
     tab = ContactLaw(p, control=mode, support_stiffness=k)
