@@ -134,9 +134,8 @@ class ReferencePotential:
             u = mid + half * x
             guess = a0 + (a1 - a0) * (u - u0) / (u1 - u0)      # linear in u: 2–3 Newton steps
             _, (P, _, d, _) = root_between(kern, mode, ik, X_end + u * u, a0, hi, guess)
-            wu = w * 2.0 * u
-            sP += wu * P
-            sd += wu * d
+            sP += w * P * 2.0 * u
+            sd += w * d * 2.0 * u
         return half * sP, half * sd
 
     # -- W > 0: from the branch end upwards ----------------------------------------------
