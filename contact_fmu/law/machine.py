@@ -700,12 +700,12 @@ class ContactLaw:
             # into the first step that the soak test found)
             Pi = self._follow(_INITIAL, 0.0).work
             return self._follow(st._replace(base=st.base - Pi), 0.0)
-        elif self._closed:
-            Pi = _jkr_potential(e.a_in, True)
         P, d = e.P_in, e.d_in
         if self._mode == COMPLIANT:
             P, d = self._split(0.0, e.a_in, P, d)
-        if not self._closed:
+        if self._closed:
+            Pi = _jkr_potential(e.a_in, True)
+        else:
             Pi = self._ref.potential(0.0, e.a_in, P, d)
         Fp = control(self._mode, self._ik, P, e.dP_in, d, e.dd_in)[1]
         return _new_state(LawState, (
