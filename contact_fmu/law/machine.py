@@ -31,7 +31,9 @@ How a step on the branch is computed (``branch_tables``):
   closed-form branch potential Π = 6â⁵/5 − 4â^{7/2} + 2â² are exact.  Beyond the table's
   reach (see :mod:`.branch`) the iterative path answers.
 * ``False``: the iterative path of :mod:`.solve` (warm-started Newton to rounding, the
-  stiffness at the root, the work as the branch potential of :mod:`.reference`) — the exact
+  stiffness at the root, the work as the branch potential of :mod:`.reference` in every
+  mode, W = 0 included; a compliant state takes from the branch whichever of P and δ weighs
+  less rounding into z = δ + P/k, the other from z: :meth:`ContactLaw._split`) — the exact
   reference the tables are tested against.
 
 Outputs: :class:`~.output.LawOutput`, computed when read; hosts that read one output per
@@ -61,7 +63,7 @@ from .kernel import COMPLIANT, DISPLACEMENT, LOAD, MODES, BranchEnd, Kernel, con
 from .output import _FIELDS, LawOutput, _force_side, _lazy_output, _make_reader
 from .parameters import ContactParameters, finite
 from .reference import ReferencePotential
-from .solve import solve, step_work
+from .solve import solve
 
 __all__ = ["ContactLaw", "LawOutput", "LawState", "EVENT_NONE", "EVENT_JUMP_IN",
            "EVENT_PULL_OFF", "EVENTS_MAX", "JKR_TOLERANCE", "STATE_VERSION", "X_MAX"]
@@ -281,11 +283,17 @@ class ContactLaw:
             self._F = 16.0 * mu * R * R / 3.0
         self._E = self._F * self._D
         self._S = self._F / self._D
+        # A guard only: over the accepted box these scales lie within 1e-52 … 1e25 (power
+        # laws of R, μ, W: their extremes are at its corners).  ω (29a), or σ/(2μR) for
+        # W = 0, has no lower bound and is not checked: where it is below rounding —
+        # subnormal, or 0 by underflow for σ > 0 — the β-factors are 1 to the last digit
+        # (P̂_off + 1 ≈ ω ln(1/ω)/π), so the law is JKR (W > 0) or Hertz (W = 0) exactly.
         for name, v in (("length", self._L), ("force", self._F), ("depth", self._D),
-                        ("energy", self._E), ("stiffness", self._S), ("omega", self._w)):
-            if not (math.isfinite(v) and (v >= 1e-290 or (name == "omega" and v == 0.0))):
-                raise ValueError(f"parameters out of the representable range: the {name} "
-                                 f"scale is {v!r} for {params!r}")
+                        ("energy", self._E), ("stiffness", self._S)):
+            if not (math.isfinite(v) and v >= 1e-290):   # pragma: no cover - see above
+                raise ValueError(
+                    f"parameters out of the representable range: the {name} scale is {v!r} "
+                    f"(R = {R!r} m, mu = {mu!r} Pa, W = {W!r} J/m^2)")
         if self._adhesive and self._w > OMEGA_MAX:
             raise ValueError(
                 f"surface_tension too large for work_of_adhesion: omega = {self._w:.6g} "
@@ -475,7 +483,9 @@ class ContactLaw:
         return d
 
     def set_state(self, state: dict[str, Any]) -> None:
-        """Restore a state from :meth:`get_state` (same parameters and control mode).
+        """Restore a state from :meth:`get_state` (same parameters and control mode; and the
+        same ``branch_tables``: the two paths' potentials may differ by a constant, which the
+        state's ``base`` carries).
 
         Every field is checked before anything changes (:meth:`_checked_state`): its type,
         its range and its agreement with the other fields.  Anything else raises a
@@ -659,7 +669,7 @@ class ContactLaw:
         rec = _branch.branch_record(kern, self._mode, self._ik,
                                     self.branch_tables and not self._closed)
         self._tab = rec.table
-        if rec.table is None and not self._closed and kern.adhesive:
+        if rec.table is None and not self._closed:
             if rec.reference is None:
                 rec.reference = ReferencePotential(kern, self._mode, self._ik, rec.end)
             self._ref = rec.reference
@@ -762,17 +772,13 @@ class ContactLaw:
             d2 = X
         elif m == LOAD:
             P2 = X
+        else:
+            P2, d2 = self._split(X, a2, P2, d2)
         Fp2 = control(m, ik, P2, dP2, d2, dd2)[1]
         tab = self._tab
-        if tab is None:
-            ref = self._ref
-            if ref is not None:             # W > 0: the potential from values (.reference)
-                base = st.base
-                work = st.released + (base + ref.potential(X, a2, P2, d2))
-            else:                           # W = 0: accumulated step by step
-                work = st.work + step_work(kern, end.d_end, st.a, st.P, st.d, st.S, a2, P2,
-                                           d2, S2) if inc else st.work + branch_work(kern, 0.0, a2)
-                base = 0.0                  # (set when the contact ends: _to_zero)
+        if tab is None:                     # the potential from values (.reference)
+            base = st.base
+            work = st.released + (base + self._ref.potential(X, a2, P2, d2))
         else:
             if a2 >= tab.a_edges[-1]:       # beyond the table: continue its potential
                 Pi = tab.top_potential() + branch_work(kern, tab.a_edges[-1], a2)
@@ -783,6 +789,27 @@ class ContactLaw:
         return _new_state(LawState, (
             True, a2, X, P2, d2, S2, Fp2, work, st.released, st.events, st.last_event,
             st.a if inc else 0.0, st.x if inc else None, base, None))
+
+    def _split(self, X: float, a: float, P: float, d: float):
+        """Compliant control, an iterative state at input z̃ = X and radius ã: (P̃, δ̃) with
+        the one whose rounding weighs less in z̃ = δ̃ + P̃/k̃ taken from the branch values P, d,
+        the other from z̃ (P̃ = k̃(z̃ − δ̃) or δ̃ = z̃ − P̃/k̃).
+
+        The rounding of a branch value is that of its terms, (28a), (33):
+        ã³P̄_H + c_A ã^{3/2}/√Λ for P̃ (times 1/k̃ in z̃), c_D ã²δ̄_H + c_B φ√(ã/Λ) for δ̃ — not
+        of the value, which can be far smaller (P̃ near the zero-load radius: a soft
+        support's landing depth −P̃/k̃ lost 1 % there; δ̃ near first touch: a stiff one's
+        force k̃(z̃ − δ̃) 5 %).
+        """
+        kern, ik = self._kern, self._ik
+        Pb, _, Db, _, phi, _, Lam, _ = kern.factors(a)
+        sa = math.sqrt(a)
+        iL = 1.0 / math.sqrt(Lam)
+        err_P = a * a * (a * Pb) + kern.cA * a * sa * iL
+        err_d = kern.cD * a * a * Db + kern.cB * phi * sa * iL
+        if err_P * ik <= err_d:
+            return P, X - ik * P
+        return self._k * (X - d), d
 
     def _at_end(self, st: LawState):
         """(the state moved along the branch to its end, about to pull off; its base + Π)."""
@@ -822,13 +849,16 @@ class ContactLaw:
             # into the first step that the soak test found)
             Pi = self._follow(_INITIAL, 0.0).work
             return self._follow(st._replace(base=st.base - Pi), 0.0)
-        elif self._closed:
+        P, d = e.P_in, e.d_in
+        if self._mode == COMPLIANT:
+            P, d = self._split(0.0, e.a_in, P, d)
+        if self._closed:
             Pi = _jkr_potential(e.a_in, True)
         else:
-            Pi = self._ref.potential(0.0, e.a_in, e.P_in, e.d_in)
-        Fp = control(self._mode, self._ik, e.P_in, e.dP_in, e.d_in, e.dd_in)[1]
+            Pi = self._ref.potential(0.0, e.a_in, P, d)
+        Fp = control(self._mode, self._ik, P, e.dP_in, d, e.dd_in)[1]
         return _new_state(LawState, (
-            True, e.a_in, 0.0, e.P_in, e.d_in, e.dP_in / e.dd_in, Fp,
+            True, e.a_in, 0.0, P, d, e.dP_in / e.dd_in, Fp,
             st.released + st.base, st.released, st.events, st.last_event, 0.0, None,
             st.base - Pi, None))
 
@@ -880,10 +910,6 @@ class ContactLaw:
 
     def _to_zero(self, st: LawState) -> LawState:
         """W = 0: the state moved along the branch back to ã = 0 (X = 0)."""
-        if self._tab is None and not self._closed:
-            work = st.work + step_work(self._kern, 0.0, st.a, st.P, st.d, st.S, 0.0, 0.0, 0.0,
-                                       0.0)
-            return st._replace(work=work, base=work - st.released)
         return st._replace(work=st.released + st.base)    # Π(0) = 0
 
     @staticmethod
