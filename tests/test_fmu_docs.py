@@ -291,3 +291,30 @@ def test_the_default_experiment_with_unconnected_inputs_stays_out_of_contact(bui
     assert (res["F"] == 0.0).all() and (res["a"] == 0.0).all()
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     assert "default experiment (0–1 s) stays out of contact" in text
+
+
+def test_documentation_says_when_a_load_controlled_pull_off_releases_negative_energy(
+        built_fmu):
+    """Next to E_released the FMU's documentation says that a load-controlled pull-off
+    books negative energy below omega = 1.009, and the law does so on both sides of it."""
+    import re
+    import zipfile
+
+    from contact_fmu.law import ContactLaw, ContactParameters
+
+    with zipfile.ZipFile(built_fmu) as z:
+        page = z.read("documentation/index.html").decode("utf-8")
+    text = " ".join(re.sub(r"<[^>]+>", "", page).replace("&lt;", "<").split())
+    assert "E_released accumulates" in text and "negative for ω < 1.009" in text
+
+    def released_at_pull_off(sigma):
+        p = ContactParameters(radius=1e-4, shear_modulus=1e3, surface_tension=sigma,
+                              work_of_adhesion=1e-4, poisson_ratio=0.5)
+        law = ContactLaw(p, control="load")
+        before = law.step(0.0).energy_released
+        out = law.step(1.01 * law.critical_inputs()["pull_off"])
+        assert not out.in_contact
+        return p.omega, out.energy_released - before
+
+    (w_lo, e_lo), (w_hi, e_hi) = released_at_pull_off(0.0193), released_at_pull_off(0.0195)
+    assert w_lo < 1.009 < w_hi and e_lo < 0.0 < e_hi, (w_lo, e_lo, w_hi, e_hi)

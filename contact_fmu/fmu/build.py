@@ -748,7 +748,12 @@ load control.</li>
 <li><b>Bookkeeping.</b> <code>events</code> counts jump-ins plus pull-offs;
 <code>E_released</code> accumulates the energy released at the jumps;
 <code>W_ext</code> = ∫F d(depth) is the external work, computed independently.  Over every
-closed cycle the two increase by the same amount (the loop area).</li>
+closed cycle the two increase by the same amount (the loop area).  In load control a dead
+load would release unbounded energy at the pull-off, so the pull-off books the contact's
+own separation energy at the pull-off depth instead, and that is <i>negative</i> for
+ω &lt; 1.009 (−0.80 E<sub>s</sub> for JKR, E<sub>s</sub> = P<sub>s</sub>δ<sub>s</sub>):
+<code>E_released</code> drops at such a pull-off.  Over the whole cycle it is positive
+and equals <code>W_ext</code>.</li>
 </ul>
 
 <h2 id="stepping">Stepping: direct feedthrough and doStep</h2>
