@@ -842,8 +842,10 @@ non-ASCII character, <code>%</code> or <code>#</code>, pythonfmu 0.7's
 <code>fmi2Instantiate</code> crashes.  Workaround: extract to a plain ASCII path, e.g.
 <code>fmpy.extract(fmu, unzipdir="/tmp/contact_fmu")</code>, and load from that folder
 (<code>FMU2Slave(unzipDirectory=...)</code>, or <code>fmpy simulate /tmp/contact_fmu</code>).</li>
-<li><b>Host.</b> The FMU runs inside the importing process's Python 3 interpreter
-(<code>needsExecutionTool</code>); the bundled package needs only the standard library.
+<li><b>Host.</b> The FMU runs inside the importing process's Python interpreter
+(<code>needsExecutionTool</code>), which must be <b>Python 3.9 or newer</b> with pythonfmu
+installed (an older one is refused at <code>fmi2Instantiate</code> with a message saying
+so); the bundled package needs only the standard library.
 pythonfmu's binary does not link libpython: a host that is not itself Python must load
 libpython first (e.g. <code>LD_PRELOAD</code>).</li>
 <li><b>Exit of the host process.</b> pythonfmu 0.7's library writes into an already

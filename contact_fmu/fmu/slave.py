@@ -56,9 +56,30 @@ from collections import deque, namedtuple
 from pathlib import Path
 from urllib.parse import unquote
 
-from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability,
-                       Integer, Real, String)
-from pythonfmu.enums import Fmi2Status
+#: The oldest Python the FMU runs in.  The host's interpreter runs the bundled law, which
+#: needs 3.9 (math.gcd of many numbers: 3.8 fails with "gcd expected 2 arguments").
+MIN_PYTHON = (3, 9)
+
+
+def require_python(version=None) -> None:
+    """Refuse, at instantiation, a host Python older than :data:`MIN_PYTHON` with a message
+    that says so (pythonfmu reports the ImportError), instead of a TypeError later."""
+    v = tuple(sys.version_info if version is None else version)
+    if v[:2] < MIN_PYTHON:
+        raise ImportError(
+            f"the contact_fmu FMU (pythonfmu) runs in the host's Python, which must be "
+            f"{MIN_PYTHON[0]}.{MIN_PYTHON[1]} or newer; this host runs Python "
+            f"{'.'.join(str(p) for p in v[:3])}")
+
+
+# First, before pythonfmu and anything else that may fail on an old Python.  (Only there can
+# it raise, and there the module's import by findClass fails before findClass re-executes
+# it, so the reference taken below for that re-execution is never missing.)
+require_python()
+
+from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave,  # noqa: E402
+                       Fmi2Variability, Integer, Real, String)
+from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 if globals() is not locals():
     # pythonfmu's findClass is re-executing this file (see the module docstring) and will
