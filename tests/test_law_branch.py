@@ -224,3 +224,88 @@ def test_excursion_to_huge_input_and_back_keeps_the_work(mode):
         assert math.isfinite(o.external_work) and o.radius > 0.0
     a, b = law.step(1.0 * s), fresh.step(1.0 * s)
     assert a.external_work == b.external_work and a.force == b.force and a.radius == b.radius
+
+
+# --- compliant control: whichever of δ and P/k is the smaller part of z ------------------
+def _compliant(p, k_hat, **kw):
+    scale = (p.P_scale / p.delta_scale if p.work_of_adhesion > 0 else
+             16.0 * p.effective_shear_modulus * p.radius / 3.0)     # (Hertz: 16μR²/3 by R)
+    return ContactLaw(p, control="compliant", support_stiffness=k_hat * scale, **kw)
+
+
+def test_stiff_support_at_huge_z_reports_the_branch_depth():
+    """Issue 15 (4): in a stiff support the table held P and formed δ = z − P/k, which
+    cancels once P/k ≫ δ: at z = 1e3 m the depth was 1177× too large, from 1e4 to 1e6 m
+    doStep raised ZeroDivisionError (the stiffness v/(w − v/k)), at 1e9 m the depth was
+    −1.2e-7 m for +8.6e-11 m; and at the FMU's start values (k = P_s/δ_s, z = 8e21 δ_s) the
+    depth was off by 5e6 δ_s.  Now depth, force and stiffness equal the iterative path's
+    (which solves for the radius and has both P and δ from the root) and lie on the
+    equilibrium curve at the reported radius."""
+    from branch_check import assert_on_branch
+    from conftest import reference_law
+
+    p = ContactParameters(radius=1e-12, shear_modulus=3.196e-3, surface_tension=1e9,
+                          work_of_adhesion=0.0)
+    cases = [(ContactLaw(p, control="compliant", support_stiffness=1e-11, branch_tables=bt),
+              [10.0 ** e for e in range(3, 10)]) for bt in (True, False)]
+    fmu_start = reference_law("compliant", k_support=1.0)
+    fmu_start = reference_law("compliant", k_support=fmu_start.params.P_scale
+                              / fmu_start.params.delta_scale)
+    ref_start = reference_law("compliant", k_support=fmu_start.support_stiffness)
+    ref_start.branch_tables = False
+    d_s = fmu_start.params.delta_scale
+    xs_start = [f * d_s for f in (1e12, 1e15, 1e18, 8e21)]
+    for (law, ref, xs) in ((cases[0][0], cases[1][0], cases[0][1]),
+                           (fmu_start, ref_start, xs_start)):
+        for x in xs:
+            o, r = law.step(x), ref.step(x)
+            assert o.in_contact and law._st.Fp == 0.0      # (a state of the table)
+            assert_on_branch(law, x, o)
+            assert o.depth == pytest.approx(r.depth, rel=1e-12), x
+            assert o.force == pytest.approx(r.force, rel=1e-12), x
+            assert o.stiffness == pytest.approx(r.stiffness, rel=1e-9), x
+            assert o.depth > 0.0
+
+
+@pytest.mark.parametrize("W", [0.0, 0.05])
+@pytest.mark.parametrize("k_hat", [2e-16, 1e-8, 1e-2, 1.0, 1e2, 1e8, 5e15])
+def test_compliant_outputs_lie_on_the_branch_over_the_whole_table(W, k_hat):
+    """Across every panel the table can build (from the branch end, or a = 1e-4 R, to its
+    last chunk) and both sides of the crossover P/k = δ: force and depth lie on the
+    equilibrium curve at the reported radius to 1e-12 of max(scale, |value|) (the
+    kernel's P(a), δ(a), not the table's), and the stiffness is the kernel's dP/dδ there
+    to 1e-10 of max(scale, |S|) (away from the fold, where it is ill-conditioned)."""
+    from branch_check import assert_on_branch
+
+    p = ContactParameters(radius=R, shear_modulus=MU, surface_tension=sigma_for(1.04) if W
+                          else 0.02, work_of_adhesion=W)
+    law = _compliant(p, k_hat)
+    x_off = law.critical_inputs()["pull_off"]
+    law.step(1e-3 * R)                            # (in contact: the table is built)
+    tab = law._tab
+    while tab.covers(1.01 * tab.u_edges[-1]):       # build the whole table
+        pass
+    us = [tab.u_edges[0] + (tab.u_edges[-1] - tab.u_edges[0]) * f
+          for f in (1e-9, 1e-6, 1e-3)] + [0.5 * (u0 + u1) for u0, u1 in
+                                          zip(tab.u_edges[:-1:3], tab.u_edges[1::3])]
+    kern = law._kernel()
+    sides = set()
+    for u in us:
+        x = (tab.X_end + u * u) / law._in_scale
+        o = law.step(x)
+        assert law._st.Fp == 0.0, x               # (the table answered)
+        held_d = tab.dside[tab.index(u)]
+        sides.add(held_d)
+        # the part held is the smaller (to a factor, the choice is per panel; both are
+        # harmless where they are O(scale))
+        d, P_k = abs(law._st.d), abs(law._st.P) * law._ik
+        assert (d if held_d else P_k) <= 10.0 * max(1.0, P_k if held_d else d), (x, held_d)
+        assert_on_branch(law, x, o)
+        if x_off == 0.0 or x - x_off > 1e-3 * abs(x_off):
+            a = o.radius / law._L
+            _, dP, _, dd = kern.eval(a)
+            S = slope(dP, dd, a)
+            assert abs(o.stiffness / law._S - S) <= 1e-10 * max(1.0, abs(S)), (x, o, S)
+    if k_hat in (1.0, 1e2):  # the crossover P/k = δ (ã ~ k̃ for Hertz) lies in the table
+        assert sides == {False, True}
+

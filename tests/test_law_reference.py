@@ -81,11 +81,15 @@ def test_reference_equals_the_branch_table_potential(mode, k, sigma):
     slow, fast = _law(mode, k, sigma, tables=False), _law(mode, k, sigma, tables=True)
     tab, ref = fast._tab, slow._ref
     xs = _inputs(slow, 40, 3)
-    for X in xs:           # (both are 0 at the branch end: no constant between them)
+    # both are 0 at the branch end — but the reference's compliant Π starts at −P̃_lo²/(2k̃)
+    # (its column C = ∫P̃ 2u du does; for a soft support ~1/k̃, which the table avoids)
+    e = slow._end
+    ref0 = -0.5 * slow._ik * e.P_lo ** 2 if mode == "compliant" else 0.0
+    for X in xs:
         u = (X - tab.X_end) ** 0.5
         assert tab.covers(u)
         st = _state_at(slow, X)
-        diff = tab.potential(u) - ref.potential(X, *st)
+        diff = tab.potential(u) - (ref.potential(X, *st) - ref0)
         assert abs(diff) <= 2e-14 * _size(slow, X, *st), (X, diff)
 
 

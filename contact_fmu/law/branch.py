@@ -12,20 +12,27 @@ every quantity on the branch is a smooth (analytic) function of u, including at 
 :class:`BranchTable` stores, on panels in u, polynomials for
 
 * ã(u), the contact radius;
-* the conjugate output: P̃(u) (displacement), δ̃(u) (load); under compliant control P̃(u)
-  for a stiff support (k̃ ≥ 1) and δ̃(u) for a soft one, the other following from
-  P̃ = k̃(z̃ − δ̃) without cancellation;
+* the conjugate output: P̃(u) (displacement), δ̃(u) (load); under compliant control, panel
+  by panel, whichever of δ̃ and P̃/k̃ is the smaller part of z̃ = δ̃ + P̃/k̃ (the list
+  :attr:`BranchTable.dside` says which), the other following from z̃ by subtraction, which
+  is then well conditioned.  (A choice per table, by k̃ alone, is not enough: on every
+  branch P̃/k̃ ~ ã³/k̃ outgrows δ̃ ~ ã² at large radii, and in a stiff support z̃ − P̃/k̃
+  then cancelled to a depth off by orders of magnitude, its stiffness to a division by 0);
 * its u-derivative times u, v = u·dy/du, from which the stiffness dP/dδ follows without
   differencing, with dX = 2u du: v/(2u²) (displacement, → −∞ at the end as it should),
-  2u²/v (load, → 0), u·(dP̃/du)/(u·dδ̃/du) (compliant, → −k̃).  (u·dy/du rather than dy/du:
-  the β-tables' derivatives, from which it is computed, put the end ~1e-11 beside the fold
-  of their values, which adds a term ∝ 1/u to dy/du that a polynomial cannot follow, but
-  only a constant to u·dy/du);
+  2u²/v (load, → 0); compliant, with u·dz̃/du = 2u² = u·dδ̃/du + u·dP̃/du /k̃,
+  v/(2u² − v/k̃) where P̃ is stored and k̃(2u² − v)/v where δ̃ is (both → −k̃ at the end).
+  (u·dy/du rather than dy/du: the β-tables' derivatives, from which it is computed, put the
+  end ~1e-11 beside the fold of their values, which adds a term ∝ 1/u to dy/du that a
+  polynomial cannot follow, but only a constant to u·dy/du);
 * the branch work Π(u) = ∫ P̃ dδ̃ from the branch end, so that the work of any step along the
   branch telescopes exactly: Π(u₂) − Π(u₁).  It is integrated from values only (dX = 2u du
-  exactly, and Π = Xδ̃ − ∫δ̃ 2u du under load control, ∫P̃ 2u du − P̃²/(2k̃) under compliant
-  control), like the energy released at the jumps, so that closed cycles balance to the
-  β-tables' value accuracy.
+  exactly, and Π = Xδ̃ − ∫δ̃ 2u du under load control; compliant, where P̃ is stored,
+  ∫P̃ 2u du − P̃²/(2k̃), where δ̃ is, P̃δ̃ + k̃δ̃²/2 − k̃∫δ̃ 2u du — by parts with
+  dP̃ = k̃(dz̃ − dδ̃) — so that no term is larger than P̃δ̃: the first form holds the spring
+  energy P̃²/(2k̃) twice, ~1/k̃ ≫ Π for a soft support, whose rounding and interpolation error
+  drifted the closed-cycle balance by 2e-13 of it per cycle), like the energy released at the
+  jumps, so that closed cycles balance to the β-tables' value accuracy.
 
 A lookup is one square root, one ``bisect`` (C) and a few Horner evaluations: no root
 finding, no quadrature, no table call.
@@ -151,6 +158,10 @@ class BranchTable:
         Input at the branch end (0 for W = 0) [1].
     ncol : int
         Columns per panel: ã, the conjugate output y, u·dy/du, then the potential column C.
+    dside : list of bool
+        Per panel: True where the table holds δ̃ and derives P̃ = k̃(z̃ − δ̃) (compliant
+        control, where P̃/k̃ is the larger part of z̃), False where it holds the conjugate
+        output of the mode (P̃ under compliant control, δ̃ = z̃ − P̃/k̃ derived).
     """
 
     def __init__(self, kern: Kernel, mode: int, ik: float, end: BranchEnd):
@@ -182,9 +193,9 @@ class BranchTable:
         #: and the conjugate output, the rest being deferred (:meth:`.machine.ContactLaw.advance`)
         self.rows_ay: list[tuple] = []
         self._chunks = 0
-        #: compliant: the table holds P̃ (stiff support, k̃ ≥ 1) or δ̃ (soft), the other follows
-        #: from P̃ = k̃(z̃ − δ̃) without cancellation, and the two are consistent by construction
-        self.stiff = mode == COMPLIANT and ik <= 1.0
+        #: per panel (compliant): δ̃ held (True) or P̃ (False), whichever is the smaller part
+        #: of z̃; the other follows from z̃ = δ̃ + P̃/k̃, so the two are consistent by construction
+        self.dside: list[bool] = []
         self.ncol = 4
         self._grow_up()
 
@@ -193,15 +204,20 @@ class BranchTable:
         """k-th anchored radius edge: exp(anchor_log + k·h/SUBPANELS)."""
         return math.exp(self._anchor_log + k * self._q_log)
 
-    def _panel(self, a0: float, a1: float, W0: float, u0: float):
-        """Row (g, o, coefficients…) of the panel [a0, a1] in ã whose left edge has work W0
-        and u = u0; returns the row, the work and u at its right edge."""
+    def _panel(self, a0: float, a1: float, left, u0: float):
+        """Row (g, o, coefficients…) of the panel [a0, a1] in ã whose left edge has u = u0,
+        and the side it holds (compliant: δ̃, True, or P̃, False; see :attr:`dside`).
+
+        ``left`` = (side, value, P̃, δ̃): the potential column at the left edge in the form
+        of ``side`` (None: ``value`` is the potential Π itself) and the branch values there,
+        to convert it if this panel holds the other side.  Returns the row, the side and the
+        same ``left`` for the next panel (its right edge)."""
         X_end, mode, ik = self.X_end, self.mode, self.ik
-        u1 = math.sqrt(max(0.0, control(mode, ik, *self.kern.eval(a1))[0] - X_end))
+        P1, dP1, d1, dd1 = self.kern.eval(a1)
+        u1 = math.sqrt(max(0.0, control(mode, ik, P1, dP1, d1, dd1)[0] - X_end))
         half = 0.5 * (u1 - u0)
         mid = 0.5 * (u1 + u0)
-        cols = [[] for _ in range(self.ncol - 1)]
-        integrand = []
+        nodes = []
         pred = self._pred
         for j in range(NODES - 1, -1, -1):          # nodes from left to right in u
             u = mid + half * _T[j]
@@ -229,22 +245,32 @@ class BranchTable:
             # u·dy/du ≈ u·s(u) + y'ε is a polynomial's business, and the stiffness is the
             # β-tables' y'/X' to ~1e-14 up to the end
             q = u * da_du
-            if mode == DISPLACEMENT or (mode == COMPLIANT and self.stiff):
-                c = (a, P, dP * q)                  # (stiff support: δ follows from z = δ + P/k̃)
-            else:                                   # load; soft support: P = k̃(z − δ)
-                c = (a, d, dd * q)
-                if mode == LOAD:
-                    P = X
-            for col, v in zip(cols, c):
-                col.append(v)
-            # the potential column C(u), from values only (the β-tables' separately
-            # interpolated derivatives would leave ~1e-9 of inconsistency with the release,
-            # which integrates values): with dX = 2u du exactly,
-            #   displacement  Π = ∫P dδ = ∫P 2u du                       = C
-            #   load          Π = Pδ − ∫δ dP = Pδ − ∫δ 2u du            = Xδ − C
-            #   compliant     Π = ∫P (dz − dP/k̃) = ∫P 2u du − P²/(2k̃)   = C − P²/(2k̃)
-            integrand.append((d if mode == LOAD else P) * 2.0 * u)
+            nodes.append((u, a, P, dP * q, d, dd * q))
         self._pred = pred
+        # compliant: hold whichever of δ̃ and P̃/k̃ is the smaller part of z̃ on this panel
+        # (values and u-derivatives alike: the depth and the stiffness are derived by the
+        # same subtraction); elsewhere the mode's conjugate output
+        if mode == COMPLIANT:
+            side = ik * sum(abs(n[2]) + abs(n[3]) for n in nodes) > sum(
+                abs(n[4]) + abs(n[5]) for n in nodes)
+        else:
+            side = False
+        held_d = mode == LOAD or side
+        cols = ([n[1] for n in nodes], [n[4] if held_d else n[2] for n in nodes],
+                [n[5] if held_d else n[3] for n in nodes])
+        # the potential column C(u), from values only (the β-tables' separately
+        # interpolated derivatives would leave ~1e-9 of inconsistency with the release,
+        # which integrates values): with dX = 2u du exactly,
+        #   displacement  Π = ∫P dδ = ∫P 2u du                        = C
+        #   load          Π = Pδ − ∫δ dP = Pδ − ∫δ 2u du             = Xδ − C
+        #   compliant, P held  Π = ∫P (dz − dP/k̃) = ∫P 2u du − P²/(2k̃) = C − P²/(2k̃)
+        #   compliant, δ held  Π = Pδ − ∫δ dP = Pδ + k̃δ²/2 − k̃∫δ 2u du = δ(P + k̃δ/2) − C
+        #                      (dP = k̃(dz − dδ); no term beyond ~Pδ where P/k̃ > δ)
+        k = 1.0 / ik if ik > 0.0 else 0.0
+        if side:
+            integrand = [k * n[4] * 2.0 * n[0] for n in nodes]
+        else:
+            integrand = [(n[4] if mode == LOAD else n[2]) * 2.0 * n[0] for n in nodes]
         # the node loop ran right-to-left in j (left-to-right in u): restore _T's order
         for col in cols:
             col.reverse()
@@ -253,9 +279,39 @@ class BranchTable:
         row = [g, mid * g]
         for col in cols:
             row.extend(_fit(col))
+        lside, lval, P0, d0 = left
+        X0 = P0 if mode == LOAD else X_end + u0 * u0      # (load: as the tables always had)
+        if lside is None:
+            W0 = self._from_pi(side, lval, X0, P0, d0)
+        elif lside != side:
+            W0 = self._from_pi(side, self._to_pi(lside, lval, X0, P0, d0), X0, P0, d0)
+        else:
+            W0 = lval
         Wc = _integral(_fit(integrand), half, W0)
         row.extend(Wc)
-        return tuple(row), sum(Wc), u1
+        return tuple(row), side, (side, sum(Wc), P1, d1), u1
+
+    def _to_pi(self, side: bool, C: float, X: float, P: float, d: float) -> float:
+        """The potential Π from the column value C of a panel holding ``side``, at a point
+        of input X with branch values P̃ = P, δ̃ = d (the forms of :meth:`_panel`)."""
+        if self.mode == DISPLACEMENT:
+            return C
+        if self.mode == LOAD:
+            return X * d - C
+        if side:
+            return d * (P + 0.5 * d / self.ik) - C
+        return C - 0.5 * self.ik * P * P
+
+    def _from_pi(self, side: bool, Pi: float, X: float, P: float, d: float) -> float:
+        """The column value of a panel holding ``side`` where the potential is Π (the
+        inverse of :meth:`_to_pi`)."""
+        if self.mode == DISPLACEMENT:
+            return Pi
+        if self.mode == LOAD:
+            return X * d - Pi
+        if side:
+            return d * (P + 0.5 * d / self.ik) - Pi
+        return Pi + 0.5 * self.ik * P * P
 
     def _grow_up(self) -> None:
         """Build the next chunk of CHUNK_PANELS panels above the present range."""
@@ -274,15 +330,18 @@ class BranchTable:
                 if edge < a0 * 1.001 or (edge < a0 * math.exp(0.5 * self._q_log) and (
                         k % SUBPANELS or self._table_free)):
                     k += 1
-                W0 = 0.0
+                # the column starts at 0 at the end, whichever side the first panel holds
+                P0, _, d0, _ = self.kern.eval(a0)
+                left = (None, 0.0, P0, d0) if self.mode == COMPLIANT else (False, 0.0, P0, d0)
             else:
                 k = 1
                 a0 = self._edge(0)
-                # C at the start from Π(ã₀) = ∫₀^ã₀ P dδ (quadrature from ã = 0)
-                W0 = self._column(a0, branch_work(self.kern, 0.0, a0))
+                # Π(ã₀) = ∫₀^ã₀ P dδ (quadrature from ã = 0), in the first panel's form
+                P0, _, d0, _ = self.kern.eval(a0)
+                left = (None, branch_work(self.kern, 0.0, a0), P0, d0)
             self.a_edges.append(a0)
         else:
-            a0, W0, k = self.a_edges[-1], self._W_top, self._k_next
+            a0, left, k = self.a_edges[-1], self._left_top, self._k_next
         if not self.u_edges:
             u0 = 0.0 if self.adhesive else math.sqrt(max(0.0, control(
                 self.mode, self.ik, *self.kern.eval(a0))[0]))
@@ -290,13 +349,15 @@ class BranchTable:
             self._pred = None
         for _ in range(CHUNK_PANELS):
             a1 = self._edge(k)
-            row, W1, u1 = self._panel(a0, a1, W0, self.u_edges[-1])
+            row, side, left, u1 = self._panel(a0, a1, left, self.u_edges[-1])
+            # (appended before u_edges: a reader that sees the edge finds its panel)
+            self.dside.append(side)
             self.rows_ay.append(row[:2 + 2 * NODES])
             self.rows.append(row)
             self.u_edges.append(u1)
             self.a_edges.append(a1)
-            a0, W0, k = a1, W1, k + 1
-        self._W_top, self._k_next = W0, k
+            a0, k = a1, k + 1
+        self._left_top, self._k_next = left, k
         self._chunks += 1
 
     def covers(self, u: float) -> bool:
@@ -313,38 +374,32 @@ class BranchTable:
                 self._grow_up()
         return self.u_edges[0] <= u <= self.u_edges[-1]
 
-    def _column(self, a: float, Pi: float) -> float:
-        """The potential column C at radius ã where the branch potential is Π."""
-        P, _, d, _ = self.kern.eval(a)
-        if self.mode == DISPLACEMENT:
-            return Pi
-        if self.mode == LOAD:
-            return P * d - Pi
-        return Pi + 0.5 * self.ik * P * P
-
     def potential(self, u: float) -> float:
         """The branch potential Π(u) = ∫ P dδ (up to the table's constant) [E_s]."""
+        i = self.index(u)
         _, y, _, C = self.values(u)
         X = self.X_end + u * u
         if self.mode == DISPLACEMENT:
             return C
         if self.mode == LOAD:
             return X * y - C
-        P = y if self.stiff else (X - y) / self.ik
-        return C - 0.5 * self.ik * P * P
+        if self.dside[i]:
+            return y * ((X - y) / self.ik + 0.5 * y / self.ik) - C
+        return C - 0.5 * self.ik * y * y
 
     def top_potential(self) -> float:
         """Π at the top edge of the built table (the iterative fallback continues it)."""
         return self.potential(self.u_edges[-1])
 
     # -- evaluation -------------------------------------------------------------------
+    def index(self, u: float) -> int:
+        """Index of the panel holding u (u must be covered)."""
+        i = bisect_right(self.u_edges, u) - 1
+        return i if i < len(self.rows) else len(self.rows) - 1
+
     def locate(self, u: float):
         """(row, t) of the panel holding u (u must be covered)."""
-        edges = self.u_edges
-        i = bisect_right(edges, u) - 1
-        if i >= len(self.rows):
-            i = len(self.rows) - 1
-        row = self.rows[i]
+        row = self.rows[self.index(u)]
         return row, u * row[0] - row[1]
 
     def values(self, u: float) -> tuple[float, ...]:
@@ -370,7 +425,8 @@ class BranchTable:
         import sys
         return sum(sys.getsizeof(r) + 24 * len(r) for r in self.rows) + \
             sum(sys.getsizeof(r) for r in self.rows_ay) + \
-            32 * (len(self.u_edges) + len(self.a_edges))     # (rows_ay shares rows' floats)
+            32 * (len(self.u_edges) + len(self.a_edges)) + 8 * len(self.dside)
+        # (rows_ay shares rows' floats; dside holds references to True / False)
 
 
 def _x0() -> float:

@@ -143,9 +143,34 @@ def _table_step(law: "ContactLaw", tab: BranchTable):
     A pure function of st and X (the table's lists only grow, in a fixed order).
     """
     X_end, X_min = tab.X_end, law._X_min
-    edges, rows = tab.u_edges, tab.rows_ay
-    m, ik, k, stiff = law._mode, law._ik, law._k, tab.stiff
+    edges, rows, dside = tab.u_edges, tab.rows_ay, tab.dside
+    m, ik, k = law._mode, law._ik, law._k
     sqrt, new, nan = math.sqrt, _new_state, _NAN
+
+    if m == COMPLIANT:
+        def step(st, X):
+            if not (st[0] and X >= X_min and X != st[2]):
+                return None
+            u2 = X - X_end
+            u = sqrt(u2) if u2 > 0.0 else 0.0
+            if not edges[0] <= u <= edges[-1]:
+                return None
+            i = bisect_right(edges, u) - 1
+            if i == len(rows):              # (u on the top edge)
+                i -= 1
+            (g, o, a0, a1, a2, a3, a4, a5, a6, a7,
+             y0, y1, y2, y3, y4, y5, y6, y7) = rows[i]
+            t = u * g - o
+            a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
+            y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
+            # the panel holds whichever of δ̃ and P̃/k̃ is the smaller part of z̃
+            if dside[i]:
+                P, d = k * (X - y), y
+            else:
+                P, d = y, X - ik * y
+            return new(LawState, (True, a, X, P, d, nan, 0.0, nan, st[8], st[9], st[10], 0.0,
+                                  None, st[13], u))
+        return step
 
     def step(st, X):
         if not (st[0] and X >= X_min and X != st[2]):
@@ -162,12 +187,8 @@ def _table_step(law: "ContactLaw", tab: BranchTable):
         y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
         if m == DISPLACEMENT:
             P, d = y, X
-        elif m == LOAD:
-            P, d = X, y
-        elif stiff:
-            P, d = y, X - ik * y
         else:
-            P, d = k * (X - y), y
+            P, d = X, y
         return new(LawState, (True, a, X, P, d, nan, 0.0, nan, st[8], st[9], st[10], 0.0,
                               None, st[13], u))
     return step
@@ -545,11 +566,12 @@ class ContactLaw:
                 # the hot path, written out: one bisect and four Horner evaluations
                 i = bisect_right(edges, u) - 1
                 rows = tab.rows
+                if i == len(rows):              # (u on the top edge)
+                    i -= 1
                 # one unpacking of the row, then locals only (tuple indexing per
                 # coefficient cost about as much as the arithmetic)
                 (g, o, a0, a1, a2, a3, a4, a5, a6, a7, y0, y1, y2, y3, y4, y5, y6, y7,
-                 v0, v1, v2, v3, v4, v5, v6, v7, p0, p1, p2, p3, p4, p5, p6, p7, p8) = \
-                    rows[i] if i < len(rows) else rows[-1]
+                 v0, v1, v2, v3, v4, v5, v6, v7, p0, p1, p2, p3, p4, p5, p6, p7, p8) = rows[i]
                 t = u * g - o
                 a = a0 + t * (a1 + t * (a2 + t * (a3 + t * (a4 + t * (a5 + t * (a6 + t * a7))))))
                 y = y0 + t * (y1 + t * (y2 + t * (y3 + t * (y4 + t * (y5 + t * (y6 + t * y7))))))
@@ -566,16 +588,24 @@ class ContactLaw:
                     P, d = X, y
                     S = w / v if u > 0.0 else 0.0
                     Pi = X * y - Pi
-                elif tab.stiff:
-                    ik = self._ik
-                    P, d = y, X - ik * y
-                    S = v / (w - ik * v) if u > 0.0 else -self._k
-                    Pi -= 0.5 * ik * P * P
-                else:
+                elif tab.dside[i]:
+                    # δ̃ held (P̃/k̃ the larger part of z̃): P̃ = k̃(z̃ − δ̃), u·dδ̃/du = v,
+                    # u·dP̃/du = k̃(2u² − v); Π = δ̃(P̃ + k̃δ̃/2) − C (see branch.py)
+                    # (dδ̃/dz̃ = v/2u² may be tiny — a stiff contact on a soft spring — but not
+                    # ≤ 0 on the branch; if the interpolant says so, the kernel answers)
                     k = self._k
                     P, d = k * (X - y), y
-                    S = k * (w - v) / v if u > 0.0 else -k
-                    Pi -= 0.5 * self._ik * P * P
+                    S = (k * (w - v) / v if v > 0.0 else self._kernel_slope(a)) if u > 0.0 \
+                        else -k
+                    Pi = d * (P + 0.5 * k * d) - Pi
+                else:
+                    # P̃ held (δ̃ the larger part): δ̃ = z̃ − P̃/k̃, u·dδ̃/du = 2u² − v/k̃ > 0
+                    ik = self._ik
+                    P, d = y, X - ik * y
+                    dd = w - ik * v
+                    S = (v / dd if dd > 0.0 else self._kernel_slope(a)) if u > 0.0 \
+                        else -self._k
+                    Pi -= 0.5 * ik * P * P
                 return _new_state(LawState, (
                     True, a, X, P, d, S, 0.0, st[8] + (st[13] + Pi), st[8], st[9], st[10],
                     0.0, None, st[13], None))
@@ -586,6 +616,12 @@ class ContactLaw:
     def _end_slope(self) -> float:
         e = self._end
         return slope(e.dP_lo, e.dd_lo, e.a_lo)
+
+    def _kernel_slope(self, a: float) -> float:
+        """dP̃/dδ̃ at radius ã from the kernel (where a table's derived derivative has lost
+        its sign to rounding; never on a well-chosen panel, but never a division by 0)."""
+        P, dP, d, dd = self._kern.eval(a)
+        return slope(dP, dd, a)
 
     def _from_closed_form(self, st: LawState, X: float) -> LawState:
         kern = self._kern
@@ -652,7 +688,11 @@ class ContactLaw:
             if m == LOAD:
                 Pi += X * (e.d_lo - t.d)
             elif m == COMPLIANT:
-                Pi += 0.5 * self._ik * (t.P * t.P - e.P_lo * e.P_lo)
+                # ∫P dδ along P = k̃(z̃ − δ), linear: the mean force times the move in δ, taken
+                # from the side the table holds (P̃²/(2k̃) differenced would cost the
+                # rounding of ~1/k̃ for a soft support)
+                dd = (e.d_lo - t.d) if self._tab.dside[0] else self._ik * (t.P - e.P_lo)
+                Pi += 0.5 * (t.P + e.P_lo) * dd
             b = st.base + Pi
             return t._replace(a=e.a_lo, P=e.P_lo, d=e.d_lo, work=st.released + b), b
         if self._closed:

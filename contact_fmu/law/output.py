@@ -130,15 +130,14 @@ def _force_side(st: "LawState", ik: float) -> bool:
     from z = δ + P/k̃), rather than the depth (and the force from P = k̃(z − δ)).
 
     Whichever of δ and P/k̃ is the smaller part of z comes from the branch, the larger one
-    from z by subtraction, which is then well conditioned.  A state of the branch table
-    (Fp = 0) holds one of them as a table column and the other already derived, so it
-    follows the table's choice (P for k̃ ≥ 1, :attr:`.branch.BranchTable.stiff`); an
-    iterative state has both from its root and picks by size — a tiny Hertz contact has
+    from z by subtraction, which is then well conditioned — for every state alike: an
+    iterative state has both from its root, a state of the branch table one as its panel's
+    column and the other derived by the same rule (:attr:`.branch.BranchTable.dside`, chosen
+    per panel).  A rule by k̃ alone is wrong at both ends: a tiny Hertz contact has
     P/k̃ ~ ã³ ≪ δ ~ ã², where F = k(z − δ) would be all rounding (negative forces at
-    z ~ 1e-100 m before).
+    z ~ 1e-100 m before), and a large one P/k̃ ≫ δ, where z − F/k was (a depth 1177× too
+    large, or negative, in a stiff support at z ~ 1e21 R).
     """
-    if st[6] == 0.0:
-        return ik <= 1.0
     return abs(st[3]) * ik <= abs(st[4])
 
 
@@ -160,12 +159,10 @@ def _make_reader(law: "ContactLaw", field: str):
             return lambda st, x: st[3] * F
         if m == LOAD:
             return lambda st, x: xf(x) if st[0] else 0.0
-        stiff = ik <= 1.0
-
         def force(st, x):           # (_force_side, written out: the FMU's usual read)
             if not st[0]:
                 return 0.0
-            if stiff if st[6] == 0.0 else abs(st[3]) * ik <= abs(st[4]):
+            if abs(st[3]) * ik <= abs(st[4]):
                 return st[3] * F
             return k_si * ((x if type(x) is float else float(x)) - st[4] * D)
         return force
