@@ -309,3 +309,35 @@ def test_compliant_outputs_lie_on_the_branch_over_the_whole_table(W, k_hat):
     if k_hat in (1.0, 1e2):  # the crossover P/k = δ (ã ~ k̃ for Hertz) lies in the table
         assert sides == {False, True}
 
+
+EPS = 2.0 ** -52
+
+
+@pytest.mark.parametrize("k_hat", [1e-16, 1e-12, 1.5e-8, 1e-4, 1e-2])
+def test_soft_support_cycles_balance_without_drift(k_hat):
+    """Issue 15 (5): for a soft support each pull-off releases the spring energy
+    P_lo²/(2k) ~ E_s/k̃ ≫ E_s, and W_ext − E_released drifted by 2e-13 of it per cycle
+    (−1.1e-6 E_s per cycle at k̃ = 1.5e-8 here, −1.1e-8 at k̃ = 1e-4): the release at
+    fixed z integrated that energy numerically, and the table's potential
+    ∫P 2u du − P²/(2k) held it twice.  Now both work in terms no larger than Pδ, and the
+    balance is the budget of every mode, 1e-10 E_s a cycle, plus the one rounding of the
+    totals (W_ext is E_released plus what is left on the branch; measured ≤ 1e-13 E_s a
+    cycle before that rounding)."""
+    for omega in (1e-6, 1.04, 1e3):
+        p = ContactParameters(radius=R, shear_modulus=MU, surface_tension=sigma_for(omega),
+                              work_of_adhesion=W)
+        law = _compliant(p, k_hat)
+        x_off = law.critical_inputs()["pull_off"]
+        X = abs(x_off)
+        rng = random.Random(5)
+        for n in range(1, 4):
+            law.step(-2 * X)
+            for x in walk(rng, x_off, 100):
+                law.step(x)
+            o = law.step(x_off - 0.5 * X)
+            assert not o.in_contact and o.events == 2 * n
+            assert o.energy_released >= 0.2 * n * law._E / k_hat      # the spring's share
+            # (W_ext − E_released) in E_s, before and after the rounding of the totals
+            assert abs(law._st.base) <= n * 1e-12, (omega, n, law._st.base)
+            assert abs(o.external_work - o.energy_released) <= (
+                n * 1e-10 * law._E + 2 * EPS * o.energy_released), (omega, n, o)

@@ -449,7 +449,7 @@ class BranchRecord:
     def __init__(self, end: BranchEnd, table: BranchTable | None):
         self.end = end
         self.table = table
-        self.energies: dict[str, tuple[float, float]] = {}
+        self.energies: dict[str, tuple[float, float, float]] = {}
         #: the iterative path's potential (:class:`.reference.ReferencePotential`), made by
         #: the first law that needs it
         self.reference = None

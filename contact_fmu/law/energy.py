@@ -10,7 +10,8 @@ W·πa² = 2ã² E_s).
 * **Release** at a jump at fixed input X: the drop of the total potential from the landing
   radius to the free surface, Π_X(ã_end) − Π_X(0⁺) = ∫₀^ã_end (G/W − 1)·4ã dã with G from
   (2a)/(2b) (:func:`jump_integral`), computed independently of the work, so that over a
-  closed cycle work = release is a real check.
+  closed cycle work = release is a real check.  (The compliant pull-off: the spring energy
+  in closed form plus the release at fixed depth from the same state, :func:`jump_energy`.)
 
 Plain Python floats throughout (no NumPy in the FMU runtime).
 """
@@ -157,21 +158,31 @@ def jump_integral(kern: Kernel, kind: int, X: float, a_end: float, k: float = ma
 
 
 def jump_energy(kern: Kernel, mode: int, k: float, end: BranchEnd, kind: str):
-    """(work, release) [E_s] of the jump-in (``kind="in"``, at first touch X = 0) or the
-    pull-off (``"off"``, at the branch end) of control ``mode`` with support k̃.
+    """(work, release, work − release) [E_s] of the jump-in (``kind="in"``, at first touch
+    X = 0) or the pull-off (``"off"``, at the branch end) of control ``mode`` with support k̃.
 
     Displacement and load jumps do no work; across a compliant jump P = k̃(z̃ − δ̃) varies at
     fixed z̃ and the work is (P₁² − P₂²)/(2k̃).  The pull-off under load control releases
     the contact's own separation at the pull-off depth (a dead load would do unbounded work
     on the free sphere), so that over a closed cycle work = release in every mode.
+
+    The compliant pull-off at fixed z̃ releases the spring energy P̃_lo²/(2k̃) — its work —
+    plus the contact's own separation, the release at fixed depth δ̃_lo from the same state
+    (the potential at fixed z̃ is that of fixed δ̃ plus the spring's, which the pull-off
+    relaxes: Π_z(ã) = Π_δ(ã) + k̃(z̃ − δ̃(ã))²/2 with δ̃(0⁺) = z̃ on one path, δ̃_lo on the
+    other).  So it is computed, and the net work − release is −(that separation) without
+    the difference of two spring energies: for a soft support P̃²/(2k̃) ~ 1/k̃ ≫ E_s, and the
+    quadrature at fixed z̃, which releases it at radii ~k̃, had left ~2e-13 of it (1e-6 E_s
+    at k̃ = 1e-8) in every cycle's balance.  At fixed z̃ and fixed δ̃ the two agree to the
+    quadrature's accuracy where neither is large (tests/test_law.py).
     """
     if kind == "in":
         R = -jump_integral(kern, mode, 0.0, end.a_in, k)
         Wk = -end.P_in * end.P_in / (2.0 * k) if mode == COMPLIANT else 0.0
-    elif mode == COMPLIANT:
-        R = jump_integral(kern, COMPLIANT, end.X_min, end.a_lo, k)
+        return Wk, R, Wk - R
+    if mode == COMPLIANT:
+        sep = jump_integral(kern, DISPLACEMENT, end.d_lo, end.a_lo, k)
         Wk = end.P_lo * end.P_lo / (2.0 * k)
-    else:
-        R = jump_integral(kern, DISPLACEMENT, end.d_lo, end.a_lo, k)
-        Wk = 0.0
-    return Wk, R
+        return Wk, Wk + sep, -sep
+    R = jump_integral(kern, DISPLACEMENT, end.d_lo, end.a_lo, k)
+    return 0.0, R, -R

@@ -295,7 +295,7 @@ class ContactLaw:
         self._tab: BranchTable | None = None
         self._ref: ReferencePotential | None = None   # the iterative path's Π (W > 0)
         self._closed = False                 # JKR closed forms (σ = 0, not compliant)
-        self._energies: dict[str, tuple[float, float]] = {}
+        self._energies: dict[str, tuple[float, float, float]] = {}
         self._X_min = 0.0                    # branch end input (set with _end)
         self._hot = _no_table_step           # the in-contact table step (_table_step)
         # readers of the LawOutput fields, by position (step_events: the output's own)
@@ -542,8 +542,9 @@ class ContactLaw:
             self._hot = _table_step(self, rec.table)
         return rec.end
 
-    def _jump_energy(self, kind: str) -> tuple[float, float]:
-        """(work, release) of the jump-in (``"in"``) or the pull-off (``"off"``) [E_s],
+    def _jump_energy(self, kind: str) -> tuple[float, float, float]:
+        """(work, release, work − release) of the jump-in (``"in"``) or the pull-off
+        (``"off"``) [E_s] (:func:`.energy.jump_energy`),
         computed at first use and cached with the branch (a function of the parameters
         only)."""
         self._prepare()
@@ -746,10 +747,10 @@ class ContactLaw:
         for _ in range(8):
             if not st.in_contact:
                 if X >= 0.0:      # touch: jump in at the input 0
-                    w_in, r_in = self._jump_energy("in")
+                    w_in, r_in, n_in = self._jump_energy("in")
                     st = self._landing(st._replace(
                         work=st.work + w_in, released=st.released + r_in,
-                        base=st.base + (w_in - r_in), events=st.events + 1,
+                        base=st.base + n_in, events=st.events + 1,
                         last_event=EVENT_JUMP_IN))
                     events.append(EVENT_JUMP_IN)
                     if X == 0.0:
@@ -760,10 +761,10 @@ class ContactLaw:
                 return self._follow(st, X), tuple(events)
             # the step passes the branch end: move there, then pull off
             st, b = self._at_end(st)
-            w_off, r_off = self._jump_energy("off")
+            _, r_off, n_off = self._jump_energy("off")
             events.append(EVENT_PULL_OFF)
             released = st.released + r_off
-            base = b + (w_off - r_off)
+            base = b + n_off
             st = _new_state(LawState, (
                 False, 0.0, e.X_min, 0.0, 0.0, 0.0, 0.0, released + base, released,
                 st.events + 1, EVENT_PULL_OFF, 0.0, None, base, None))
