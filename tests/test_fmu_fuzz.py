@@ -10,12 +10,19 @@ accepted inputs (up to 1e80 scales) and tiny absolute inputs (1e-300).  Invarian
   a >= 0;
 * the FMU's outputs equal the in-process law's (tests/conftest.py reference_law) bit for bit;
 * compliant control: F = k (z - depth) to 1e-9 relative (plus the rounding of z - depth);
+* in contact, force and depth lie on the equilibrium curve at the reported radius (the
+  kernel's P(a), delta(a), not the branch table's) to 1e-12 of max(scale, |value|), and the
+  stiffness is its dP/d(delta) to 1e-10 away from the pull-off (tests/branch_check.py) --
+  F = k (z - depth) holds for any depth and had let depths off by orders of magnitude pass
+  where P/k >> depth;
 * W = 0 has no hysteresis: F, a, depth and W_ext equal a fresh law's response to the same
   input (1e-9 relative; inputs of at least 1e-200 input scales);
 * out of contact after contact: W_ext = E_released to 1e-10 E_s per closed cycle (the law's
   budget; load-controlled cycles reach 5.5e-11, see BALANCE)
-  (E_s = P_s delta_s; the Hertz scales (16 mu R^2/3) R for W = 0), plus 8 ulps of the
-  totals (a soft compliant support stores and releases ~ P_s^2/k >> E_s per cycle);
+  (E_s = P_s delta_s; the Hertz scales (16 mu R^2/3) R for W = 0), plus two roundings of
+  the totals (a soft compliant support stores and releases ~ P_s^2/k >> E_s per cycle;
+  W_ext is E_released plus what is left on the branch, so their rounding does not add up
+  cycle by cycle -- it had been allowed 8 ulps a cycle, and hid a drift of 2e-13 a cycle);
 * a history that never touches contact changes nothing: the next step equals a fresh law's.
 
 The explicit ``@example``s are the bugs fuzzing of the law had found (tests/test_law_branch.py):
@@ -41,8 +48,9 @@ from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from hypothesis import HealthCheck, assume, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from branch_check import assert_on_branch  # noqa: E402  (tests/ is on sys.path)
 from contact_fmu.law import ContactParameters  # noqa: E402
-from conftest import reference_law  # noqa: E402  (tests/ is on sys.path)
+from conftest import reference_law  # noqa: E402
 
 MODES = ("displacement", "load", "compliant")
 INPUT = {"displacement": "delta", "load": "F_applied", "compliant": "z"}
@@ -82,7 +90,7 @@ def log_uniform(lo, hi):
 
 
 @st.composite
-def parameter_sets(draw):
+def parameter_sets(draw, modes=MODES):
     R = draw(log_uniform(1e-12, 1e3))
     mu = draw(log_uniform(1e-6, 1e15))
     nu = draw(st.one_of(st.sampled_from([0.0, 0.5]), st.floats(0.0, 0.5)))
@@ -93,11 +101,18 @@ def parameter_sets(draw):
     else:
         top = 1e9
     sigma = draw(st.one_of(st.just(0.0), log_uniform(min(1e-15, top), top)))
-    control = draw(st.sampled_from(MODES))
+    control = draw(st.sampled_from(modes))
     p = dict(R=R, mu=mu, nu=nu, sigma=sigma, W=W, control=control,
              jkr_fast_path=draw(st.booleans()))
     if control == "compliant":
-        p["k_support"] = draw(log_uniform(*K_HAT)) * scales(p)[3]
+        # log-uniform; around 1, where the crossover of delta and P/k (a ~ k in Hertz
+        # units) lies in reach of the branch table, so that both sides of it are walked; and
+        # the range's ends, where one of them dwarfs the other (a soft support's spring
+        # energy ~1/k passes through each cycle)
+        k_hat = draw(st.one_of(log_uniform(*K_HAT), log_uniform(1e-3, 1e3),
+                               st.sampled_from([1.0000001 * K_HAT[0], 1e-12, 1e-8, 1e8, 1e12,
+                                                0.9999999 * K_HAT[1]])))
+        p["k_support"] = k_hat * scales(p)[3]
     return p
 
 
@@ -249,19 +264,27 @@ def check_energy(p, rows, balance=BALANCE):
             touched = False
         if not row[6] and cycles:
             # plus the rounding of the totals, which a soft support (compliant, k << P_s/δ_s)
-            # makes much larger than E_s: its spring energy ~ P_s²/k is released at pull-off
-            tol = (balance * E + 8 * EPS * max(abs(row[4]), abs(row[5]))) * cycles
+            # makes much larger than E_s: its spring energy ~ P_s²/k is released at pull-off;
+            # W_ext = E_released + (what is left on the branch), rounded once, so the totals'
+            # rounding does not add up over the cycles
+            tol = balance * E * cycles + 2 * EPS * max(abs(row[4]), abs(row[5]))
             assert abs(row[4] - row[5]) <= tol, (row, cycles, E)
 
 
 def run_walk(driver, p, xs, balance=BALANCE):
     ref = make_law(p)
+    try:
+        x_off = ref.critical_inputs()["pull_off"]
+    except (ValueError, ArithmeticError):
+        x_off = None
     driver.start(p)
     rows = []
     for x in xs:
         row = driver.step(x)
-        assert row == law_row(ref.step(x)), x            # bit for bit with the law
+        o = ref.step(x)
+        assert row == law_row(o), x                      # bit for bit with the law
         check_row(p, x, row)
+        assert_on_branch(ref, x, o, x_off=x_off)         # (so the FMU's row too)
         if p["W"] == 0.0 and abs(x) >= 1e-200 * input_scale(p, p["control"]):
             # (below, the input's own precision is gone: a subnormal depth such as 5e-324 m
             # has one significant bit, and the radius from it depends on the warm start)
@@ -321,6 +344,10 @@ def test_history_out_of_contact_changes_nothing(driver, p, depths, last):
 @given(p=parameter_sets(), cycles=st.lists(
     st.tuples(st.floats(-3.0, 2.0), st.integers(2, 12), st.floats(1.0, 60.0)),
     min_size=1, max_size=4))
+# issue 15 (5): a soft support near JKR drifted by 2e-13 of its spring energy ~ E_s/k a cycle
+@example(p=dict(DEFAULTS, sigma=1e-9, control="compliant", jkr_fast_path=True,
+                k_support=1.5e-8 * scales(DEFAULTS)[3]),
+         cycles=[(0.0, 6, 2.0), (1.0, 8, 5.0), (0.5, 4, 1.0)])
 def test_closed_cycles_balance_energy(driver, p, cycles):
     """Approach from out of contact to a random depth (in random steps) and retract past the
     pull-off, several times: out of contact, W_ext = E_released (check_energy)."""
@@ -341,3 +368,27 @@ def test_closed_cycles_balance_energy(driver, p, cycles):
     rows = run_walk(driver, p, xs)
     assert sum(1 for r in rows if not r[6]) >= len(cycles)
 
+
+
+@fuzz_settings(40)
+@given(p=parameter_sets(modes=("compliant",)),
+       ups=st.lists(st.floats(-2.0, 24.0), min_size=2, max_size=8))
+# issue 15 (4): a stiff support held P and formed delta = z - P/k, all rounding where
+# P/k >> delta: at R = 1e-12 m, W = 0, k = 1e-11 N/m the depth was 1177x too large at
+# z = 1e3 m (1e15 R), doStep Fatal (ZeroDivisionError) from 1e4 to 1e6 m, negative at 1e9 m
+@example(p=dict(R=1e-12, mu=3.196e-3, nu=0.5, sigma=1e9, W=0.0, control="compliant",
+                jkr_fast_path=True, k_support=1e-11), ups=[15.0, 16.0, 18.0, 21.0])
+# ... and at the FMU's start values with k = P_s/delta_s, z = 8e21 delta_s, 5e6 delta_s off
+@example(p=dict(DEFAULTS, control="compliant", jkr_fast_path=True,
+                k_support=scales(DEFAULTS)[3]), ups=[12.0, 18.0, math.log10(8e21)])
+def test_compliant_walks_up_the_branch(driver, p, ups):
+    """Compliant control from touch far up the branch (z to 1e24 input scales, within the
+    branch table for most supports) and back out: wherever P/k outgrows delta (in every
+    support, at large radii) or delta outgrows P/k (small contacts, stiff supports) the
+    outputs stay on the branch -- run_walk's checks; z - P/k had lost the depth's digits."""
+    law = accepted(p)
+    assume(law is not None)
+    s = input_scale(p, p["control"])
+    ups = sorted(ups)
+    xs = [0.0] + [10.0 ** e * s for e in ups] + [10.0 ** e * s for e in reversed(ups)]
+    run_walk(driver, p, xs + [-1e3 * s])

@@ -323,7 +323,7 @@ def test_soft_support_cycles_balance_without_drift(k_hat):
     balance is the budget of every mode, 1e-10 E_s a cycle, plus the one rounding of the
     totals (W_ext is E_released plus what is left on the branch; measured ≤ 1e-13 E_s a
     cycle before that rounding)."""
-    for omega in (1e-6, 1.04, 1e3):
+    for omega in (0.0, 5e-8, 1e-6, 1.04, 1e3):
         p = ContactParameters(radius=R, shear_modulus=MU, surface_tension=sigma_for(omega),
                               work_of_adhesion=W)
         law = _compliant(p, k_hat)

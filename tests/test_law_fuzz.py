@@ -4,9 +4,17 @@ Parameters are drawn log-uniformly over ContactParameters' accepted ranges (R 1e
 μ 1e-6…1e15 Pa, σ 0 or up to 1e9 N/m, W 0 or 1e-15…1e9 J/m², any ν, any support stiffness
 k̃ 1e-16…1e16 of the contact's scale) and at the corners of the box.  Every accepted
 parameter set must give finite outputs with the law's invariants on an approach–retract
-walk; the only refusal allowed is a ValueError that names the parameter (ω above its
-verified range names σ and W).  Before these ranges, 594 of 1800 extreme combinations
-failed with a bare ZeroDivisionError or OverflowError.
+walk that also goes far up the branch (to 1e40 input scales and back); the only refusal
+allowed is a ValueError that names the parameter (ω above its verified range names σ and
+W).  Before these ranges, 594 of 1800 extreme combinations failed with a bare
+ZeroDivisionError or OverflowError.
+
+Right, not just finite: in contact, force and depth lie on the equilibrium curve at the
+reported radius to 1e-12 of max(scale, |value|) and the stiffness is dP/dδ there
+(tests/branch_check.py: the kernel's values, not the branch table's), and out of contact
+after a pull-off W_ext = E_released to 1e-10 E_s a cycle plus one rounding of the totals.
+(F = k(z − depth) holds for any depth and caught neither the compliant depths that lost
+their digits where P/k ≫ δ, nor the soft-support drift of the balance.)
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ import random
 
 import pytest
 
+from branch_check import assert_on_branch
 from contact_fmu.law import ContactLaw, ContactParameters
 from contact_fmu.law.parameters import RANGES
 
@@ -24,8 +33,13 @@ NAMES = ("radius", "shear_modulus", "surface_tension", "work_of_adhesion", "pois
          "support_stiffness")
 
 
-def drive(p: ContactParameters, control: str, k_hat: float):
-    """Build the law and walk it; returns None, or the refusal's message."""
+EPS = 2.0 ** -52
+
+
+def drive(p: ContactParameters, control: str, k_hat: float, far: bool = False):
+    """Build the law and walk it (``far``: also to 1e8, 1e20, 1e40 and 1e12 input scales,
+    where P/k ≫ δ in any support, which builds the whole branch table: ~0.5 s); returns
+    None, or the refusal's message."""
     scale = p.P_scale / p.delta_scale if p.work_of_adhesion > 0 else p.shear_modulus * p.radius
     k = k_hat * scale
     try:
@@ -33,9 +47,12 @@ def drive(p: ContactParameters, control: str, k_hat: float):
     except ValueError as exc:
         return str(exc)
     ci = law.critical_inputs()
-    X = abs(ci["pull_off"]) or (1e-3 * p.radius if control != "load" else 1e-9 * law._F)
-    prev = None
-    for x in (-2 * X, 0.0, X, 3 * X, 1e3 * X, -0.5 * X, -3 * X, 2 * X, 1e-6 * X, -X):
+    x_off = ci["pull_off"]
+    X = abs(x_off) or (1e-3 * p.radius if control != "load" else 1e-9 * law._F)
+    s = 1.0 / law._in_scale             # the input scale
+    prev, cycles = None, 0
+    up = (1e8 * s, 1e20 * s, 1e40 * s, 1e12 * s) if far else ()
+    for x in (-2 * X, 0.0, X, 3 * X, 1e3 * X) + up + (-0.5 * X, -3 * X, 2 * X, 1e-6 * X, -X):
         o = law.step(x)
         vals = (o.force, o.radius, o.depth, o.stiffness, o.external_work, o.energy_released)
         assert all(math.isfinite(v) for v in vals), (p, control, k, x, o)
@@ -43,8 +60,15 @@ def drive(p: ContactParameters, control: str, k_hat: float):
         if control == "compliant" and o.in_contact:
             tol = 1e-9 * (k * (abs(x) + abs(o.depth)) + abs(o.force))
             assert abs(o.force - k * (x - o.depth)) <= tol, (p, k, x, o)
+        assert_on_branch(law, x, o, x_off=x_off)
         if prev is not None:
             assert o.events >= prev.events
+            if prev.in_contact and not o.in_contact:
+                cycles += 1
+        if cycles and not o.in_contact and p.work_of_adhesion > 0:
+            gap = abs(o.external_work - o.energy_released)
+            assert gap <= cycles * 1e-10 * law._E + 2 * EPS * abs(o.energy_released), (
+                p, control, k, x, o, gap / law._E)
         prev = o
     return None
 
@@ -60,13 +84,14 @@ def test_random_parameters_over_the_accepted_box():
         return 10.0 ** rng.uniform(math.log10(lo), math.log10(hi))
 
     refused = 0
-    for _ in range(300):
+    for i in range(300):
         p = ContactParameters(
             radius=lu(*RANGES["radius"][:2]), shear_modulus=lu(*RANGES["shear_modulus"][:2]),
             surface_tension=0.0 if rng.random() < 0.1 else lu(1e-15, RANGES["surface_tension"][1]),
             work_of_adhesion=0.0 if rng.random() < 0.15 else lu(*RANGES["work_of_adhesion"][:2]),
             poisson_ratio=rng.choice([0.0, 0.5, 0.5 * rng.random()]))
-        msg = drive(p, rng.choice(["displacement", "load", "compliant"]), lu(1e-16, 1e16))
+        msg = drive(p, rng.choice(["displacement", "load", "compliant"]), lu(1e-16, 1e16),
+                    far=i % 8 == 0)
         if msg is not None:
             refused += 1
             assert _refusal_ok(msg) and "omega" in msg, msg
