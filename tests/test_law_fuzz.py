@@ -8,7 +8,15 @@ parameter set must give finite outputs with the law's invariants on an approach�
 walk; the only refusal allowed is ω above its verified range (OMEGA_MAX), computed here
 independently, and it names σ and W.  Before these ranges, 594 of 1800 extreme combinations
 failed with a bare ZeroDivisionError or OverflowError; before issue 15, any 0 < σ ≲ 1e-272
-was refused (ω below 1e-290, "invalid parameter R").
+was refused (ω below 1e-290, "invalid parameter R").  The walk also goes far up the branch
+(to 1e40 input scales and back) for one set in eight.
+
+Right, not just finite: in contact, force and depth lie on the equilibrium curve at the
+reported radius to 1e-12 of max(scale, |value|) and the stiffness is dP/dδ there
+(tests/branch_check.py: the kernel's values, not the branch table's), and out of contact
+after a pull-off W_ext = E_released to 1e-10 E_s a cycle plus one rounding of the totals.
+(F = k(z − depth) holds for any depth and caught neither the compliant depths that lost
+their digits where P/k ≫ δ, nor the soft-support drift of the balance.)
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ import random
 
 import pytest
 
+from branch_check import assert_on_branch
 from contact_fmu import theory
 from contact_fmu.law import ContactLaw, ContactParameters
 from contact_fmu.law.machine import OMEGA_MAX
@@ -26,6 +35,7 @@ from contact_fmu.law.parameters import RANGES
 
 #: the least positive float: σ is accepted from 0 up, so the box starts there
 TINY = 5e-324
+EPS = 2.0 ** -52
 
 NAMES = ("radius", "shear_modulus", "surface_tension", "work_of_adhesion", "poisson_ratio",
          "support_stiffness")
@@ -40,27 +50,39 @@ def refused(p: ContactParameters) -> bool:
                                 p.work_of_adhesion) > OMEGA_MAX
 
 
-def drive(p: ContactParameters, control: str, k_hat: float, **kw):
-    """Build the law and walk it; returns None, or the refusal's message.  ``k_hat``: the
-    support stiffness in units of the law's stiffness scale (P_s/δ_s, or 16μR/3 for W = 0)."""
+def drive(p: ContactParameters, control: str, k_hat: float, far: bool = False, **kw):
+    """Build the law and walk it (``far``: also to 1e8, 1e20, 1e40 and 1e12 input scales,
+    where P/k ≫ δ in any support, which builds the whole branch table: ~0.5 s); returns
+    None, or the refusal's message.  ``k_hat``: the support stiffness in units of the law's
+    stiffness scale (P_s/δ_s, or 16μR/3 for W = 0)."""
     try:
         k = k_hat * ContactLaw(p)._S
         law = ContactLaw(p, control=control, support_stiffness=k, **kw)
     except ValueError as exc:
         return str(exc)
     ci = law.critical_inputs()
-    X = abs(ci["pull_off"]) or (1e-3 * p.radius if control != "load" else 1e-9 * law._F)
-    prev = None
-    for x in (-2 * X, 0.0, X, 3 * X, 1e3 * X, -0.5 * X, -3 * X, 2 * X, 1e-6 * X, -X):
+    x_off = ci["pull_off"]
+    X = abs(x_off) or (1e-3 * p.radius if control != "load" else 1e-9 * law._F)
+    s = 1.0 / law._in_scale             # the input scale
+    prev, cycles = None, 0
+    up = (1e8 * s, 1e20 * s, 1e40 * s, 1e12 * s) if far else ()
+    for x in (-2 * X, 0.0, X, 3 * X, 1e3 * X) + up + (-0.5 * X, -3 * X, 2 * X, 1e-6 * X, -X):
         o = law.step(x)
         vals = (o.force, o.radius, o.depth, o.stiffness, o.external_work, o.energy_released)
         assert all(math.isfinite(v) for v in vals), (p, control, k, x, o)
         assert o.radius >= 0.0
+        assert_on_branch(law, x, o, x_off=x_off)
         if control == "compliant" and o.in_contact:
             tol = 1e-9 * (k * (abs(x) + abs(o.depth)) + abs(o.force))
             assert abs(o.force - k * (x - o.depth)) <= tol, (p, k, x, o)
         if prev is not None:
             assert o.events >= prev.events
+            if prev.in_contact and not o.in_contact:
+                cycles += 1
+        if cycles and not o.in_contact and p.work_of_adhesion > 0:
+            gap = abs(o.external_work - o.energy_released)
+            assert gap <= cycles * 1e-10 * law._E + 2 * EPS * abs(o.energy_released), (
+                p, control, k, x, o, gap / law._E)
         prev = o
     return None
 
@@ -88,7 +110,7 @@ def test_random_parameters_over_the_accepted_box():
         control, k_hat = rng.choice(["displacement", "load", "compliant"]), lu(1e-16, 1e16)
         # every fourth set on the iterative reference path too
         for kw in ({}, {"branch_tables": False}) if i % 4 == 0 else ({},):
-            msg = drive(p, control, k_hat, **kw)
+            msg = drive(p, control, k_hat, far=i % 8 == 0, **kw)
             assert (msg is not None) == refused(p), (p, msg)
             if msg is not None:
                 n_refused += 1

@@ -135,12 +135,15 @@ def test_reference_equals_the_branch_table_potential(mode, k, sigma, W):
     the reference 2e-14 — the test above.)"""
     slow, fast = _law(mode, k, sigma, False, W), _law(mode, k, sigma, True, W)
     tab = fast._tab
+    # both start at the branch end — the table's compliant Π at 0, Π₁ at −P̃_lo²/(2k̃) (its
+    # column C = ∫P̃ 2u du does; for a soft support ~1/k̃, which the table avoids)
+    ref0 = -0.5 * slow._ik * slow._end.P_lo ** 2 if mode == "compliant" else 0.0
     for X in _inputs(slow, 30, 3, lo=-4.0):    # (nearer the fold, δ(X) is ill-conditioned)
         u = (X - tab.X_end) ** 0.5
         if not tab.covers(u):               # (W = 0 below the table's first radius)
             continue
         st = _state_at(slow, X)
-        diff = tab.potential(u) - _pi(slow, X, st)
+        diff = tab.potential(u) - (_pi(slow, X, st) - ref0)
         assert abs(diff) <= 2e-14 * _size(slow, X, *st), (X, diff)
 
 
