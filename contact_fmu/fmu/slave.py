@@ -49,6 +49,7 @@ import importlib.util
 import json
 import math
 import os
+import struct
 import sys
 import threading
 import weakref
@@ -181,14 +182,165 @@ def _resources_dir(resources: str) -> Path:
     return path
 
 
-#: dlopen handles of the pythonfmu binaries whose exit-time release is already scheduled,
-#: and the resources folders that led to one (a pinned binary stays what was loaded there)
+#: The exit-time releases scheduled in this process (see _schedule_pythonfmu_release): the
+#: link-map handles of the loaded binaries that have one, and the resources folders that led
+#: to one.  Both are valid only while the dynamic loader has unloaded nothing since they were
+#: taken (a later copy may be loaded at a freed handle's address), so they are dropped when
+#: its count of unloads moves; ``_EXIT_RELEASE_UNLOADS[0]`` is the count they were taken at.
 _EXIT_RELEASE_SCHEDULED: set[int] = set()
 _EXIT_RELEASE_RESOURCES: set[str] = set()
+_EXIT_RELEASE_UNLOADS: list = [None]
+#: handles of binaries pinned because their ``__dso_handle`` could not be found (fallback)
+_EXIT_RELEASE_PINNED: set[int] = set()
+_EXIT_RELEASE_LOCK = threading.Lock()
+
+
+# No ctypes Structure or POINTER types here: findClass re-executes this file once per
+# instantiation, and ctypes' type caches would keep every fresh copy of such a class alive.
+# CFUNCTYPE of simple types is itself cached, so re-executing this line makes nothing new.
+#: ``int (*)(struct dl_phdr_info *, size_t, void *)``, dl_iterate_phdr's callback
+_PHDR_CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_size_t,
+                                  ctypes.c_void_p)
+#: ``struct dl_phdr_info`` (<link.h>, 64-bit) up to ``dlpi_subs``, the loader's count of
+#: unloads: dlpi_addr, dlpi_name, dlpi_phdr, dlpi_phnum (padded), dlpi_adds, dlpi_subs
+_PHDR_INFO = struct.Struct("<QQQH6xQQ")
+_RTLD_DI_LINKMAP = 2
+_PT_LOAD, _PF_W = 1, 2
+
+
+#: the libc functions with their types, set up once per process (each ctypes.CDLL makes a
+#: class of its own, so a CDLL per call would leave a class and its functions as garbage)
+_LIBC: list = []
+
+
+def _libc_functions():
+    """dlopen, dlsym, dlclose, dlinfo, dl_iterate_phdr and __cxa_atexit with their types."""
+    if _LIBC:
+        return _LIBC[0]
+    libc = ctypes.CDLL(None)
+    dlopen, dlsym, dlclose, dlinfo = libc.dlopen, libc.dlsym, libc.dlclose, libc.dlinfo
+    dlopen.restype, dlopen.argtypes = ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_int]
+    dlsym.restype, dlsym.argtypes = ctypes.c_void_p, [ctypes.c_void_p, ctypes.c_char_p]
+    dlclose.restype, dlclose.argtypes = ctypes.c_int, [ctypes.c_void_p]
+    dlinfo.restype, dlinfo.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int,
+                                                     ctypes.c_void_p]
+    iterate = libc.dl_iterate_phdr
+    iterate.restype, iterate.argtypes = ctypes.c_int, [_PHDR_CALLBACK, ctypes.c_void_p]
+    cxa_atexit = libc.__cxa_atexit
+    cxa_atexit.restype = ctypes.c_int
+    cxa_atexit.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+    _LIBC.append((dlopen, dlsym, dlclose, dlinfo, iterate, cxa_atexit))
+    return _LIBC[0]
+
+
+def _loaded_objects(iterate, first_only: bool = False) -> list[tuple[int, int, int, int]]:
+    """(dlpi_addr, dlpi_phdr, dlpi_phnum, dlpi_subs) of the loaded objects, in the loader's
+    order (only the first if ``first_only``); dlpi_subs, the count of objects unloaded so
+    far, is the same in all.  Empty where the layout read here (64-bit little-endian) does
+    not apply."""
+    found = []
+    if ctypes.sizeof(ctypes.c_void_p) != 8 or sys.byteorder != "little":
+        return found
+
+    def visit(info, size, _data):
+        if size >= _PHDR_INFO.size:
+            addr, _name, phdr, phnum, _adds, subs = _PHDR_INFO.unpack(
+                ctypes.string_at(info, _PHDR_INFO.size))
+            found.append((addr, phdr, phnum, subs))
+        return int(first_only)          # non-zero stops the iteration
+
+    iterate(_PHDR_CALLBACK(visit), None)
+    return found
+
+
+def _loader_unloads(iterate) -> int | None:
+    """The dynamic loader's count of objects unloaded so far (``dlpi_subs``), or None."""
+    objects = _loaded_objects(iterate, first_only=True)
+    return objects[0][3] if objects else None
+
+
+def _writable_segments(iterate, base: int) -> list[tuple[int, int]]:
+    """[start, end) of the writable PT_LOAD segments, as mapped, of the object at ``base``."""
+    found = []
+    for addr, phdr, phnum, _subs in _loaded_objects(iterate):
+        if addr != base or not phdr:
+            continue
+        for i in range(phnum):       # Elf64_Phdr, 56 bytes
+            p_type, p_flags, _off, p_vaddr, _pa, _fsz, p_memsz, _align = struct.unpack(
+                "<IIQQQQQQ", ctypes.string_at(phdr + 56 * i, 56))
+            if p_type == _PT_LOAD and p_flags & _PF_W:
+                found.append((base + p_vaddr, base + p_vaddr + p_memsz))
+    return found
+
+
+def _elf_symbol_offset(path: bytes, name: bytes) -> int | None:
+    """st_value of the first ``.symtab`` symbol ``name`` of a 64-bit little-endian ELF file.
+
+    The ``.symtab`` (not the dynamic table) is searched, so it finds the local symbols of an
+    unstripped build, such as ``__dso_handle``; None if the file has no such symbol.
+    """
+    with open(path, "rb") as f:
+        head = f.read(64)
+        if len(head) < 64 or head[:4] != b"\x7fELF" or head[4] != 2 or head[5] != 1:
+            return None
+        shoff, = struct.unpack_from("<Q", head, 0x28)
+        shentsize, shnum = struct.unpack_from("<HH", head, 0x3A)
+        if shentsize != 64 or not shoff or not shnum:
+            return None
+        f.seek(shoff)
+        table = f.read(64 * shnum)
+        sections = [struct.unpack_from("<IIQQQQIIQQ", table, 64 * i) for i in range(shnum)
+                    if 64 * i + 64 <= len(table)]
+
+        def read(section):
+            f.seek(section[4])
+            return f.read(section[5])
+
+        for sec in sections:
+            if sec[1] != 2 or sec[9] != 24 or sec[6] >= len(sections):    # SHT_SYMTAB
+                continue
+            strings, symbols = read(sections[sec[6]]), read(sec)
+            for st_name, _info, _other, _shndx, st_value, _size in struct.iter_unpack(
+                    "<IBBHQQ", symbols[:len(symbols) - len(symbols) % 24]):
+                if strings[st_name:st_name + len(name) + 1] == name + b"\0":
+                    return st_value
+    return None
+
+
+def _dso_handle(dlinfo, iterate, handle: int) -> int | None:
+    """Address of the loaded object's ``__dso_handle``, the key glibc runs its handlers by.
+
+    The C++ runtime registers each static destructor of a shared object with
+    ``__cxa_atexit(fn, obj, &__dso_handle)``, and when the object is unloaded its
+    ``__cxa_finalize(&__dso_handle)`` runs and drops exactly those handlers.  The symbol is
+    local, so it is read from the file's ``.symtab``, and accepted only if the word there,
+    in a writable segment of the mapped object, holds its own address (crtbegin's
+    ``void *__dso_handle = &__dso_handle``).  None when that cannot be confirmed.
+    """
+    try:
+        return _find_dso_handle(dlinfo, iterate, handle)
+    except Exception:   # noqa: BLE001 -- unreadable file or layout: the caller falls back
+        return None
+
+
+def _find_dso_handle(dlinfo, iterate, handle: int) -> int | None:
+    lm = ctypes.c_void_p()
+    if ctypes.sizeof(lm) != 8 or sys.byteorder != "little" or dlinfo(handle, _RTLD_DI_LINKMAP, ctypes.byref(lm)) != 0 or not lm.value:
+        return None
+    # struct link_map (<link.h>) begins with l_addr (the load base) and l_name
+    base, name = struct.unpack("<QQ", ctypes.string_at(lm.value, 16))
+    path = ctypes.string_at(name) if name else b""
+    offset = _elf_symbol_offset(path, b"__dso_handle") if path else None
+    if offset is None:
+        return None
+    addr = base + offset
+    if not any(lo <= addr and addr + 8 <= hi for lo, hi in _writable_segments(iterate, base)):
+        return None
+    return addr if ctypes.c_size_t.from_address(addr).value == addr else None
 
 
 def _schedule_pythonfmu_release(resources: str | None) -> None:
-    """Have the C library's exit run this FMU binary's own release before its destructors.
+    """Have this FMU binary's own release run before its destructors, at exit or unload.
 
     pythonfmu 0.7 keeps the embedded interpreter's state in a namespace-scope
     ``std::shared_ptr<PyState> pyState`` and releases it in ``finalizePythonInterpreter()``
@@ -202,48 +354,69 @@ def _schedule_pythonfmu_release(resources: str | None) -> None:
     library was loaded, makes the release happen once, properly, before that destructor;
     both later calls then find an empty shared_ptr and do nothing.  Interpreter
     finalization thus comes before the C-level destructors of the libraries loaded since,
-    as in any Python process.  The binary is pinned (RTLD_NODELETE; pythonfmu's already is,
-    through its STB_GNU_UNIQUE symbols) so that the handler cannot outlive its code.
+    as in any Python process.
+
+    The handler is registered under the binary's own ``__dso_handle`` (:func:`_dso_handle`),
+    like the binary's static destructors, so that it can never outlive its code: if the
+    binary is unloaded (dlclose), its ``__cxa_finalize`` runs the handler then (harmless:
+    at unload the library destructor has already released, in the right order) and drops
+    it.  So nothing is pinned, and every fresh extraction (``fmpy.simulate_fmu`` extracts
+    anew each call) is unmapped when the host closes it — except the first copy in a
+    process, which glibc itself pins for its STB_GNU_UNIQUE symbols.  Only if
+    ``__dso_handle`` cannot be found (a stripped build) is the binary pinned
+    (RTLD_NODELETE) and the handler registered for exit() alone, as before.
 
     Linux only (pythonfmu's Windows library releases in DllMain before its destructors).
     Looks only at the already-loaded ``binaries/*/<model>.so`` of this FMU (RTLD_NOLOAD:
     nothing is loaded; the build's test instances find none) and does nothing if that is
     not a pythonfmu binary.  Once per loaded binary; never raises.
     """
-    if (resources is None or resources in _EXIT_RELEASE_RESOURCES
-            or not sys.platform.startswith("linux")):
+    if resources is None or not sys.platform.startswith("linux"):
         return
     try:
-        binaries = sorted((_resources_dir(resources).parent / "binaries").glob(
-            f"*/{MODEL_NAME}.so"))
-        if not binaries:
-            return
-        libc = ctypes.CDLL(None)
-        dlopen, dlsym, dlclose, cxa_atexit = libc.dlopen, libc.dlsym, libc.dlclose, \
-            libc.__cxa_atexit
-        dlopen.restype, dlopen.argtypes = ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_int]
-        dlsym.restype, dlsym.argtypes = ctypes.c_void_p, [ctypes.c_void_p, ctypes.c_char_p]
-        dlclose.restype, dlclose.argtypes = ctypes.c_int, [ctypes.c_void_p]
-        cxa_atexit.restype = ctypes.c_int
-        cxa_atexit.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
-        for binary in binaries:
-            handle = dlopen(os.fsencode(binary), os.RTLD_NOW | os.RTLD_NOLOAD | os.RTLD_NODELETE)
-            if not handle:
-                continue                 # not loaded in this process (or loaded from a copy)
-            try:
-                release = dlsym(handle, b"finalizePythonInterpreter")
-                if (handle not in _EXIT_RELEASE_SCHEDULED and release
-                        and dlsym(handle, b"fmi2Instantiate")):
-                    # void (*)(void) registered as void (*)(void *) with a NULL argument,
-                    # as glibc's own atexit() does; dso NULL: run at exit() only.
-                    if cxa_atexit(release, None, None) == 0:
-                        _EXIT_RELEASE_SCHEDULED.add(handle)
-                if handle in _EXIT_RELEASE_SCHEDULED:
-                    _EXIT_RELEASE_RESOURCES.add(resources)
-            finally:
-                dlclose(handle)          # drops our reference only: the binary stays pinned
+        with _EXIT_RELEASE_LOCK:
+            _schedule_release_locked(resources)
     except Exception:   # noqa: BLE001 -- a missing guard must never fail the instantiation
         pass
+
+
+def _schedule_release_locked(resources: str) -> None:
+    dlopen, dlsym, dlclose, dlinfo, iterate, cxa_atexit = _libc_functions()
+    unloads = _loader_unloads(iterate)
+    if unloads is None or unloads != _EXIT_RELEASE_UNLOADS[0]:
+        # something was unloaded since the records were taken: a handle may now be another
+        # copy's (re-registering a binary that still has a handler only repeats a no-op)
+        _EXIT_RELEASE_SCHEDULED.clear()
+        _EXIT_RELEASE_RESOURCES.clear()
+        _EXIT_RELEASE_PINNED.clear()
+        _EXIT_RELEASE_UNLOADS[0] = unloads
+    if resources in _EXIT_RELEASE_RESOURCES:
+        return
+    binaries = sorted((_resources_dir(resources).parent / "binaries").glob(f"*/{MODEL_NAME}.so"))
+    for binary in binaries:
+        path = os.fsencode(binary)
+        handle = dlopen(path, os.RTLD_NOW | os.RTLD_NOLOAD)
+        if not handle:
+            continue                     # not loaded in this process (or loaded from a copy)
+        try:
+            release = dlsym(handle, b"finalizePythonInterpreter")
+            if (handle not in _EXIT_RELEASE_SCHEDULED and release
+                    and dlsym(handle, b"fmi2Instantiate")):
+                dso = _dso_handle(dlinfo, iterate, handle)
+                if dso is None:          # fallback: keep the code for the exit-time call
+                    pin = dlopen(path, os.RTLD_NOW | os.RTLD_NOLOAD | os.RTLD_NODELETE)
+                    if pin:
+                        dlclose(pin)     # drops our reference only: the binary stays pinned
+                        _EXIT_RELEASE_PINNED.add(handle)
+                # void (*)(void) registered as void (*)(void *) with a NULL argument, as
+                # glibc's own atexit() does; run at exit(), or at the binary's unload
+                if (dso is not None or handle in _EXIT_RELEASE_PINNED) \
+                        and cxa_atexit(release, None, dso) == 0:
+                    _EXIT_RELEASE_SCHEDULED.add(handle)
+            if handle in _EXIT_RELEASE_SCHEDULED:
+                _EXIT_RELEASE_RESOURCES.add(resources)
+        finally:
+            dlclose(handle)              # drops our reference (taken by the NOLOAD dlopen)
 
 
 _LOAD_LOCK = threading.RLock()
