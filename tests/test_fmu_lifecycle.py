@@ -14,7 +14,11 @@ At process exit pythonfmu's library destructor writes into its already destroyed
 the next free() aborts).  The slave schedules the library's own release with __cxa_atexit so
 that it runs first; the exit tests check that Python hosts (fmpy, NumPy imported, several
 library copies) and a C host whose FMU runtime imports NumPy (SIGABRT in every run before)
-exit 0 when they exit normally (CONTACT_FMU_EXIT_RUNS runs each, default 5).
+exit 0 when they exit normally (CONTACT_FMU_EXIT_RUNS runs each, default 5).  The release is
+registered under the binary's own __dso_handle, so nothing is pinned: the copy tests check
+that a closed copy (every fmpy.simulate_fmu call extracts one) is unmapped, that every loaded
+copy has its release, that valgrind sees no invalid access at exit with copies still open,
+and the memory per fresh extraction.
 """
 
 from __future__ import annotations
@@ -157,10 +161,23 @@ def test_instantiate_free_cycles_in_one_process(built_fmu, tmp_path):
 
 
 # --- exit ---------------------------------------------------------------------------------------
-def test_release_is_scheduled_only_for_a_loaded_pythonfmu_binary(built_fmu, tmp_path):
+def test_release_is_scheduled_only_for_a_loaded_pythonfmu_binary(built_fmu, tmp_path,
+                                                                  monkeypatch):
     """Without a loaded binary of this FMU (the build's and tier-1 instances) nothing is
-    registered and nothing is loaded."""
-    scheduled = set(fmu_slave._EXIT_RELEASE_SCHEDULED)
+    registered, nothing is pinned and nothing is loaded."""
+    calls = []
+    real = fmu_slave._libc_functions()
+    dlopen, cxa_atexit = real[0], real[5]
+
+    def spy_dlopen(path, flags):
+        calls.append(("dlopen", path, flags))
+        return dlopen(path, flags)
+
+    def spy_cxa_atexit(fn, arg, dso):
+        calls.append(("__cxa_atexit", fn, dso))
+        return cxa_atexit(fn, arg, dso)
+
+    monkeypatch.setattr(fmu_slave, "_LIBC", [(spy_dlopen, *real[1:5], spy_cxa_atexit)])
     resources = tmp_path / "fmu" / "resources"
     (tmp_path / "fmu" / "binaries" / "linux64").mkdir(parents=True)
     resources.mkdir()
@@ -172,10 +189,210 @@ def test_release_is_scheduled_only_for_a_loaded_pythonfmu_binary(built_fmu, tmp_
     for where in (None, str(tmp_path), str(resources)):
         fmu_slave._schedule_pythonfmu_release(where)
         fmu_slave.ContactFMUSlave(instance_name="t", resources=where)
-    assert fmu_slave._EXIT_RELEASE_SCHEDULED == scheduled
+    # the binary was looked for (only with RTLD_NOLOAD) and not found: no registration
+    looked = [c for c in calls if c[0] == "dlopen"]
+    assert looked and all(flags & os.RTLD_NOLOAD and not flags & os.RTLD_NODELETE
+                          for _, _, flags in looked)
+    assert not [c for c in calls if c[0] == "__cxa_atexit"]
     assert str(resources) not in fmu_slave._EXIT_RELEASE_RESOURCES
     with open("/proc/self/maps") as maps:
         assert str(tmp_path) not in maps.read()
+
+
+# Child process: random sequences of what hosts do with FMU copies, each op followed by
+# checks.  "new": extract to a fresh folder, load that copy, instantiate, initialize, step;
+# "again": one more instance (and library reference) on a copy in use; "free": free one
+# instance and close its library reference (fmpy's freeInstance), deleting the folder once
+# none is left, as fmpy does; "sim": fmpy.simulate_fmu (extract, run, free, close, delete).
+# After every op the copies mapped must be exactly those in use, plus the first one loaded in
+# the process, which glibc pins for its STB_GNU_UNIQUE symbols (mode "dso"), or every copy
+# ever loaded (mode "pinned": the slave's fallback, forced by hiding __dso_handle).  After
+# every load, the slave must have registered that copy's own finalizePythonInterpreter
+# (mode "dso": under a dso handle inside that copy's mapping that points to itself).  The
+# instances still open at the end stay open: the process exits with copies loaded.
+COPIES_SCRIPT = r"""
+import ctypes, importlib, json, os, random, shutil, sys
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+
+fmu, seeds, n_ops, mode = sys.argv[1], json.loads(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+md = read_model_description(fmu)
+ident = md.coSimulation.modelIdentifier
+libc = ctypes.CDLL(None)
+libc.dlopen.restype, libc.dlopen.argtypes = ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_int]
+libc.dlsym.restype, libc.dlsym.argtypes = ctypes.c_void_p, [ctypes.c_void_p, ctypes.c_char_p]
+libc.dlclose.argtypes = [ctypes.c_void_p]
+
+
+def so(folder):
+    return os.path.join(os.path.abspath(folder), "binaries", "linux64", ident + ".so")
+
+
+def mappings():
+    out = {}
+    with open("/proc/self/maps") as f:
+        for line in f:
+            parts = line.rstrip("\n").split(None, 5)
+            if len(parts) == 6 and parts[5].removesuffix(" (deleted)").endswith("/" + ident + ".so"):
+                lo, hi = (int(x, 16) for x in parts[0].split("-"))
+                out.setdefault(parts[5].removesuffix(" (deleted)"), []).append((lo, hi))
+    return out
+
+
+# Import the slave module first (pythonfmu's findClass then finds it in sys.modules) and
+# record every __cxa_atexit call it makes.
+first_dir = extract(fmu)
+sys.path.insert(0, os.path.join(first_dir, "resources"))
+name = open(os.path.join(first_dir, "resources", "slavemodule.txt")).read().strip()
+slave = importlib.import_module(name)
+sys.path.pop(0)
+registrations = []
+real = slave._libc_functions()
+
+
+def cxa(fn, arg, dso):
+    registrations.append((fn, dso))
+    return real[5](fn, arg, dso)
+
+
+slave._LIBC[0] = (*real[:5], cxa)
+if mode == "pinned":
+    slave._dso_handle = lambda *args: None
+
+live, first, ever, problems, unused = [], None, set(), [], [first_dir]
+loaded_at, checked = {}, {"maps": 0, "registrations": 0, "fresh_copies": 0}
+
+
+def check_registration(path):
+    h = libc.dlopen(path.encode(), os.RTLD_NOW | os.RTLD_NOLOAD)
+    try:
+        release = libc.dlsym(h, b"finalizePythonInterpreter")
+    finally:
+        libc.dlclose(h)
+    mine = [dso for fn, dso in registrations[loaded_at[path]:] if fn == release]
+    ranges = mappings().get(path, [])
+    if mode == "dso":
+        good = [d for d in mine if d and any(lo <= d < hi for lo, hi in ranges)
+                and ctypes.c_size_t.from_address(d).value == d]
+    else:
+        good = [d for d in mine if d is None]
+    if not good:
+        problems.append(f"no release registered for {path} since it was loaded: {mine}")
+    checked["registrations"] += 1
+
+
+def open_instance(folder, tag):
+    path = so(folder)
+    if path not in mappings():
+        loaded_at[path] = len(registrations)
+        checked["fresh_copies"] += 1
+    f = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=ident,
+                  instanceName=tag)
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.doStep(0.0, 1e-3)
+    live.append((f, folder))
+    check_registration(path)
+
+
+for seed in seeds:
+    rng = random.Random(seed)
+    for k in range(n_ops):
+        op = rng.choice(["new", "new", "again", "free", "free", "sim"])
+        if op == "again" and not live or op == "free" and not live:
+            op = "new"
+        if op == "new":
+            open_instance(unused.pop() if unused else extract(fmu), f"s{seed}k{k}")
+        elif op == "again":
+            open_instance(rng.choice(live)[1], f"s{seed}k{k}a")
+        elif op == "free":
+            f, folder = live.pop(rng.randrange(len(live)))
+            f.terminate()
+            f.freeInstance()
+            if all(d != folder for _, d in live):
+                shutil.rmtree(folder, ignore_errors=True)
+        else:
+            simulate_fmu(fmu, stop_time=0.003, output_interval=1e-3)
+        now = set(mappings())
+        if first is None and now:
+            first = sorted(now)[0]
+        ever |= now
+        in_use = {so(d) for _, d in live}
+        expected = (in_use | {first}) if mode == "dso" else ever
+        if now != expected or not in_use <= now:
+            problems.append(f"seed {seed} op {k} ({op}): mapped {sorted(now)}, "
+                            f"expected {sorted(expected)}")
+        checked["maps"] += 1
+
+print(json.dumps({"problems": problems, "checked": checked, "open_at_exit": len(live),
+                  "copies_at_exit": len(mappings()), "ever": len(ever),
+                  "pinned": len(slave._EXIT_RELEASE_PINNED)}), flush=True)
+# exit normally, with the copies still open loaded (their releases must run first)
+"""
+
+
+def run_copies_script(fmu, seeds, n_ops, mode="dso", prefix=(), env=None, timeout=300):
+    proc = subprocess.run([*prefix, sys.executable, "-c", COPIES_SCRIPT, str(fmu),
+                           json.dumps(list(seeds)), str(n_ops), mode],
+                          capture_output=True, text=True, timeout=timeout, env=env)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1]), proc
+
+
+@pytest.mark.parametrize("mode", ["dso", "pinned"])
+def test_fmu_copies_are_unmapped_when_closed_and_each_loaded_copy_has_its_release(
+        built_fmu, mode):
+    """Random sequences of fresh extractions, extra instances, frees and simulate_fmu calls:
+    a copy the host has closed is unmapped (only the process's first copy, which glibc pins,
+    stays), every loaded copy has its own release registered under its own dso handle — also
+    a copy loaded where a closed one's handle was (glibc reuses them) — and the process exits
+    0 with copies still open.  In the fallback (no __dso_handle found) every copy is pinned
+    and registered for exit() alone, as before.  Before the fix every closed copy stayed
+    mapped (one per simulate_fmu call, about 300 KiB each)."""
+    got, _ = run_copies_script(built_fmu, seeds=(1, 2, 3), n_ops=10, mode=mode)
+    assert got["problems"] == []
+    assert got["checked"]["maps"] == 30
+    assert got["checked"]["fresh_copies"] >= 6 and got["checked"]["registrations"] >= 10
+    assert got["ever"] >= 6                                   # copies were loaded and closed
+    if mode == "dso":
+        assert got["pinned"] == 0
+        assert got["copies_at_exit"] <= got["open_at_exit"] + 1 < got["ever"]
+    else:
+        assert got["pinned"] >= 1 and got["copies_at_exit"] == got["ever"]
+
+
+@pytest.mark.slow
+def test_python_host_exit_with_fmu_copies_open_makes_no_invalid_access(built_fmu):
+    """The deterministic form of the Python-host exit check, over a sequence in which
+    copies are closed and unmapped, new ones loaded and some left open at exit: valgrind
+    sees no invalid read or write in the FMU binary (without the slave's release: one per
+    copy open at exit, in finalizePythonInterpreter called from _dl_fini)."""
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("needs valgrind")
+    env = {**os.environ, "PYTHONMALLOC": "malloc"}
+    got, proc = run_copies_script(built_fmu, seeds=(4,), n_ops=8, env=env, timeout=1200,
+                                  prefix=(valgrind, "--num-callers=20"))
+    assert got["problems"] == [] and got["open_at_exit"] >= 1
+    assert "ERROR SUMMARY" in proc.stderr      # valgrind did run and report
+    bad = [b for b in invalid_accesses(proc.stderr) if f"{fmu_slave.MODEL_NAME}.so" in b]
+    assert not bad, "\n\n".join(bad)
+
+
+@pytest.mark.slow
+def test_memory_per_fresh_extraction(built_fmu):
+    """200 fmpy.simulate_fmu calls, each on a fresh extraction, after 10 warm-up calls:
+    at most 16 KiB more resident per call (issue 15's goal; the trivial pythonfmu FMU
+    measures about 9 KiB, pythonfmu's own leaks), and no copy of the binary more mapped
+    (before the fix: about 300 KiB and one mapped copy per call).  Garbage is collected
+    after every call (see contact_fmu.bench.extraction_leak)."""
+    from contact_fmu.bench import extraction_leak
+
+    got = extraction_leak.run_child(built_fmu, calls=200, warmup=10)
+    assert got["before"]["copies"] == got["after"]["copies"] == 1, got
+    assert got["kib_per_call"] <= extraction_leak.GOAL_KIB_PER_CALL, got
 
 
 # Child process: a Python host with NumPy imported runs 3 instances, each from its own
