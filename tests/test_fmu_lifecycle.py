@@ -373,9 +373,11 @@ def test_python_host_exit_with_fmu_copies_open_makes_no_invalid_access(built_fmu
     if valgrind is None:
         pytest.skip("needs valgrind")
     env = {**os.environ, "PYTHONMALLOC": "malloc"}
-    got, proc = run_copies_script(built_fmu, seeds=(4,), n_ops=8, env=env, timeout=1200,
+    got, proc = run_copies_script(built_fmu, seeds=(6,), n_ops=8, env=env, timeout=1200,
                                   prefix=(valgrind, "--num-callers=20"))
-    assert got["problems"] == [] and got["open_at_exit"] >= 1
+    assert got["problems"] == []
+    # copies were closed and unmapped, and besides the first (pinned) one more is open at exit
+    assert got["ever"] > got["copies_at_exit"] >= 2 and got["open_at_exit"] >= 1
     assert "ERROR SUMMARY" in proc.stderr      # valgrind did run and report
     bad = [b for b in invalid_accesses(proc.stderr) if f"{fmu_slave.MODEL_NAME}.so" in b]
     assert not bad, "\n\n".join(bad)
@@ -524,3 +526,18 @@ def invalid_accesses(report: str) -> list[str]:
             else:
                 current.append(line)
     return records
+
+
+def test_extraction_leak_command_measures_the_trivial_control(capsys):
+    """``python -m contact_fmu.bench.extraction_leak --fmu trivial``: builds the control FMU,
+    runs it on fresh extractions and reports the growth and the mapped copies (the trivial
+    FMU's first copy stays, pinned by glibc; the later ones are unmapped).  A loose goal, so
+    that the exit status reflects the copies, not a 4-call RSS figure."""
+    from contact_fmu.bench import extraction_leak
+
+    assert extraction_leak.main(["--fmu", "trivial", "--calls", "4", "--warmup", "2",
+                                 "--goal", "1e6"]) == 0
+    out = capsys.readouterr().out
+    assert "2 calls, then 4 more; garbage collected after every call" in out
+    assert "copies of the binary mapped: 1 -> 1" in out and "goal" in out and "met" in out
+    assert re.search(r"-?\d+\.\d KiB per call", out)
