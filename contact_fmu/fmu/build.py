@@ -758,7 +758,9 @@ libpython first (e.g. <code>LD_PRELOAD</code>).</li>
 <li><b>Exit of the host process.</b> pythonfmu 0.7's library writes into an already
 destroyed object when the process exits, which corrupted the host's heap (an abort at exit
 after the results were complete).  The FMU defuses it by running pythonfmu's own release
-first, at exit, on live memory; Python and C hosts that return normally exit 0.</li>
+first, at exit, on live memory; Python and C hosts that return normally exit 0.  That
+release is tied to each copy of the binary, so a copy the host closes (as
+<code>fmpy.simulate_fmu</code> does with its fresh extraction on every call) is unmapped.</li>
 <li><b>Co-simulation only</b> (pythonfmu 0.7 exports no Model Exchange); the FMU does not
 interpolate inputs within a step.</li>
 </ul>
