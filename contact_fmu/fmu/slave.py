@@ -214,18 +214,23 @@ _LIBC: list = []
 
 
 def _libc_functions():
-    """dlopen, dlsym, dlclose, dlinfo, dl_iterate_phdr and __cxa_atexit with their types."""
+    """dlopen, dlsym, dlclose, dlinfo, dl_iterate_phdr and __cxa_atexit with their types
+    (dlinfo and dl_iterate_phdr None where the process does not have them: then the
+    release falls back to pinning)."""
     if _LIBC:
         return _LIBC[0]
     libc = ctypes.CDLL(None)
-    dlopen, dlsym, dlclose, dlinfo = libc.dlopen, libc.dlsym, libc.dlclose, libc.dlinfo
+    dlopen, dlsym, dlclose = libc.dlopen, libc.dlsym, libc.dlclose
     dlopen.restype, dlopen.argtypes = ctypes.c_void_p, [ctypes.c_char_p, ctypes.c_int]
     dlsym.restype, dlsym.argtypes = ctypes.c_void_p, [ctypes.c_void_p, ctypes.c_char_p]
     dlclose.restype, dlclose.argtypes = ctypes.c_int, [ctypes.c_void_p]
-    dlinfo.restype, dlinfo.argtypes = ctypes.c_int, [ctypes.c_void_p, ctypes.c_int,
-                                                     ctypes.c_void_p]
-    iterate = libc.dl_iterate_phdr
-    iterate.restype, iterate.argtypes = ctypes.c_int, [_PHDR_CALLBACK, ctypes.c_void_p]
+    dlinfo = getattr(libc, "dlinfo", None)
+    if dlinfo is not None:
+        dlinfo.restype = ctypes.c_int
+        dlinfo.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p]
+    iterate = getattr(libc, "dl_iterate_phdr", None)
+    if iterate is not None:
+        iterate.restype, iterate.argtypes = ctypes.c_int, [_PHDR_CALLBACK, ctypes.c_void_p]
     cxa_atexit = libc.__cxa_atexit
     cxa_atexit.restype = ctypes.c_int
     cxa_atexit.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
@@ -239,7 +244,7 @@ def _loaded_objects(iterate, first_only: bool = False) -> list[tuple[int, int, i
     far, is the same in all.  Empty where the layout read here (64-bit little-endian) does
     not apply."""
     found = []
-    if ctypes.sizeof(ctypes.c_void_p) != 8 or sys.byteorder != "little":
+    if iterate is None or ctypes.sizeof(ctypes.c_void_p) != 8 or sys.byteorder != "little":
         return found
 
     def visit(info, size, _data):
@@ -325,7 +330,7 @@ def _dso_handle(dlinfo, iterate, handle: int) -> int | None:
 
 def _find_dso_handle(dlinfo, iterate, handle: int) -> int | None:
     lm = ctypes.c_void_p()
-    if ctypes.sizeof(lm) != 8 or sys.byteorder != "little" or dlinfo(handle, _RTLD_DI_LINKMAP, ctypes.byref(lm)) != 0 or not lm.value:
+    if dlinfo is None or ctypes.sizeof(lm) != 8 or sys.byteorder != "little" or dlinfo(handle, _RTLD_DI_LINKMAP, ctypes.byref(lm)) != 0 or not lm.value:
         return None
     # struct link_map (<link.h>) begins with l_addr (the load base) and l_name
     base, name = struct.unpack("<QQ", ctypes.string_at(lm.value, 16))
@@ -369,7 +374,8 @@ def _schedule_pythonfmu_release(resources: str | None) -> None:
     Linux only (pythonfmu's Windows library releases in DllMain before its destructors).
     Looks only at the already-loaded ``binaries/*/<model>.so`` of this FMU (RTLD_NOLOAD:
     nothing is loaded; the build's test instances find none) and does nothing if that is
-    not a pythonfmu binary.  Once per loaded binary; never raises.
+    not a pythonfmu binary.  Once per loaded copy (again after the loader has unloaded
+    anything, see ``_EXIT_RELEASE_SCHEDULED``); never raises.
     """
     if resources is None or not sys.platform.startswith("linux"):
         return
