@@ -233,9 +233,10 @@ def mappings():
     with open("/proc/self/maps") as f:
         for line in f:
             parts = line.rstrip("\n").split(None, 5)
-            if len(parts) == 6 and parts[5].removesuffix(" (deleted)").endswith("/" + ident + ".so"):
+            path = parts[5].removesuffix(" (deleted)") if len(parts) == 6 else ""
+            if path.endswith("/" + ident + ".so"):
                 lo, hi = (int(x, 16) for x in parts[0].split("-"))
-                out.setdefault(parts[5].removesuffix(" (deleted)"), []).append((lo, hi))
+                out.setdefault(path, []).append((lo, hi))
     return out
 
 

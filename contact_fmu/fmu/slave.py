@@ -330,7 +330,9 @@ def _dso_handle(dlinfo, iterate, handle: int) -> int | None:
 
 def _find_dso_handle(dlinfo, iterate, handle: int) -> int | None:
     lm = ctypes.c_void_p()
-    if dlinfo is None or ctypes.sizeof(lm) != 8 or sys.byteorder != "little" or dlinfo(handle, _RTLD_DI_LINKMAP, ctypes.byref(lm)) != 0 or not lm.value:
+    if dlinfo is None or ctypes.sizeof(lm) != 8 or sys.byteorder != "little":
+        return None
+    if dlinfo(handle, _RTLD_DI_LINKMAP, ctypes.byref(lm)) != 0 or not lm.value:
         return None
     # struct link_map (<link.h>) begins with l_addr (the load base) and l_name
     base, name = struct.unpack("<QQ", ctypes.string_at(lm.value, 16))
