@@ -19,14 +19,15 @@ __all__ = ["REFERENCE_S", "REFERENCE_MACHINE", "expected_seconds", "load_factor"
            "SectionProgress"]
 
 #: Wall time [s] of each section in reference runs on an idle machine (REFERENCE_MACHINE):
-#: the full run of bench/results.json (contact-fmu bench --out bench) and a quick run
-#: (contact-fmu bench --quick --out /tmp/q).
+#: the full run of bench/results.json (contact-fmu bench --out bench, 291 s in all, load
+#: average 0.5-1.4) and a quick run (contact-fmu bench --quick --out /tmp/q, 25 s, load
+#: 1.0-1.3), both at commit 531b8de.
 REFERENCE_S = {
-    "full": {"factors": 132.2, "law": 54.0, "fmu": 8.3},
-    "quick": {"factors": 10.0, "law": 13.0, "fmu": 4.0},
+    "full": {"factors": 177.2, "law": 86.5, "fmu": 22.5},
+    "quick": {"factors": 8.8, "law": 9.4, "fmu": 5.1},
 }
 #: The machine of the reference runs.
-REFERENCE_MACHINE = "2 shared Intel Xeon cores, load average about 1"
+REFERENCE_MACHINE = "2 shared AMD EPYC cores, load average about 1"
 
 
 def load_factor(load: float | None = None, cores: int | None = None) -> float:
