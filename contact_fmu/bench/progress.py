@@ -73,6 +73,7 @@ class SectionProgress:
             if tqdm is not None:
                 self._bar = tqdm(total=round(sum(self.expected.values()), 1), unit="s",
                                  file=sys.stderr, leave=False, dynamic_ncols=True,
+                                 disable=None,   # none where stderr is not a terminal (CI logs)
                                  bar_format="{desc} {percentage:3.0f}%|{bar}| "
                                             "{elapsed} of ~{total:.0f} s expected")
         self._thread = None
