@@ -67,18 +67,18 @@ def test_branch_work_is_python_bit_for_bit(core, k, start, span, from_zero):
 @settings(max_examples=200, deadline=None)
 @given(k=kernels().filter(lambda k: k[1]))
 def test_jump_energies_are_python_bit_for_bit(core, k):
-    """(work, release) of the jump-in and the pull-off, with the support k̃ = 1/ik
+    """(work, release, net) of the jump-in and the pull-off, with the support k̃ = 1/ik
     (inf out of compliant control, as the law passes it)."""
     pk, mode, ik, end = _python_end(k)
     kk = 1.0 / ik if ik > 0.0 else math.inf
     ck = cc.kernel(core, pk.w, pk.adhesive, pk.jkr)
     cend = cc.BranchEnd(*end)
     for kind, name in ((cc.JUMP_IN, "in"), (cc.JUMP_OFF, "off")):
-        work, release = ctypes.c_double(), ctypes.c_double()
+        work, release, net = ctypes.c_double(), ctypes.c_double(), ctypes.c_double()
         assert core.cf_jump_energy(byref(ck), mode, kk, byref(cend), kind, byref(work),
-                                   byref(release)) == cc.OK
-        assert bits((work.value, release.value)) == bits(E.jump_energy(pk, mode, kk, end,
-                                                                      name))
+                                   byref(release), byref(net)) == cc.OK
+        assert bits((work.value, release.value, net.value)) == bits(
+            E.jump_energy(pk, mode, kk, end, name))
 
 
 @settings(max_examples=100, deadline=None)

@@ -107,7 +107,7 @@ _SIGNATURES = {
     "cf_jump_integral": (c_int, [P(Kernel), c_int, c_double, c_double, c_double, c_double,
                                  c_int, c_double, P(c_double)]),
     "cf_jump_energy": (c_int, [P(Kernel), c_int, c_double, P(BranchEnd), c_int, P(c_double),
-                               P(c_double)]),
+                               P(c_double), P(c_double)]),
 }
 
 

@@ -186,26 +186,37 @@ int cf_jump_integral(const cf_Kernel *k, int kind, double X, double a_end, doubl
 }
 
 int cf_jump_energy(const cf_Kernel *k, int mode, double kk, const cf_BranchEnd *end, int kind,
-                   double *work, double *release)
+                   double *work, double *release, double *net)
 {
-    double R, Wk;
+    double R, Wk, sep;
     int st;
     if (kind == CF_JUMP_IN) {
         st = cf_jump_integral(k, mode, 0.0, end->a_in, kk, CF_JUMP_TAIL, 10, 2.0, &R);
+        if (st != CF_OK)
+            return st;
         R = -R;
         Wk = mode == CF_COMPLIANT ? -end->P_in * end->P_in / (2.0 * kk) : 0.0;
-    } else if (mode == CF_COMPLIANT) {
-        st = cf_jump_integral(k, CF_COMPLIANT, end->X_min, end->a_lo, kk, CF_JUMP_TAIL, 10,
-                              2.0, &R);
-        Wk = end->P_lo * end->P_lo / (2.0 * kk);
-    } else {
-        st = cf_jump_integral(k, CF_DISPLACEMENT, end->d_lo, end->a_lo, kk, CF_JUMP_TAIL, 10,
-                              2.0, &R);
-        Wk = 0.0;
+        *work = Wk;
+        *release = R;
+        *net = Wk - R;
+        return CF_OK;
     }
+    /* the pull-off releases the contact's own separation at fixed depth d_lo; at fixed z~
+     * (compliant) also the spring energy P_lo^2/(2 k~), which is its work, so the net is
+     * -(separation) without differencing two spring energies */
+    st = cf_jump_integral(k, CF_DISPLACEMENT, end->d_lo, end->a_lo, kk, CF_JUMP_TAIL, 10, 2.0,
+                          &sep);
     if (st != CF_OK)
         return st;
-    *work = Wk;
-    *release = R;
+    if (mode == CF_COMPLIANT) {
+        Wk = end->P_lo * end->P_lo / (2.0 * kk);
+        *work = Wk;
+        *release = Wk + sep;
+        *net = -sep;
+        return CF_OK;
+    }
+    *work = 0.0;
+    *release = sep;
+    *net = -sep;
     return CF_OK;
 }

@@ -39,10 +39,13 @@ int cf_branch_work(const cf_Kernel *k, double a1, double a2, double *work);
 int cf_jump_integral(const cf_Kernel *k, int kind, double X, double a_end, double kk,
                      double tail, int order, double ratio, double *out);
 
-/* (work, release) [E_s] of the jump-in (CF_JUMP_IN, at first touch X = 0) or the pull-off
- * (CF_JUMP_OFF, at the branch end) of control mode with support kk = k~ (energy.jump_energy,
- * with its defaults tail = CF_JUMP_TAIL, order 10, ratio 2). */
+/* (work, release, net = work - release) [E_s] of the jump-in (CF_JUMP_IN, at first touch
+ * X = 0) or the pull-off (CF_JUMP_OFF, at the branch end) of control mode with support kk = k~
+ * (energy.jump_energy, with its defaults tail = CF_JUMP_TAIL, order 10, ratio 2).  The
+ * pull-off releases the separation at fixed depth d_lo (2a), (18a); the compliant one also
+ * the spring energy P_lo^2/(2 k~), its work, so net = -(separation) is not a difference of two
+ * spring energies (which are ~1/k~ >> E_s on a soft support). */
 int cf_jump_energy(const cf_Kernel *k, int mode, double kk, const cf_BranchEnd *end, int kind,
-                   double *work, double *release);
+                   double *work, double *release, double *net);
 
 #endif
