@@ -277,6 +277,9 @@ def _writable(section: str) -> bool:
 
 #: The libm functions the core may call (those its Python counterparts call).
 LIBM = {"log", "pow", "sqrt", "cos", "acos"}
+#: The memory functions a C compiler emits for loops that copy or fill (GCC requires them
+#: even of a freestanding environment): no allocation, no I/O.
+COMPILER_MEM = {"memcpy", "memmove", "memset"}
 #: Warnings beyond build.CFLAGS' -Wall -Wextra that the core must also pass (not
 #: -Wfloat-equal: exact comparisons, as in the Python, are intended)
 EXTRA_WARNINGS = ("-Wshadow", "-Wmissing-prototypes", "-Wstrict-prototypes", "-Wcast-qual",
@@ -312,16 +315,18 @@ def _audit(sources, dest: Path, pic: bool):
 @pytest.mark.parametrize("pic", [False, True])
 def test_core_objects_have_no_mutable_globals_and_call_only_libm(tmp_path, pic):
     """No object in a writable section, and the only outside calls are to libm (the
-    functions the Python uses: log, pow, sqrt, cos, acos): no allocation, no I/O.  Both as
-    a program's code and as a shared library's, and without a compiler warning."""
+    functions the Python uses: log, pow, sqrt, cos, acos) and to the memory functions the
+    compiler emits for copy loops: no allocation, no I/O.  Both as a program's code and as
+    a shared library's, and without a compiler warning."""
     data = build.generate_data(tmp_path)
     sources = [build.NATIVE_DIR / s for s in build.CORE_SOURCES] + [data]
     writable, outside, defined, warnings = _audit(sources, tmp_path, pic)
     assert warnings == "", warnings
     assert not writable, writable
     assert {"cf_hertz_table", "cf_hertz_values", "cf_table_values", "cf_bracketed_root",
-            "cf_branch", "cf_critical_points", "cf_kernel_eval", "cf_branch_end"} <= defined
-    assert outside <= LIBM, sorted(outside)
+            "cf_branch", "cf_critical_points", "cf_kernel_eval", "cf_branch_end",
+            "cf_fmt_repr", "cf_fmt_g", "cf_check_parameters", "cf_law_scales"} <= defined
+    assert outside <= LIBM | COMPILER_MEM, sorted(outside)
 
 
 @pytest.mark.parametrize("pic", [False, True])

@@ -25,10 +25,13 @@ from contact_fmu.native import gen_tables
 #: The folder of the C sources (package data).
 NATIVE_DIR = Path(__file__).resolve().parent
 #: The core's translation units, in link order (the generated data comes last).
-CORE_SOURCES = ("tables.c", "roots.c", "theory.c", "kernel.c", "energy.c")
-#: Flags of every build of the core: C99, warnings on, no FMA contraction, no fast math.
+CORE_SOURCES = ("tables.c", "roots.c", "theory.c", "kernel.c", "energy.c", "numfmt.c",
+                "parameters.c")
+#: Flags of every build of the core: C99, warnings on, no FMA contraction, no fast math,
+#: and pow() left a libm call: compilers rewrite pow(x, 2.0) as x*x, which is not what
+#: glibc's pow returns (nor Python's x ** 2) for about 1 x in 1000.
 CFLAGS = ("-std=c99", "-pedantic", "-O2", "-ffp-contract=off", "-fno-fast-math",
-          "-Wall", "-Wextra", "-Werror=implicit-function-declaration")
+          "-fno-builtin-pow", "-Wall", "-Wextra", "-Werror=implicit-function-declaration")
 #: Sanitizer flags of the hardening build (gcc and clang): reports abort the run.
 SANITIZE_FLAGS = ("-fsanitize=address,undefined,float-cast-overflow",
                   "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g")

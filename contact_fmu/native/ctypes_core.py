@@ -17,7 +17,10 @@ c_double, c_int = ctypes.c_double, ctypes.c_int
 P = ctypes.POINTER
 
 #: status codes of the core (tables.h, roots.h, theory.h, energy.h)
-OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER = range(8)
+(OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER,
+ BAD_PARAMETER) = range(9)
+#: the size of a message buffer that holds every message in full (parameters.h)
+MESSAGE_SIZE = 320
 #: jump kinds of cf_jump_energy (energy.h)
 JUMP_IN, JUMP_OFF = 0, 1
 #: control modes (kernel.h), the values of contact_fmu.law.kernel's
@@ -75,6 +78,15 @@ class BranchEnd(ctypes.Structure):
     _fields_ = _fields("a_lo X_min P_lo dP_lo d_lo dd_lo a_in P_in dP_in d_in dd_in d_end")
 
 
+class Parameters(ctypes.Structure):
+    _fields_ = _fields("radius shear_modulus surface_tension work_of_adhesion poisson_ratio")
+
+
+class Scales(ctypes.Structure):
+    _fields_ = [("mode", c_int), ("adhesive", c_int),
+                *_fields("L F D E S w k k_si omega R5 in_scale ik")]
+
+
 def values(s: ctypes.Structure) -> tuple[float, ...]:
     """The fields of a struct of doubles, in order."""
     return tuple(getattr(s, name) for name, _ in s._fields_)
@@ -108,6 +120,12 @@ _SIGNATURES = {
                                  c_int, c_double, P(c_double)]),
     "cf_jump_energy": (c_int, [P(Kernel), c_int, c_double, P(BranchEnd), c_int, P(c_double),
                                P(c_double), P(c_double)]),
+    "cf_fmt_repr": (ctypes.c_size_t, [c_double, ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_fmt_g": (ctypes.c_size_t, [c_double, c_int, ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_check_parameters": (c_int, [P(Parameters), ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_parameters_omega": (c_double, [P(Parameters)]),
+    "cf_law_scales": (c_int, [P(Parameters), c_int, c_double, P(Scales), ctypes.c_char_p,
+                              ctypes.c_size_t]),
 }
 
 
