@@ -276,7 +276,7 @@ def _writable(section: str) -> bool:
 
 
 #: The libm functions the core may call (those its Python counterparts call).
-LIBM = {"log", "pow", "sqrt", "cos", "acos"}
+LIBM = {"log", "pow", "sqrt", "cos", "acos", "exp", "floor"}
 #: The memory functions a C compiler emits for loops that copy or fill (GCC requires them
 #: even of a freestanding environment): no allocation, no I/O.
 COMPILER_MEM = {"memcpy", "memmove", "memset"}
@@ -315,7 +315,7 @@ def _audit(sources, dest: Path, pic: bool):
 @pytest.mark.parametrize("pic", [False, True])
 def test_core_objects_have_no_mutable_globals_and_call_only_libm(tmp_path, pic):
     """No object in a writable section, and the only outside calls are to libm (the
-    functions the Python uses: log, pow, sqrt, cos, acos) and to the memory functions the
+    functions the Python uses: log, pow, sqrt, cos, acos, exp, floor) and to the memory functions the
     compiler emits for copy loops: no allocation, no I/O.  Both as a program's code and as
     a shared library's, and without a compiler warning."""
     data = build.generate_data(tmp_path)

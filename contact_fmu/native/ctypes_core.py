@@ -87,6 +87,27 @@ class Scales(ctypes.Structure):
                 *_fields("L F D E S w k k_si omega R5 in_scale ik")]
 
 
+#: branch.h's capacities
+BRANCH_NODES, BRANCH_PANELS = 8, 16 * 16
+BRANCH_ROW = 2 + 4 * BRANCH_NODES + 1
+
+
+class BranchTable(ctypes.Structure):
+    _fields_ = [("kern", Kernel), ("mode", c_int), ("ik", c_double), ("adhesive", c_int),
+                ("X_end", c_double), ("a_end", c_double), ("q", c_double),
+                ("q_log", c_double), ("table_free", c_int), ("anchor_log", c_double),
+                ("T", c_double * BRANCH_NODES),
+                ("M", (c_double * BRANCH_NODES) * BRANCH_NODES),
+                ("n_panels", c_int), ("chunks", c_int),
+                ("u_edges", c_double * (BRANCH_PANELS + 1)),
+                ("a_edges", c_double * (BRANCH_PANELS + 1)),
+                ("rows", (c_double * BRANCH_ROW) * BRANCH_PANELS),
+                ("dside", c_int * BRANCH_PANELS),
+                ("left_side", c_int), ("left_value", c_double), ("left_P", c_double),
+                ("left_d", c_double), ("k_next", ctypes.c_long), ("have_pred", c_int),
+                ("pred", (c_double * 3) * 2)]
+
+
 def values(s: ctypes.Structure) -> tuple[float, ...]:
     """The fields of a struct of doubles, in order."""
     return tuple(getattr(s, name) for name, _ in s._fields_)
@@ -126,6 +147,14 @@ _SIGNATURES = {
     "cf_parameters_omega": (c_double, [P(Parameters)]),
     "cf_law_scales": (c_int, [P(Parameters), c_int, c_double, P(Scales), ctypes.c_char_p,
                               ctypes.c_size_t]),
+    "cf_branch_table_init": (c_int, [P(BranchTable), P(Kernel), c_int, c_double,
+                                     P(BranchEnd)]),
+    "cf_branch_covers": (c_int, [P(BranchTable), c_double, P(c_int)]),
+    "cf_branch_index": (c_int, [P(BranchTable), c_double]),
+    "cf_branch_values": (None, [P(BranchTable), c_double, P(c_double)]),
+    "cf_branch_potential": (c_double, [P(BranchTable), c_double]),
+    "cf_branch_top_potential": (c_double, [P(BranchTable)]),
+    "cf_branch_table_size": (ctypes.c_size_t, []),
 }
 
 
