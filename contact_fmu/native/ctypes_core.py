@@ -108,6 +108,25 @@ class BranchTable(ctypes.Structure):
                 ("pred", (c_double * 3) * 2)]
 
 
+class LawState(ctypes.Structure):
+    _fields_ = [("in_contact", c_int), ("a", c_double), ("has_x", c_int), ("x", c_double),
+                *_fields("P d S Fp work released"), ("events", c_int),
+                ("last_event", c_int), ("a_prev", c_double), ("has_x_prev", c_int),
+                ("x_prev", c_double), ("base", c_double)]
+
+
+#: machine.h's event codes, by the Python's names
+EVENTS = ("none", "jump_in", "pull_off")
+
+
+def law_state(st) -> LawState:
+    """The cf_LawState of a machine.LawState (table_u dropped: evaluate it first)."""
+    return LawState(int(st.in_contact), st.a, st.x is not None,
+                    0.0 if st.x is None else st.x, st.P, st.d, st.S, st.Fp, st.work,
+                    st.released, st.events, EVENTS.index(st.last_event), st.a_prev,
+                    st.x_prev is not None, 0.0 if st.x_prev is None else st.x_prev, st.base)
+
+
 def values(s: ctypes.Structure) -> tuple[float, ...]:
     """The fields of a struct of doubles, in order."""
     return tuple(getattr(s, name) for name, _ in s._fields_)
@@ -155,6 +174,8 @@ _SIGNATURES = {
     "cf_branch_potential": (c_double, [P(BranchTable), c_double]),
     "cf_branch_top_potential": (c_double, [P(BranchTable)]),
     "cf_branch_table_size": (ctypes.c_size_t, []),
+    "cf_follow_table": (c_int, [P(BranchTable), P(BranchEnd), c_double, c_double,
+                                P(LawState), c_double, P(LawState), P(c_int)]),
 }
 
 
