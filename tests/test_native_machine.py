@@ -100,3 +100,119 @@ def test_the_comparison_above_reached_every_mode():
     if not COMPARED:
         pytest.skip("run with test_the_table_step_is_python_bit_for_bit")
     assert set(COMPARED) == {0, 1, 2} and len(COMPARED) > 100, len(COMPARED)
+
+
+# --- the whole law, step by step, against ContactLaw.step ------------------------------------
+from test_fmu_fuzz import inputs_of, walks   # noqa: E402
+
+OUT_FIELDS = ("force", "radius", "depth", "in_contact", "events", "last_event", "stiffness",
+              "external_work", "energy_released", "omega", "small_strain_ok", "input")
+MODE = {"displacement": 0, "load": 1, "compliant": 2}
+
+
+class CLaw:
+    """A cf_Law with its table storage, made from an FMU fuzz parameter dict."""
+
+    def __init__(self, core, p):
+        self.core = core
+        self.tab = cc.BranchTable()
+        self.law = cc.Law()
+        self.par = cc.Parameters(p["R"], p["mu"], p["sigma"], p["W"], p["nu"])
+        buf = ctypes.create_string_buffer(cc.MESSAGE_SIZE)
+        status = core.cf_law_init(byref(self.law), byref(self.par), MODE[p["control"]],
+                                  p.get("k_support", 1.0), int(p["jkr_fast_path"]),
+                                  byref(self.tab), buf, cc.MESSAGE_SIZE)
+        assert status == cc.OK, buf.value
+
+    def step(self, x):
+        out, ev, n = cc.Output(), (ctypes.c_int * 8)(), ctypes.c_int()
+        buf = ctypes.create_string_buffer(cc.MESSAGE_SIZE)
+        status = self.core.cf_law_step(byref(self.law), x, byref(out), ev, byref(n), buf,
+                                       cc.MESSAGE_SIZE)
+        if status != cc.OK:
+            return status, buf.value.decode()
+        vals = tuple(getattr(out, f) for f in OUT_FIELDS)
+        vals = vals[:3] + (bool(vals[3]), vals[4], cc.EVENTS[vals[5]]) + vals[6:10] + (
+            bool(vals[10]), vals[11])
+        return vals, tuple(cc.EVENTS[e] for e in ev[:n.value])
+
+
+def py_step(law, x):
+    try:
+        o = law.step(x)
+    except ValueError as exc:
+        return None, str(exc)
+    return tuple(getattr(o, f) for f in OUT_FIELDS), tuple(o.step_events)
+
+
+def run_both(core, p, xs):
+    law = make_law(p)
+    claw = CLaw(core, p)
+    for i, x in enumerate(xs):
+        want, wev = py_step(law, x)
+        got, gev = claw.step(x)
+        if want is None:                  # refused: the same message, nothing changed
+            assert got in (cc.BAD_INPUT, cc.EVENTS_FULL) and gev == wev, (i, x, wev, gev)
+            continue
+        assert (as_bits(got), gev) == (as_bits(want), wev), (i, x)
+    return law
+
+
+@settings(max_examples=500, deadline=None)
+@given(p=parameter_sets(), walk=walks)
+def test_walks_are_python_bit_for_bit(core, p, walk):
+    """Every output at every step and the events of every step, on the FMU fuzz suite's
+    parameter sets and walks (critical inputs and their float neighbours, tiny and huge
+    steps, ±1e-300, inputs up to 1e80 scales)."""
+    law = make_law(p)
+    run_both(core, p, inputs_of(p, walk, law))
+
+
+@settings(max_examples=150, deadline=None)
+@given(p=parameter_sets(), amps=st.lists(st.tuples(st.floats(-12.0, 2.0), st.floats(-12.0, 2.0)),
+                                         min_size=1, max_size=6),
+       n=st.integers(1, 4))
+def test_touch_pull_off_cycles_are_python_bit_for_bit(core, p, amps, n):
+    """Cycles from out of contact to above the touch and back below the pull-off (each a
+    jump-in and a pull-off where W > 0), by amplitudes from rounding size to 100 scales
+    beyond the critical inputs, n steps a way: outputs, events and energies by bits."""
+    law = make_law(p)
+    try:
+        crit = law.critical_inputs()
+    except (ValueError, ArithmeticError):
+        crit = {"touch": 0.0, "pull_off": 0.0}
+    from test_fmu_fuzz import input_scale
+    s = input_scale(p, p["control"])
+    lo = min(crit["pull_off"], 0.0)
+    xs = []
+    for up, down in amps:
+        top, bottom = 10.0 ** up * s, lo - 10.0 ** down * s
+        xs += [top * (i + 1) / n for i in range(n)] + [bottom * (i + 1) / n for i in range(n)]
+    run_both(core, p, xs)
+
+
+@pytest.mark.parametrize("x", [math.nan, math.inf, -math.inf, 1e300, -1e300])
+@pytest.mark.parametrize("control", ["displacement", "load", "compliant"])
+def test_a_refused_input_has_the_pythons_message_and_changes_nothing(core, control, x):
+    p = dict(R=1e-4, mu=1e3, nu=0.5, sigma=0.02, W=1e-4, control=control, jkr_fast_path=True,
+             k_support=10.0)
+    law = make_law(p)
+    from test_fmu_fuzz import input_scale
+    run_both(core, p, [0.5 * input_scale(p, control), x, 0.25 * input_scale(p, control)])
+
+
+def test_a_full_event_counter_refuses_the_jump_with_the_pythons_message(core):
+    """The count is capped at 2^31 - 1 (an FMI Integer): the jump that would pass it is
+    refused, the state kept, as machine._count_event does."""
+    from contact_fmu.law.machine import EVENTS_MAX
+    p = dict(R=1e-4, mu=1e3, nu=0.5, sigma=0.02, W=1e-4, control="displacement",
+             jkr_fast_path=True)
+    law = make_law(p)
+    claw = CLaw(core, p)
+    law._st = law._st._replace(events=EVENTS_MAX, last_event="pull_off")
+    claw.law.st.events, claw.law.st.last_event = EVENTS_MAX, 2
+    msg = py_step(law, 1e-9)[1]
+    assert "event counter is full" in msg
+    assert claw.step(1e-9) == (cc.EVENTS_FULL, msg)
+    assert claw.law.st.in_contact == 0 and claw.law.st.events == EVENTS_MAX
+    assert claw.step(-1e-9)[0] != cc.EVENTS_FULL      # out of contact: no jump, no count

@@ -26,7 +26,7 @@ from contact_fmu.native import gen_tables
 NATIVE_DIR = Path(__file__).resolve().parent
 #: The core's translation units, in link order (the generated data comes last).
 CORE_SOURCES = ("tables.c", "roots.c", "theory.c", "kernel.c", "energy.c", "numfmt.c",
-                "parameters.c", "branch.c", "machine.c")
+                "parameters.c", "branch.c", "solve.c", "machine.c")
 #: Flags of every build of the core: C99, warnings on, no FMA contraction, no fast math,
 #: and pow() left a libm call: compilers rewrite pow(x, 2.0) as x*x, which is not what
 #: glibc's pow returns (nor Python's x ** 2) for about 1 x in 1000.

@@ -18,7 +18,7 @@ P = ctypes.POINTER
 
 #: status codes of the core (tables.h, roots.h, theory.h, energy.h)
 (OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER,
- BAD_PARAMETER) = range(9)
+ BAD_PARAMETER, EVENTS_FULL, BAD_INPUT) = range(11)
 #: the size of a message buffer that holds every message in full (parameters.h)
 MESSAGE_SIZE = 320
 #: jump kinds of cf_jump_energy (energy.h)
@@ -115,6 +115,19 @@ class LawState(ctypes.Structure):
                 ("x_prev", c_double), ("base", c_double)]
 
 
+class Law(ctypes.Structure):
+    _fields_ = [("s", Scales), ("kern", Kernel), ("prepared", c_int), ("closed", c_int),
+                ("has_table", c_int), ("end", BranchEnd), ("X_min", c_double),
+                ("have_energy", c_int * 2), ("energy", (c_double * 3) * 2),
+                ("st", LawState), ("tab", P(BranchTable))]
+
+
+class Output(ctypes.Structure):
+    _fields_ = [*_fields("force radius depth"), ("in_contact", c_int), ("events", c_int),
+                ("last_event", c_int), *_fields("stiffness external_work energy_released omega"),
+                ("small_strain_ok", c_int), ("input", c_double)]
+
+
 #: machine.h's event codes, by the Python's names
 EVENTS = ("none", "jump_in", "pull_off")
 
@@ -174,6 +187,11 @@ _SIGNATURES = {
     "cf_branch_potential": (c_double, [P(BranchTable), c_double]),
     "cf_branch_top_potential": (c_double, [P(BranchTable)]),
     "cf_branch_table_size": (ctypes.c_size_t, []),
+    "cf_law_init": (c_int, [P(Law), P(Parameters), c_int, c_double, c_int, P(BranchTable),
+                            ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_reset": (None, [P(Law)]),
+    "cf_law_step": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int), ctypes.c_char_p,
+                            ctypes.c_size_t]),
     "cf_follow_table": (c_int, [P(BranchTable), P(BranchEnd), c_double, c_double,
                                 P(LawState), c_double, P(LawState), P(c_int)]),
 }

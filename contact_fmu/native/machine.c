@@ -4,6 +4,8 @@
 
 #include <math.h>
 
+#include "numfmt.h"
+
 /* ContactLaw._kernel_slope: dP~/dd~ at radius a~ from the kernel (where a table's derived
  * derivative lost its sign to rounding) */
 static int kernel_slope(const cf_Kernel *kern, double a, double *S)
@@ -100,5 +102,563 @@ int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, doub
     out->x_prev = 0.0;
     out->base = st->base;
     *covered = 1;
+    return CF_OK;
+}
+
+/* ---------------------------------------------------------------------------------------
+ * The law: parameters, preparation, the paths to a branch point, the event loop.
+ * --------------------------------------------------------------------------------------- */
+#define CF_JKR_A_MIN 0.25   /* machine._JKR_A_MIN */
+
+/* a message into the caller's buffer (truncated, NUL-terminated) */
+static void put_text(char *msg, size_t n, size_t *len, const char *s)
+{
+    for (; *s; ++s)
+        if (msg != NULL && *len + 1 < n) {
+            msg[(*len)++] = *s;
+            msg[*len] = '\0';
+        }
+}
+
+static void put_repr(char *msg, size_t n, size_t *len, double v)
+{
+    char t[CF_NUM_TEXT];
+    cf_fmt_repr(v, t, sizeof t);
+    put_text(msg, n, len, t);
+}
+
+/* theory.jkr_deviation(w, a_min): the largest deviation of the beta-factors from their JKR
+ * values on a^ >= a_min, at beta = w/a_min */
+static int jkr_deviation(double w, double a_min, double *dev)
+{
+    cf_HertzValues hv;
+    double b = w / a_min, m, c[8];
+    int i, st;
+    if (b == 0.0) {
+        *dev = 0.0;
+        return CF_OK;
+    }
+    st = cf_hertz_values(b, &hv);
+    if (st != CF_OK)
+        return st;
+    c[0] = fabs(hv.P_H - 1.0);
+    c[1] = fabs(hv.delta_H - 1.0);
+    c[2] = fabs(hv.phi - 1.0);
+    c[3] = fabs(hv.Lambda - 1.0);
+    c[4] = fabs(b * hv.dP_H);
+    c[5] = fabs(b * hv.ddelta_H);
+    c[6] = fabs(b * hv.dphi);
+    c[7] = fabs(b * hv.dLambda);
+    m = c[0];
+    for (i = 1; i < 8; ++i)
+        if (c[i] > m)
+            m = c[i];
+    *dev = m;
+    return CF_OK;
+}
+
+static const cf_LawState initial_state = {0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0,
+                                          CF_EVENT_NONE, 0.0, 0, 0.0, 0.0};
+
+int cf_law_init(cf_Law *law, const cf_Parameters *p, int mode, double support_stiffness,
+                int jkr_fast_path, cf_BranchTable *tab, char *msg, size_t n)
+{
+    cf_Scales s;
+    double w;
+    int jkr = 0, st;
+    st = cf_law_scales(p, mode, support_stiffness, &s, msg, n);
+    if (st != CF_OK)
+        return st;
+    w = s.w;
+    if (jkr_fast_path) {
+        if (w == 0.0) {
+            jkr = 1;
+        } else if (s.adhesive) {
+            double dev;
+            st = jkr_deviation(w, CF_JKR_A_MIN, &dev);
+            if (st != CF_OK)
+                return st;
+            jkr = dev <= CF_JKR_TOLERANCE;
+        }
+    }
+    law->s = s;
+    cf_kernel_init(&law->kern, w, s.adhesive, jkr);
+    law->prepared = 0;
+    law->closed = 0;
+    law->has_table = 0;
+    law->X_min = 0.0;
+    law->have_energy[0] = law->have_energy[1] = 0;
+    law->tab = tab;
+    law->st = initial_state;
+    return CF_OK;
+}
+
+void cf_law_reset(cf_Law *law)
+{
+    law->st = initial_state;
+}
+
+/* ContactLaw._prepare: branch end, touch landing and branch table, once per parameter set */
+static int prepare(cf_Law *law)
+{
+    int st;
+    if (law->prepared)
+        return CF_OK;
+    law->closed = law->kern.jkr && law->s.mode != CF_COMPLIANT;
+    st = cf_branch_end(&law->kern, law->s.mode, law->s.ik, &law->end);
+    if (st != CF_OK)
+        return st;
+    if (!law->closed) {
+        st = cf_branch_table_init(law->tab, &law->kern, law->s.mode, law->s.ik, &law->end);
+        if (st != CF_OK)
+            return st;
+        law->has_table = 1;
+    }
+    law->X_min = law->end.X_min;
+    law->prepared = 1;
+    return CF_OK;
+}
+
+/* ContactLaw._jump_energy: (work, release, net) of the jump-in (kind 0) or the pull-off
+ * (kind 1) [E_s] (energy.h), computed at first use and kept */
+static int jump_energy(cf_Law *law, int kind, double out[3])
+{
+    int st;
+    if (!law->have_energy[kind]) {
+        st = cf_jump_energy(&law->kern, law->s.mode, law->s.k, &law->end,
+                            kind == 0 ? CF_JUMP_IN : CF_JUMP_OFF, &law->energy[kind][0],
+                            &law->energy[kind][1], &law->energy[kind][2]);
+        if (st != CF_OK)
+            return st;
+        law->have_energy[kind] = 1;
+    }
+    out[0] = law->energy[kind][0];
+    out[1] = law->energy[kind][1];
+    out[2] = law->energy[kind][2];
+    return CF_OK;
+}
+
+/* machine._jkr_potential: the closed-form branch potential with dPi = P~ dd~, adhesive
+ * (3b,c) Pi = 6a^5/5 - 4a^(7/2) + 2a^2, Hertz 2a^5/5 [E_s] */
+static double jkr_potential(double a, int adhesive)
+{
+    if (adhesive)
+        return 1.2 * pow(a, 5.0) - 4.0 * pow(a, 3.5) + 2.0 * a * a;
+    return 0.4 * pow(a, 5.0);
+}
+
+/* ContactLaw._split: compliant control, an iterative state at input z~ = X and radius a:
+ * (P~, d~) with the one whose rounding weighs less in z~ = d~ + P~/k~ from the branch
+ * values, the other from z~ (the terms of (28a), (33) bound the rounding) */
+static int split(const cf_Law *law, double X, double a, double P, double d, double *Po,
+                 double *dO)
+{
+    const cf_Kernel *k = &law->kern;
+    double f[8], sa, iL, err_P, err_d, ik = law->s.ik;
+    int st = cf_kernel_factors(k, a, f);
+    if (st != CF_OK)
+        return st;
+    sa = sqrt(a);
+    iL = 1.0 / sqrt(f[6]);
+    err_P = a * a * (a * f[0]) + k->cA * a * sa * iL;
+    err_d = k->cD * a * a * f[2] + k->cB * f[4] * sa * iL;
+    if (err_P * ik <= err_d) {
+        *Po = P;
+        *dO = X - ik * P;
+    } else {
+        *Po = law->s.k * (X - d);
+        *dO = d;
+    }
+    return CF_OK;
+}
+
+/* ContactLaw._from_closed_form: JKR (3b), (3c) or Hertz exactly, Pi in closed form */
+static int from_closed_form(const cf_Law *law, const cf_LawState *st, double X,
+                            cf_LawState *out)
+{
+    cf_Solution sol;
+    cf_LawState r;
+    int status = cf_solve(&law->kern, law->s.mode, 0.0, X, 0.0, 0.0, 0, 0.0, 0.0, 0, 0.0, 0.0,
+                          &sol);
+    if (status != CF_OK)
+        return status;
+    r = *st;
+    r.in_contact = 1;
+    r.a = sol.a;
+    r.has_x = 1;
+    r.x = X;
+    r.P = law->s.mode == CF_DISPLACEMENT ? sol.P : X;
+    r.d = law->s.mode == CF_DISPLACEMENT ? X : sol.d;
+    r.S = sol.S;
+    r.Fp = 0.0;
+    r.work = st->released + (st->base + jkr_potential(sol.a, law->kern.adhesive));
+    r.a_prev = 0.0;
+    r.has_x_prev = 0;
+    r.x_prev = 0.0;
+    *out = r;
+    return CF_OK;
+}
+
+/* ContactLaw._from_iteration with a table: warm-started Newton from st (solve.h) where the
+ * table does not reach; the potential continues the table's (above it) or runs from a~ = 0
+ * (W = 0, below it) by branch_work */
+static int from_iteration(const cf_Law *law, const cf_LawState *st, double X,
+                          cf_LawState *out)
+{
+    const cf_BranchTable *tab = law->tab;
+    const int m = law->s.mode, inc = st->in_contact;
+    const double ik = law->s.ik;
+    cf_Solution sol;
+    cf_KernelValues v;
+    cf_LawState r;
+    double P2, d2, Fp2, Xc, Pi, top;
+    int status = cf_solve(&law->kern, m, ik, X, inc ? st->a : 0.0, inc ? st->Fp : 0.0,
+                          inc && st->has_x, st->x, st->a_prev, st->has_x_prev, st->x_prev,
+                          law->end.a_lo, &sol);
+    if (status != CF_OK)
+        return status;
+    P2 = sol.P;
+    d2 = sol.d;
+    if (m == CF_DISPLACEMENT) {
+        d2 = X;
+    } else if (m == CF_LOAD) {
+        P2 = X;
+    } else {
+        status = split(law, X, sol.a, sol.P, sol.d, &P2, &d2);
+        if (status != CF_OK)
+            return status;
+    }
+    v.P = P2;
+    v.dP = sol.dP;
+    v.d = d2;
+    v.dd = sol.dd;
+    cf_control(m, ik, &v, &Xc, &Fp2);
+    top = tab->a_edges[tab->n_panels];
+    if (sol.a >= top) {
+        status = cf_branch_work(&law->kern, top, sol.a, &Pi);
+        if (status != CF_OK)
+            return status;
+        Pi = cf_branch_top_potential(tab) + Pi;
+    } else {
+        status = cf_branch_work(&law->kern, 0.0, sol.a, &Pi);
+        if (status != CF_OK)
+            return status;
+    }
+    r = *st;
+    r.in_contact = 1;
+    r.a = sol.a;
+    r.has_x = 1;
+    r.x = X;
+    r.P = P2;
+    r.d = d2;
+    r.S = sol.S;
+    r.Fp = Fp2;
+    r.work = st->released + (st->base + Pi);
+    r.a_prev = inc ? st->a : 0.0;
+    r.has_x_prev = inc && st->has_x;
+    r.x_prev = inc ? st->x : 0.0;
+    *out = r;
+    return CF_OK;
+}
+
+/* ContactLaw._follow: the state on the stable branch at input X, reached along it from st */
+static int follow(cf_Law *law, const cf_LawState *st, double X, cf_LawState *out)
+{
+    if (law->has_table) {
+        int covered, status = cf_follow_table(law->tab, &law->end, law->s.k, law->s.ik, st, X,
+                                              out, &covered);
+        if (status != CF_OK || covered)
+            return status;
+        return from_iteration(law, st, X, out);
+    }
+    return from_closed_form(law, st, X, out);
+}
+
+/* ContactLaw._at_end: the state moved along the branch to its end, about to pull off, and
+ * its base + Pi (*b).  With a table the move from its fold (u = 0) to the end e at fixed
+ * input books its work: 0 at fixed depth, X (d_lo - d) at fixed load, the mean force times
+ * the move at fixed support (from the side the table holds). */
+static int at_end(cf_Law *law, cf_LawState *st, double *b)
+{
+    const cf_BranchEnd *e = &law->end;
+    const double X = e->X_min;
+    if (law->has_table) {
+        cf_LawState t;
+        double Pi;
+        int status = follow(law, st, X, &t);
+        if (status != CF_OK)
+            return status;
+        Pi = cf_branch_potential(law->tab, 0.0);
+        if (law->s.mode == CF_LOAD) {
+            Pi += X * (e->d_lo - t.d);
+        } else if (law->s.mode == CF_COMPLIANT) {
+            double dd = law->tab->dside[0] ? (e->d_lo - t.d) : law->s.ik * (t.P - e->P_lo);
+            Pi += 0.5 * (t.P + e->P_lo) * dd;
+        }
+        *b = st->base + Pi;
+        t.a = e->a_lo;
+        t.P = e->P_lo;
+        t.d = e->d_lo;
+        t.work = st->released + *b;
+        *st = t;
+        return CF_OK;
+    }
+    *b = st->base + jkr_potential(e->a_lo, 1);
+    st->a = e->a_lo;
+    st->has_x = 1;
+    st->x = X;
+    st->P = e->P_lo;
+    st->d = e->d_lo;
+    st->work = st->released + *b;
+    return CF_OK;
+}
+
+/* ContactLaw._landing: the state just after the jump-in at the touch input X = 0, from the
+ * out-of-contact state st with the jump's work and release booked */
+static int landing(cf_Law *law, const cf_LawState *st, cf_LawState *out)
+{
+    const cf_BranchEnd *e = &law->end;
+    cf_LawState r;
+    cf_KernelValues v;
+    double P, d, Pi, Xc, Fp;
+    int status;
+    if (law->has_table) {
+        /* the landing as the table has it: Pi at X = 0 from the initial state, then the
+         * state there with base - Pi */
+        cf_LawState t, s2 = *st;
+        status = follow(law, &initial_state, 0.0, &t);
+        if (status != CF_OK)
+            return status;
+        s2.base = st->base - t.work;
+        return follow(law, &s2, 0.0, out);
+    }
+    P = e->P_in;
+    d = e->d_in;
+    if (law->s.mode == CF_COMPLIANT) {
+        status = split(law, 0.0, e->a_in, e->P_in, e->d_in, &P, &d);
+        if (status != CF_OK)
+            return status;
+    }
+    Pi = jkr_potential(e->a_in, 1);
+    v.P = P;
+    v.dP = e->dP_in;
+    v.d = d;
+    v.dd = e->dd_in;
+    cf_control(law->s.mode, law->s.ik, &v, &Xc, &Fp);
+    r = *st;
+    r.in_contact = 1;
+    r.a = e->a_in;
+    r.has_x = 1;
+    r.x = 0.0;
+    r.P = P;
+    r.d = d;
+    r.S = e->dP_in / e->dd_in;
+    r.Fp = Fp;
+    r.work = st->released + st->base;
+    r.a_prev = 0.0;
+    r.has_x_prev = 0;
+    r.x_prev = 0.0;
+    r.base = st->base - Pi;
+    *out = r;
+    return CF_OK;
+}
+
+/* ContactLaw._out_of_contact */
+static void out_of_contact(const cf_LawState *st, double X, cf_LawState *out)
+{
+    cf_LawState r = *st;
+    r.in_contact = 0;
+    r.a = 0.0;
+    r.has_x = 1;
+    r.x = X;
+    r.P = r.d = r.S = r.Fp = 0.0;
+    r.a_prev = 0.0;
+    r.has_x_prev = 0;
+    r.x_prev = 0.0;
+    *out = r;
+}
+
+/* machine._count_event: events + 1, refused once the count would exceed CF_EVENTS_MAX */
+static int count_event(int events, int *out, char *msg, size_t n)
+{
+    size_t len = 0;
+    if (events >= CF_EVENTS_MAX) {
+        if (msg != NULL && n > 0)
+            msg[0] = '\0';
+        put_text(msg, n, &len, "the event counter is full (2147483647 jump-ins and "
+                               "pull-offs, the most an FMI Integer holds): reset the law to "
+                               "go on");
+        return CF_EVENTS_FULL;
+    }
+    *out = events + 1;
+    return CF_OK;
+}
+
+/* ContactLaw._advance (with _deferred's in-contact shortcut, the same function): the new
+ * state and this step's events for input X, a pure function of st and X */
+static int advance(cf_Law *law, const cf_LawState *st0, double X, cf_LawState *out,
+                   int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg, size_t n)
+{
+    const int adh = law->s.adhesive;
+    cf_LawState st = *st0;
+    int pass, status;
+    *n_events = 0;
+    if (st.in_contact && adh && law->prepared && X >= law->X_min && !(st.has_x && X == st.x))
+        return follow(law, &st, X, out);
+    if (st.has_x && X == st.x) {           /* cache: an unchanged input */
+        *out = st;
+        return CF_OK;
+    }
+    if (st.in_contact && adh && X >= law->X_min)
+        return follow(law, &st, X, out);
+    if (!st.in_contact && (adh ? X < 0.0 : X <= 0.0)) {
+        out_of_contact(&st, X, out);
+        return CF_OK;
+    }
+    status = prepare(law);
+    if (status != CF_OK)
+        return status;
+    if (!adh) {
+        if (X <= 0.0) {
+            if (st.in_contact)
+                st.work = st.released + st.base;     /* _to_zero: Pi(0) = 0 */
+            out_of_contact(&st, X, out);
+            return CF_OK;
+        }
+        return follow(law, &st, X, out);
+    }
+    for (pass = 0; pass < CF_MAX_STEP_EVENTS; ++pass) {
+        const cf_BranchEnd *e = &law->end;
+        if (!st.in_contact) {
+            if (X >= 0.0) {                 /* touch: jump in at the input 0 */
+                double en[3];
+                cf_LawState s2 = st;
+                status = jump_energy(law, 0, en);
+                if (status != CF_OK)
+                    return status;
+                status = count_event(st.events, &s2.events, msg, n);
+                if (status != CF_OK)
+                    return status;
+                s2.work = st.work + en[0];
+                s2.released = st.released + en[1];
+                s2.base = st.base + en[2];
+                s2.last_event = CF_EVENT_JUMP_IN;
+                status = landing(law, &s2, &st);
+                if (status != CF_OK)
+                    return status;
+                events[(*n_events)++] = CF_EVENT_JUMP_IN;
+                if (X == 0.0) {
+                    *out = st;
+                    return CF_OK;
+                }
+                continue;
+            }
+            out_of_contact(&st, X, out);
+            return CF_OK;
+        }
+        if (X >= e->X_min)
+            return follow(law, &st, X, out);
+        {   /* the step passes the branch end: move there, then pull off */
+            double b, en[3], released, base;
+            int count;
+            status = at_end(law, &st, &b);
+            if (status != CF_OK)
+                return status;
+            status = jump_energy(law, 1, en);
+            if (status != CF_OK)
+                return status;
+            status = count_event(st.events, &count, msg, n);
+            if (status != CF_OK)
+                return status;
+            events[(*n_events)++] = CF_EVENT_PULL_OFF;
+            released = st.released + en[1];
+            base = b + en[2];
+            st.in_contact = 0;
+            st.a = 0.0;
+            st.has_x = 1;
+            st.x = e->X_min;
+            st.P = st.d = st.S = st.Fp = 0.0;
+            st.work = released + base;
+            st.released = released;
+            st.events = count;
+            st.last_event = CF_EVENT_PULL_OFF;
+            st.a_prev = 0.0;
+            st.has_x_prev = 0;
+            st.x_prev = 0.0;
+            st.base = base;
+        }
+    }
+    return CF_NO_CONVERGENCE;   /* (the event loop settles within two passes) */
+}
+
+/* ContactLaw._output_values: the LawOutput of state st for the SI input x */
+static void output_values(const cf_Law *law, const cf_LawState *st, double x, cf_Output *o)
+{
+    const cf_Scales *s = &law->s;
+    const int inc = st->in_contact;
+    double radius = st->a * s->L;
+    if (s->mode == CF_DISPLACEMENT) {
+        o->force = st->P * s->F;
+        o->depth = x;
+    } else if (s->mode == CF_LOAD) {
+        o->force = inc ? x : 0.0;
+        o->depth = inc ? st->d * s->D : 0.0;
+    } else if (!inc) {
+        o->force = 0.0;
+        o->depth = x;
+    } else if (fabs(st->P) * s->ik <= fabs(st->d)) {   /* output._force_side */
+        o->force = st->P * s->F;
+        o->depth = x - o->force / s->k_si;
+    } else {
+        o->depth = st->d * s->D;
+        o->force = s->k_si * (x - o->depth);
+    }
+    o->radius = radius;
+    o->in_contact = inc;
+    o->events = st->events;
+    o->last_event = st->last_event;
+    o->stiffness = inc ? st->S * s->S : 0.0;
+    o->external_work = st->work * s->E;
+    o->energy_released = st->released * s->E;
+    o->omega = s->omega;
+    o->small_strain_ok = radius <= s->R5;
+    o->input = x;
+}
+
+int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                int *n_events, char *msg, size_t n)
+{
+    double X = x * law->s.in_scale;
+    cf_LawState st;
+    int status;
+    size_t len = 0;
+    if (msg != NULL && n > 0)
+        msg[0] = '\0';
+    if (!(-CF_X_MAX <= X && X <= CF_X_MAX)) {   /* NaN, inf or out of range */
+        if (!isfinite(x)) {
+            put_text(msg, n, &len, "input must be finite (got ");
+            put_repr(msg, n, &len, x);
+            put_text(msg, n, &len, ")");
+        } else {
+            char t[CF_NUM_TEXT];
+            const char *unit = law->s.mode == CF_LOAD ? "N" : "m";
+            put_text(msg, n, &len, "input out of range: |x| must be <= 1e+90 times the scale ");
+            cf_fmt_g(1.0 / law->s.in_scale, 6, t, sizeof t);
+            put_text(msg, n, &len, t);
+            put_text(msg, n, &len, " ");
+            put_text(msg, n, &len, unit);
+            put_text(msg, n, &len, " (got ");
+            put_repr(msg, n, &len, x);
+            put_text(msg, n, &len, " ");
+            put_text(msg, n, &len, unit);
+            put_text(msg, n, &len, ")");
+        }
+        return CF_BAD_INPUT;
+    }
+    status = advance(law, &law->st, X, &st, events, n_events, msg, n);
+    if (status != CF_OK)
+        return status;
+    law->st = st;
+    output_values(law, &st, x, out);
     return CF_OK;
 }

@@ -2,16 +2,31 @@
  *
  * Hui et al. (2015), sections 2-3.7 and 5: in contact the state lies on the adhesive
  * equilibrium branch G = W, (28a) and (33), in the units of kernel.h.  This first part
- * holds the law's state (LawState) and the in-contact step on the branch table
- * (ContactLaw._follow where the table reaches): radius, force, depth, the stiffness dP/dd
+ * holds the law's state (LawState), the in-contact step on the branch table
+ * (ContactLaw._follow where the table reaches: radius, force, depth, the stiffness dP/dd
  * along the branch and the work W_ext = E_released + (base + Pi(X)), which telescopes
- * along the branch.  The event loop, the closed-form and iterative paths and the state
- * blob come next (docs/native.md).  C99, no globals, no allocation, no I/O.
+ * along the branch), the JKR closed forms (sigma = 0), the iterative fallback beyond the
+ * table (solve.h, the work continuing the table's potential by branch_work), and the
+ * event loop of ContactLaw._advance: touch and jump-in at X = 0 with the jump's work and
+ * release booked, pull-off at the branch end, the event counter capped at 2^31 - 1.  The
+ * law runs as ContactLaw(..., branch_tables=True, cache=True) does, the FMU's law: the
+ * reference path of law/reference.py (branch_tables=False) is not ported.  The state blob
+ * comes next (docs/native.md).  C99, no globals, no allocation, no I/O.
  */
 #ifndef CONTACT_FMU_NATIVE_MACHINE_H
 #define CONTACT_FMU_NATIVE_MACHINE_H
 
 #include "branch.h"
+#include "parameters.h"
+#include "roots.h"
+#include "solve.h"
+
+#define CF_EVENTS_FULL 9     /* the event counter is full: the step refused, state kept */
+#define CF_BAD_INPUT 10      /* the input is not finite or beyond CF_X_MAX input scales */
+#define CF_X_MAX 1e90        /* machine.X_MAX */
+#define CF_EVENTS_MAX 2147483647   /* machine.EVENTS_MAX = 2^31 - 1 */
+#define CF_JKR_TOLERANCE 1e-13     /* machine.JKR_TOLERANCE */
+#define CF_MAX_STEP_EVENTS 8       /* the event loop's bound (8 passes) */
 
 /* events (machine.EVENT_NONE, EVENT_JUMP_IN, EVENT_PULL_OFF) */
 #define CF_EVENT_NONE 0
@@ -47,5 +62,49 @@ typedef struct cf_LawState {
  * (the caller falls back to the iterative path).  k = k~ and ik = 1/k~ (compliant). */
 int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, double ik,
                     const cf_LawState *st, double X, cf_LawState *out, int *covered);
+
+/* One parameter set's law: scales, kernel, branch end, jump energies (made once, at the
+ * first step that reaches the branch, as ContactLaw._prepare) and the state.  The branch
+ * table's storage is the caller's (tab), provided once; nothing is allocated here. */
+typedef struct cf_Law {
+    cf_Scales s;
+    cf_Kernel kern;
+    int prepared;          /* the branch end (and the table) made */
+    int closed;            /* JKR closed forms replace the tables (sigma = 0, not compliant) */
+    int has_table;         /* tab holds this law's table */
+    cf_BranchEnd end;
+    double X_min;          /* the branch end's input (0 until prepared) */
+    int have_energy[2];    /* jump energies computed: [0] jump-in, [1] pull-off */
+    double energy[2][3];   /* (work, release, net) */
+    cf_LawState st;
+    cf_BranchTable *tab;
+} cf_Law;
+
+/* The LawOutput of a step [SI]: force, radius, depth, in_contact, events, last_event,
+ * stiffness, external_work, energy_released, omega, small_strain_ok, input. */
+typedef struct cf_Output {
+    double force, radius, depth;
+    int in_contact, events, last_event;
+    double stiffness, external_work, energy_released, omega;
+    int small_strain_ok;
+    double input;
+} cf_Output;
+
+/* ContactLaw(ContactParameters(*p), mode, support_stiffness, jkr_fast_path): checks as
+ * cf_law_scales (CF_BAD_PARAMETER with the Python's message), then the kernel (the JKR
+ * factors when jkr_fast_path and the beta-factors differ from JKR by at most
+ * CF_JKR_TOLERANCE on a^ >= 0.25) and the initial state.  tab: storage for the branch
+ * table (cf_branch_table_size() bytes), kept by the law. */
+int cf_law_init(cf_Law *law, const cf_Parameters *p, int mode, double support_stiffness,
+                int jkr_fast_path, cf_BranchTable *tab, char *msg, size_t n);
+
+/* ContactLaw.reset: out of contact, approaching from far away, no work. */
+void cf_law_reset(cf_Law *law);
+
+/* ContactLaw.step(x): advance to input x (d [m], P [N] or z [m]), the output in *out and
+ * this step's events in events[0 .. *n_events - 1].  A refused step (CF_BAD_INPUT with the
+ * Python's message, CF_EVENTS_FULL, or a failing computation's status) changes nothing. */
+int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                int *n_events, char *msg, size_t n);
 
 #endif
