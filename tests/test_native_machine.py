@@ -216,3 +216,51 @@ def test_a_full_event_counter_refuses_the_jump_with_the_pythons_message(core):
     assert claw.step(1e-9) == (cc.EVENTS_FULL, msg)
     assert claw.law.st.in_contact == 0 and claw.law.st.events == EVENTS_MAX
     assert claw.step(-1e-9)[0] != cc.EVENTS_FULL      # out of contact: no jump, no count
+
+
+def c_respond(claw, x):
+    out, ev, n = cc.Output(), (ctypes.c_int * 8)(), ctypes.c_int()
+    buf = ctypes.create_string_buffer(cc.MESSAGE_SIZE)
+    status = claw.core.cf_law_respond(byref(claw.law), x, byref(out), ev, byref(n), buf,
+                                      cc.MESSAGE_SIZE)
+    if status != cc.OK:
+        return status, buf.value.decode()
+    vals = tuple(getattr(out, f) for f in OUT_FIELDS)
+    vals = vals[:3] + (bool(vals[3]), vals[4], cc.EVENTS[vals[5]]) + vals[6:10] + (
+        bool(vals[10]), vals[11])
+    return vals, tuple(cc.EVENTS[e] for e in ev[:n.value])
+
+
+ops = st.lists(st.tuples(st.sampled_from(["peek", "step", "commit"]), st.integers(0, 5)),
+               min_size=1, max_size=30)
+
+
+@settings(max_examples=150, deadline=None)
+@given(p=parameter_sets(), walk=walks, script=ops)
+def test_respond_commit_and_step_are_python_bit_for_bit(core, p, walk, script):
+    """Any order of respond (peek), commit and step, at repeated and fresh inputs of a
+    walk: the same outputs and events as ContactLaw.peek / commit / step, and commit
+    commits exactly when the Python's does."""
+    law = make_law(p)
+    xs = inputs_of(p, walk, law)
+    claw = CLaw(core, p)
+    for op, j in script:
+        x = xs[j % len(xs)]
+        if op == "commit":
+            pk = law._peeked
+            assert bool(core.cf_law_commit(byref(claw.law))) == \
+                (law.commit(pk[1]) if pk is not None else False)
+            continue
+        if op == "peek":
+            try:
+                o = law.peek(x)
+                want = (tuple(getattr(o, f) for f in OUT_FIELDS), tuple(o.step_events))
+            except ValueError as exc:
+                want = (None, str(exc))
+            got = c_respond(claw, x)
+        else:
+            want, got = py_step(law, x), claw.step(x)
+        if want[0] is None:
+            assert got[1] == want[1]
+        else:
+            assert (as_bits(got[0]), got[1]) == (as_bits(want[0]), want[1]), (op, x)

@@ -119,7 +119,9 @@ class Law(ctypes.Structure):
     _fields_ = [("s", Scales), ("kern", Kernel), ("prepared", c_int), ("closed", c_int),
                 ("has_table", c_int), ("end", BranchEnd), ("X_min", c_double),
                 ("have_energy", c_int * 2), ("energy", (c_double * 3) * 2),
-                ("st", LawState), ("tab", P(BranchTable))]
+                ("st", LawState), ("tab", P(BranchTable)), ("peeked", c_int),
+                ("peek_X", c_double), ("peek_st", LawState), ("peek_events", c_int * 8),
+                ("peek_n", c_int)]
 
 
 class Output(ctypes.Structure):
@@ -192,6 +194,9 @@ _SIGNATURES = {
     "cf_law_reset": (None, [P(Law)]),
     "cf_law_step": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int), ctypes.c_char_p,
                             ctypes.c_size_t]),
+    "cf_law_respond": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
+                               ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_commit": (c_int, [P(Law)]),
     "cf_follow_table": (c_int, [P(BranchTable), P(BranchEnd), c_double, c_double,
                                 P(LawState), c_double, P(LawState), P(c_int)]),
 }

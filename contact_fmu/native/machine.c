@@ -190,12 +190,14 @@ int cf_law_init(cf_Law *law, const cf_Parameters *p, int mode, double support_st
     law->have_energy[0] = law->have_energy[1] = 0;
     law->tab = tab;
     law->st = initial_state;
+    law->peeked = 0;
     return CF_OK;
 }
 
 void cf_law_reset(cf_Law *law)
 {
     law->st = initial_state;
+    law->peeked = 0;
 }
 
 /* ContactLaw._prepare: branch end, touch landing and branch table, once per parameter set */
@@ -625,35 +627,63 @@ static void output_values(const cf_Law *law, const cf_LawState *st, double x, cf
     o->input = x;
 }
 
-int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
-                int *n_events, char *msg, size_t n)
+/* the input x as a step takes it (ContactLaw._normalize), or CF_BAD_INPUT with the
+ * Python's message */
+static int normalized_input(const cf_Law *law, double x, double *X_out, char *msg, size_t n)
 {
     double X = x * law->s.in_scale;
-    cf_LawState st;
-    int status;
     size_t len = 0;
     if (msg != NULL && n > 0)
         msg[0] = '\0';
-    if (!(-CF_X_MAX <= X && X <= CF_X_MAX)) {   /* NaN, inf or out of range */
-        if (!isfinite(x)) {
-            put_text(msg, n, &len, "input must be finite (got ");
-            put_repr(msg, n, &len, x);
-            put_text(msg, n, &len, ")");
-        } else {
-            char t[CF_NUM_TEXT];
-            const char *unit = law->s.mode == CF_LOAD ? "N" : "m";
-            put_text(msg, n, &len, "input out of range: |x| must be <= 1e+90 times the scale ");
-            cf_fmt_g(1.0 / law->s.in_scale, 6, t, sizeof t);
-            put_text(msg, n, &len, t);
-            put_text(msg, n, &len, " ");
-            put_text(msg, n, &len, unit);
-            put_text(msg, n, &len, " (got ");
-            put_repr(msg, n, &len, x);
-            put_text(msg, n, &len, " ");
-            put_text(msg, n, &len, unit);
-            put_text(msg, n, &len, ")");
+    if (-CF_X_MAX <= X && X <= CF_X_MAX) {
+        *X_out = X;
+        return CF_OK;
+    }
+    if (!isfinite(x)) {   /* NaN or inf */
+        put_text(msg, n, &len, "input must be finite (got ");
+        put_repr(msg, n, &len, x);
+        put_text(msg, n, &len, ")");
+    } else {
+        char t[CF_NUM_TEXT];
+        const char *unit = law->s.mode == CF_LOAD ? "N" : "m";
+        put_text(msg, n, &len, "input out of range: |x| must be <= 1e+90 times the scale ");
+        cf_fmt_g(1.0 / law->s.in_scale, 6, t, sizeof t);
+        put_text(msg, n, &len, t);
+        put_text(msg, n, &len, " ");
+        put_text(msg, n, &len, unit);
+        put_text(msg, n, &len, " (got ");
+        put_repr(msg, n, &len, x);
+        put_text(msg, n, &len, " ");
+        put_text(msg, n, &len, unit);
+        put_text(msg, n, &len, ")");
+    }
+    return CF_BAD_INPUT;
+}
+
+static void copy_events(const int *from, int n_from, int *to, int *n_to)
+{
+    int i;
+    for (i = 0; i < n_from; ++i)
+        to[i] = from[i];
+    *n_to = n_from;
+}
+
+int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                int *n_events, char *msg, size_t n)
+{
+    cf_LawState st;
+    double X;
+    int status = normalized_input(law, x, &X, msg, n);
+    if (status != CF_OK)
+        return status;
+    if (law->peeked) {                  /* ContactLaw.step: a peeked step is committed */
+        law->peeked = 0;
+        if (law->peek_X == X) {
+            law->st = law->peek_st;
+            copy_events(law->peek_events, law->peek_n, events, n_events);
+            output_values(law, &law->st, x, out);
+            return CF_OK;
         }
-        return CF_BAD_INPUT;
     }
     status = advance(law, &law->st, X, &st, events, n_events, msg, n);
     if (status != CF_OK)
@@ -661,4 +691,36 @@ int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EV
     law->st = st;
     output_values(law, &st, x, out);
     return CF_OK;
+}
+
+int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                   int *n_events, char *msg, size_t n)
+{
+    cf_LawState st;
+    int ev[CF_MAX_STEP_EVENTS], n_ev = 0;
+    double X;
+    int status = normalized_input(law, x, &X, msg, n);
+    if (status != CF_OK)
+        return status;
+    if (!(law->peeked && law->peek_X == X)) {
+        status = advance(law, &law->st, X, &st, ev, &n_ev, msg, n);
+        if (status != CF_OK)
+            return status;
+        law->peeked = 1;
+        law->peek_X = X;
+        law->peek_st = st;
+        copy_events(ev, n_ev, law->peek_events, &law->peek_n);
+    }
+    copy_events(law->peek_events, law->peek_n, events, n_events);
+    output_values(law, &law->peek_st, x, out);
+    return CF_OK;
+}
+
+int cf_law_commit(cf_Law *law)
+{
+    if (!law->peeked)
+        return 0;
+    law->st = law->peek_st;
+    law->peeked = 0;
+    return 1;
 }

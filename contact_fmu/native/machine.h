@@ -78,6 +78,11 @@ typedef struct cf_Law {
     double energy[2][3];   /* (work, release, net) */
     cf_LawState st;
     cf_BranchTable *tab;
+    /* the response to the last cf_law_respond, not committed (ContactLaw._peeked) */
+    int peeked;
+    double peek_X;
+    cf_LawState peek_st;
+    int peek_events[CF_MAX_STEP_EVENTS], peek_n;
 } cf_Law;
 
 /* The LawOutput of a step [SI]: force, radius, depth, in_contact, events, last_event,
@@ -106,5 +111,15 @@ void cf_law_reset(cf_Law *law);
  * Python's message, CF_EVENTS_FULL, or a failing computation's status) changes nothing. */
 int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
                 int *n_events, char *msg, size_t n);
+
+/* ContactLaw.respond/peek: the output that input x would give, without committing it; the
+ * same input again returns it from the cache, and cf_law_step or cf_law_commit at it
+ * commits it without recomputing.  Refusals as cf_law_step (nothing changes). */
+int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                   int *n_events, char *msg, size_t n);
+
+/* ContactLaw.commit: commit the last response if nothing has been stepped since; returns 1
+ * if committed, 0 (nothing changed) otherwise. */
+int cf_law_commit(cf_Law *law);
 
 #endif
