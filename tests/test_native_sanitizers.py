@@ -4,7 +4,8 @@ The core is compiled with AddressSanitizer and UndefinedBehaviorSanitizer
 (contact_fmu.native.build.SANITIZE_FLAGS: float-cast-overflow included, every report
 fatal) into a ctypes library, and the tests that drive it against the Python
 (test_native_tables.py, test_native_theory.py, test_native_energy.py,
-test_native_parameters.py, test_native_branch.py, test_native_machine.py) run again in a child
+test_native_parameters.py, test_native_branch.py, test_native_machine.py,
+test_native_state.py) run again in a child
 pytest with that library (CONTACT_FMU_NATIVE_LIB) and the sanitizer runtimes preloaded into the interpreter.
 Leak detection is off in the child because CPython itself keeps memory at exit; the core
 allocates nothing (test_native_tables.py checks its symbols).  Skipped, with the reason,
@@ -35,6 +36,7 @@ RERUN = [
     "tests/test_native_parameters.py",
     "tests/test_native_branch.py",
     "tests/test_native_machine.py",
+    "tests/test_native_state.py",
 ]
 
 

@@ -18,7 +18,9 @@ P = ctypes.POINTER
 
 #: status codes of the core (tables.h, roots.h, theory.h, energy.h)
 (OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER,
- BAD_PARAMETER, EVENTS_FULL, BAD_INPUT) = range(11)
+ BAD_PARAMETER, EVENTS_FULL, BAD_INPUT, BAD_STATE) = range(12)
+#: machine.h's state blob size
+STATE_SIZE = 180
 #: the size of a message buffer that holds every message in full (parameters.h)
 MESSAGE_SIZE = 320
 #: jump kinds of cf_jump_energy (energy.h)
@@ -116,7 +118,7 @@ class LawState(ctypes.Structure):
 
 
 class Law(ctypes.Structure):
-    _fields_ = [("s", Scales), ("kern", Kernel), ("prepared", c_int), ("closed", c_int),
+    _fields_ = [("p", Parameters), ("s", Scales), ("kern", Kernel), ("prepared", c_int), ("closed", c_int),
                 ("has_table", c_int), ("end", BranchEnd), ("X_min", c_double),
                 ("have_energy", c_int * 2), ("energy", (c_double * 3) * 2),
                 ("st", LawState), ("tab", P(BranchTable)), ("peeked", c_int),
@@ -197,6 +199,9 @@ _SIGNATURES = {
     "cf_law_respond": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
                                ctypes.c_char_p, ctypes.c_size_t]),
     "cf_law_commit": (c_int, [P(Law)]),
+    "cf_law_get_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_set_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p,
+                                 ctypes.c_size_t]),
     "cf_follow_table": (c_int, [P(BranchTable), P(BranchEnd), c_double, c_double,
                                 P(LawState), c_double, P(LawState), P(c_int)]),
 }

@@ -3,6 +3,7 @@
 #include "machine.h"
 
 #include <math.h>
+#include <stdint.h>
 
 #include "numfmt.h"
 
@@ -182,6 +183,7 @@ int cf_law_init(cf_Law *law, const cf_Parameters *p, int mode, double support_st
         }
     }
     law->s = s;
+    law->p = *p;
     cf_kernel_init(&law->kern, w, s.adhesive, jkr);
     law->prepared = 0;
     law->closed = 0;
@@ -723,4 +725,332 @@ int cf_law_commit(cf_Law *law)
     law->st = law->peek_st;
     law->peeked = 0;
     return 1;
+}
+
+/* ---------------------------------------------------------------------------------------
+ * The state blob
+ * --------------------------------------------------------------------------------------- */
+#define STATE_RTOL 1e-12     /* machine._STATE_RTOL */
+#define STATE_RTOL_S 1e-9    /* machine._STATE_RTOL_S */
+#define STATE_BODY (CF_STATE_SIZE - 8)
+
+typedef union {
+    double d;
+    uint64_t u;
+} Bits64;
+
+static void put_u32(unsigned char *b, size_t *at, uint32_t v)
+{
+    int i;
+    for (i = 0; i < 4; ++i)
+        b[(*at)++] = (unsigned char)(v >> (8 * i));
+}
+
+static void put_u64(unsigned char *b, size_t *at, uint64_t v)
+{
+    int i;
+    for (i = 0; i < 8; ++i)
+        b[(*at)++] = (unsigned char)(v >> (8 * i));
+}
+
+static void put_f64(unsigned char *b, size_t *at, double v)
+{
+    Bits64 x;
+    x.d = v;
+    put_u64(b, at, x.u);
+}
+
+static uint32_t get_u32(const unsigned char *b, size_t *at)
+{
+    uint32_t v = 0;
+    int i;
+    for (i = 0; i < 4; ++i)
+        v |= (uint32_t)b[(*at)++] << (8 * i);
+    return v;
+}
+
+static uint64_t get_u64(const unsigned char *b, size_t *at)
+{
+    uint64_t v = 0;
+    int i;
+    for (i = 0; i < 8; ++i)
+        v |= (uint64_t)b[(*at)++] << (8 * i);
+    return v;
+}
+
+static double get_f64(const unsigned char *b, size_t *at)
+{
+    Bits64 x;
+    x.u = get_u64(b, at);
+    return x.d;
+}
+
+static uint64_t fnv1a(const unsigned char *b, size_t n)
+{
+    uint64_t h = 14695981039346656037u;
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        h ^= b[i];
+        h *= 1099511628211u;
+    }
+    return h;
+}
+
+/* ContactLaw._fingerprint: the mode and the SI parameters */
+static void fingerprint(const cf_Law *law, double fp[6])
+{
+    fp[0] = law->p.radius;
+    fp[1] = law->p.shear_modulus;
+    fp[2] = law->p.surface_tension;
+    fp[3] = law->p.work_of_adhesion;
+    fp[4] = law->p.poisson_ratio;
+    fp[5] = law->s.k_si;
+}
+
+int cf_law_get_state(const cf_Law *law, unsigned char *buf, size_t n)
+{
+    const cf_LawState *st = &law->st;
+    double fp[6];
+    size_t at = 0;
+    int i;
+    if (buf == NULL || n < CF_STATE_SIZE)
+        return CF_BAD_STATE;
+    buf[at++] = 'C';
+    buf[at++] = 'F';
+    buf[at++] = 'L';
+    buf[at++] = 'S';
+    put_u32(buf, &at, CF_STATE_VERSION);
+    put_u32(buf, &at, CF_STATE_SIZE);
+    put_u32(buf, &at, (uint32_t)law->s.mode);
+    fingerprint(law, fp);
+    for (i = 0; i < 6; ++i)
+        put_f64(buf, &at, fp[i]);
+    put_u32(buf, &at, (uint32_t)st->in_contact);
+    put_u32(buf, &at, (uint32_t)st->has_x);
+    put_u32(buf, &at, (uint32_t)st->has_x_prev);
+    put_u32(buf, &at, (uint32_t)st->events);
+    put_u32(buf, &at, (uint32_t)st->last_event);
+    put_f64(buf, &at, st->a);
+    put_f64(buf, &at, st->has_x ? st->x : 0.0);
+    put_f64(buf, &at, st->P);
+    put_f64(buf, &at, st->d);
+    put_f64(buf, &at, st->S);
+    put_f64(buf, &at, st->Fp);
+    put_f64(buf, &at, st->work);
+    put_f64(buf, &at, st->released);
+    put_f64(buf, &at, st->a_prev);
+    put_f64(buf, &at, st->has_x_prev ? st->x_prev : 0.0);
+    put_f64(buf, &at, st->base);
+    put_u64(buf, &at, fnv1a(buf, STATE_BODY));
+    return CF_OK;
+}
+
+/* "state field {name} {why} (got {v})", with "{why} ({ref!r})" when has_ref */
+static int bad_field_ref(char *msg, size_t n, const char *name, const char *why, int has_ref,
+                         double ref, double v)
+{
+    size_t len = 0;
+    if (msg != NULL && n > 0)
+        msg[0] = '\0';
+    put_text(msg, n, &len, "state field ");
+    put_text(msg, n, &len, name);
+    put_text(msg, n, &len, " ");
+    put_text(msg, n, &len, why);
+    if (has_ref) {
+        put_text(msg, n, &len, " (");
+        put_repr(msg, n, &len, ref);
+        put_text(msg, n, &len, ")");
+    }
+    put_text(msg, n, &len, " (got ");
+    put_repr(msg, n, &len, v);
+    put_text(msg, n, &len, ")");
+    return CF_BAD_STATE;
+}
+
+static int bad_field(char *msg, size_t n, const char *name, const char *why, double v)
+{
+    return bad_field_ref(msg, n, name, why, 0, 0.0, v);
+}
+
+static int bad_state(char *msg, size_t n, const char *why)
+{
+    size_t len = 0;
+    if (msg != NULL && n > 0)
+        msg[0] = '\0';
+    put_text(msg, n, &len, why);
+    return CF_BAD_STATE;
+}
+
+/* _checked_state's number(): finite, finite times its SI scale, >= low */
+static int number(char *msg, size_t n, const char *name, double x, double scale, double low)
+{
+    const double big = 1.7976931348623157e308;
+    if (!(-big <= x * scale && x * scale <= big && -big <= x && x <= big))
+        return bad_field(msg, n, name, "must be finite (in SI units too)", x);
+    if (x < low)
+        return bad_field(msg, n, name, "must be >= 0", x);
+    return CF_OK;
+}
+
+/* _checked_state's input_or_none(): absent, or a finite number within +-CF_X_MAX */
+static int input_or_none(char *msg, size_t n, const char *name, int has, double x)
+{
+    int status;
+    if (!has)
+        return CF_OK;
+    status = number(msg, n, name, x, 1.0, -HUGE_VAL);
+    if (status != CF_OK)
+        return status;
+    if (!(-CF_X_MAX <= x && x <= CF_X_MAX))
+        return bad_field(msg, n, name, "must lie within \xc2\xb1" "1e+90 input scales", x);
+    return CF_OK;
+}
+
+/* machine._check_on_branch: the state's values are the branch's at its input */
+static int check_on_branch(cf_Law *law, const cf_LawState *st, char *msg, size_t n)
+{
+    static const char *const names[4] = {"a", "P", "d", "S"};
+    cf_LawState ref;
+    double a, v[4], r[4], m[4];
+    int i, status = follow(law, st, st->x, &ref);
+    if (status != CF_OK)
+        return bad_state(msg, n, "state in contact has no branch point at its input");
+    a = ref.a;
+    v[0] = st->a;
+    v[1] = st->P;
+    v[2] = st->d;
+    v[3] = st->S;
+    r[0] = ref.a;
+    r[1] = ref.P;
+    r[2] = ref.d;
+    r[3] = ref.S;
+    m[0] = 0.0;
+    m[1] = pow(a, 3.0) + pow(a, 1.5);
+    m[2] = a * a + pow(a, 0.5);
+    m[3] = a + 1.0;
+    for (i = 0; i < 4; ++i) {
+        double rtol = i == 3 ? STATE_RTOL_S : STATE_RTOL;
+        if (!(fabs(v[i] - r[i]) <= rtol * (fabs(v[i]) + fabs(r[i]) + m[i])))
+            return bad_field_ref(msg, n, names[i], "is not the branch's at the state's input",
+                                 1, r[i], v[i]);
+    }
+    if (!(fabs(st->work - ref.work) <= STATE_RTOL * (fabs(st->work) + fabs(st->released) +
+                                                      fabs(st->base))))
+        return bad_field_ref(msg, n, "work", "is not released + base + the branch potential",
+                             1, ref.work, st->work);
+    return CF_OK;
+}
+
+int cf_law_set_state(cf_Law *law, const unsigned char *buf, size_t n, char *msg,
+                     size_t msg_n)
+{
+    const cf_Scales *s = &law->s;
+    cf_LawState st;
+    double fp[6], own[6], touch;
+    uint32_t flags[5], mode;
+    size_t at = 4;
+    int i, status;
+    if (buf == NULL)
+        return bad_state(msg, msg_n, "state is not a ContactLaw state: no bytes");
+    if (n != CF_STATE_SIZE || buf[0] != 'C' || buf[1] != 'F' || buf[2] != 'L' || buf[3] != 'S')
+        return bad_state(msg, msg_n, "state is not a ContactLaw state: not a contact_fmu "
+                                     "state blob of 180 bytes");
+    if (get_u32(buf, &at) != CF_STATE_VERSION || get_u32(buf, &at) != CF_STATE_SIZE)
+        return bad_state(msg, msg_n, "state version must be 1");
+    at = STATE_BODY;
+    if (get_u64(buf, &at) != fnv1a(buf, STATE_BODY))
+        return bad_state(msg, msg_n, "state is corrupt: its checksum does not match");
+    at = 12;
+    mode = get_u32(buf, &at);
+    for (i = 0; i < 6; ++i)
+        fp[i] = get_f64(buf, &at);
+    fingerprint(law, own);
+    for (i = 0; i < 6; ++i) {
+        Bits64 x, y;
+        x.d = fp[i];
+        y.d = own[i];
+        if (x.u != y.u)
+            break;
+    }
+    if (mode != (uint32_t)s->mode || i < 6)
+        return bad_state(msg, msg_n, "state belongs to a law with other parameters or "
+                                     "control");
+    for (i = 0; i < 5; ++i)
+        flags[i] = get_u32(buf, &at);
+    st.in_contact = (int)flags[0];
+    st.has_x = (int)flags[1];
+    st.has_x_prev = (int)flags[2];
+    st.a = get_f64(buf, &at);
+    st.x = get_f64(buf, &at);
+    st.P = get_f64(buf, &at);
+    st.d = get_f64(buf, &at);
+    st.S = get_f64(buf, &at);
+    st.Fp = get_f64(buf, &at);
+    st.work = get_f64(buf, &at);
+    st.released = get_f64(buf, &at);
+    st.a_prev = get_f64(buf, &at);
+    st.x_prev = get_f64(buf, &at);
+    st.base = get_f64(buf, &at);
+    if (flags[0] > 1)
+        return bad_field(msg, msg_n, "in_contact", "must be true or false", (double)flags[0]);
+    if (flags[1] > 1 || flags[2] > 1)
+        return bad_state(msg, msg_n, "state field x or x_prev: its presence flag must be 0 "
+                                     "or 1");
+    if (flags[3] > CF_EVENTS_MAX)
+        return bad_field(msg, msg_n, "events", "must be an integer within 0 \xe2\x80\xa6 "
+                         "2147483647", (double)flags[3]);
+    st.events = (int)flags[3];
+    if (flags[4] > 2)
+        return bad_field(msg, msg_n, "last_event", "must be one of none, jump_in, pull_off",
+                         (double)flags[4]);
+    st.last_event = (int)flags[4];
+    if ((st.events == 0) != (st.last_event == CF_EVENT_NONE))
+        return bad_field(msg, msg_n, "events", "must be 0 exactly when last_event is 'none'",
+                         (double)st.events);
+    /* in the order of the Python's LawState(...) construction */
+    if ((status = number(msg, msg_n, "a", st.a, s->L, 0.0)) != CF_OK ||
+        (status = input_or_none(msg, msg_n, "x", st.has_x, st.x)) != CF_OK ||
+        (status = number(msg, msg_n, "P", st.P, s->F, -HUGE_VAL)) != CF_OK ||
+        (status = number(msg, msg_n, "d", st.d, s->D, -HUGE_VAL)) != CF_OK ||
+        (status = number(msg, msg_n, "S", st.S, s->S, -HUGE_VAL)) != CF_OK ||
+        (status = number(msg, msg_n, "Fp", st.Fp, 1.0, -HUGE_VAL)) != CF_OK ||
+        (status = number(msg, msg_n, "work", st.work, s->E, -HUGE_VAL)) != CF_OK ||
+        (status = number(msg, msg_n, "released", st.released, s->E, -HUGE_VAL)) != CF_OK ||
+        (status = number(msg, msg_n, "a_prev", st.a_prev, s->L, 0.0)) != CF_OK ||
+        (status = input_or_none(msg, msg_n, "x_prev", st.has_x_prev, st.x_prev)) != CF_OK ||
+        (status = number(msg, msg_n, "base", st.base, s->E, -HUGE_VAL)) != CF_OK)
+        return status;
+    if (!st.has_x)
+        st.x = 0.0;
+    if (!st.has_x_prev)
+        st.x_prev = 0.0;
+    touch = s->adhesive ? 0.0 : 5e-324;     /* the smallest input in contact */
+    if (!st.in_contact) {
+        if (st.a != 0.0 || st.P != 0.0 || st.d != 0.0 || st.S != 0.0 || st.Fp != 0.0 ||
+            st.a_prev != 0.0 || st.has_x_prev)
+            return bad_state(msg, msg_n, "state out of contact with a nonzero radius, force, "
+                                         "depth, stiffness or predictor (every path sets "
+                                         "them to 0)");
+        if (st.has_x && st.x >= touch)
+            return bad_field(msg, msg_n, "x", "must be below the touch input out of contact",
+                             st.x);
+    } else {
+        if (!st.has_x || !(st.a > 0.0))
+            return bad_state(msg, msg_n, "state in contact without an input or a positive "
+                                         "radius");
+        status = prepare(law);
+        if (status != CF_OK)
+            return bad_state(msg, msg_n, "state in contact: the branch could not be made");
+        if (st.x < (s->adhesive ? law->X_min : touch))
+            return bad_field(msg, msg_n, "x", "must be an input the branch reaches (in "
+                             "contact, at or above its end)", st.x);
+        status = check_on_branch(law, &st, msg, msg_n);
+        if (status != CF_OK)
+            return status;
+    }
+    law->st = st;
+    law->peeked = 0;
+    if (msg != NULL && msg_n > 0)
+        msg[0] = '\0';
+    return CF_OK;
 }

@@ -67,6 +67,7 @@ int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, doub
  * first step that reaches the branch, as ContactLaw._prepare) and the state.  The branch
  * table's storage is the caller's (tab), provided once; nothing is allocated here. */
 typedef struct cf_Law {
+    cf_Parameters p;       /* the SI parameters (the state blob's fingerprint) */
     cf_Scales s;
     cf_Kernel kern;
     int prepared;          /* the branch end (and the table) made */
@@ -121,5 +122,31 @@ int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP
 /* ContactLaw.commit: commit the last response if nothing has been stepped since; returns 1
  * if committed, 0 (nothing changed) otherwise. */
 int cf_law_commit(cf_Law *law);
+
+/* ---- the state blob ------------------------------------------------------------------
+ * A versioned, self-checking byte string of the law's state (ContactLaw.get_state /
+ * set_state), the same on every platform: "CFLS", the version, the size, the fingerprint
+ * (mode and the SI parameters, k = inf unless compliant), the LawState fields, then an
+ * FNV-1a 64 checksum of all bytes before it; integers as little-endian 32-bit, doubles as
+ * their IEEE bits, little-endian 64-bit. */
+#define CF_BAD_STATE 11                 /* a state blob refused: the message says why */
+#define CF_STATE_VERSION 1
+#define CF_STATE_SIZE 180
+
+/* the blob of the law's committed state into buf (n >= CF_STATE_SIZE); CF_BAD_STATE if
+ * buf is NULL or too small */
+int cf_law_get_state(const cf_Law *law, unsigned char *buf, size_t n);
+
+/* Restore a blob from cf_law_get_state of a law with the same parameters and mode.  Checked
+ * before anything changes, as ContactLaw._checked_state checks its dict: size, magic,
+ * version, checksum, fingerprint (bit for bit), flags 0 or 1, events within 0 ...
+ * CF_EVENTS_MAX and 0 exactly while last_event is none, every number finite and finite in
+ * SI units, radii >= 0, inputs within +-CF_X_MAX; out of contact the branch fields zero and
+ * the input below the touch; in contact a positive radius at an input the branch reaches,
+ * with the branch's radius, force, depth (1e-12), stiffness (1e-9) and work (1e-12) there.
+ * CF_BAD_STATE with a message naming the field, the law unchanged (its parameter caches
+ * may be built). */
+int cf_law_set_state(cf_Law *law, const unsigned char *buf, size_t n, char *msg,
+                     size_t msg_n);
 
 #endif
