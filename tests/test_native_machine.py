@@ -201,6 +201,21 @@ def test_a_refused_input_has_the_pythons_message_and_changes_nothing(core, contr
     run_both(core, p, [0.5 * input_scale(p, control), x, 0.25 * input_scale(p, control)])
 
 
+def test_inputs_that_normalize_alike_answer_with_the_first_peeks_output(core):
+    """Regression: 5e-324 N and 0 N both normalize to X = 0 (load control, W = 0): the
+    second peek and the step after it give the first peek's output, input included."""
+    p = {"R": 1.0, "mu": 1.0, "nu": 0.0, "sigma": 0.0, "W": 0.0, "control": "load",
+         "jkr_fast_path": False}
+    law, claw = make_law(p), CLaw(core, p)
+    assert law.normalized_input(5e-324) == law.normalized_input(0.0) == 0.0
+    for x in (5e-324, 0.0):
+        o = law.peek(x)
+        assert as_bits(c_respond(claw, x)[0]) == as_bits(tuple(getattr(o, f)
+                                                                for f in OUT_FIELDS))
+    assert as_bits(claw.step(0.0)[0]) == as_bits(py_step(law, 0.0)[0])
+    assert claw.step(0.0)[0][-1] == 0.0 == py_step(law, 0.0)[0][-1]   # committed: fresh
+
+
 def test_a_full_event_counter_refuses_the_jump_with_the_pythons_message(core):
     """The count is capped at 2^31 - 1 (an FMI Integer): the jump that would pass it is
     refused, the state kept, as machine._count_event does."""
@@ -240,7 +255,8 @@ ops = st.lists(st.tuples(st.sampled_from(["peek", "step", "commit"]), st.integer
 def test_respond_commit_and_step_are_python_bit_for_bit(core, p, walk, script):
     """Any order of respond (peek), commit and step, at repeated and fresh inputs of a
     walk: the same outputs and events as ContactLaw.peek / commit / step, and commit
-    commits exactly when the Python's does."""
+    commits exactly when the Python's does (two SI inputs that normalize to the same X,
+    such as 5e-324 and 0 in load control, answer with the first one's cached output)."""
     law = make_law(p)
     xs = inputs_of(p, walk, law)
     claw = CLaw(core, p)

@@ -122,7 +122,7 @@ class Law(ctypes.Structure):
                 ("has_table", c_int), ("end", BranchEnd), ("X_min", c_double),
                 ("have_energy", c_int * 2), ("energy", (c_double * 3) * 2),
                 ("st", LawState), ("tab", P(BranchTable)), ("peeked", c_int),
-                ("peek_X", c_double), ("peek_st", LawState), ("peek_events", c_int * 8),
+                ("peek_X", c_double), ("peek_x", c_double), ("peek_st", LawState), ("peek_events", c_int * 8),
                 ("peek_n", c_int)]
 
 

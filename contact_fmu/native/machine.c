@@ -683,7 +683,7 @@ int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EV
         if (law->peek_X == X) {
             law->st = law->peek_st;
             copy_events(law->peek_events, law->peek_n, events, n_events);
-            output_values(law, &law->st, x, out);
+            output_values(law, &law->st, law->peek_x, out);   /* the peeked output */
             return CF_OK;
         }
     }
@@ -710,11 +710,12 @@ int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP
             return status;
         law->peeked = 1;
         law->peek_X = X;
+        law->peek_x = x;
         law->peek_st = st;
         copy_events(ev, n_ev, law->peek_events, &law->peek_n);
     }
     copy_events(law->peek_events, law->peek_n, events, n_events);
-    output_values(law, &law->peek_st, x, out);
+    output_values(law, &law->peek_st, law->peek_x, out);
     return CF_OK;
 }
 

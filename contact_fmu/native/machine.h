@@ -81,7 +81,7 @@ typedef struct cf_Law {
     cf_BranchTable *tab;
     /* the response to the last cf_law_respond, not committed (ContactLaw._peeked) */
     int peeked;
-    double peek_X;
+    double peek_X, peek_x;  /* its normalized and its SI input */
     cf_LawState peek_st;
     int peek_events[CF_MAX_STEP_EVENTS], peek_n;
 } cf_Law;
@@ -113,9 +113,10 @@ void cf_law_reset(cf_Law *law);
 int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
                 int *n_events, char *msg, size_t n);
 
-/* ContactLaw.respond/peek: the output that input x would give, without committing it; the
- * same input again returns it from the cache, and cf_law_step or cf_law_commit at it
- * commits it without recomputing.  Refusals as cf_law_step (nothing changes). */
+/* ContactLaw.peek: the output that input x would give, without committing it; the same
+ * normalized input again returns it from the cache (as the Python's cached LawOutput, for
+ * the SI input of the first response), and cf_law_step or cf_law_commit at it commits it
+ * without recomputing.  Refusals as cf_law_step (nothing changes). */
 int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
                    int *n_events, char *msg, size_t n);
 
