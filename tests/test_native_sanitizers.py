@@ -48,6 +48,7 @@ def _runtime(cc: str, name: str) -> str | None:
         else None
 
 
+@pytest.mark.slow   # ~75 s: every native comparison again, under the sanitizers
 def test_comparisons_pass_under_asan_and_ubsan(tmp_path):
     problem = build.sanitizer_problem(tmp_path)
     if problem is not None:
