@@ -17,7 +17,12 @@ c_double, c_int = ctypes.c_double, ctypes.c_int
 P = ctypes.POINTER
 
 #: status codes of the core (tables.h, roots.h, theory.h, energy.h)
-OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER = range(8)
+(OK, BAD_BETA, BAD_A, BAD_OMEGA, NO_SIGN_CHANGE, NO_CONVERGENCE, NO_BRACKET, BAD_ORDER,
+ BAD_PARAMETER, EVENTS_FULL, BAD_INPUT, BAD_STATE) = range(12)
+#: machine.h's state blob size
+STATE_SIZE = 180
+#: the size of a message buffer that holds every message in full (parameters.h)
+MESSAGE_SIZE = 320
 #: jump kinds of cf_jump_energy (energy.h)
 JUMP_IN, JUMP_OFF = 0, 1
 #: control modes (kernel.h), the values of contact_fmu.law.kernel's
@@ -75,6 +80,70 @@ class BranchEnd(ctypes.Structure):
     _fields_ = _fields("a_lo X_min P_lo dP_lo d_lo dd_lo a_in P_in dP_in d_in dd_in d_end")
 
 
+class Parameters(ctypes.Structure):
+    _fields_ = _fields("radius shear_modulus surface_tension work_of_adhesion poisson_ratio")
+
+
+class Scales(ctypes.Structure):
+    _fields_ = [("mode", c_int), ("adhesive", c_int),
+                *_fields("L F D E S w k k_si omega R5 in_scale ik")]
+
+
+#: branch.h's capacities
+BRANCH_NODES, BRANCH_PANELS = 8, 16 * 16
+BRANCH_ROW = 2 + 4 * BRANCH_NODES + 1
+
+
+class BranchTable(ctypes.Structure):
+    _fields_ = [("kern", Kernel), ("mode", c_int), ("ik", c_double), ("adhesive", c_int),
+                ("X_end", c_double), ("a_end", c_double), ("q", c_double),
+                ("q_log", c_double), ("table_free", c_int), ("anchor_log", c_double),
+                ("T", c_double * BRANCH_NODES),
+                ("M", (c_double * BRANCH_NODES) * BRANCH_NODES),
+                ("n_panels", c_int), ("chunks", c_int),
+                ("u_edges", c_double * (BRANCH_PANELS + 1)),
+                ("a_edges", c_double * (BRANCH_PANELS + 1)),
+                ("rows", (c_double * BRANCH_ROW) * BRANCH_PANELS),
+                ("dside", c_int * BRANCH_PANELS),
+                ("left_side", c_int), ("left_value", c_double), ("left_P", c_double),
+                ("left_d", c_double), ("k_next", ctypes.c_long), ("have_pred", c_int),
+                ("pred", (c_double * 3) * 2)]
+
+
+class LawState(ctypes.Structure):
+    _fields_ = [("in_contact", c_int), ("a", c_double), ("has_x", c_int), ("x", c_double),
+                *_fields("P d S Fp work released"), ("events", c_int),
+                ("last_event", c_int), ("a_prev", c_double), ("has_x_prev", c_int),
+                ("x_prev", c_double), ("base", c_double)]
+
+
+class Law(ctypes.Structure):
+    _fields_ = [("p", Parameters), ("s", Scales), ("kern", Kernel), ("prepared", c_int), ("closed", c_int),
+                ("has_table", c_int), ("end", BranchEnd), ("X_min", c_double),
+                ("have_energy", c_int * 2), ("energy", (c_double * 3) * 2),
+                ("st", LawState), ("tab", P(BranchTable)), ("peeked", c_int),
+                ("peek_X", c_double), ("peek_x", c_double), ("peek_st", LawState), ("peek_events", c_int * 8),
+                ("peek_n", c_int)]
+
+
+class Output(ctypes.Structure):
+    _fields_ = [*_fields("force radius depth"), ("in_contact", c_int), ("events", c_int),
+                ("last_event", c_int), *_fields("stiffness external_work energy_released omega"),
+                ("small_strain_ok", c_int), ("input", c_double)]
+
+
+#: machine.h's event codes, by the Python's names
+EVENTS = ("none", "jump_in", "pull_off")
+
+
+def law_state(st) -> LawState:
+    """The cf_LawState of a machine.LawState (table_u dropped: evaluate it first)."""
+    return LawState(int(st.in_contact), st.a, st.x is not None,
+                    0.0 if st.x is None else st.x, st.P, st.d, st.S, st.Fp, st.work,
+                    st.released, st.events, EVENTS.index(st.last_event), st.a_prev,
+                    st.x_prev is not None, 0.0 if st.x_prev is None else st.x_prev, st.base)
+
+
 def values(s: ctypes.Structure) -> tuple[float, ...]:
     """The fields of a struct of doubles, in order."""
     return tuple(getattr(s, name) for name, _ in s._fields_)
@@ -107,7 +176,34 @@ _SIGNATURES = {
     "cf_jump_integral": (c_int, [P(Kernel), c_int, c_double, c_double, c_double, c_double,
                                  c_int, c_double, P(c_double)]),
     "cf_jump_energy": (c_int, [P(Kernel), c_int, c_double, P(BranchEnd), c_int, P(c_double),
-                               P(c_double)]),
+                               P(c_double), P(c_double)]),
+    "cf_fmt_repr": (ctypes.c_size_t, [c_double, ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_fmt_g": (ctypes.c_size_t, [c_double, c_int, ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_check_parameters": (c_int, [P(Parameters), ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_parameters_omega": (c_double, [P(Parameters)]),
+    "cf_law_scales": (c_int, [P(Parameters), c_int, c_double, P(Scales), ctypes.c_char_p,
+                              ctypes.c_size_t]),
+    "cf_branch_table_init": (c_int, [P(BranchTable), P(Kernel), c_int, c_double,
+                                     P(BranchEnd)]),
+    "cf_branch_covers": (c_int, [P(BranchTable), c_double, P(c_int)]),
+    "cf_branch_index": (c_int, [P(BranchTable), c_double]),
+    "cf_branch_values": (None, [P(BranchTable), c_double, P(c_double)]),
+    "cf_branch_potential": (c_double, [P(BranchTable), c_double]),
+    "cf_branch_top_potential": (c_double, [P(BranchTable)]),
+    "cf_branch_table_size": (ctypes.c_size_t, []),
+    "cf_law_init": (c_int, [P(Law), P(Parameters), c_int, c_double, c_int, P(BranchTable),
+                            ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_reset": (None, [P(Law)]),
+    "cf_law_step": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int), ctypes.c_char_p,
+                            ctypes.c_size_t]),
+    "cf_law_respond": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
+                               ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_commit": (c_int, [P(Law)]),
+    "cf_law_get_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_set_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p,
+                                 ctypes.c_size_t]),
+    "cf_follow_table": (c_int, [P(BranchTable), P(BranchEnd), c_double, c_double,
+                                P(LawState), c_double, P(LawState), P(c_int)]),
 }
 
 
