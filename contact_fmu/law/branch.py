@@ -118,15 +118,25 @@ _T = _cheb_nodes(NODES)
 _M = _lagrange_monomials(_T)
 
 
+def _sum(values) -> float:
+    """Left-to-right float sum.  CPython 3.12 made sum() of floats compensated (Neumaier),
+    so the built-in would give other bits in a 3.12 host than in 3.11 and in the C core
+    (contact_fmu/native/branch.c); this is the 3.11 sum, 0.0 + v0 + v1 + …, everywhere."""
+    total = 0.0
+    for v in values:
+        total += v
+    return total
+
+
 def _fit(values) -> tuple[float, ...]:
     """Monomial coefficients (in t ∈ [−1, 1]) of the interpolant through ``values`` at _T.
 
     The mean is taken out before the product and put back into c₀ (constants then map
     exactly, and the rounding scales with the variation over the panel, not the value).
     """
-    mean = sum(values) / len(values)
+    mean = _sum(values) / len(values)
     dev = [v - mean for v in values]
-    c = [sum(m * d for m, d in zip(row, dev)) for row in _M]
+    c = [_sum(m * d for m, d in zip(row, dev)) for row in _M]
     c[0] += mean
     return tuple(c)
 
@@ -134,7 +144,7 @@ def _fit(values) -> tuple[float, ...]:
 def _integral(coef: tuple[float, ...], half: float, left: float) -> tuple[float, ...]:
     """Coefficients of F(t) = left + ∫_{−1}^{t} f(τ) half dτ for f = Σ c_k τ^k (degree + 1)."""
     up = [0.0] + [half * c / (k + 1) for k, c in enumerate(coef)]
-    up[0] = left - sum(c * (-1.0) ** k for k, c in enumerate(up))
+    up[0] = left - _sum(c * (-1.0) ** k for k, c in enumerate(up))
     return tuple(up)
 
 
@@ -251,7 +261,7 @@ class BranchTable:
         # (values and u-derivatives alike: the depth and the stiffness are derived by the
         # same subtraction); elsewhere the mode's conjugate output
         if mode == COMPLIANT:
-            side = ik * sum(abs(n[2]) + abs(n[3]) for n in nodes) > sum(
+            side = ik * _sum(abs(n[2]) + abs(n[3]) for n in nodes) > _sum(
                 abs(n[4]) + abs(n[5]) for n in nodes)
         else:
             side = False
@@ -289,7 +299,7 @@ class BranchTable:
             W0 = lval
         Wc = _integral(_fit(integrand), half, W0)
         row.extend(Wc)
-        return tuple(row), side, (side, sum(Wc), P1, d1), u1
+        return tuple(row), side, (side, _sum(Wc), P1, d1), u1
 
     def _to_pi(self, side: bool, C: float, X: float, P: float, d: float) -> float:
         """The potential Π from the column value C of a panel holding ``side``, at a point
