@@ -752,3 +752,30 @@ def test_unrepresentable_parameters_and_inputs_raise_clearly():
     with pytest.raises(ValueError, match="input out of range"):
         law.step(1e300)
     assert law.get_state() == st0
+
+
+@pytest.mark.parametrize("control", ["displacement", "load", "compliant"])
+@pytest.mark.parametrize("fast", [True, False])
+def test_a_law_accepts_its_own_state_at_subnormal_inputs(control, fast):
+    """A state is checked against the branch at its input to 1e-12 (the stiffness 1e-9);
+    at a subnormal normalized input, which holds only a few digits, the branch itself is
+    known only to a few ulps of it, and the law refused the very state it had reported
+    (R = μ = σ = 1, W = 0, ν = 0, no fast path, x = 5e-324: "state field S is not the
+    branch's"; found by the native port)."""
+    from contact_fmu.law import ContactLaw, ContactParameters
+
+    for W in (0.0, 1e-3):
+        p = ContactParameters(radius=1.0, shear_modulus=1.0, surface_tension=1.0,
+                              work_of_adhesion=W, poisson_ratio=0.0)
+        for x in (5e-324, 1e-320, 1e-310, 2.5e-308, 1e-300):
+            law = ContactLaw(p, control=control, jkr_fast_path=fast,
+                             support_stiffness=1.0 if control == "compliant" else None)
+            law.step(1e-3)
+            law.step(x)
+            state = law.get_state()
+            law.set_state(state)                        # its own state: accepted
+            assert law.get_state() == state
+            bad = dict(state, a=state["a"] * (1.0 + 1e-6)) if state["in_contact"] else None
+            if bad is not None and x >= 2.5e-308:       # a normal input: still checked
+                with pytest.raises(ValueError, match="state field a"):
+                    law.set_state(bad)

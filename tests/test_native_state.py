@@ -97,9 +97,7 @@ def bits_of(d):
 def test_every_state_of_a_walk_is_the_pythons_and_restores(core, p, walk):
     """After every step: the blob holds the Python's get_state fields (by bits); it
     restores into a fresh law exactly when the Python's dict restores into a fresh
-    ContactLaw (the Python refuses a few of its own states, e.g. W = 0 at x = 5e-324,
-    where the warm-started re-solve gives another stiffness: reported, law/machine.py),
-    with the Python's message otherwise; and a restored law's next step equals the
+    ContactLaw, with the Python's message otherwise; and a restored law's next step equals the
     original's and the Python's."""
     law = make_law(p)
     xs = inputs_of(p, walk, law)
@@ -130,6 +128,27 @@ def test_every_state_of_a_walk_is_the_pythons_and_restores(core, p, walk):
 
 
 RESTORE_REFUSED: list = []
+
+
+@pytest.mark.parametrize("control", ["displacement", "load", "compliant"])
+@pytest.mark.parametrize("fast", [True, False])
+def test_a_law_accepts_its_own_state_at_subnormal_inputs(core, control, fast):
+    """As the Python (tests/test_law.py): at a subnormal input, force or depth the branch
+    is known only to a few of its ulps, and both laws accepted a state they had just
+    reported only at normal ones (R = μ = σ = 1, W = 0, ν = 0, no fast path, x = 5e-324:
+    "state field S is not the branch's")."""
+    for W in (0.0, 1e-3):
+        p = dict(R=1.0, mu=1.0, nu=0.0, sigma=1.0, W=W, control=control,
+                 jkr_fast_path=fast, k_support=1.0)
+        for x in (5e-324, 1e-320, 1e-310, 2.5e-308, 1e-300):
+            claw, law = CLaw(core, p), make_law(p)
+            for xx in (1e-3, x):
+                assert claw.step(xx)[1] == py_step(law, xx)[1]
+            blob = get_blob(claw)
+            status, msg = set_blob(claw, blob)
+            assert status == cc.OK, (x, msg)
+            law.set_state(law.get_state())
+            assert get_blob(claw) == blob
 
 #: a change to one field: (field, how); applied to the blob and to the Python's dict alike
 changes = st.tuples(

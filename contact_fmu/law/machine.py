@@ -101,6 +101,7 @@ EVENTS_MAX = 2 ** 31 - 1
 #: a restored in-contact state must agree with the branch at its input to this (relative;
 #: the stiffness to the second): what the iterative path's re-solve leaves is ~1e-15, 2e-13
 _STATE_RTOL, _STATE_RTOL_S = 1e-12, 1e-9
+_NORMAL_MIN = sys.float_info.min     # below it a double is subnormal: fewer digits
 
 
 class LawState(NamedTuple):
@@ -625,9 +626,17 @@ class ContactLaw:
         except (ArithmeticError, ValueError, RuntimeError) as exc:
             raise ValueError(f"state in contact has no branch point at its input ({exc})") \
                 from None
+        # a subnormal input, force or depth holds fewer digits than the tolerances: the branch
+        # there is known only to a few of its ulps (for normal numbers this is below 1e-15
+        # and changes nothing)
+        coarse = 0.0
+        for q in (st.x, st.P, st.d):
+            q = abs(q)
+            if 0.0 < q < _NORMAL_MIN:
+                coarse = max(coarse, 4.0 * math.ulp(q) / q)
         for name, m in scales.items():
             v, r = getattr(st, name), getattr(ref, name)
-            rtol = _STATE_RTOL_S if name == "S" else _STATE_RTOL
+            rtol = max(_STATE_RTOL_S if name == "S" else _STATE_RTOL, coarse)
             if not abs(v - r) <= rtol * (abs(v) + abs(r) + m):
                 raise bad(name, f"is not the branch's at the state's input ({r!r})")
         # (not on the iterative path: for W = 0 it accumulates the work step by step, and

@@ -2,6 +2,7 @@
  * al. 2015, (28a), (33)).  See machine.h. */
 #include "machine.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 
@@ -912,7 +913,7 @@ static int check_on_branch(cf_Law *law, const cf_LawState *st, char *msg, size_t
 {
     static const char *const names[4] = {"a", "P", "d", "S"};
     cf_LawState ref;
-    double a, v[4], r[4], m[4];
+    double a, v[4], r[4], m[4], coarse;
     int i, status = follow(law, st, st->x, &ref);
     if (status != CF_OK)
         return bad_state(msg, n, "state in contact has no branch point at its input");
@@ -929,8 +930,21 @@ static int check_on_branch(cf_Law *law, const cf_LawState *st, char *msg, size_t
     m[1] = pow(a, 3.0) + pow(a, 1.5);
     m[2] = a * a + pow(a, 0.5);
     m[3] = a + 1.0;
+    /* a subnormal input, force or depth holds fewer digits than the tolerances: the branch
+     * there is known only to a few of its ulps (machine._check_on_branch) */
+    coarse = 0.0;
+    for (i = 0; i < 3; ++i) {
+        double q = fabs(i == 0 ? st->x : i == 1 ? st->P : st->d);
+        if (q > 0.0 && q < DBL_MIN) {
+            double c = 4.0 * (nextafter(q, INFINITY) - q) / q;
+            if (c > coarse)
+                coarse = c;
+        }
+    }
     for (i = 0; i < 4; ++i) {
         double rtol = i == 3 ? STATE_RTOL_S : STATE_RTOL;
+        if (coarse > rtol)
+            rtol = coarse;
         if (!(fabs(v[i] - r[i]) <= rtol * (fabs(v[i]) + fabs(r[i]) + m[i])))
             return bad_field_ref(msg, n, names[i], "is not the branch's at the state's input",
                                  1, r[i], v[i]);
