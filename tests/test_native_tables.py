@@ -276,7 +276,7 @@ def _writable(section: str) -> bool:
 
 
 #: The libm functions the core may call (those its Python counterparts call).
-LIBM = {"log", "pow", "sqrt", "cos", "acos", "exp", "floor"}
+LIBM = {"log", "pow", "sqrt", "cos", "acos", "exp", "floor", "nextafter"}   # C99 math.h
 #: The memory functions a C compiler emits for loops that copy or fill (GCC requires them
 #: even of a freestanding environment): no allocation, no I/O.
 COMPILER_MEM = {"memcpy", "memmove", "memset"}
