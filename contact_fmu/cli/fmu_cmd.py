@@ -16,14 +16,30 @@ def register(subparsers) -> None:
     )
     p.add_argument("-o", "--output", metavar="PATH", default=None,
                    help="FMU file to write, or an existing folder (default: ./NAME.fmu)")
-    p.add_argument("--name", default="ContactFMU",
-                   help="model name and FMI model identifier (default: %(default)s)")
+    p.add_argument("--name", default=None,
+                   help="model name and FMI model identifier (default: ContactFMU, "
+                   "with --native ContactFMUNative)")
+    p.add_argument("--native", action="store_true",
+                   help="build the native FMU instead: the law compiled in C with the system "
+                   "C compiler, no Python inside (needs cc, gcc or clang)")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.native:
+        import sys
+
+        from ..native.build import NoCompilerError
+        from ..native.fmu_build import DEFAULT_NAME, build_native_fmu
+        try:
+            path = build_native_fmu(args.output, name=args.name or DEFAULT_NAME)
+        except NoCompilerError as exc:
+            print(f"contact-fmu build --native: {exc}", file=sys.stderr)
+            return 2
+        print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB, native)")
+        return 0
     from ..fmu.build import build_fmu
 
-    path = build_fmu(args.output, name=args.name)
+    path = build_fmu(args.output, name=args.name or "ContactFMU")
     print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
     return 0

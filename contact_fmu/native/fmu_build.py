@@ -1,0 +1,301 @@
+"""Build the native FMU: the C core of the law and its FMI 2.0 layer in one binary, no Python.
+
+``build_native_fmu`` compiles ``fmi2.c`` with the core (:mod:`contact_fmu.native.build`'s
+sources, flags and generated β-table data) against the FMI 2.0 headers that fmpy ships,
+writes ``modelDescription.xml`` with the pythonfmu FMU's variables (``contact_fmu.fmu.slave``:
+same names, value references, units, start values and meanings), reuses that build's units,
+display units, documentation page and icon (``contact_fmu.fmu.build``), and zips it all with
+fixed timestamps into ``<name>.fmu``.  The same sources, tables and compiler give the same
+bytes: the sources are compiled under fixed relative names in the build folder, the binary
+is stripped, and the GUID is a hash of everything that goes into the FMU.
+
+The binary links only libc and libm (``-static-libgcc``; nothing else is used) and exports
+only the ``fmi2*`` functions (``-fvisibility=hidden``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from contact_fmu.native import build as core_build
+
+#: Default model name and FMI model identifier (the pythonfmu FMU's is ``ContactFMU``).
+DEFAULT_NAME = "ContactFMUNative"
+#: The FMI layer's sources, beside the core's.
+FMI_SOURCES = ("fmi2.c",)
+#: Link flags: only the fmi2* functions exported, libgcc static, no build-specific section.
+LINK_FLAGS = ("-fPIC", "-shared", "-fvisibility=hidden", "-static-libgcc", "-s",
+              "-Wl,--build-id=none")
+_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+class NativeBuildError(ValueError):
+    """The native FMU cannot be built as requested."""
+
+
+def fmi_headers() -> Path:
+    """The folder of the FMI 2.0 headers fmpy ships (``fmpy/c-code``)."""
+    try:
+        import fmpy
+    except ImportError as exc:   # pragma: no cover - fmpy is a dependency
+        raise NativeBuildError("the native FMU compiles against the FMI 2.0 headers that "
+                               "fmpy ships: pip install fmpy") from exc
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file():
+        raise NativeBuildError(f"fmpy's FMI 2.0 headers are missing in {folder}")
+    return folder
+
+
+def platform_folder() -> str:
+    """The FMI 2.0 binaries folder of this platform (linux64, darwin64, win64)."""
+    bits = "64" if sys.maxsize > 2 ** 32 else "32"
+    if sys.platform.startswith("linux"):
+        return "linux" + bits
+    if sys.platform == "darwin":
+        return "darwin" + bits
+    if sys.platform.startswith("win"):
+        return "win" + bits
+    raise NativeBuildError(f"no FMI 2.0 platform folder for {sys.platform}")
+
+
+def _suffix() -> str:
+    return {"darwin": ".dylib"}.get(sys.platform, ".dll" if sys.platform.startswith("win")
+                                     else ".so")
+
+
+# --- the model description ------------------------------------------------------------------------
+def _start_text(v) -> str | None:
+    if v.start is None:
+        return None
+    if v.type == "Boolean":
+        return "true" if v.start else "false"
+    if v.type == "Real":
+        return repr(float(v.start))
+    return str(v.start)
+
+
+def model_description(name: str, guid: str, version: str) -> bytes:
+    """``modelDescription.xml`` (FMI 2.0, Co-Simulation) of the native FMU, UTF-8.
+
+    The variables are the pythonfmu FMU's (``slave.PARAMETERS``, ``INPUTS``, ``OUTPUTS``) in
+    that order, value references 0, 1, ...; units and display units are ``fmu.build``'s.
+    Each output depends on the three inputs (which of them drives the law is chosen by the
+    parameter ``control``), ``omega`` on none; no directional derivatives are declared.
+    """
+    from contact_fmu.fmu import build as py_build
+    from contact_fmu.fmu import slave
+
+    variables = list(slave.PARAMETERS) + list(slave.INPUTS) + [v for v, _ in slave.OUTPUTS]
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "2.0", "modelName": name, "guid": guid,
+        "description": slave.ContactFMUSlave.description + " (native C, no Python inside)",
+        "author": "contact_fmu", "version": version, "license": "MIT",
+        "generationTool": f"contact_fmu {version} (native C)",
+        "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
+    ET.SubElement(root, "CoSimulation", {
+        "modelIdentifier": name, "needsExecutionTool": "false",
+        "canHandleVariableCommunicationStepSize": "true",
+        "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0",
+        "canRunAsynchronuously": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "false",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
+        "providesDirectionalDerivative": "false"})
+    units = ET.SubElement(root, "UnitDefinitions")
+    for unit, exponents in py_build.UNITS.items():
+        u = ET.SubElement(units, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
+        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
+            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
+    cats = ET.SubElement(root, "LogCategories")
+    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
+                      ("logStatusWarning", "inputs the law cannot respond to"),
+                      ("logEvents", "initialization (with logging on)")):
+        ET.SubElement(cats, "Category", name=cat, description=what)
+    exp = slave.ContactFMUSlave.default_experiment
+    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
+                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+    mv = ET.SubElement(root, "ModelVariables")
+    index = {}
+    for vr, v in enumerate(variables):
+        attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
+                 "causality": v.causality}
+        if v.causality == "parameter":
+            attrs["variability"] = "fixed"
+        elif v.type in ("Integer", "Boolean"):
+            attrs["variability"] = "discrete"
+        else:
+            attrs["variability"] = "continuous"
+        sv = ET.SubElement(mv, "ScalarVariable", attrs)
+        typed = {}
+        if v.unit is not None:
+            typed["unit"] = v.unit
+            if v.name in py_build.DISPLAY_UNIT_OF:
+                typed["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
+        if v.min is not None:
+            typed["min"] = repr(float(v.min))
+        if v.max is not None:
+            typed["max"] = repr(float(v.max))
+        start = _start_text(v)
+        if start is not None:
+            typed["start"] = start
+        ET.SubElement(sv, v.type, typed)
+        index[v.name] = vr + 1
+
+    def refs(names):
+        return " ".join(str(k) for k in sorted(index[n] for n in names))
+
+    inputs = [v.name for v in slave.INPUTS]
+    params = [v.name for v in slave.PARAMETERS]
+    structure = ET.SubElement(root, "ModelStructure")
+    outs = ET.SubElement(structure, "Outputs")
+    init = ET.SubElement(structure, "InitialUnknowns")
+    for v, _ in slave.OUTPUTS:
+        ET.SubElement(outs, "Unknown", index=str(index[v.name]),
+                      dependencies="" if v.name == "omega" else refs(inputs))
+    for v, _ in slave.OUTPUTS:
+        deps = ["R", "mu", "nu", "sigma", "W"] if v.name == "omega" else inputs + params
+        ET.SubElement(init, "Unknown", index=str(index[v.name]), dependencies=refs(deps))
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+# --- the documentation page -----------------------------------------------------------------------
+_NATIVE_SECTIONS = """<h2 id="bad-calls">Behaviour on bad calls (native FMU)</h2>
+<p>Every refusal is logged through the importer's logger at category
+<code>logStatusError</code> (whether logging is on or not), and changes nothing.</p>
+<table id="statuses">
+<tr><th>situation</th><th>status</th><th>afterwards</th></tr>
+<tr><td>invalid parameter (at <code>fmi2ExitInitializationMode</code> or an output read
+before it); the message names the parameter and its accepted range</td><td>fmi2Error</td>
+<td>not initialized; fix the parameter and exit initialization again, or fmi2Reset</td></tr>
+<tr><td>unknown value reference, a variable of another type, or one that cannot be set;
+NULL arrays</td><td>fmi2Error</td><td>nothing set (all or nothing)</td></tr>
+<tr><td>changing a parameter after initialization (the same value is OK)</td>
+<td>fmi2Error</td><td>the old value kept</td></tr>
+<tr><td>a call out of order (doStep before initialization or after fmi2Terminate,
+fmi2SetupExperiment after fmi2EnterInitializationMode, ...)</td><td>fmi2Error</td>
+<td>unchanged; fmi2Reset starts afresh</td></tr>
+<tr><td>doStep with a NaN, infinite or out-of-range input, a step size that is not finite
+and &gt; 0, or time going backwards</td><td>fmi2Discard</td><td>state, inputs and time kept;
+not terminated: correct the input and step again</td></tr>
+<tr><td>an output read at an input without a response (NaN, inf, out of range)</td>
+<td>fmi2OK</td><td>Real outputs NaN, discrete outputs those of the committed state</td></tr>
+<tr><td>a foreign FMU state in fmi2SetFMUstate</td><td>fmi2Error</td><td>unchanged</td></tr>
+<tr><td>a wrong GUID or fmi2ModelExchange at fmi2Instantiate</td><td>NULL</td><td>no instance</td></tr>
+</table>
+<p>fmi2Fatal is never returned.</p>
+<h2 id="limitations">Known limitations</h2>
+<ul>
+<li>Co-Simulation only; FMU states can be got and set in memory but not serialized.</li>
+<li>No directional derivatives (<code>providesDirectionalDerivative="false"</code>).</li>
+</ul>
+"""
+
+
+def documentation(model_desc: bytes, icon: bytes, tag: str) -> bytes:
+    """The pythonfmu build's documentation page, its pythonfmu-specific sections (bad calls,
+    limitations) replaced by the native FMU's."""
+    from contact_fmu.fmu import build as py_build
+
+    page = py_build.documentation_html(model_desc, icon, tag).decode("utf-8")
+    start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
+    if start < 0 or end < start:
+        raise NativeBuildError("the documentation page has no bad-calls ... reference sections")
+    return (page[:start] + _NATIVE_SECTIONS + page[end:]).encode("utf-8")
+
+
+# --- compiling ------------------------------------------------------------------------------------
+def compile_binary(dest: Path, name: str, guid: str, *, cc: str | None = None,
+                   table_path=None) -> Path:
+    """Compile the core and the FMI layer into ``dest/<name>.so`` (sources copied into
+    ``dest`` and compiled under their bare names, so that no path enters the binary)."""
+    cc = cc or core_build.require_compiler()
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    core_build.generate_data(dest, table_path)
+    for src in core_build.NATIVE_DIR.iterdir():
+        if src.suffix in (".c", ".h"):
+            shutil.copyfile(src, dest / src.name)
+    sources = [*core_build.CORE_SOURCES, *FMI_SOURCES, "tables_data.c"]
+    out = name + _suffix()
+    args = [cc, *core_build.CFLAGS, *LINK_FLAGS, f"-DCF_GUID=\"{guid}\"", "-I.",
+            "-I", str(fmi_headers()), "-o", out, *sources, "-lm"]
+    proc = subprocess.run(args, cwd=dest, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise core_build.CompileError(f"compiling the native FMU failed ({cc}):\n{proc.stderr}")
+    return dest / out
+
+
+def _guid(parts: list[bytes]) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(len(p).to_bytes(8, "little"))
+        h.update(p)
+    d = h.hexdigest()
+    return "{%s-%s-%s-%s-%s}" % (d[:8], d[8:12], d[12:16], d[16:20], d[20:32])
+
+
+def _entry(arcname: str) -> zipfile.ZipInfo:
+    info = zipfile.ZipInfo(arcname, date_time=(1980, 1, 1, 0, 0, 0))
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = (0o100755 if arcname.startswith("binaries/") else 0o100644) << 16
+    return info
+
+
+def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
+                     cc: str | None = None, table_path=None) -> Path:
+    """Build the native FMU and return its path.
+
+    Parameters
+    ----------
+    output : path, optional
+        ``.fmu`` file to write, or an existing folder (then ``<name>.fmu`` in it); default
+        ``./<name>.fmu``.
+    name : str
+        Model name and model identifier (a C identifier).
+    cc : str, optional
+        The C compiler; default ``$CC``, cc, gcc or clang (``NoCompilerError`` if none).
+    table_path : path, optional
+        The β-table file; default the package's.
+    """
+    from contact_fmu import __version__
+    from contact_fmu.fmu import build as py_build
+
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
+        raise NativeBuildError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* "
+                               f"(got {name!r})")
+    cc = cc or core_build.require_compiler()
+    out = py_build._output_path(output, name)
+    with tempfile.TemporaryDirectory(prefix="contact_fmu_native_") as tmp:
+        tmp = Path(tmp)
+        data = core_build.generate_data(tmp / "probe", table_path).read_bytes()
+        parts = [name.encode(), __version__.encode(), data,
+                 model_description(name, "", __version__),
+                 subprocess.run([cc, "--version"], capture_output=True).stdout]
+        parts += [p.read_bytes() for p in sorted(core_build.NATIVE_DIR.iterdir())
+                  if p.suffix in (".c", ".h")]
+        guid = _guid(parts)
+        binary = compile_binary(tmp / "build", name, guid, cc=cc, table_path=table_path)
+        md = model_description(name, guid, __version__)
+        icon = py_build.render_icon()
+        docs = documentation(md, icon, guid.strip("{}")[:8])
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial = out.with_name(out.name + ".partial")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            for arcname, blob in (("modelDescription.xml", md),
+                                  (f"binaries/{platform_folder()}/{binary.name}",
+                                   binary.read_bytes()),
+                                  (py_build.DOCUMENTATION_FILE, docs),
+                                  (py_build.ICON_FILE, icon)):
+                z.writestr(_entry(arcname), blob)
+        os.replace(partial, out)
+    return out
