@@ -1,0 +1,457 @@
+"""The native FMU (contact_fmu/native/fmi2.c + the C core, built by fmu_build.py) through FMI.
+
+- the build: ``fmpy validate`` clean, the same bytes twice, the pythonfmu FMU's interface
+  (names, value references, types, causality, variability, units, start values), a binary
+  that needs only libc and libm and exports only fmi2* functions;
+- fmpy's FMU2Slave on the FMU fuzz suite's generators (random accepted parameters, all
+  modes, walks with the critical inputs, tiny and huge steps, extreme inputs, and inputs the
+  law refuses inserted anywhere): every output before the step (the response) and after it
+  bit-identical to ``ContactLaw.peek`` / ``step``, refused steps where the law refuses them;
+- fmpy's ``simulate_fmu`` (CS) replayed through the law, bit for bit;
+- the project's C host with no libpython anywhere, against the law;
+- the statuses of docs/native.md "The FMI layer", each with its logged message (user text
+  with ``%`` printed literally).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import shutil
+import struct
+import subprocess
+import zipfile
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("fmpy")
+
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,  # noqa: E402
+                       fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from hypothesis import given, settings, HealthCheck  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from conftest import reference_law  # noqa: E402
+from contact_fmu.fmu import slave  # noqa: E402
+from contact_fmu.native import build as core_build  # noqa: E402
+from contact_fmu.native import fmu_build  # noqa: E402
+from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
+
+OUT_NAMES = ("F", "a", "depth", "k_contact", "W_ext", "E_released", "in_contact", "events",
+             "small_strain_ok")
+OUT_ATTRS = ("force", "radius", "depth", "stiffness", "external_work", "energy_released",
+             "in_contact", "events", "small_strain_ok")
+N_REAL = 6
+STATUS = {"ok": 0, "warning": 1, "discard": 2, "error": 3, "fatal": 4}
+
+
+def settings_for(n):
+    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
+                                           HealthCheck.function_scoped_fixture])
+
+
+@pytest.fixture(scope="module")
+def native_fmu(tmp_path_factory):
+    if core_build.find_compiler() is None:
+        pytest.skip(core_build.install_hint())
+    return fmu_build.build_native_fmu(tmp_path_factory.mktemp("native") / "ContactFMUNative.fmu")
+
+
+class Host:
+    """One FMU2Slave instance with a logger that keeps the formatted messages."""
+
+    def __init__(self, fmu, guid=None):
+        self.md = read_model_description(str(fmu))
+        self.dir = extract(str(fmu))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages = []
+
+        def log(env, name, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = defaultCallbacks.allocateMemory   # fmpy's calloc and free
+        cb.freeMemory = defaultCallbacks.freeMemory
+        from fmpy.logging import addLoggerProxy   # formats "%s" + argument in C
+        addLoggerProxy(ctypes.byref(cb))
+        self.cb = cb
+        self.fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=self.dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName="native")
+        self.fmu.instantiate(callbacks=cb)
+        self.t = 0.0
+
+    def start(self, p, reset=True):
+        f = self.fmu
+        if reset:
+            f.reset()
+        self.messages.clear()
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        self.set_parameters(p)
+        f.exitInitializationMode()
+        self.x_vr = [self.vr[INPUT[p.get("control", "displacement")]]]
+        self.t = 0.0
+
+    def set_parameters(self, p):
+        for name, value in p.items():
+            if name == "control":
+                self.fmu.setString([self.vr[name]], [value])
+            elif name == "jkr_fast_path":
+                self.fmu.setBoolean([self.vr[name]], [value])
+            else:
+                self.fmu.setReal([self.vr[name]], [float(value)])
+
+    def outputs(self):
+        f, vr = self.fmu, self.vr
+        reals = f.getReal([vr[n] for n in OUT_NAMES[:N_REAL]] + [vr["omega"]])
+        return (tuple(reals[:N_REAL]) + (bool(f.getBoolean([vr["in_contact"]])[0]),
+                                         f.getInteger([vr["events"]])[0],
+                                         bool(f.getBoolean([vr["small_strain_ok"]])[0]),
+                                         reals[N_REAL]))
+
+    def step(self, x):
+        """(status, response before the step, outputs after it)."""
+        self.fmu.setReal(self.x_vr, [x])
+        before = self.outputs()
+        try:
+            self.fmu.doStep(self.t, 1e-3)
+        except FMICallException as exc:
+            return exc.status, before, self.outputs()
+        self.t += 1e-3
+        return 0, before, self.outputs()
+
+    def close(self):
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def host(native_fmu):
+    h = Host(native_fmu)
+    yield h
+    h.close()
+
+
+def bits(v):
+    return struct.pack("<d", v) if isinstance(v, float) else v
+
+
+def law_row(law, o):
+    return tuple(getattr(o, a) for a in OUT_ATTRS) + (law.omega,)
+
+
+def same(row, expect):
+    return [bits(v) for v in row] == [bits(float(v)) if isinstance(v, float) else v
+                                      for v in expect]
+
+
+# --- the build ----------------------------------------------------------------------------------
+def test_fmpy_validate_is_clean(native_fmu):
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(native_fmu)) == []
+    r = subprocess.run(["fmpy", "validate", str(native_fmu)], capture_output=True, text=True)
+    assert r.returncode == 0 and "No problems found" in r.stdout, r.stdout + r.stderr
+
+
+def test_build_is_reproducible(native_fmu, tmp_path):
+    again = fmu_build.build_native_fmu(tmp_path / "again" / native_fmu.name)
+    assert again.read_bytes() == native_fmu.read_bytes()
+
+
+def test_a_changed_source_changes_the_guid(native_fmu, tmp_path, monkeypatch):
+    """The GUID covers the sources: a changed C file gives another GUID (so a stale binary
+    cannot be taken for this one)."""
+    src = tmp_path / "src"
+    shutil.copytree(core_build.NATIVE_DIR, src, ignore=shutil.ignore_patterns("__pycache__"))
+    with open(src / "fmi2.c", "a") as f:
+        f.write("\n/* changed */\n")
+    monkeypatch.setattr(core_build, "NATIVE_DIR", src)
+    other = fmu_build.build_native_fmu(tmp_path / "other.fmu", name=native_fmu.stem)
+    assert read_model_description(str(other)).guid != read_model_description(str(native_fmu)).guid
+
+
+def test_interface_is_the_pythonfmu_fmus(native_fmu):
+    md = read_model_description(str(native_fmu))
+    expect = list(slave.PARAMETERS) + list(slave.INPUTS) + [v for v, _ in slave.OUTPUTS]
+    assert [v.name for v in md.modelVariables] == [v.name for v in expect]
+    # pythonfmu numbers the variables in registration order: the same value references
+    py = slave.ContactFMUSlave(instance_name="ref")
+    assert {v.name: v.value_reference for v in py.vars.values()} == \
+        {v.name: v.valueReference for v in md.modelVariables}
+    for mv, v in zip(md.modelVariables, expect):
+        assert (mv.type, mv.causality, mv.unit, mv.description) == \
+            (v.type, v.causality, v.unit, v.description)
+        if v.start is not None:
+            start = {"Real": float, "Boolean": lambda s: s == "true", "String": str}[v.type]
+            assert start(mv.start) == v.start, v.name
+    assert md.coSimulation.needsExecutionTool is False
+    assert md.coSimulation.canGetAndSetFMUstate is True
+    names = zipfile.ZipFile(native_fmu).namelist()
+    assert "documentation/index.html" in names and "model.png" in names
+    doc = zipfile.ZipFile(native_fmu).read("documentation/index.html").decode()
+    assert "fmi2Discard" in doc and "pythonfmu 0.7's status mapping" not in doc
+
+
+def test_binary_needs_only_libc_and_libm(native_fmu, tmp_path):
+    with zipfile.ZipFile(native_fmu) as z:
+        z.extractall(tmp_path)
+    so = next((tmp_path / "binaries").glob("*/*"))
+    assert so.stat().st_size <= 2 * 1024 * 1024
+    if shutil.which("readelf") is None:
+        pytest.skip("no readelf")
+    dyn = subprocess.run(["readelf", "-d", str(so)], capture_output=True, text=True).stdout
+    needed = sorted(line.split("[")[1].split("]")[0] for line in dyn.splitlines()
+                    if "(NEEDED)" in line)
+    assert needed == ["libc.so.6", "libm.so.6"], needed
+    syms = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True,
+                          text=True).stdout.split()
+    exported = [s for s in syms if s.startswith(("cf_", "fmi2"))]
+    assert exported and all(s.startswith("fmi2") for s in exported), exported
+
+
+# --- against the Python law ---------------------------------------------------------------------
+#: inputs the law refuses (in input scales: beyond X_MAX = 1e90) or that have no response
+SPECIAL = st.sampled_from([math.nan, math.inf, -math.inf, 1e95, -1e95])
+
+
+@settings_for(120)
+@given(p=parameter_sets(), walk=walks,
+       specials=st.lists(st.tuples(st.integers(0, 30), SPECIAL), max_size=3))
+def test_fuzz_walks_bit_identical_to_the_law(host, p, walk, specials):
+    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
+    host.start(p)
+    xs = inputs_of(p, walk, law)
+    scale = input_scale(p, p["control"])
+    for i, s in sorted(specials, reverse=True):
+        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    for x in xs:
+        try:
+            peek = law_row(law, law.peek(x))
+        except ValueError:
+            peek = None
+        status, before, after = host.step(x)
+        if peek is None:
+            with pytest.raises(ValueError):
+                law.step(x)
+            assert status == STATUS["discard"], (x, status)
+            assert all(math.isnan(v) for v in before[:N_REAL]), before
+            assert any(m[0] == STATUS["error"] and INPUT[p["control"]] in m[2]
+                       for m in host.messages), host.messages
+            host.messages.clear()
+            continue
+        assert status == 0, (x, host.messages)
+        assert same(before, peek), (x, before, peek)
+        assert same(after, law_row(law, law.step(x))), (x, after)
+
+
+def test_simulate_fmu_cs_replays_through_the_law(native_fmu):
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    t = np.linspace(0.0, 1.0, 11)
+    delta = np.array([-2.0, 0.5, 1.0, 3.0, 1.5, 0.0, -0.5, -1.0, -2.0, 1.0, -4.0]) * 1e-6
+    signal = np.array(list(zip(t, delta)), dtype=[("time", float), ("delta", float)])
+    names = ["delta"] + list(OUT_NAMES)
+    res = simulate_fmu(str(native_fmu), stop_time=1.0, step_size=1e-2, input=signal,
+                       output=names, fmi_type="CoSimulation")
+    law = reference_law("displacement")
+    for row in res:
+        o = law.step(float(row["delta"]))
+        got = tuple(row[n].item() for n in OUT_NAMES)
+        assert same(got, law_row(law, o)[:-1]), (row, o)
+    assert o.events >= 2 and len(res) > 50   # the walk jumped in and pulled off
+
+
+# --- the C host, no Python in the process ---------------------------------------------------------
+def test_c_host_runs_it_without_libpython(native_fmu, tmp_path):
+    from contact_fmu.bench import c_host_exit as ch
+
+    problem = ch.host_build_problem()
+    if problem is not None:
+        pytest.skip(problem)
+    exe = ch.compile_host(tmp_path)
+    info = ch.read_fmu_info(ch.extract_fmu(native_fmu, tmp_path / "fmu"))
+    case = ch.default_case()
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}
+    env["LD_DEBUG"] = "libs"      # the dynamic linker lists every library it loads
+    r = subprocess.run(ch.host_command(exe, info, case), capture_output=True, text=True,
+                       env=env, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    loaded = [line for line in r.stderr.splitlines() if "calling init:" in line]
+    assert loaded and not any("python" in line.lower() for line in loaded), loaded
+    res = ch.parse_results(r.stdout)
+    law = reference_law("displacement", **case.params)
+    n = case.steps
+    F_min, out = 0.0, None
+    for i in range(2 * n + 1):
+        d = (case.start + (case.turn - case.start) * i / n if i <= n
+             else case.turn + (case.end - case.turn) * (i - n) / n)
+        out = law.step(d)
+        F_min = min(F_min, out.force)
+    assert res["steps"] == 2 * n + 1
+    assert (res["F_min"], res["E_released"], res["events"]) == \
+        (F_min, out.energy_released, out.events)
+    assert out.events >= 2
+
+
+# --- statuses and messages --------------------------------------------------------------------------
+def errors(h):
+    return [m for s, c, m in h.messages if s == STATUS["error"] and c == "logStatusError"]
+
+
+@settings_for(40)
+@given(name=st.sampled_from(["R", "mu", "nu", "sigma", "W", "k_support"]),
+       value=st.sampled_from([math.nan, math.inf, -math.inf, -1.0, 0.0, 1e300, -0.0, 2.0,
+                              1e-300]),
+       control=st.sampled_from(["displacement", "load", "compliant"]))
+def test_bad_parameter_is_error_with_the_slaves_message(host, name, value, control):
+    p = {v.name: v.start for v in slave.PARAMETERS}
+    p.update(control=control)
+    p[name] = value
+    py = slave.ContactFMUSlave(instance_name="ref")
+    try:
+        py._new_law(p)
+        expect = None
+    except ValueError as exc:
+        expect = str(exc)
+    f = host.fmu
+    f.reset()
+    host.messages.clear()
+    f.enterInitializationMode()
+    host.set_parameters(p)
+    if expect is None:
+        f.exitInitializationMode()
+        return
+    with pytest.raises(FMICallException) as info:
+        f.exitInitializationMode()
+    assert info.value.status == STATUS["error"]
+    assert errors(host) == [expect]
+    # recoverable: fix the parameter, initialize, step
+    host.set_parameters({name: {v.name: v.start for v in slave.PARAMETERS}[name]})
+    f.exitInitializationMode()
+    f.setReal([host.vr[INPUT[control]]], [-1e-9])
+    f.doStep(0.0, 1e-3)
+
+
+@pytest.mark.parametrize("control", ["stiff", "%s%d%n%%", "load "])
+def test_bad_control_text_is_printed_literally(host, control):
+    f = host.fmu
+    f.reset()
+    host.messages.clear()
+    f.enterInitializationMode()
+    f.setString([host.vr["control"]], [control])
+    assert f.getString([host.vr["control"]]) == [control.encode()]
+    with pytest.raises(FMICallException) as info:
+        f.exitInitializationMode()
+    assert info.value.status == STATUS["error"]
+    assert errors(host) == ["invalid parameter control: must be one of displacement, load, "
+                            f"compliant (got {control!r})"]
+
+
+def test_unknown_value_reference_sets_nothing(host):
+    host.start({})
+    f, vr = host.fmu, host.vr
+    f.setReal([vr["delta"]], [1e-9])
+    for call, args in ((f.setReal, ([vr["delta"], 99], [5e-9, 1.0])),
+                       (f.setReal, ([vr["delta"], vr["F"]], [5e-9, 1.0])),
+                       (f.getReal, ([vr["F"], 21],)),
+                       (f.getInteger, ([vr["F"]],)),
+                       (f.setBoolean, ([vr["in_contact"]], [True])),
+                       (f.setString, ([vr["delta"]], ["x"]))):
+        host.messages.clear()
+        with pytest.raises(FMICallException) as info:
+            call(*args)
+        assert info.value.status == STATUS["error"]
+        assert len(errors(host)) == 1 and "value reference" in errors(host)[0]
+        assert f.getReal([vr["delta"]]) == [1e-9]
+
+
+def test_fixed_parameter_after_initialization(host):
+    host.start({"R": 2e-4})
+    f, vr = host.fmu, host.vr
+    f.setReal([vr["R"]], [2e-4])                 # the same value: OK
+    host.messages.clear()
+    with pytest.raises(FMICallException) as info:
+        f.setReal([vr["delta"], vr["R"]], [3e-9, 1e-4])
+    assert info.value.status == STATUS["error"]
+    assert "parameter R is fixed" in errors(host)[0]
+    assert f.getReal([vr["R"], vr["delta"]]) == [2e-4, -1e-8]
+
+
+def test_nan_input_is_discard_and_the_run_goes_on(host):
+    host.start({})
+    law = reference_law("displacement")
+    for x in (-1e-8, 1e-7, math.nan, 2e-7):
+        status, before, after = host.step(x)
+        if math.isnan(x):
+            assert status == STATUS["discard"]
+            assert all(math.isnan(v) for v in before[:N_REAL])
+            assert any("delta" in m for m in errors(host))
+        else:
+            assert status == 0
+            assert same(after, law_row(law, law.step(x)))
+    st = ctypes.c_int(0)
+    assert host.fmu.fmi2GetBooleanStatus(host.fmu.component, 3, ctypes.byref(st)) == 0
+    assert st.value == 0    # fmi2Terminated: false
+
+
+@pytest.mark.parametrize("h,t", [(0.0, 0.0), (-1e-3, 0.0), (math.nan, 0.0), (math.inf, 0.0),
+                                 (1e-3, math.nan), (1e-3, -1.0)])
+def test_bad_step_is_discard(host, h, t):
+    host.start({})
+    f = host.fmu
+    f.setReal(host.x_vr, [1e-7])
+    f.doStep(0.0, 1e-3)
+    before = host.outputs()
+    host.messages.clear()
+    with pytest.raises(FMICallException) as info:
+        f.doStep(t if t != 0.0 else 1e-3, h)
+    assert info.value.status == STATUS["discard"]
+    assert errors(host) and "refused" in errors(host)[0]
+    assert same(host.outputs(), before)
+    f.doStep(1e-3, 1e-3)                        # not terminated: steps again
+
+
+def test_calls_out_of_order_are_errors(host):
+    f = host.fmu
+    f.reset()
+    for call in (lambda: f.doStep(0.0, 1e-3), f.exitInitializationMode, f.terminate):
+        host.messages.clear()
+        with pytest.raises(FMICallException) as info:
+            call()
+        assert info.value.status == STATUS["error"] and errors(host)
+    host.start({}, reset=False)
+    f.terminate()
+    with pytest.raises(FMICallException) as info:
+        f.doStep(0.0, 1e-3)
+    assert info.value.status == STATUS["error"]
+    host.start({})                              # reset recovers
+    f.doStep(0.0, 1e-3)
+
+
+def test_wrong_guid_is_refused(native_fmu):
+    with pytest.raises(Exception, match="instantiate"):
+        Host(native_fmu, guid="{00000000-0000-0000-0000-000000000000}")
+
+
+def test_fmu_state_round_trip(host):
+    p = {"control": "load"}
+    host.start(p)
+    f = host.fmu
+    xs = [-1e-9, 0.0, 5e-8, -2e-8, -4e-8, -1e-7, 3e-8]
+    for x in xs[:2]:
+        host.step(x)
+    saved = f.getFMUstate()
+    first = [host.step(x) for x in xs[2:]]
+    f.setFMUstate(saved)
+    again = [host.step(x) for x in xs[2:]]
+    f.freeFMUstate(saved)
+    assert [[bits(v) for v in r[2]] for r in first] == [[bits(v) for v in r[2]] for r in again]
+    assert any(r[2][7] > 0 for r in first)     # an event happened in the replayed part
