@@ -18,15 +18,20 @@ from __future__ import annotations
 import ctypes
 import math
 import os
+import platform
 import shutil
 import struct
 import subprocess
 import zipfile
+import sys
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("fmpy")
+if not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "aarch64")):
+    pytest.skip("the test logger reads a variadic argument as the SysV/AAPCS64 Linux ABIs "
+                "pass it", allow_module_level=True)
 
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,  # noqa: E402
@@ -46,6 +51,9 @@ OUT_NAMES = ("F", "a", "depth", "k_contact", "W_ext", "E_released", "in_contact"
 OUT_ATTRS = ("force", "radius", "depth", "stiffness", "external_work", "energy_released",
              "in_contact", "events", "small_strain_ok")
 N_REAL = 6
+#: the logger as the FMU calls it with "%s" and one argument
+LOGGER6 = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int,
+                           ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p)
 STATUS = {"ok": 0, "warning": 1, "discard": 2, "error": 3, "fatal": 4}
 
 
@@ -70,15 +78,20 @@ class Host:
         self.dir = extract(str(fmu))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.messages = []
+        self.formats = set()
 
-        def log(env, name, status, category, message):
-            self.messages.append((status, category.decode(), message.decode()))
+        def log(env, name, status, category, fmt, text):
+            # fmi2.c logs only as logger(..., "%s", text): the format must be exactly "%s",
+            # and the text is then the first variadic argument, which the SysV x86-64 and
+            # AArch64 Linux ABIs pass like a sixth named pointer argument.  (Not fmpy's
+            # logger proxy: it keeps one process-wide callback, which simulate_fmu replaces.)
+            self.formats.add(fmt)
+            self.messages.append((status, category.decode(), (text or b"").decode()))
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(log)
+        self._log = LOGGER6(log)        # kept alive as long as the instance
+        cb.logger = ctypes.cast(self._log, fmi2CallbackLoggerTYPE)
         cb.allocateMemory = defaultCallbacks.allocateMemory   # fmpy's calloc and free
         cb.freeMemory = defaultCallbacks.freeMemory
-        from fmpy.logging import addLoggerProxy   # formats "%s" + argument in C
-        addLoggerProxy(ctypes.byref(cb))
         self.cb = cb
         self.fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
@@ -353,6 +366,7 @@ def test_bad_control_text_is_printed_literally(host, control):
     assert info.value.status == STATUS["error"]
     assert errors(host) == ["invalid parameter control: must be one of displacement, load, "
                             f"compliant (got {control!r})"]
+    assert host.formats == {b"%s"}      # user text never reaches the logger as a format
 
 
 def test_unknown_value_reference_sets_nothing(host):
@@ -455,3 +469,115 @@ def test_fmu_state_round_trip(host):
     f.freeFMUstate(saved)
     assert [[bits(v) for v in r[2]] for r in first] == [[bits(v) for v in r[2]] for r in again]
     assert any(r[2][7] > 0 for r in first)     # an event happened in the replayed part
+
+
+# --- Model Exchange ------------------------------------------------------------------------------
+ME_OUT = ("F", "a", "depth", "k_contact", "W_ext", "E_released")
+ME_ATTR = ("force", "radius", "depth", "stiffness", "external_work", "energy_released")
+
+
+@pytest.mark.parametrize("control,amp", [("displacement", 1e-6), ("load", 1e-7),
+                                         ("compliant", 1e-6)])
+def test_model_exchange_cvode_finds_the_laws_events(native_fmu, control, amp):
+    """simulate_fmu as ME (CVode): the events are located where the law's critical inputs
+    are, and every output row replays bit for bit through ContactLaw.step."""
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    name = INPUT[control]
+    t = np.array([0.0, 0.5, 1.0])
+    x = np.array([-2.0, 3.0, -4.0]) * amp
+    signal = np.array(list(zip(t, x)), dtype=[("time", float), (name, float)])
+    res = simulate_fmu(str(native_fmu), fmi_type="ModelExchange", stop_time=1.0, input=signal,
+                       start_values={"control": control}, output_interval=0.05,
+                       output=[name, *ME_OUT, "events", "in_contact"])
+    law = reference_law(control)
+    crit = law.critical_inputs()
+    for row in res:
+        o = law.step(float(row[name]))
+        assert same([row[n].item() for n in ME_OUT], [getattr(o, a) for a in ME_ATTR]), row
+        assert (bool(row["in_contact"]), int(row["events"])) == (o.in_contact, o.events)
+    changes = [row for prev, row in zip(res[:-1], res[1:]) if row["events"] != prev["events"]]
+    assert len(changes) == 2, changes
+    # CVode locates a root in t to ~100 eps (|t| + |h|); the input moves at most 14 amp per
+    # unit time: the input at the event is the critical one to within
+    tol = 1e3 * sys.float_info.epsilon * 14 * amp
+    assert abs(changes[0][name] - crit["touch"]) <= tol
+    assert abs(changes[1][name] - crit["pull_off"]) <= tol
+
+
+def dd_call(h, u, z, dv):
+    f = h.fmu
+    n = len(z)
+    out = (ctypes.c_double * n)()
+    uu = (ctypes.c_uint * len(u))(*u)
+    zz = (ctypes.c_uint * n)(*z)
+    vv = (ctypes.c_double * len(dv))(*dv)
+    try:
+        status = f.fmi2GetDirectionalDerivative(f.component, uu, len(u), zz, n, vv, out)
+    except FMICallException as exc:
+        status = exc.status
+    return status, list(out)
+
+
+@pytest.mark.parametrize("control", ["displacement", "load", "compliant"])
+def test_directional_derivative_is_the_branchs_slope(host, control):
+    """The partials against central differences of the law (relative step 1e-6 of the input
+    scale: truncation ~1e-12 relative, rounding ~1e-10), exact identities where they hold:
+    dF/ddelta = k_contact; dF/dF_applied = 1 and ddepth/dF_applied = 1/k_contact."""
+    p = {v.name: v.start for v in slave.PARAMETERS}
+    p.update(control=control)
+    host.start({"control": control})
+    law = reference_law(control)
+    scale = input_scale(p, control)
+    crit = law.critical_inputs()
+    vr = host.vr
+    zs = [vr[n] for n in ME_OUT]
+    host.step(scale)                              # jump in
+    law.step(scale)
+    checked = 0
+    for u in (2.0, 0.7, 0.2, crit["pull_off"] / scale + 0.05):
+        x = u * scale
+        host.step(x)
+        o = law.step(x)
+        status, d = dd_call(host, [vr[name] for name in ("delta", "F_applied", "z")], zs,
+                            [1.0 if name == INPUT[control] else 7.0
+                             for name in ("delta", "F_applied", "z")])
+        assert status == 0
+        h = 1e-6 * scale
+        up, dn = law.peek(x + h), law.peek(x - h)
+        for n, a, got in zip(ME_OUT, ME_ATTR, d):
+            fd = (getattr(up, a) - getattr(dn, a)) / (2 * h)
+            assert math.isclose(got, fd, rel_tol=1e-5, abs_tol=1e-9 * abs(getattr(o, a)) / scale
+                                if a != "energy_released" else 0.0), (n, u, got, fd)
+        if control == "displacement":
+            assert d[0] == o.stiffness and d[2] == 1.0
+        elif control == "load":
+            assert d[0] == 1.0 and d[2] == 1.0 / o.stiffness
+        checked += o.in_contact
+    assert checked == 4
+    # out of contact only the depth moves (load control: the depth is 0 there)
+    host.step(-3.0 * scale)
+    _, d = dd_call(host, [vr[INPUT[control]]], zs, [1.0])
+    assert d == [0.0, 0.0, 0.0 if control == "load" else 1.0, 0.0, 0.0, 0.0]
+
+
+def test_directional_derivative_refuses_bad_references(host):
+    host.start({})
+    host.messages.clear()
+    status, _ = dd_call(host, [host.vr["R"]], [host.vr["F"]], [1.0])
+    assert status == STATUS["error"] and "value reference" in errors(host)[0]
+    host.messages.clear()
+    status, _ = dd_call(host, [host.vr["delta"]], [host.vr["events"]], [1.0])
+    assert status == STATUS["error"] and "value reference" in errors(host)[0]
+
+
+def test_model_exchange_calls_in_a_cs_instance_are_errors(host):
+    host.start({})
+    f = host.fmu
+    lib = ctypes.CDLL(str(next(Path(host.dir, "binaries").glob("*/*"))))
+    for name, args in (("fmi2EnterEventMode", ()), ("fmi2SetTime", (ctypes.c_double(0.0),)),
+                       ("fmi2EnterContinuousTimeMode", ())):
+        host.messages.clear()
+        assert getattr(lib, name)(ctypes.c_void_p(f.component), *args) == STATUS["error"]
+        assert errors(host) and "Co-Simulation" in errors(host)[0]

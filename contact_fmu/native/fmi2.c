@@ -80,6 +80,8 @@ typedef struct Instance {
     fmi2CallbackFunctions cb;
     char *name;
     int logging;
+    int me;                 /* instantiated for Model Exchange */
+    int event_mode;         /* ME, initialized: in Event Mode (else Continuous-Time Mode) */
     int phase;
     double real[11];        /* parameters and inputs by value reference (5, 7 unused) */
     int jkr;                /* jkr_fast_path */
@@ -301,12 +303,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     (void)visible;
     if (functions == NULL || functions->allocateMemory == NULL || functions->freeMemory == NULL)
         return NULL;
-    if (fmuType != fmi2CoSimulation || fmuGUID == NULL || strcmp(fmuGUID, CF_GUID) != 0) {
+    if ((fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) || fmuGUID == NULL
+        || strcmp(fmuGUID, CF_GUID) != 0) {
         if (functions->logger != NULL)
             functions->logger(functions->componentEnvironment, name, fmi2Error,
                               "logStatusError", "%s",
-                              fmuType != fmi2CoSimulation
-                                  ? "fmi2Instantiate: this FMU provides Co-Simulation only"
+                              fmuGUID != NULL && strcmp(fmuGUID, CF_GUID) == 0
+                                  ? "fmi2Instantiate: unknown fmuType"
                                   : "fmi2Instantiate: the GUID is not this FMU's (" CF_GUID ")");
         return NULL;
     }
@@ -328,6 +331,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     }
     memcpy(c->name, name, n);
     c->logging = loggingOn ? 1 : 0;
+    c->me = fmuType == fmi2ModelExchange;
     set_defaults(c);
     return (fmi2Component)c;
 }
@@ -391,6 +395,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     if (s != fmi2OK)
         return s;
     c->phase = PHASE_STEP;
+    c->event_mode = 1;      /* ME: Event Mode follows initialization */
     snprintf(c->log, sizeof c->log, "native contact FMU initialized: control = %s, omega = %.6g",
              CONTROL_NAME[c->mode], c->law.s.omega);
     log_text(c, fmi2OK, "logEvents", c->log);
@@ -687,6 +692,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h,
     (void)noSetFMUStatePriorToCurrentPoint;
     if (c == NULL)
         return fmi2Error;
+    if (c->me)
+        return refuse(c, fmi2Error, "fmi2DoStep refused: the instance is Model Exchange");
     if (c->phase != PHASE_STEP)
         return refuse(c, fmi2Error, c->phase == PHASE_TERMINATED
                       ? "fmi2DoStep refused: the instance is terminated (only fmi2Reset or "
@@ -796,16 +803,257 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
                   "(maxOutputDerivativeOrder = 0)");
 }
 
+/* The partials of the outputs [SI] with respect to the mode's input x (delta [m], F_applied
+ * [N] or z [m]) at the present response, from the branch (28a), (33) at its radius: with
+ * X = x in_scale and the control's dX/da~ (kernel.h), da/dx = L in_scale/(dX/da~);
+ * displacement: dF/ddelta = k_contact, ddepth/ddelta = 1; load: dF/dF_applied = 1,
+ * ddepth/dF_applied = 1/k_contact; compliant (support k): dF/dz = k_contact k/(k_contact + k),
+ * ddepth/dz = k/(k_contact + k); dW_ext/dx = F ddepth/dx; dk_contact/dx from a central
+ * difference of dP/dd along the branch (relative step 1e-6 in a~); E_released and omega 0.
+ * Out of contact only the depth moves (= x in displacement and compliant control).
+ * part[] is indexed by value reference (outputs 11 ... 19). */
+static void partials(Instance *c, const cf_Output *o, double part[N_VARS])
+{
+    const cf_Scales *s = &c->law.s;
+    const cf_LawState *st = c->law.peeked ? &c->law.peek_st : &c->law.st;
+    cf_KernelValues v, lo, hi;
+    double X, dX, da, dd_dx, hstep, S_lo, S_hi;
+    int i;
+    for (i = 0; i < N_VARS; i++)
+        part[i] = 0.0;
+    if (!o->in_contact || !(st->a > 0.0)
+        || cf_kernel_eval(&c->law.kern, st->a, &v) != CF_OK) {
+        part[VR_DEPTH] = c->mode == CF_LOAD ? 0.0 : 1.0;
+        return;
+    }
+    cf_control(c->mode, s->ik, &v, &X, &dX);
+    da = s->in_scale / dX;                                /* da~/dx */
+    part[VR_A] = s->L * da;
+    if (c->mode == CF_DISPLACEMENT) {
+        part[VR_F] = o->stiffness;
+        dd_dx = 1.0;
+    } else if (c->mode == CF_LOAD) {
+        part[VR_F] = 1.0;
+        dd_dx = 1.0 / o->stiffness;
+    } else {
+        dd_dx = s->k_si / (o->stiffness + s->k_si);
+        part[VR_F] = o->stiffness * dd_dx;
+    }
+    part[VR_DEPTH] = dd_dx;
+    part[VR_W_EXT] = o->force * dd_dx;
+    hstep = 1e-6 * st->a;
+    if (cf_kernel_eval(&c->law.kern, st->a - hstep, &lo) == CF_OK
+        && cf_kernel_eval(&c->law.kern, st->a + hstep, &hi) == CF_OK) {
+        S_lo = cf_slope(lo.dP, lo.dd, st->a - hstep);
+        S_hi = cf_slope(hi.dP, hi.dd, st->a + hstep);
+        part[VR_K_CONTACT] = s->S * (S_hi - S_lo) / (2.0 * hstep) * da;
+    } else {
+        part[VR_K_CONTACT] = NAN;
+    }
+}
+
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference u[],
                                         size_t nu, const fmi2ValueReference z[], size_t nz,
                                         const fmi2Real dv[], fmi2Real dz[])
 {
     Instance *c = (Instance *)comp;
-    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
+    const cf_Output *o;
+    double part[N_VARS], seed = 0.0;
+    size_t i;
+    fmi2Status st;
     if (c == NULL)
         return fmi2Error;
-    return refuse(c, fmi2Error, "fmi2GetDirectionalDerivative: not provided "
-                  "(providesDirectionalDerivative = false)");
+    if ((nu > 0 && (u == NULL || dv == NULL)) || (nz > 0 && (z == NULL || dz == NULL)))
+        return null_argument(c, "fmi2GetDirectionalDerivative");
+    for (i = 0; i < nu; i++)
+        if (!is_input(u[i]))
+            return bad_reference(c, "fmi2GetDirectionalDerivative", u[i], "an input");
+    for (i = 0; i < nz; i++)
+        if (!is_real_output(z[i]))
+            return bad_reference(c, "fmi2GetDirectionalDerivative", z[i], "a Real output");
+    st = response(c, &o);
+    if (st != fmi2OK)
+        return st;
+    for (i = 0; i < nu; i++)
+        if (u[i] == (fmi2ValueReference)(VR_DELTA + c->mode))
+            seed += dv[i];           /* the other inputs do not enter */
+    if (o != NULL)
+        partials(c, o, part);
+    for (i = 0; i < nz; i++)
+        dz[i] = o == NULL ? NAN : part[z[i]] * seed;
+    return fmi2OK;
+}
+
+/* --- Model Exchange: no continuous states, one event indicator ----------------------------------
+ * The law's state changes only at events.  Out of contact the indicator is -X (adhesive: the
+ * jump-in at X >= 0) or X (W = 0: contact at X > 0); in contact X - X_end (the branch end's
+ * input, u^2 of the branch table: pull-off at X < X_end) or X (W = 0); X = x in_scale is the
+ * mode's normalized input.  The jump is taken in fmi2NewDiscreteStates, which commits the
+ * input (cf_law_step); in Continuous-Time Mode the outputs are the response to the input. */
+static fmi2Status me_only(Instance *c, const char *call, int event_mode)
+{
+    if (!c->me || c->phase != PHASE_STEP || (event_mode >= 0 && c->event_mode != event_mode)) {
+        snprintf(c->log, sizeof c->log, "%s refused: %s", call,
+                 !c->me ? "the instance is Co-Simulation"
+                 : c->phase != PHASE_STEP ? "the instance is not initialized (or terminated)"
+                 : event_mode ? "only in Event Mode" : "only in Continuous-Time Mode");
+        return refuse(c, fmi2Error, c->log);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterEventMode(fmi2Component comp)
+{
+    Instance *c = (Instance *)comp;
+    fmi2Status s;
+    if (c == NULL)
+        return fmi2Error;
+    if ((s = me_only(c, "fmi2EnterEventMode", -1)) != fmi2OK)
+        return s;
+    c->event_mode = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
+{
+    Instance *c = (Instance *)comp;
+    int events[CF_MAX_STEP_EVENTS], n_events, status;
+    double x;
+    fmi2Status s;
+    char why[LOG_SIZE - 96];
+    if (c == NULL)
+        return fmi2Error;
+    if (info == NULL)
+        return null_argument(c, "fmi2NewDiscreteStates");
+    if ((s = me_only(c, "fmi2NewDiscreteStates", 1)) != fmi2OK)
+        return s;
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    x = c->real[VR_DELTA + c->mode];
+    status = cf_law_step(&c->law, x, &c->committed, events, &n_events, c->msg, sizeof c->msg);
+    if (status != CF_OK) {
+        snprintf(why, sizeof why, "fmi2NewDiscreteStates refused: input %s: %s; state "
+                 "unchanged (fmi2Discard)", INPUT_NAME[c->mode], c->msg);
+        log_text(c, fmi2Error, "logStatusError", why);
+        return fmi2Discard;
+    }
+    c->has_committed = 1;
+    c->resp = c->committed;
+    c->resp_x = x;
+    c->resp_ok = c->resp_valid = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp)
+{
+    Instance *c = (Instance *)comp;
+    fmi2Status s;
+    if (c == NULL)
+        return fmi2Error;
+    if ((s = me_only(c, "fmi2EnterContinuousTimeMode", 1)) != fmi2OK)
+        return s;
+    c->event_mode = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp,
+                                       fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode,
+                                       fmi2Boolean *terminateSimulation)
+{
+    Instance *c = (Instance *)comp;
+    fmi2Status s;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (c == NULL)
+        return fmi2Error;
+    if (enterEventMode == NULL || terminateSimulation == NULL)
+        return null_argument(c, "fmi2CompletedIntegratorStep");
+    if ((s = me_only(c, "fmi2CompletedIntegratorStep", 0)) != fmi2OK)
+        return s;
+    *enterEventMode = fmi2False;
+    *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time)
+{
+    Instance *c = (Instance *)comp;
+    (void)time;       /* the quasi-static law does not depend on time */
+    if (c == NULL)
+        return fmi2Error;
+    if (!c->me)
+        return refuse(c, fmi2Error, "fmi2SetTime refused: the instance is Co-Simulation");
+    return fmi2OK;
+}
+
+static fmi2Status no_states(Instance *c, const char *call, const void *p, size_t nx)
+{
+    if (c == NULL)
+        return fmi2Error;
+    if (!c->me) {
+        snprintf(c->log, sizeof c->log, "%s refused: the instance is Co-Simulation", call);
+        return refuse(c, fmi2Error, c->log);
+    }
+    if (nx != 0 || (p == NULL && nx != 0)) {
+        snprintf(c->log, sizeof c->log, "%s: the model has no continuous states (got nx = %lu)",
+                 call, (unsigned long)nx);
+        return refuse(c, fmi2Error, c->log);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx)
+{
+    return no_states((Instance *)comp, "fmi2SetContinuousStates", x, nx);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t nx)
+{
+    return no_states((Instance *)comp, "fmi2GetDerivatives", derivatives, nx);
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx)
+{
+    return no_states((Instance *)comp, "fmi2GetContinuousStates", x, nx);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x_nominal[],
+                                             size_t nx)
+{
+    return no_states((Instance *)comp, "fmi2GetNominalsOfContinuousStates", x_nominal, nx);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t ni)
+{
+    Instance *c = (Instance *)comp;
+    const cf_LawState *st;
+    double X;
+    fmi2Status s;
+    if (c == NULL)
+        return fmi2Error;
+    if (!c->me)
+        return refuse(c, fmi2Error, "fmi2GetEventIndicators refused: the instance is "
+                      "Co-Simulation");
+    if (ni != 1 || z == NULL) {
+        snprintf(c->log, sizeof c->log, "fmi2GetEventIndicators: the model has one event "
+                 "indicator (got ni = %lu%s)", (unsigned long)ni, z == NULL ? ", z NULL" : "");
+        return refuse(c, fmi2Error, c->log);
+    }
+    if ((s = make_law(c)) != fmi2OK)
+        return s;
+    st = &c->law.st;
+    X = c->real[VR_DELTA + c->mode] * c->law.s.in_scale;
+    if (!c->law.s.adhesive)
+        z[0] = X;
+    else if (st->in_contact)
+        z[0] = X - c->law.X_min;
+    else
+        z[0] = -X;
+    return fmi2OK;
 }
 
 /* --- FMU state: an in-memory copy (serialization is not provided yet) ------------------------------- */

@@ -84,12 +84,12 @@ def _start_text(v) -> str | None:
 
 
 def model_description(name: str, guid: str, version: str) -> bytes:
-    """``modelDescription.xml`` (FMI 2.0, Co-Simulation) of the native FMU, UTF-8.
+    """``modelDescription.xml`` (FMI 2.0, Model Exchange and Co-Simulation) of the native FMU, UTF-8.
 
     The variables are the pythonfmu FMU's (``slave.PARAMETERS``, ``INPUTS``, ``OUTPUTS``) in
     that order, value references 0, 1, ...; units and display units are ``fmu.build``'s.
     Each output depends on the three inputs (which of them drives the law is chosen by the
-    parameter ``control``), ``omega`` on none; no directional derivatives are declared.
+    parameter ``control``), ``omega`` on none; directional derivatives are provided.
     """
     from contact_fmu.fmu import build as py_build
     from contact_fmu.fmu import slave
@@ -100,7 +100,16 @@ def model_description(name: str, guid: str, version: str) -> bytes:
         "description": slave.ContactFMUSlave.description + " (native C, no Python inside)",
         "author": "contact_fmu", "version": version, "license": "MIT",
         "generationTool": f"contact_fmu {version} (native C)",
-        "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
+        "variableNamingConvention": "flat", "numberOfEventIndicators": "1"})
+    # Model Exchange: no continuous states, one event indicator (fmi2.c); the jump is taken
+    # in fmi2NewDiscreteStates.
+    ET.SubElement(root, "ModelExchange", {
+        "modelIdentifier": name, "needsExecutionTool": "false",
+        "completedIntegratorStepNotNeeded": "true",
+        "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canNotUseMemoryManagementFunctions": "false",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
+        "providesDirectionalDerivative": "true"})
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": name, "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "true",
@@ -108,7 +117,7 @@ def model_description(name: str, guid: str, version: str) -> bytes:
         "canRunAsynchronuously": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false",
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
-        "providesDirectionalDerivative": "false"})
+        "providesDirectionalDerivative": "true"})
     units = ET.SubElement(root, "UnitDefinitions")
     for unit, exponents in py_build.UNITS.items():
         u = ET.SubElement(units, "Unit", name=unit)
@@ -190,13 +199,19 @@ not terminated: correct the input and step again</td></tr>
 <tr><td>an output read at an input without a response (NaN, inf, out of range)</td>
 <td>fmi2OK</td><td>Real outputs NaN, discrete outputs those of the committed state</td></tr>
 <tr><td>a foreign FMU state in fmi2SetFMUstate</td><td>fmi2Error</td><td>unchanged</td></tr>
-<tr><td>a wrong GUID or fmi2ModelExchange at fmi2Instantiate</td><td>NULL</td><td>no instance</td></tr>
+<tr><td>a wrong GUID at fmi2Instantiate</td><td>NULL</td><td>no instance</td></tr>
+<tr><td>a Model Exchange call in a Co-Simulation instance or out of its mode, and the
+reverse</td><td>fmi2Error</td><td>unchanged</td></tr>
+<tr><td>fmi2NewDiscreteStates at an input the law refuses</td><td>fmi2Discard</td><td>state
+kept</td></tr>
 </table>
 <p>fmi2Fatal is never returned.</p>
 <h2 id="limitations">Known limitations</h2>
 <ul>
-<li>Co-Simulation only; FMU states can be got and set in memory but not serialized.</li>
-<li>No directional derivatives (<code>providesDirectionalDerivative="false"</code>).</li>
+<li>FMU states can be got and set in memory but not serialized.</li>
+<li>The partial of <code>k_contact</code> in <code>fmi2GetDirectionalDerivative</code> is a
+central difference of the analytic slope (relative step 1e-6 in the radius); the other
+partials are analytic.</li>
 </ul>
 """
 
