@@ -34,7 +34,7 @@ if not (sys.platform.startswith("linux") and platform.machine() in ("x86_64", "a
                 "pass it", allow_module_level=True)
 
 from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,  # noqa: E402
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,  # noqa: E402
                        fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import FMICallException  # noqa: E402
 from hypothesis import given, settings, HealthCheck  # noqa: E402
@@ -73,7 +73,7 @@ def native_fmu(tmp_path_factory):
 class Host:
     """One FMU2Slave instance with a logger that keeps the formatted messages."""
 
-    def __init__(self, fmu, guid=None):
+    def __init__(self, fmu, guid=None, kind=FMU2Slave):
         self.md = read_model_description(str(fmu))
         self.dir = extract(str(fmu))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
@@ -93,9 +93,9 @@ class Host:
         cb.allocateMemory = defaultCallbacks.allocateMemory   # fmpy's calloc and free
         cb.freeMemory = defaultCallbacks.freeMemory
         self.cb = cb
-        self.fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName="native")
+        self.fmu = kind(guid=guid or self.md.guid, unzipDirectory=self.dir,
+                        modelIdentifier=self.md.coSimulation.modelIdentifier,
+                        instanceName="native")
         self.fmu.instantiate(callbacks=cb)
         self.t = 0.0
 
@@ -581,3 +581,46 @@ def test_model_exchange_calls_in_a_cs_instance_are_errors(host):
         host.messages.clear()
         assert getattr(lib, name)(ctypes.c_void_p(f.component), *args) == STATUS["error"]
         assert errors(host) and "Co-Simulation" in errors(host)[0]
+
+
+@pytest.fixture(scope="module")
+def me_host(native_fmu):
+    h = Host(native_fmu, kind=FMU2Model)
+    yield h
+    h.close()
+
+
+@settings_for(80)
+@given(p=parameter_sets(), walk=walks,
+       specials=st.lists(st.tuples(st.integers(0, 30), SPECIAL), max_size=2))
+def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials):
+    """ME on the fuzz walks, in Event Mode: before each fmi2NewDiscreteStates the indicator
+    is > 0 where the law's next step keeps its contact state and < 0 where it changes it
+    (jump-in, pull-off, W = 0 touch); the step then commits exactly ContactLaw.step."""
+    h = me_host
+    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
+    h.start(p)
+    f = h.fmu
+    xs = inputs_of(p, walk, law)
+    scale = input_scale(p, p["control"])
+    for i, s in sorted(specials, reverse=True):
+        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    z = (ctypes.c_double * 1)()
+    before = False
+    for x in xs:
+        f.setReal(h.x_vr, [x])
+        f.fmi2GetEventIndicators(f.component, z, 1)
+        try:
+            o = law.step(x)
+        except ValueError:
+            with pytest.raises(FMICallException) as info:
+                f.newDiscreteStates()
+            assert info.value.status == STATUS["discard"]
+            continue
+        if z[0] > 0.0:
+            assert o.in_contact == before, (x, z[0])
+        elif z[0] < 0.0:
+            assert o.in_contact != before, (x, z[0])
+        f.newDiscreteStates()
+        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
+        before = o.in_contact

@@ -885,10 +885,11 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
 }
 
 /* --- Model Exchange: no continuous states, one event indicator ----------------------------------
- * The law's state changes only at events.  Out of contact the indicator is -X (adhesive: the
- * jump-in at X >= 0) or X (W = 0: contact at X > 0); in contact X - X_end (the branch end's
- * input, u^2 of the branch table: pull-off at X < X_end) or X (W = 0); X = x in_scale is the
- * mode's normalized input.  The jump is taken in fmi2NewDiscreteStates, which commits the
+ * The law's state changes only at events.  Out of contact the indicator is -X (the jump-in
+ * at X >= 0; W = 0: contact at X > 0); in contact X - X_end (the branch end's input, u^2 of
+ * the branch table: pull-off at X < X_end) or X (W = 0: contact lost at X <= 0); X = x
+ * in_scale is the mode's normalized input.  So z > 0 keeps the state and z < 0 changes it;
+ * at z = 0 exactly the law's own tie rule decides.  The jump is taken in fmi2NewDiscreteStates, which commits the
  * input (cf_law_step); in Continuous-Time Mode the outputs are the response to the input. */
 static fmi2Status me_only(Instance *c, const char *call, int event_mode)
 {
@@ -1047,12 +1048,10 @@ fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t ni)
         return s;
     st = &c->law.st;
     X = c->real[VR_DELTA + c->mode] * c->law.s.in_scale;
-    if (!c->law.s.adhesive)
-        z[0] = X;
-    else if (st->in_contact)
-        z[0] = X - c->law.X_min;
+    if (!st->in_contact)
+        z[0] = -X;                                       /* touch at X = 0 */
     else
-        z[0] = -X;
+        z[0] = c->law.s.adhesive ? X - c->law.X_min : X;  /* pull-off at X_end (W = 0: 0) */
     return fmi2OK;
 }
 
