@@ -624,3 +624,26 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
         f.newDiscreteStates()
         assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
         before = o.in_contact
+
+
+# --- the command line -----------------------------------------------------------------------------
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_cli_build_native_writes_the_same_fmu(native_fmu, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "contact_fmu", "build", "--native", "-o",
+                        str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "ContactFMUNative.fmu"
+    assert str(out) in r.stdout and out.read_bytes() == native_fmu.read_bytes()
+
+
+def test_cli_build_native_without_a_compiler_says_what_to_install(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "CC"}
+    env["PATH"] = str(tmp_path)          # no cc, gcc or clang there
+    r = subprocess.run([sys.executable, "-m", "contact_fmu", "build", "--native", "-o",
+                        str(tmp_path)], capture_output=True, text=True, cwd=ROOT, env=env)
+    assert r.returncode == 2 and r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no C compiler found" in lines[0] and "install" in lines[0]
+    assert not list(tmp_path.glob("*.fmu"))
