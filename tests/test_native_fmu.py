@@ -647,3 +647,122 @@ def test_cli_build_native_without_a_compiler_says_what_to_install(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "no C compiler found" in lines[0] and "install" in lines[0]
     assert not list(tmp_path.glob("*.fmu"))
+
+
+# --- hardening ------------------------------------------------------------------------------------
+def test_c_host_under_valgrind_is_clean(native_fmu, tmp_path):
+    from contact_fmu.bench import c_host_exit as ch
+
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed")
+    problem = ch.host_build_problem()
+    if problem is not None:
+        pytest.skip(problem)
+    exe = ch.compile_host(tmp_path)
+    info = ch.read_fmu_info(ch.extract_fmu(native_fmu, tmp_path / "fmu"))
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME")}
+    cmd = ["valgrind", "--error-exitcode=99", "--leak-check=full",
+           "--errors-for-leak-kinds=definite,indirect,possible", "-q",
+           *ch.host_command(exe, info, ch.default_case())]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "==" not in r.stderr, r.stderr[-3000:]      # no valgrind report at all
+    assert ch.parse_results(r.stdout)["events"] == 2
+
+
+def _rss_kib():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") // 1024
+
+
+def test_instantiate_free_cycles_keep_rss_flat(host):
+    """10^5 fmi2Instantiate/fmi2FreeInstance cycles (each allocates the 78 kB branch
+    table): the resident set grows by less than 1 MiB after a warm-up (one leaked name, 7
+    bytes + malloc's 16-byte overhead a cycle, would already be over 2 MiB)."""
+    lib = ctypes.CDLL(str(next(Path(host.dir, "binaries").glob("*/*"))))
+    lib.fmi2Instantiate.restype = ctypes.c_void_p
+    lib.fmi2Instantiate.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                                    ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int,
+                                    ctypes.c_int]
+    lib.fmi2FreeInstance.argtypes = [ctypes.c_void_p]
+    lib.fmi2FreeInstance.restype = None
+    guid = host.md.guid.encode()
+    cb = ctypes.byref(host.cb)
+
+    def cycles(n):
+        for _ in range(n):
+            c = lib.fmi2Instantiate(b"cycle", 1, guid, b"", cb, 0, 0)
+            assert c
+            lib.fmi2FreeInstance(c)
+    cycles(10_000)
+    before = _rss_kib()
+    cycles(100_000)
+    assert _rss_kib() - before < 1024
+
+
+def test_two_threads_give_the_sequential_results(native_fmu):
+    import threading
+
+    cases = [({"control": "displacement"}, 1e-6), ({"control": "load", "W": 3e-4}, 1e-7),
+             ({"control": "compliant", "sigma": 0.0}, 1e-6)]
+
+    def run(h, p, amp):
+        h.start(p)
+        rows = []
+        for rep in range(30):
+            for u in (-2.0, -0.5, 0.3, 1.0, 2.5, 1.0, 0.0, -0.3, -0.6, -1.0, -3.0):
+                rows.append(h.step(u * amp * (1.0 + 1e-3 * rep)))
+        return [[bits(v) for v in r[1] + r[2]] for r in rows]
+
+    hosts = [Host(native_fmu) for _ in cases]
+    try:
+        sequential = [run(h, p, amp) for h, (p, amp) in zip(hosts, cases)]
+        results = [None] * len(cases)
+
+        def work(i):
+            results[i] = run(hosts[i], *cases[i])
+        threads = [threading.Thread(target=work, args=(i,)) for i in range(len(cases))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert results == sequential
+        assert all(any(r[6] for r in rows) for rows in sequential)   # each was in contact
+    finally:
+        for h in hosts:
+            h.close()
+
+
+def test_fmu_state_from_a_cs_instance_restores_in_another(native_fmu, host):
+    """A state is the whole instance (law, table, parameters, inputs): a second instance
+    restored from it continues exactly as the first."""
+    host.start({"control": "compliant", "W": 2e-4})
+    for x in (-1e-8, 2e-6, 1e-6):
+        host.step(x)
+    saved = host.fmu.getFMUstate()
+    other = Host(native_fmu)
+    try:
+        other.fmu.setFMUstate(saved)
+        other.x_vr = host.x_vr
+        for x in (-2e-7, -1e-6, 5e-7):
+            a, b = host.step(x), other.step(x)
+            assert [bits(v) for v in a[2]] == [bits(v) for v in b[2]]
+        assert other.fmu.getString([other.vr["control"]]) == [b"compliant"]
+    finally:
+        host.fmu.freeFMUstate(saved)
+        other.close()
+
+
+def test_foreign_fmu_state_is_refused_and_changes_nothing(host):
+    host.start({})
+    host.step(2e-6)
+    before = host.outputs()
+    junk = ctypes.create_string_buffer(b"\x7b" * 256)     # '{{{{...': not a state's tag
+    host.messages.clear()
+    with pytest.raises(FMICallException) as info:
+        host.fmu.setFMUstate(ctypes.cast(junk, ctypes.c_void_p))
+    assert info.value.status == STATUS["error"]
+    assert "not an FMU state of this model" in errors(host)[0]
+    assert same(host.outputs(), before)
+    status, _, after = host.step(2e-6)
+    assert status == 0 and same(after, before)

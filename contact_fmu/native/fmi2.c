@@ -66,7 +66,8 @@
 /* the instance's phase (FMI 2.0 CS state machine) */
 enum { PHASE_INSTANTIATED, PHASE_INIT, PHASE_STEP, PHASE_TERMINATED };
 
-/* the tag of this model's FMU states (its address, not its text, is compared) */
+/* the tag of this model's FMU states: the GUID's text (compared by content, so that a state
+ * taken in one loaded copy of the binary restores in another copy of the same build) */
 static const char STATE_MAGIC[] = CF_GUID;
 
 static const char *const INPUT_NAME[3] = {"delta", "F_applied", "z"};
@@ -103,7 +104,7 @@ typedef struct Instance {
 
 /* an FMU state (fmi2GetFMUstate): a copy of everything that changes, table included */
 typedef struct State {
-    const char *magic;      /* points at the instance's GUID text: same model */
+    char magic[sizeof STATE_MAGIC];   /* STATE_MAGIC: a state of this build */
     Instance inst;
     cf_BranchTable *tab;    /* tab copy (the state owns it) */
 } State;
@@ -1055,43 +1056,54 @@ fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t ni)
     return fmi2OK;
 }
 
+static int is_state(const State *s)
+{
+    return memcmp(s->magic, STATE_MAGIC, sizeof STATE_MAGIC) == 0;
+}
+
 /* --- FMU state: an in-memory copy (serialization is not provided yet) ------------------------------- */
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 {
     Instance *c = (Instance *)comp;
     State *s;
+    char *control = NULL;
     if (c == NULL)
         return fmi2Error;
     if (state == NULL)
         return null_argument(c, "fmi2GetFMUstate");
+    if (c->control) {     /* first the one allocation that can fail for an old state */
+        size_t n = strlen(c->control) + 1;
+        control = (char *)c->cb.allocateMemory(n, 1);
+        if (control == NULL)
+            return refuse(c, fmi2Error, "fmi2GetFMUstate: out of memory");
+        memcpy(control, c->control, n);
+    }
     s = (State *)*state;
     if (s == NULL) {
         s = (State *)c->cb.allocateMemory(1, sizeof(State));
-        if (s == NULL)
-            return refuse(c, fmi2Error, "fmi2GetFMUstate: out of memory");
-        s->tab = (cf_BranchTable *)c->cb.allocateMemory(1, cf_branch_table_size());
-        if (s->tab == NULL) {
-            c->cb.freeMemory(s);
+        if (s != NULL) {
+            s->tab = (cf_BranchTable *)c->cb.allocateMemory(1, cf_branch_table_size());
+            if (s->tab == NULL) {
+                c->cb.freeMemory(s);
+                s = NULL;
+            }
+        }
+        if (s == NULL) {
+            if (control)
+                c->cb.freeMemory(control);
             return refuse(c, fmi2Error, "fmi2GetFMUstate: out of memory");
         }
-    } else if (s->magic != STATE_MAGIC) {
+    } else if (!is_state(s)) {
+        if (control)
+            c->cb.freeMemory(control);
         return refuse(c, fmi2Error, "fmi2GetFMUstate: the state passed to overwrite is not "
                       "one of this FMU's");
     } else if (s->inst.control) {
         c->cb.freeMemory(s->inst.control);
     }
-    s->magic = STATE_MAGIC;
+    memcpy(s->magic, STATE_MAGIC, sizeof STATE_MAGIC);
     s->inst = *c;
-    s->inst.control = NULL;
-    if (c->control) {
-        size_t n = strlen(c->control) + 1;
-        s->inst.control = (char *)c->cb.allocateMemory(n, 1);
-        if (s->inst.control == NULL) {
-            s->magic = NULL;
-            return refuse(c, fmi2Error, "fmi2GetFMUstate: out of memory");
-        }
-        memcpy(s->inst.control, c->control, n);
-    }
+    s->inst.control = control;
     memcpy(s->tab, c->tab, cf_branch_table_size());
     *state = (fmi2FMUstate)s;
     return fmi2OK;
@@ -1105,7 +1117,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     Instance keep;
     if (c == NULL)
         return fmi2Error;
-    if (s == NULL || s->magic != STATE_MAGIC)
+    if (s == NULL || !is_state(s))
         return refuse(c, fmi2Error, "fmi2SetFMUstate: not an FMU state of this model; the "
                       "instance is unchanged");
     if (s->inst.control) {
@@ -1124,6 +1136,9 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     c->cb = keep.cb;
     c->name = keep.name;
     c->logging = keep.logging;
+    c->me = keep.me;
+    if (c->me != s->inst.me)    /* a CS state in an ME instance (or the reverse) */
+        c->event_mode = 1;
     c->tab = keep.tab;
     c->control = control;
     memcpy(c->tab, s->tab, cf_branch_table_size());
@@ -1145,12 +1160,12 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
     s = (State *)*state;
     if (s == NULL)
         return fmi2OK;
-    if (s->magic != STATE_MAGIC)
+    if (!is_state(s))
         return refuse(c, fmi2Error, "fmi2FreeFMUstate: not an FMU state of this model");
     if (s->inst.control)
         c->cb.freeMemory(s->inst.control);
     c->cb.freeMemory(s->tab);
-    s->magic = NULL;
+    s->magic[0] = '\0';
     c->cb.freeMemory(s);
     *state = NULL;
     return fmi2OK;
