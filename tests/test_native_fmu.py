@@ -766,3 +766,38 @@ def test_foreign_fmu_state_is_refused_and_changes_nothing(host):
     assert same(host.outputs(), before)
     status, _, after = host.step(2e-6)
     assert status == 0 and same(after, before)
+
+
+# --- libcosim (OSP), in this process: the native FMU needs no Python of its own ------------------
+@pytest.mark.parametrize("control,amp", [("displacement", 1e-6), ("load", 1e-7),
+                                         ("compliant", 1e-6)])
+def test_libcosim_runs_it_like_the_law(native_fmu, control, amp):
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_step_size(step_size=1_000_000)
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(native_fmu),
+                                                      instance_name="native"))
+    vr = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    manipulator = CosimManipulator.create_override()
+    observer = CosimObserver.create_last_value()
+    execution.add_manipulator(manipulator=manipulator)
+    execution.add_observer(observer=observer)
+    assert execution.string_initial_value(index, vr["control"], control)
+    law = reference_law(control)
+    xs = [u * amp for u in (-2.0, -1.0, 0.5, 1.5, 3.0, 2.0, 1.0, 0.0, -0.5, -1.0, -2.0, -4.0)]
+    events = 0
+    for x in xs:
+        manipulator.slave_real_values(index, [vr[INPUT[control]]], [x])
+        assert execution.step()
+        got = observer.last_real_values(index, [vr[n] for n in ME_OUT])
+        o = law.step(x)
+        assert same(list(got), [getattr(o, a) for a in ME_ATTR]), (x, got)
+        events = observer.last_integer_values(index, [vr["events"]])[0]
+        assert events == o.events
+    assert events == 2
