@@ -801,3 +801,62 @@ def test_libcosim_runs_it_like_the_law(native_fmu, control, amp):
         events = observer.last_integer_values(index, [vr["events"]])[0]
         assert events == o.events
     assert events == 2
+
+
+# --- AddressSanitizer + UndefinedBehaviorSanitizer ------------------------------------------------
+@pytest.fixture(scope="module")
+def san_driver(tmp_path_factory):
+    problem = core_build.sanitizer_problem(tmp_path_factory.mktemp("san_probe"))
+    if problem is not None:
+        pytest.skip(problem)
+    return fmu_build.build_driver(tmp_path_factory.mktemp("san_driver"), sanitize=True)
+
+
+@settings_for(30)
+@given(p=parameter_sets(), walk=walks,
+       specials=st.lists(st.tuples(st.integers(0, 30), SPECIAL), max_size=2))
+def test_sanitized_fmi_layer_on_the_fuzz_walks(san_driver, p, walk, specials):
+    """fmi2.c and the core under ASan+UBSan (fmi2_driver.c: a CS and an ME instance side by
+    side, all in C), on the fuzz walks: no report (any ends the run), and every output as
+    the law gives it, the ME indicator rule included."""
+    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
+    xs = inputs_of(p, walk, law)
+    scale = input_scale(p, p["control"])
+    for i, s in sorted(specials, reverse=True):
+        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    head = " ".join(repr(float(p.get(k, v.start))) for k, v in
+                    ((v.name, v) for v in slave.PARAMETERS) if k not in ("control",
+                                                                         "jkr_fast_path"))
+    text = f"{head} {int(p['jkr_fast_path'])} {p['control']}\n" + \
+        "".join(float.hex(x) + "\n" for x in xs)
+    r = subprocess.run([str(san_driver)], input=text, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "runtime error" not in r.stderr and "Sanitizer" not in r.stderr, r.stderr[-3000:]
+    lines = r.stdout.splitlines()
+    assert len(lines) == len(xs)
+    before = False
+    for x, line in zip(xs, lines):
+        f = line.split()
+        z = float.fromhex(f[0])
+        resp = [float.fromhex(v) for v in f[1:7]]
+        s_cs, s_me = int(f[7]), int(f[8])
+        cs = [float.fromhex(v) for v in f[9:15]] + [int(f[15]), int(f[16])]
+        me = [float.fromhex(v) for v in f[17:23]] + [int(f[23]), int(f[24])]
+        try:
+            peek = law.peek(x)
+        except ValueError:
+            with pytest.raises(ValueError):
+                law.step(x)
+            assert (s_cs, s_me) == (STATUS["discard"], STATUS["discard"])
+            assert all(math.isnan(v) for v in resp)
+            continue
+        assert same(resp, [getattr(peek, a) for a in ME_ATTR]), x
+        o = law.step(x)
+        expect = [getattr(o, a) for a in ME_ATTR] + [int(o.in_contact), o.events]
+        assert (s_cs, s_me) == (0, 0) and same(cs, expect) and same(me, expect), x
+        if z > 0.0:
+            assert o.in_contact == before
+        elif z < 0.0:
+            assert o.in_contact != before
+        before = o.in_contact

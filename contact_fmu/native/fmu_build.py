@@ -250,6 +250,26 @@ def compile_binary(dest: Path, name: str, guid: str, *, cc: str | None = None,
     return dest / out
 
 
+def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) -> Path:
+    """Link ``fmi2_driver.c`` (a test host reading inputs from stdin) with ``fmi2.c`` and the
+    core into ``dest/fmi2_driver[-san]``; with ``sanitize`` under AddressSanitizer and
+    UndefinedBehaviorSanitizer (``build.SANITIZE_FLAGS``: any report ends the run)."""
+    cc = cc or core_build.require_compiler()
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    data = core_build.generate_data(dest)
+    exe = dest / ("fmi2_driver" + ("-san" if sanitize else ""))
+    srcs = [str(core_build.NATIVE_DIR / f) for f in
+            (*core_build.CORE_SOURCES, *FMI_SOURCES, "fmi2_driver.c")] + [str(data)]
+    flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
+    proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
+                           "-I", str(fmi_headers()), "-o", str(exe), *srcs, "-lm"],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise core_build.CompileError(f"compiling the FMI driver failed ({cc}):\n{proc.stderr}")
+    return exe
+
+
 def _guid(parts: list[bytes]) -> str:
     h = hashlib.sha256()
     for p in parts:
