@@ -62,6 +62,9 @@
 #define VR_SMALL_STRAIN 20
 
 #define LOG_SIZE 640
+/* NaN and infinity as doubles (the macros are floats) */
+#define NAN_D ((double)NAN)
+#define INF_D ((double)INFINITY)
 
 /* the instance's phase (FMI 2.0 CS state machine) */
 enum { PHASE_INSTANTIATED, PHASE_INIT, PHASE_STEP, PHASE_TERMINATED };
@@ -148,7 +151,7 @@ static void set_defaults(Instance *c)
     c->phase = PHASE_INSTANTIATED;
     forget_law(c);
     c->has_committed = 0;
-    c->t_end = -INFINITY;
+    c->t_end = -INF_D;
     c->h_last = 0.0;
 }
 
@@ -366,7 +369,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
         return refuse(c, fmi2Error, "fmi2SetupExperiment refused: it must come before "
                       "fmi2EnterInitializationMode; the clock is unchanged (fmi2Reset starts "
                       "afresh)");
-    c->t_end = isfinite(startTime) ? startTime : -INFINITY;
+    c->t_end = isfinite(startTime) ? startTime : -INF_D;
     c->h_last = 0.0;
     return fmi2OK;
 }
@@ -456,12 +459,12 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     }
     for (i = 0; i < nvr; i++) {
         switch (vr[i]) {
-        case VR_F: value[i] = o ? o->force : NAN; break;
-        case VR_A: value[i] = o ? o->radius : NAN; break;
-        case VR_DEPTH: value[i] = o ? o->depth : NAN; break;
-        case VR_K_CONTACT: value[i] = o ? o->stiffness : NAN; break;
-        case VR_W_EXT: value[i] = o ? o->external_work : NAN; break;
-        case VR_E_RELEASED: value[i] = o ? o->energy_released : NAN; break;
+        case VR_F: value[i] = o ? o->force : NAN_D; break;
+        case VR_A: value[i] = o ? o->radius : NAN_D; break;
+        case VR_DEPTH: value[i] = o ? o->depth : NAN_D; break;
+        case VR_K_CONTACT: value[i] = o ? o->stiffness : NAN_D; break;
+        case VR_W_EXT: value[i] = o ? o->external_work : NAN_D; break;
+        case VR_E_RELEASED: value[i] = o ? o->energy_released : NAN_D; break;
         case VR_OMEGA: value[i] = c->law.s.omega; break;
         default: value[i] = c->real[vr[i]]; break;
         }
@@ -849,7 +852,7 @@ static void partials(Instance *c, const cf_Output *o, double part[N_VARS])
         S_hi = cf_slope(hi.dP, hi.dd, st->a + hstep);
         part[VR_K_CONTACT] = s->S * (S_hi - S_lo) / (2.0 * hstep) * da;
     } else {
-        part[VR_K_CONTACT] = NAN;
+        part[VR_K_CONTACT] = NAN_D;
     }
 }
 
@@ -881,7 +884,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
     if (o != NULL)
         partials(c, o, part);
     for (i = 0; i < nz; i++)
-        dz[i] = o == NULL ? NAN : part[z[i]] * seed;
+        dz[i] = o == NULL ? NAN_D : part[z[i]] * seed;
     return fmi2OK;
 }
 
@@ -1144,7 +1147,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     memcpy(c->tab, s->tab, cf_branch_table_size());
     c->law.tab = c->tab;
     /* a restored state sets the clock free, as the pythonfmu FMU does */
-    c->t_end = -INFINITY;
+    c->t_end = -INF_D;
     c->h_last = 0.0;
     return fmi2OK;
 }
