@@ -260,7 +260,34 @@ def test_fuzz_walks_bit_identical_to_the_law(host, p, walk, specials):
             continue
         assert status == 0, (x, host.messages)
         assert same(before, peek), (x, before, peek)
-        assert same(after, law_row(law, law.step(x))), (x, after)
+        o = law.step(x)
+        assert same(after, law_row(law, o)), (x, after)
+        check_partials(host, p, o)
+
+
+def check_partials(host, p, o):
+    """The directional derivative's identities at the committed response ``o``: per mode
+    the exact expressions of fmi2.c's partials in k_contact, a radius that grows with the
+    input on the stable branch, and out of contact only the depth moving."""
+    vr = host.vr
+    status, (dF, da, dd, dk, dW, dE) = dd_call(
+        host, [host.x_vr[0]], [vr[n] for n in ME_OUT], [1.0])
+    assert status == 0
+    mode, S = p["control"], o.stiffness
+    if not o.in_contact:
+        assert [dF, da, dd, dk, dW, dE] == [0.0, 0.0, 0.0 if mode == "load" else 1.0,
+                                            0.0, 0.0, 0.0]
+        return
+    if mode == "displacement":
+        expect = (S, 1.0)
+    elif mode == "load":
+        expect = (1.0, 1.0 / S)
+    else:
+        k = p["k_support"]
+        expect = (S * (k / (S + k)), k / (S + k))
+    assert (dF, dd) == expect, (mode, dF, dd, expect)
+    assert dW == o.force * dd and dE == 0.0
+    assert da > 0.0, (mode, da, o.radius)
 
 
 def test_simulate_fmu_cs_replays_through_the_law(native_fmu):
