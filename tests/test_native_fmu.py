@@ -203,8 +203,12 @@ def test_interface_is_the_pythonfmu_fmus(native_fmu):
         if v.start is not None:
             start = {"Real": float, "Boolean": lambda s: s == "true", "String": str}[v.type]
             assert start(mv.start) == v.start, v.name
-    assert md.coSimulation.needsExecutionTool is False
-    assert md.coSimulation.canGetAndSetFMUstate is True
+    for kind in (md.coSimulation, md.modelExchange):
+        assert kind.modelIdentifier == md.coSimulation.modelIdentifier
+        assert kind.needsExecutionTool is False and kind.canGetAndSetFMUstate is True
+        assert kind.providesDirectionalDerivative is True
+        assert kind.canSerializeFMUstate is False
+    assert md.numberOfEventIndicators == 1 and md.modelExchange is not None
     names = zipfile.ZipFile(native_fmu).namelist()
     assert "documentation/index.html" in names and "model.png" in names
     doc = zipfile.ZipFile(native_fmu).read("documentation/index.html").decode()
