@@ -213,6 +213,7 @@ def test_interface_is_the_pythonfmu_fmus(native_fmu):
     assert "documentation/index.html" in names and "model.png" in names
     doc = zipfile.ZipFile(native_fmu).read("documentation/index.html").decode()
     assert "fmi2Discard" in doc and "pythonfmu 0.7's status mapping" not in doc
+    assert "Co-Simulation and Model Exchange" in doc and "co-simulation FMU" not in doc
 
 
 def test_binary_needs_only_libc_and_libm(native_fmu, tmp_path):

@@ -225,7 +225,13 @@ def documentation(model_desc: bytes, icon: bytes, tag: str) -> bytes:
     start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
     if start < 0 or end < start:
         raise NativeBuildError("the documentation page has no bad-calls ... reference sections")
-    return (page[:start] + _NATIVE_SECTIONS + page[end:]).encode("utf-8")
+    page = page[:start] + _NATIVE_SECTIONS + page[end:]
+    what = "as an FMI 2.0 co-simulation FMU."
+    if what not in page:
+        raise NativeBuildError("the documentation page no longer says what the FMU is")
+    page = page.replace(what, "as an FMI 2.0 FMU in native C (Co-Simulation and Model "
+                        "Exchange, no Python inside).", 1)
+    return page.encode("utf-8")
 
 
 # --- compiling ------------------------------------------------------------------------------------
