@@ -14,6 +14,29 @@ def built_fmu(tmp_path_factory):
     return build_fmu(tmp_path_factory.mktemp("fmu") / "ContactFMU.fmu")
 
 
+#: Environment variable naming a prebuilt native core library (the sanitizer rerun,
+#: tests/test_native_sanitizers.py); otherwise the core is built once per session.
+NATIVE_LIB_ENV = "CONTACT_FMU_NATIVE_LIB"
+
+
+@pytest.fixture(scope="session")
+def native_core(tmp_path_factory):
+    """The native C core (contact_fmu/native) as a ctypes library: the prebuilt one named by
+    $CONTACT_FMU_NATIVE_LIB, else built once per test session with the system compiler
+    (skipped, with the one-line message naming what to install, where there is none)."""
+    import os
+
+    from contact_fmu.native import build
+    from contact_fmu.native import ctypes_core as cc
+
+    if os.environ.get(NATIVE_LIB_ENV):
+        return cc.load(os.environ[NATIVE_LIB_ENV])
+    try:
+        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_core")))
+    except build.NoCompilerError as exc:
+        pytest.skip(str(exc))
+
+
 def reference_law(control: str = "displacement", **params):
     """The ContactLaw that an FMU instance should reproduce: FMU parameter values by variable
     name (R [m], mu [Pa], sigma [N/m], W [J/m^2], nu, k_support [N/m], jkr_fast_path), the

@@ -8,28 +8,17 @@ PATH); a test whose version is missing is skipped and says which one.
 
 from __future__ import annotations
 
-import glob
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
 
+from pythons import interpreter
+
 from contact_fmu.fmu import slave as fmu_slave
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _interpreter(version: str) -> str | None:
-    for cand in sorted(glob.glob(os.path.expanduser(f"~/.pyenv/versions/{version}.*/bin/python"))):
-        return cand
-    exe = shutil.which(f"python{version}")
-    if exe is None:
-        return None
-    ok = subprocess.run([exe, "-c", "import sys; print(sys.version_info[:2])"],
-                        capture_output=True, text=True)
-    return exe if ok.returncode == 0 else None      # a pyenv shim without that version
 
 
 def test_require_python_refuses_older_than_3_9_with_a_message():
@@ -41,7 +30,7 @@ def test_require_python_refuses_older_than_3_9_with_a_message():
 
 
 def test_the_slave_refuses_a_python_3_8_host_before_anything_else_fails():
-    exe = _interpreter("3.8")
+    exe = interpreter("3.8")
     if exe is None:
         pytest.skip("no Python 3.8 interpreter on this machine")
     src = (ROOT / "contact_fmu" / "fmu" / "slave.py").read_text(encoding="utf-8")
@@ -54,7 +43,7 @@ def test_the_slave_refuses_a_python_3_8_host_before_anything_else_fails():
 
 def test_the_bundled_law_runs_on_python_3_9():
     """MIN_PYTHON is not too strict: the run-time modules the FMU bundles run on 3.9."""
-    exe = _interpreter("3.9")
+    exe = interpreter("3.9")
     if exe is None:
         pytest.skip("no Python 3.9 interpreter on this machine")
     code = ("from contact_fmu.law import ContactLaw, ContactParameters\n"

@@ -12,15 +12,15 @@ version not installed is skipped and named.
 
 from __future__ import annotations
 
-import glob
 import json
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from pythons import interpreter
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,16 +48,6 @@ print(json.dumps(out))
 """
 
 
-def _interpreter(version: str) -> str | None:
-    for cand in sorted(glob.glob(os.path.expanduser(f"~/.pyenv/versions/{version}.*/bin/python"))):
-        return cand
-    exe = shutil.which(f"python{version}")
-    if exe is None:
-        return None
-    ok = subprocess.run([exe, "-c", "pass"], capture_output=True)
-    return exe if ok.returncode == 0 else None      # a pyenv shim without that version
-
-
 def _run(exe: str) -> list:
     r = subprocess.run([exe, "-c", SCRIPT], capture_output=True, text=True, timeout=300,
                        cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
@@ -75,7 +65,7 @@ def here():
 def test_the_law_is_the_same_bits_under_other_pythons(here, version):
     if f"{sys.version_info[0]}.{sys.version_info[1]}" == version:
         pytest.skip(f"this is Python {version}")
-    exe = _interpreter(version)
+    exe = interpreter(version)
     if exe is None:
         pytest.skip(f"no Python {version} interpreter on this machine")
     there = _run(exe)

@@ -13,28 +13,21 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from contact_fmu.law import branch as B
 from contact_fmu.law import kernel as K
-from contact_fmu.native import build
 from contact_fmu.native import ctypes_core as cc
-from test_native_theory import LIB_ENV, bits, kernels
+from test_native_theory import bits, kernels
 
 byref = ctypes.byref
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory):
-    if os.environ.get(LIB_ENV):
-        return cc.load(os.environ[LIB_ENV])
-    try:
-        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_branch")))
-    except build.NoCompilerError as exc:
-        pytest.skip(str(exc))
+def core(native_core):
+    return native_core                  # built once per session (tests/conftest.py)
 
 
 def test_the_capacities_and_layout_are_branch_pys(core):

@@ -10,28 +10,21 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from contact_fmu.law import energy as E
 from contact_fmu.law import kernel as K
-from contact_fmu.native import build
 from contact_fmu.native import ctypes_core as cc
-from test_native_theory import LIB_ENV, bits, kernels, log_uniform
+from test_native_theory import bits, kernels, log_uniform
 
 byref = ctypes.byref
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory):
-    if os.environ.get(LIB_ENV):
-        return cc.load(os.environ[LIB_ENV])
-    try:
-        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_energy")))
-    except build.NoCompilerError as exc:
-        pytest.skip(str(exc))
+def core(native_core):
+    return native_core                  # built once per session (tests/conftest.py)
 
 
 def test_gauss_legendre_rules_are_python_bit_for_bit(core):

@@ -12,28 +12,20 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
 from contact_fmu.law.machine import LawState
-from contact_fmu.native import build
 from contact_fmu.native import ctypes_core as cc
 from test_fmu_fuzz import make_law, parameter_sets
-from test_native_theory import LIB_ENV, bits
 
 byref = ctypes.byref
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory):
-    if os.environ.get(LIB_ENV):
-        return cc.load(os.environ[LIB_ENV])
-    try:
-        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_machine")))
-    except build.NoCompilerError as exc:
-        pytest.skip(str(exc))
+def core(native_core):
+    return native_core                  # built once per session (tests/conftest.py)
 
 
 def c_table_of(core, law):

@@ -13,31 +13,24 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import subprocess
 
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from contact_fmu.law import ContactLaw, ContactParameters
-from contact_fmu.law.machine import K_HAT_RANGE, MODES, OMEGA_MAX
+from contact_fmu.law.machine import MODES
 from contact_fmu.law.parameters import RANGES
 from contact_fmu.native import build
 from contact_fmu.native import ctypes_core as cc
-from test_native_theory import LIB_ENV, bits
 
 byref = ctypes.byref
 FIELDS = ("radius", "shear_modulus", "surface_tension", "work_of_adhesion", "poisson_ratio")
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory):
-    if os.environ.get(LIB_ENV):
-        return cc.load(os.environ[LIB_ENV])
-    try:
-        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_params")))
-    except build.NoCompilerError as exc:
-        pytest.skip(str(exc))
+def core(native_core):
+    return native_core                  # built once per session (tests/conftest.py)
 
 
 # --- numbers as Python writes them --------------------------------------------------------

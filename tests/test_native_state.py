@@ -12,18 +12,15 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import struct
 
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from contact_fmu.law.machine import EVENTS_MAX
-from contact_fmu.native import build
 from contact_fmu.native import ctypes_core as cc
 from test_fmu_fuzz import inputs_of, make_law, parameter_sets, walks
 from test_native_machine import CLaw, as_bits, py_step
-from test_native_theory import LIB_ENV
 
 byref = ctypes.byref
 #: the blob's layout (machine.h): header, fingerprint, flags, doubles, checksum
@@ -33,13 +30,8 @@ DOUBLES = ("a", "x", "P", "d", "S", "Fp", "work", "released", "a_prev", "x_prev"
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory):
-    if os.environ.get(LIB_ENV):
-        return cc.load(os.environ[LIB_ENV])
-    try:
-        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_state")))
-    except build.NoCompilerError as exc:
-        pytest.skip(str(exc))
+def core(native_core):
+    return native_core                  # built once per session (tests/conftest.py)
 
 
 def fnv1a(data: bytes) -> int:

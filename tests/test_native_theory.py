@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import random
 
 import pytest
@@ -23,7 +22,6 @@ from hypothesis import given, settings, strategies as st
 from contact_fmu import theory
 from contact_fmu.law import kernel as K
 from contact_fmu.law.machine import K_HAT_RANGE, OMEGA_MAX, X_MAX
-from contact_fmu.native import build
 from contact_fmu.native import ctypes_core as cc
 
 LIB_ENV = "CONTACT_FMU_NATIVE_LIB"     # a prebuilt library (the sanitizer rerun)
@@ -31,13 +29,8 @@ byref = ctypes.byref
 
 
 @pytest.fixture(scope="module")
-def core(tmp_path_factory):
-    if os.environ.get(LIB_ENV):
-        return cc.load(os.environ[LIB_ENV])
-    try:
-        return cc.load(build.build_test_library(tmp_path_factory.mktemp("native_theory")))
-    except build.NoCompilerError as exc:
-        pytest.skip(str(exc))
+def core(native_core):
+    return native_core                  # built once per session (tests/conftest.py)
 
 
 def bits(values) -> tuple[str, ...]:
