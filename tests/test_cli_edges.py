@@ -165,3 +165,13 @@ def test_ctrl_c_anywhere_in_the_cli_is_exit_130_without_a_traceback(capsys, monk
     monkeypatch.setattr(hertz_cmd, "hertz_rows", interrupted)
     assert main(["hertz", "1"]) == 130
     assert "Traceback" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("native", [False, True])
+def test_build_refuses_an_empty_model_name(capsys, tmp_path, native):
+    """`--name ''` is a bad name, not "no name": the --native option's default handling
+    once built the default model instead (exit 0)."""
+    argv = ["build", "--name", "", "-o", str(tmp_path / "x.fmu")] + (["--native"] if native
+                                                                     else [])
+    err = one_line_error(capsys, *argv)
+    assert "name" in err and not (tmp_path / "x.fmu").exists()

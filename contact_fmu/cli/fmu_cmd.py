@@ -32,7 +32,8 @@ def _run(args: argparse.Namespace) -> int:
         from ..native.build import NoCompilerError
         from ..native.fmu_build import DEFAULT_NAME, build_native_fmu
         try:
-            path = build_native_fmu(args.output, name=args.name or DEFAULT_NAME)
+            path = build_native_fmu(args.output,
+                                    name=DEFAULT_NAME if args.name is None else args.name)
         except NoCompilerError as exc:
             print(f"contact-fmu build --native: {exc}", file=sys.stderr)
             return 2
@@ -40,6 +41,6 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     from ..fmu.build import build_fmu
 
-    path = build_fmu(args.output, name=args.name or "ContactFMU")
+    path = build_fmu(args.output, name="ContactFMU" if args.name is None else args.name)
     print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
     return 0
