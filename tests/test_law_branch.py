@@ -341,3 +341,29 @@ def test_soft_support_cycles_balance_without_drift(k_hat):
             assert abs(law._st.base) <= n * 1e-12, (omega, n, law._st.base)
             assert abs(o.external_work - o.energy_released) <= (
                 n * 1e-10 * law._E + 2 * EPS * o.energy_released), (omega, n, o)
+
+
+def test_laws_sharing_a_branch_record_keep_their_own_jump_energies():
+    """Laws with equal normalized parameters share one branch record, keyed by 1/k̃; two
+    supports k̃ a rounding apart (855.4493325296594 and ...595) have one reciprocal, and the
+    second law reported the first one's jump energies (computed with k̃): its released energy
+    depended on which law the process had made before (1 ulp; found by the native port's
+    bit-for-bit walks).  Each law's outputs are now those of a fresh process."""
+    from contact_fmu.law import ContactLaw, ContactParameters
+    from contact_fmu.law import branch as B
+
+    def law(R, k):
+        p = ContactParameters(radius=R, shear_modulus=1.0, surface_tension=0.0,
+                              work_of_adhesion=1.0, poisson_ratio=0.0)
+        return ContactLaw(p, control="compliant", support_stiffness=k, jkr_fast_path=False)
+
+    one, two = law(1.0, 8273.864646639424), law(2.0, 13133.94144391792)
+    assert one._k != two._k and one._ik == two._ik      # the two supports of the report
+    fresh = []
+    for make in (lambda: law(2.0, 13133.94144391792), lambda: law(1.0, 8273.864646639424)):
+        B.cache_clear()
+        fresh.append(make().step(0.0).energy_released)
+    B.cache_clear()
+    first = law(1.0, 8273.864646639424).step(0.0).energy_released     # fills the record
+    second = law(2.0, 13133.94144391792).step(0.0).energy_released    # shares it
+    assert (second, first) == tuple(fresh)

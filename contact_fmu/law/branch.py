@@ -459,7 +459,8 @@ class BranchRecord:
     def __init__(self, end: BranchEnd, table: BranchTable | None):
         self.end = end
         self.table = table
-        self.energies: dict[str, tuple[float, float, float]] = {}
+        #: (kind, k̃) -> (work, release, net) of the jump (machine.ContactLaw._jump_energy)
+        self.energies: dict[tuple[str, float], tuple[float, float, float]] = {}
         #: the iterative path's potential (:class:`.reference.ReferencePotential`), made by
         #: the first law that needs it
         self.reference = None

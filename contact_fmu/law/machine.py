@@ -716,10 +716,13 @@ class ContactLaw:
         computed at first use and cached with the branch (a function of the parameters
         only)."""
         self._prepare()
-        e = self._energies.get(kind)
+        # keyed by k̃ too: the shared record is keyed by 1/k̃, and two k̃ a rounding apart can
+        # have one reciprocal — the energies (computed with k̃) would then be another law's
+        key = (kind, self._k)
+        e = self._energies.get(key)
         if e is None:
-            e = self._energies[kind] = jump_energy(self._kernel(), self._mode, self._k,
-                                                    self._end, kind)
+            e = self._energies[key] = jump_energy(self._kernel(), self._mode, self._k,
+                                                   self._end, kind)
         return e
 
     # --- points of the branch ---------------------------------------------------------
