@@ -615,10 +615,10 @@ def test_jump_energies_are_lazy_caches_not_state(control, k_hat):
     law.step(-0.5 * s)
     assert law._energies == {}
     law.step(0.0)
-    assert set(law._energies) == {"in"}
+    assert {kind for kind, _ in law._energies} == {"in"}      # keyed (kind, k̃)
     x_off = law.critical_inputs()["pull_off"]
     law.step(2.0 * x_off)
-    assert set(law._energies) == {"in", "off"}
+    assert {kind for kind, _ in law._energies} == {"in", "off"}
     law.step(-0.1 * s)
     saved = json.loads(json.dumps(law.get_state()))
     xs = [0.0, 1.0 * s, 0.5 * x_off, 2.0 * x_off, 0.3 * s, 2.0 * x_off]
