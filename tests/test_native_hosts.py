@@ -27,6 +27,7 @@ import os
 import platform
 import re
 import shutil
+import site
 import stat
 import struct
 import subprocess
@@ -199,14 +200,15 @@ def test_libcosim_from_c_fuzz_walks_bit_identical(native_fmu, cosim_host, p, wal
 def ecos(tmp_path_factory):
     """The ecos binary from the ecospy wheel, and the environment it runs in.  The wheel
     installs it without the execute bit (as data), so it is copied and made executable;
-    it needs libtbb.so.12, which the tbb wheel installs into sys.prefix/lib."""
+    it needs libtbb.so.12, which the tbb wheel installs into sys.prefix/lib (or the user
+    base's lib with pip --user)."""
     src = package_dir("ecospy", "the ecos co-simulation command-line host") / "binaries" / "ecos"
     if not src.is_file():
         pytest.skip(f"ecospy has no ecos binary at {src}")
     exe = tmp_path_factory.mktemp("ecos") / "ecos"
     shutil.copyfile(src, exe)
     exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
-    paths = [str(Path(sys.prefix) / "lib")] + \
+    paths = [str(Path(sys.prefix) / "lib"), str(Path(site.getuserbase()) / "lib")] + \
         [p for p in os.environ.get("LD_LIBRARY_PATH", "").split(":") if p]
     env = host_env(LD_LIBRARY_PATH=":".join(paths))
     r = subprocess.run([str(exe), "-v"], capture_output=True, text=True, env=env, timeout=60)
