@@ -10,8 +10,9 @@
   law's value as ecos prints it.  ecos writes its CSV with ``std::to_string`` (C's ``%f``:
   six decimals), so bits cannot be compared; the parameters are chosen so that every
   nonzero output has at least six significant digits in that format (half of them eight or
-  more), and the text is compared exactly.  ecos ignores an fmi2Discard from doStep: the step's outputs are then NaN and
-  the FMU's state is kept, so the run continues as the law without that input.
+  more), and the text is compared exactly.  ecos ignores an fmi2Discard from doStep: the
+  step's outputs are then NaN and the FMU's state is kept, so the run continues as the law
+  without that input.
 - **fmu-manipulation-toolbox's checker** (``fmutool -check``: the FMI 2.0 XSD and its
   semantic rules): clean on the native FMU, and shown to catch a broken ModelStructure.
 

@@ -275,13 +275,15 @@ int main(int argc, char **argv)
     cosim_manipulator *man = NULL;
     Variables v = {NULL, 0};
     char control[16] = "displacement";
+    cosim_slave_index s;
+    int n;
     if (ex == NULL) return fail("cosim_execution_create");
 
     slave = cosim_local_slave_create(argv[1], "contact");
     if (slave == NULL) { status = fail("cosim_local_slave_create"); goto done; }
-    cosim_slave_index s = cosim_execution_add_slave(ex, slave);
+    s = cosim_execution_add_slave(ex, slave);
     if (s < 0) { status = fail("cosim_execution_add_slave"); goto done; }
-    int n = cosim_slave_get_num_variables(ex, s);
+    n = cosim_slave_get_num_variables(ex, s);
     if (n <= 0) { status = fail("cosim_slave_get_num_variables"); goto done; }
     v.vars = calloc((size_t)n, sizeof *v.vars);
     if (v.vars == NULL) { status = 3; goto done; }
@@ -293,9 +295,18 @@ int main(int argc, char **argv)
 
     obs = cosim_last_value_observer_create();
     man = cosim_override_manipulator_create();
-    if (obs == NULL || man == NULL) { status = fail("creating the observer/manipulator"); goto done; }
-    if (cosim_execution_add_observer(ex, obs) != 0) { status = fail("add_observer"); goto done; }
-    if (cosim_execution_add_manipulator(ex, man) != 0) { status = fail("add_manipulator"); goto done; }
+    if (obs == NULL || man == NULL) {
+        status = fail("creating the observer/manipulator");
+        goto done;
+    }
+    if (cosim_execution_add_observer(ex, obs) != 0) {
+        status = fail("cosim_execution_add_observer");
+        goto done;
+    }
+    if (cosim_execution_add_manipulator(ex, man) != 0) {
+        status = fail("cosim_execution_add_manipulator");
+        goto done;
+    }
 
     status = run(ex, s, &v, obs, man, control);
 
