@@ -32,7 +32,8 @@ import numpy as np
 from .. import theory
 
 __all__ = [
-    "Material", "DEFAULT_MATERIAL", "material_for_omega", "ensure_fmu", "FMUSession",
+    "Material", "DEFAULT_MATERIAL", "material_for_omega", "ensure_fmu", "ensure_native_fmu",
+    "check_native_fmu", "FMUSession",
     "FMUInstance", "Trace", "REAL_OUTPUTS", "write_csv", "trace_columns", "new_figure",
     "finish_figure", "plot_with_jumps", "JUMP_GID", "stable_radius_at_load", "stable_depth_at_load",
     "segment_loop_area", "cycle_energies", "event_rows", "script_main",
@@ -156,6 +157,41 @@ def ensure_fmu(out_dir: str | os.PathLike, fmu: str | os.PathLike | None = None,
     path = build_fmu(Path(out_dir) / "ContactFMU.fmu")
     if verbose:
         print(f"built {path} in {time.perf_counter() - t0:.1f} s")
+    return path
+
+
+def check_native_fmu(path: str | os.PathLike, *, option: str = "--fmu") -> Path:
+    """:func:`contact_fmu.fmu.check.check_contact_fmu`, and the FMU must also have Model
+    Exchange (the native FMU has it; the pythonfmu FMU is Co-Simulation only); else a
+    one-line ValueError."""
+    from fmpy import read_model_description
+
+    from ..fmu.check import check_contact_fmu
+
+    p = check_contact_fmu(path, option=option)
+    if read_model_description(str(p), validate=False).modelExchange is None:
+        raise ValueError(f"{option} {p}: not the native FMU (it has no Model Exchange "
+                         "interface; build one with contact-fmu build --native)")
+    return p
+
+
+def ensure_native_fmu(out_dir: str | os.PathLike, fmu: str | os.PathLike | None = None,
+                      verbose: bool = True) -> Path:
+    """Path of the native FMU to drive: ``fmu`` if given (checked by
+    :func:`check_native_fmu`), else build ``out_dir/ContactFMUNative.fmu`` with the system C
+    compiler (:func:`contact_fmu.native.fmu_build.build_native_fmu`; about 4 s here).
+
+    Raises :class:`contact_fmu.native.build.NoCompilerError` (one line: what to install)
+    where there is no C compiler.
+    """
+    if fmu is not None:
+        return check_native_fmu(fmu)
+    from ..native.fmu_build import DEFAULT_NAME, build_native_fmu
+
+    t0 = time.perf_counter()
+    path = build_native_fmu(Path(out_dir) / f"{DEFAULT_NAME}.fmu")
+    if verbose:
+        print(f"built {path} in {time.perf_counter() - t0:.1f} s (native)")
     return path
 
 

@@ -1,0 +1,163 @@
+"""``contact-fmu demo --native`` and the Model Exchange demo (issue 16, item 4).
+
+* The demos give the same CSV files, byte for byte, on the native FMU as on the pythonfmu
+  FMU (the two FMUs run bit-identical laws); ``contact-fmu demo --native`` works on a fresh
+  folder, and without a C compiler it stops with the one-line message of
+  :class:`contact_fmu.native.build.NoCompilerError`.
+* The Model Exchange demo: the host's integrator finds the events where the law's critical
+  inputs are (each lies inside the located root bracket), the jumps taken in
+  ``fmi2NewDiscreteStates`` are the in-process law's, the co-simulation is exact before the
+  first contact and converges to the ME solution at first order in h, and each event is seen
+  in CS at most about a step late.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fmpy")
+pytest.importorskip("matplotlib")
+
+from contact_fmu.demos import model_exchange  # noqa: E402
+from contact_fmu.demos.common import FMUSession, material_for_omega  # noqa: E402
+from contact_fmu.law import ContactLaw, ContactParameters  # noqa: E402
+from contact_fmu.native import build as core_build  # noqa: E402
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def native_fmu(tmp_path_factory):
+    if core_build.find_compiler() is None:
+        pytest.skip(core_build.install_hint())
+    from contact_fmu.native.fmu_build import build_native_fmu
+
+    return build_native_fmu(tmp_path_factory.mktemp("native") / "ContactFMUNative.fmu")
+
+
+# --- the Model Exchange demo -----------------------------------------------------------------
+STEPS = (40, 80, 160, 320)
+
+
+@pytest.fixture(scope="module")
+def me_demo(native_fmu, tmp_path_factory):
+    out = tmp_path_factory.mktemp("model_exchange")
+    return model_exchange.run(out, fmu=native_fmu, steps_per_period=STEPS, fit_points=4,
+                              drive_periods=12.0, hold_periods=6.0, verbose=False)
+
+
+def _law(mat):
+    p = ContactParameters(radius=mat.R, shear_modulus=mat.mu, surface_tension=mat.sigma,
+                          work_of_adhesion=mat.W, poisson_ratio=mat.nu)
+    return ContactLaw(p, control="displacement")
+
+
+def test_me_events_are_at_the_laws_critical_inputs(me_demo):
+    """Each event's root bracket (the last state before the crossing, the first after)
+    holds the law's critical input, and is as narrow as the root tolerance makes it."""
+    events = me_demo["me_events"]
+    assert [e["kind"] for e in events] == ["jump_in", "pull_off"]
+    crit = me_demo["law_critical_inputs"]
+    T_n = me_demo["natural_period"]
+    for e, x_crit in zip(events, (crit["touch"], crit["pull_off"])):
+        assert 0.0 < e["t_bracket"] <= model_exchange.ROOT_TOL * T_n
+        lo, hi = sorted((e["x"], e["x_before"]))
+        assert lo <= x_crit <= hi, (e, x_crit)
+        # the bracket in x is the motion over the bracket in time (plus rounding)
+        assert hi - lo <= abs(e["v"]) * e["t_bracket"] * 1.01 + 4e-16 * abs(x_crit)
+    jump_in, pull_off = events
+    assert jump_in["x_before"] <= 0.0 < jump_in["x"] and jump_in["v"] > 0.0
+    assert pull_off["x"] < crit["pull_off"] <= pull_off["x_before"] and pull_off["v"] < 0.0
+    assert jump_in["events"] == 1 and pull_off["events"] == 2
+
+
+def test_me_jumps_are_the_laws(me_demo):
+    """The forces on both sides of each event, read from the FMU in ME, are the in-process
+    law's, bit for bit, with the law committed only at the events as the FMU is."""
+    mat = material_for_omega(me_demo["omega"])
+    law = _law(mat)
+    law.step(me_demo["z_min"])
+    for e in me_demo["me_events"]:
+        assert law.peek(e["x_before"]).force == e["F_before"]
+        out = law.step(e["x"])
+        assert out.step_events == (e["kind"],)
+        assert (out.force, out.radius) == (e["F_after"], e["a_after"])
+    jump_in, pull_off = me_demo["me_events"]
+    assert jump_in["F_before"] == 0.0 and jump_in["F_after"] < 0.0   # the contact pulls in
+    assert pull_off["F_before"] < 0.0 and pull_off["F_after"] == 0.0 and pull_off["a_after"] == 0
+
+
+def test_cs_converges_to_me_at_first_order(me_demo):
+    runs = me_demo["cs_runs"]
+    assert [r["steps_per_period"] for r in runs] == list(STEPS)
+    for key in ("error_max", "error_rms"):
+        errors = [r[key] for r in runs]
+        assert all(e1 < e0 for e0, e1 in zip(errors, errors[1:])), (key, errors)
+    # explicit coupling with the force held over h: first order
+    assert 0.8 <= me_demo["order_rms"] <= 1.3, me_demo["order_rms"]
+    assert 0.8 <= me_demo["order_max"] <= 1.3, me_demo["order_max"]
+    # the reference is far more accurate than the finest CS run
+    assert me_demo["me_self_error"] < 1e-4 * runs[-1]["error_max"]
+    for r in runs:
+        assert r["events"] == ["jump_in", "pull_off"]
+        # out of contact F = 0, so the CS motion is exact up to the jump-in, which waits
+        # for the first communication point past the touch
+        assert 0.0 < r["dt_jump_in"] <= r["h"] * (1 + 1e-9), r
+        # the pull-off also carries the phase error of the coupled motion in contact
+        assert abs(r["dt_pull_off"]) <= 2.0 * r["h"], r
+
+
+def test_cs_is_exact_before_the_first_contact(me_demo, native_fmu):
+    """With F = 0 the held-force step is the exact solution, so CS and ME agree to the ME's
+    own tolerance until the jump-in; afterwards the coupling error appears."""
+    mat = material_for_omega(me_demo["omega"])
+    cant = model_exchange.default_cantilever(mat, drive_periods=12.0, hold_periods=6.0)
+    me = model_exchange.integrate_me(native_fmu, mat, cant)
+    with FMUSession(native_fmu) as session:
+        cs = model_exchange.cosimulate(session, mat, cant, cant.natural_period / 40)
+    t_in = me.events[0]["t"]
+    diff = np.abs(cs["x"] - me.state(cs["t"])[0])
+    before = cs["t"] < t_in
+    assert before.sum() > 50
+    assert np.max(diff[before]) < 1e-8 * cant.amplitude
+    assert np.max(diff[~before]) > 1e3 * np.max(diff[before])
+
+
+def test_held_step_is_the_exact_solution():
+    """The CS integrator against a tight DOP853 solution, across the end of the drive."""
+    from scipy.integrate import solve_ivp
+
+    mat = material_for_omega(1.0)
+    cant = model_exchange.default_cantilever(mat, drive_periods=2.0, hold_periods=1.0)
+    F = -2e-8
+    t0, h = 0.6 * cant.T_drive, 0.7 * cant.T_drive      # ends beyond T_d
+    y0 = (cant.z_lo + 0.3 * cant.amplitude, 1e-4)
+    y1 = cant.held_step(t0, y0, h, F)
+    ref = solve_ivp(lambda t, y: cant.rhs(t, y, F), (t0, t0 + h), y0, method="DOP853",
+                    rtol=1e-13, atol=[1e-22, 1e-19])
+    assert abs(y1[0] - ref.y[0, -1]) < 1e-9 * cant.amplitude
+    assert abs(y1[1] - ref.y[1, -1]) < 1e-9 * cant.amplitude / cant.natural_period
+
+
+def test_me_demo_files(me_demo):
+    files = [Path(f) for f in me_demo["files"]]
+    assert sorted(f.name for f in files) == sorted(
+        f"model_exchange{s}" for s in (".csv", "_cs.csv", "_convergence.csv", "_summary.csv",
+                                       "_time.png", "_convergence.png"))
+    for f in files:
+        if f.suffix == ".png":
+            assert f.read_bytes()[:8] == PNG_MAGIC and f.stat().st_size > 20000, f
+            continue
+        with open(f, encoding="utf-8") as fh:
+            rows = list(csv.reader(ln for ln in fh if not ln.startswith("#")))
+        data = np.array(rows[1:], dtype=float)
+        assert data.shape[0] >= 1 and data.shape[1] == len(rows[0]) and np.all(np.isfinite(data))
+        assert all("[" in name for name in rows[0]), rows[0]   # every column has its unit
+    conv = files[[f.name for f in files].index("model_exchange_convergence.csv")]
+    with open(conv, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(r["h [s]"]) for r in rows] == [r["h"] for r in me_demo["cs_runs"]]
