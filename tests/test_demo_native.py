@@ -14,6 +14,10 @@
 from __future__ import annotations
 
 import csv
+import filecmp
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +26,14 @@ import pytest
 pytest.importorskip("fmpy")
 pytest.importorskip("matplotlib")
 
-from contact_fmu.demos import model_exchange  # noqa: E402
+import contact_fmu  # noqa: E402
+from contact_fmu.demos import (afm_cantilever, approach_retract, dynamic_cosim,  # noqa: E402
+                               load_control, model_exchange)
 from contact_fmu.demos.common import FMUSession, material_for_omega  # noqa: E402
 from contact_fmu.law import ContactLaw, ContactParameters  # noqa: E402
 from contact_fmu.native import build as core_build  # noqa: E402
 
+ROOT = Path(contact_fmu.__file__).resolve().parent.parent
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -37,6 +44,133 @@ def native_fmu(tmp_path_factory):
     from contact_fmu.native.fmu_build import build_native_fmu
 
     return build_native_fmu(tmp_path_factory.mktemp("native") / "ContactFMUNative.fmu")
+
+
+def _cli(args, cwd, env_extra=None, path=None):
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+               MPLBACKEND="Agg", **(env_extra or {}))
+    if path is not None:
+        env["PATH"] = path
+        env.pop("CC", None)
+    return subprocess.run(
+        [sys.executable, "-c", "import sys; from contact_fmu.cli import main; sys.exit(main())",
+         *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+
+
+# --- the same CSV on both FMUs ------------------------------------------------------------
+# (approach_retract, the default demo, is compared by the command-line test below)
+SMALL = {load_control: {"omegas": (1.0,), "steps_per_leg": 30, "cycles": 1},
+         afm_cantilever: {"stiffnesses": (0.1,), "steps_per_leg": 30},
+         dynamic_cosim: {"drive_periods": 10.0, "steps_per_period": 30, "cycles": 1}}
+
+
+def test_the_fmu_demos_write_the_same_csv_on_the_native_fmu(built_fmu, native_fmu, tmp_path):
+    compared = 0
+    for module, kw in SMALL.items():
+        outs = {}
+        for kind, fmu in (("python", built_fmu), ("native", native_fmu)):
+            outs[kind] = tmp_path / kind / module.NAME
+            s = module.run(outs[kind], fmu=fmu, verbose=False, **kw)
+            assert s["fmu"] == str(fmu)
+        names = sorted(p.name for p in outs["python"].glob("*.csv"))
+        assert names and names == sorted(p.name for p in outs["native"].glob("*.csv"))
+        for name in names:
+            assert filecmp.cmp(outs["python"] / name, outs["native"] / name, shallow=False), \
+                (module.NAME, name)
+            compared += 1
+    assert compared == 6
+
+
+def test_demo_native_on_a_fresh_folder_matches_the_pythonfmu_demo(built_fmu, tmp_path):
+    """``contact-fmu demo --native`` builds ContactFMUNative.fmu with the system compiler and
+    runs the default demo on it; its CSV files are the pythonfmu FMU's, byte for byte."""
+    if core_build.find_compiler() is None:
+        pytest.skip(core_build.install_hint())
+    out = tmp_path / "out"
+    proc = _cli(["demo", "--native", "--out", str(out)], cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "ContactFMUNative.fmu").stat().st_size > 0
+    assert not (out / "ContactFMU.fmu").exists()          # no pythonfmu build was needed
+    assert "on the native FMU" in proc.stdout and "pull-off F" in proc.stdout
+    ref = tmp_path / "python"
+    approach_retract.run(ref, fmu=built_fmu, verbose=False)
+    for name in ("approach_retract.csv", "approach_retract_summary.csv"):
+        assert filecmp.cmp(out / name, ref / name, shallow=False), name
+    for name in ("approach_retract_P_delta.png", "approach_retract_a_P.png"):
+        assert (out / name).read_bytes()[:8] == PNG_MAGIC
+
+
+def test_demo_native_without_a_c_compiler_is_one_line(tmp_path):
+    empty = tmp_path / "bin"
+    empty.mkdir()
+    for which in ("approach_retract", "model_exchange"):
+        proc = _cli(["demo", "--native", "--which", which, "--out", str(tmp_path / "o")],
+                    cwd=tmp_path, path=str(empty))
+        assert proc.returncode == 2, proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert lines == [f"contact-fmu demo --native: {core_build.install_hint()}"], lines
+        assert "Traceback" not in proc.stderr and "no C compiler found" in lines[0]
+
+
+class _Recorder:
+    """Stands in for the demos and the FMU builds: records which demo got which FMU."""
+
+    def __init__(self, monkeypatch, compiler: bool):
+        import contact_fmu.demos as demos
+        from contact_fmu.demos import common
+        from contact_fmu.native import build
+
+        self.calls: list[tuple[str, str | None]] = []
+        monkeypatch.setattr(demos, "get", lambda name: lambda out, show, fmu: self.calls.append(
+            (name, None if fmu is None else Path(fmu).name)))
+        monkeypatch.setattr(common, "ensure_fmu", lambda out, fmu=None, verbose=True:
+                            Path(fmu or "ContactFMU.fmu"))
+        monkeypatch.setattr(common, "ensure_native_fmu", self._native)
+        monkeypatch.setattr(build, "find_compiler", (lambda: "/usr/bin/cc") if compiler
+                            else (lambda: None))
+
+    @staticmethod
+    def _native(out, fmu=None, verbose=True):
+        from contact_fmu.native.build import require_compiler
+
+        if fmu is None:
+            require_compiler()
+        return Path(fmu or "ContactFMUNative.fmu")
+
+
+def test_demo_routes_each_demo_to_its_fmu(monkeypatch, capsys, tmp_path):
+    from contact_fmu.cli import main
+    from contact_fmu.demos import DEMOS
+
+    rec = _Recorder(monkeypatch, compiler=True)
+    assert main(["demo", "--which", "all", "--out", str(tmp_path)]) == 0
+    assert [n for n, _ in rec.calls] == list(DEMOS)
+    got = dict(rec.calls)
+    assert got["model_exchange"] == "ContactFMUNative.fmu" and got["paper_figures"] is None
+    assert {got[n] for n in DEMOS[:4]} == {"ContactFMU.fmu"}
+    rec.calls.clear()
+    assert main(["demo", "--native", "--which", "all", "--out", str(tmp_path)]) == 0
+    assert {f for n, f in rec.calls if n != "paper_figures"} == {"ContactFMUNative.fmu"}
+    # without a compiler, --which all runs the Python demos and says what it left out
+    rec = _Recorder(monkeypatch, compiler=False)
+    capsys.readouterr()
+    assert main(["demo", "--which", "all", "--out", str(tmp_path)]) == 0
+    assert [n for n, _ in rec.calls] == [n for n in DEMOS if n != "model_exchange"]
+    err = capsys.readouterr().err.strip()
+    assert err == f"contact-fmu demo: skipping model_exchange ({core_build.install_hint()})"
+    # ... but asked for by name, the demo that needs the compiler stops with the one line
+    assert main(["demo", "--which", "model_exchange", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err.strip() == f"contact-fmu demo: {core_build.install_hint()}"
+
+
+def test_model_exchange_demo_refuses_an_fmu_without_model_exchange(built_fmu, capsys,
+                                                                   tmp_path):
+    from contact_fmu.cli import main
+
+    for argv in (["--which", "model_exchange"], ["--native"]):
+        assert main(["demo", *argv, "--fmu", str(built_fmu), "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and "not the native FMU" in err and str(built_fmu) in err
 
 
 # --- the Model Exchange demo -----------------------------------------------------------------
