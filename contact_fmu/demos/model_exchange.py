@@ -538,7 +538,9 @@ def print_summary(s: dict[str, Any]) -> None:
                 ["h", "h [s]", "steps", "max |x_CS − x_ME|", "RMS", "Δt jump-in / h",
                  "Δt pull-off / h"], rows)
     print(f"  observed order over the {len(s['fit_steps'])} finest h: "
-          f"{s['order_max']:.2f} (max error), {s['order_rms']:.2f} (RMS); expected 1")
+          f"{s['order_max']:.2f} (max error), {s['order_rms']:.2f} (RMS); expected 1 (the "
+          "held force lags by h/2; CS takes an event at the first communication point past "
+          "it, so 0 < Δt ≤ h at the jump-in, where the motion before it is exact)")
     print(f"  ({s['seconds']:.1f} s)")
 
 
@@ -632,10 +634,11 @@ def _plot_time(out, s, me, shown, cant, show) -> Path:
                 if kind == e["kind"]:
                     zx.plot([tc / st], [xc / sx], "o", mfc="none", mec=col, ms=9)
         zx.axvline(e["t"] / st, color="k", ls=":", lw=0.8)
-        zx.axhline(e["x"] / sx, color="k", lw=0.5)
+        zx.axhline(e["x"] / sx, color="k", lw=0.5,
+                   label="δ = 0 (touch)" if e["kind"] == "jump_in" else "δ = δ_c (branch end)")
         label_axes(zx, f"time t [{ut}]", f"x [{ux}]",
                    f"{e['kind'].replace('_', '-')}: ME event at {format_si(e['t'], 's', 5)}; "
-                   "circles: CS sees it", legend=True)
+                   "circles: CS takes it", legend=True)
     return finish_figure(fig, out / f"{NAME}_time.png", show)
 
 
