@@ -86,7 +86,7 @@ class Host:
             # AArch64 Linux ABIs pass like a sixth named pointer argument.  (Not fmpy's
             # logger proxy: it keeps one process-wide callback, which simulate_fmu replaces.)
             self.formats.add(fmt)
-            self.messages.append((status, category.decode(), (text or b"").decode()))
+            self.messages.append((status, category.decode(), (text or b"").decode(errors="replace")))
         cb = fmi2CallbackFunctions()
         self._log = LOGGER6(log)        # kept alive as long as the instance
         cb.logger = ctypes.cast(self._log, fmi2CallbackLoggerTYPE)
@@ -207,7 +207,7 @@ def test_interface_is_the_pythonfmu_fmus(native_fmu):
         assert kind.modelIdentifier == md.coSimulation.modelIdentifier
         assert kind.needsExecutionTool is False and kind.canGetAndSetFMUstate is True
         assert kind.providesDirectionalDerivative is True
-        assert kind.canSerializeFMUstate is False
+        assert kind.canSerializeFMUstate is True
     assert md.numberOfEventIndicators == 1 and md.modelExchange is not None
     names = zipfile.ZipFile(native_fmu).namelist()
     assert "documentation/index.html" in names and "model.png" in names

@@ -16,7 +16,9 @@
  * (not committed); fmi2DoStep commits the input (cf_law_step, which reuses that response).
  * The law (cf_Law) and its branch-table storage belong to the instance and are allocated once,
  * in fmi2Instantiate, through the importer's allocateMemory; nothing is allocated in a step
- * (only fmi2SetString, for the control text, and fmi2GetFMUstate allocate).
+ * (only fmi2SetString, for the control text, fmi2GetFMUstate and fmi2DeSerializeFMUstate
+ * allocate).  A serialized state is a little-endian, checksummed blob of ~400 bytes (see
+ * "FMU state serialization" below): no branch table, which is rebuilt from the parameters.
  *
  * Statuses (docs/native.md, "The FMI layer"): fmi2Discard for a doStep that is refused and
  * may be retried (bad input, time going backwards, a bad step size): nothing changes and
@@ -169,22 +171,20 @@ static const char *parameter_named(const char *text)
     return NULL;
 }
 
-/* The law for the present parameters (ContactFMUSlave._make_law); fmi2Error with a message
- * naming the parameter if they are refused. */
-static fmi2Status make_law(Instance *c)
+/* The law for the present parameters (ContactFMUSlave._make_law) into c->law, without
+ * logging: 1, or 0 with c->log saying which parameter is refused and why. */
+static int build_law(Instance *c)
 {
     cf_Parameters p;
     const char *ctl = control_text(c), *which;
     int mode, status;
-    if (c->law_ok)
-        return fmi2OK;
     for (mode = 0; mode < 3; mode++)
         if (strcmp(ctl, CONTROL_NAME[mode]) == 0)
             break;
     if (mode == 3) {
         snprintf(c->log, sizeof c->log, "invalid parameter control: must be one of "
                  "displacement, load, compliant (got '%.200s')", ctl);
-        return refuse(c, fmi2Error, c->log);
+        return 0;
     }
     p.radius = c->real[VR_R];
     p.shear_modulus = c->real[VR_MU];
@@ -197,12 +197,21 @@ static fmi2Status make_law(Instance *c)
         which = parameter_named(c->msg);
         snprintf(c->log, sizeof c->log, "invalid %s%s: %s", which ? "parameter " : "parameters",
                  which ? which : "", c->msg);
-        return refuse(c, fmi2Error, c->log);
+        return 0;
     }
     c->mode = mode;
     c->law_ok = 1;
     c->resp_valid = 0;
-    return fmi2OK;
+    return 1;
+}
+
+/* The law for the present parameters; fmi2Error with a message naming the parameter if they
+ * are refused. */
+static fmi2Status make_law(Instance *c)
+{
+    if (c->law_ok)
+        return fmi2OK;
+    return build_law(c) ? fmi2OK : refuse(c, fmi2Error, c->log);
 }
 
 /* The response to the present input (ContactFMUSlave._state/_response), cached per input. */
@@ -1064,7 +1073,7 @@ static int is_state(const State *s)
     return memcmp(s->magic, STATE_MAGIC, sizeof STATE_MAGIC) == 0;
 }
 
-/* --- FMU state: an in-memory copy (serialization is not provided yet) ------------------------------- */
+/* --- FMU state: an in-memory copy (serialized below) ---------------------------------------------- */
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state)
 {
     Instance *c = (Instance *)comp;
@@ -1174,34 +1183,443 @@ fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
     return fmi2OK;
 }
 
+/* --- FMU state serialization ---------------------------------------------------------------------
+ * A serialized state is the same bytes on every platform: little-endian integers (32-bit) and
+ * IEEE doubles (their 64 bits), at fixed offsets (SER_*), then the control text and an FNV-1a
+ * 64 checksum of every byte before it:
+ *
+ *     0  "CFFS"               the tag of a native contact FMU state
+ *     4  u32 version (1)      8  u32 size of the whole blob
+ *    12  the GUID, NUL-padded to 40 bytes: a state of this FMU (every binary built with it)
+ *    52  u32 x 9              me, phase, event_mode, jkr_fast_path, law made, a step
+ *                             committed, the law's response pending (peeked), response
+ *                             cache valid, ... and the law responded to it
+ *    88  f64 x 9              R, mu, nu, sigma, W, k_support, delta, F_applied, z as set
+ *   160  f64 x 4              the SI inputs behind the cached outputs: the pending response's,
+ *                             the cache's input, the input its output was made with, the
+ *                             committed output's (0 where absent)
+ *   192  180 bytes            the law's own state blob (cf_law_get_state; 0 without a law)
+ *   372  u32 n, n bytes       the control text (not NUL-terminated; no NUL inside)
+ * 376+n  u64                  the checksum                      (size = 384 + n bytes)
+ *
+ * The branch table (77.6 kB) is not in it: it is a function of the parameters, and the
+ * instance that restores the state rebuilds it (chunks in the same fixed order, bit for bit).
+ * The cached responses are not stored either, only the inputs they came from: deserializing
+ * recomputes them with the law (they are functions of the law's state and those inputs), so a
+ * restored instance goes on bit for bit, and a blob cannot smuggle in an output the law would
+ * not give.  The clock is not stored: a restored state sets it free (fmi2SetFMUstate), as an
+ * in-memory one does. */
+#define SER_MAGIC "CFFS"
+#define SER_VERSION 1u
+#define SER_GUID 40
+#define SER_FLAGS 52
+#define SER_REALS 88
+#define SER_INPUTS 160
+#define SER_LAW 192
+#define SER_CONTROL 372
+#define SER_FIXED (SER_CONTROL + 4 + 8)
+#define SER_N_FLAGS 9
+#define SER_MAX_CONTROL 65536u   /* a control text longer than this is refused unread */
+
+/* the GUID must fit its field (a negative array size stops the build otherwise) */
+typedef char guid_fits_the_state_field[sizeof CF_GUID <= SER_GUID ? 1 : -1];
+
+/* the value references of the serialized Reals, in blob order */
+static const int SER_REAL_VR[9] = {VR_R, VR_MU, VR_NU, VR_SIGMA, VR_W, VR_K_SUPPORT,
+                                   VR_DELTA, VR_F_APPLIED, VR_Z};
+
+static void ser_u32(unsigned char *b, size_t at, unsigned long v)
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        b[at + i] = (unsigned char)((v >> (8 * i)) & 0xffu);
+}
+
+static unsigned long des_u32(const unsigned char *b, size_t at)
+{
+    unsigned long v = 0;
+    int i;
+    for (i = 0; i < 4; i++)
+        v |= (unsigned long)b[at + i] << (8 * i);
+    return v;
+}
+
+/* a double's IEEE bits, little-endian (the bytes of a uint64 written low byte first) */
+static void ser_f64(unsigned char *b, size_t at, double v)
+{
+    unsigned long long u;
+    int i;
+    memcpy(&u, &v, 8);
+    for (i = 0; i < 8; i++)
+        b[at + i] = (unsigned char)((u >> (8 * i)) & 0xffu);
+}
+
+static double des_f64(const unsigned char *b, size_t at)
+{
+    unsigned long long u = 0;
+    double v;
+    int i;
+    for (i = 0; i < 8; i++)
+        u |= (unsigned long long)b[at + i] << (8 * i);
+    memcpy(&v, &u, 8);
+    return v;
+}
+
+static unsigned long long fnv1a64(const unsigned char *b, size_t n)
+{
+    unsigned long long h = 14695981039346656037ull;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= b[i];
+        h = (h * 1099511628211ull) & 0xffffffffffffffffull;
+    }
+    return h;
+}
+
+static void ser_u64(unsigned char *b, size_t at, unsigned long long v)
+{
+    int i;
+    for (i = 0; i < 8; i++)
+        b[at + i] = (unsigned char)((v >> (8 * i)) & 0xffu);
+}
+
+static unsigned long long des_u64(const unsigned char *b, size_t at)
+{
+    unsigned long long v = 0;
+    int i;
+    for (i = 0; i < 8; i++)
+        v |= (unsigned long long)b[at + i] << (8 * i);
+    return v;
+}
+
+static int same_bits(double a, double b)
+{
+    return memcmp(&a, &b, sizeof a) == 0;
+}
+
+/* What a state's instance holds, as the blob has it (absent parts 0). */
+typedef struct Fields {
+    unsigned long flag[SER_N_FLAGS];   /* me, phase, event_mode, jkr, law_ok, has_committed,
+                                          peeked, resp_valid, resp_ok */
+    double real[9];
+    double peek_x, resp_x, resp_input, committed_input;
+} Fields;
+
+enum { F_ME, F_PHASE, F_EVENT_MODE, F_JKR, F_LAW, F_COMMITTED, F_PEEKED, F_RESP, F_RESP_OK };
+
+static void fields_of(const Instance *in, Fields *f)
+{
+    int i, law = in->law_ok != 0, resp = law && in->resp_valid;
+    memset(f, 0, sizeof *f);
+    f->flag[F_ME] = in->me != 0;
+    f->flag[F_PHASE] = (unsigned long)in->phase;
+    f->flag[F_EVENT_MODE] = in->event_mode != 0;
+    f->flag[F_JKR] = in->jkr != 0;
+    f->flag[F_LAW] = (unsigned long)law;
+    f->flag[F_COMMITTED] = law && in->has_committed;
+    f->flag[F_PEEKED] = law && in->law.peeked;
+    f->flag[F_RESP] = (unsigned long)resp;
+    f->flag[F_RESP_OK] = resp && in->resp_ok;
+    for (i = 0; i < 9; i++)
+        f->real[i] = in->real[SER_REAL_VR[i]];
+    if (f->flag[F_PEEKED])
+        f->peek_x = in->law.peek_x;
+    if (resp) {
+        f->resp_x = in->resp_x;
+        if (in->resp_ok)
+            f->resp_input = in->resp.input;
+    }
+    if (f->flag[F_COMMITTED])
+        f->committed_input = in->committed.input;
+}
+
+static size_t serialized_size(const State *s)
+{
+    return SER_FIXED + strlen(control_text(&s->inst));
+}
+
+static void serialize(const State *s, unsigned char *b)
+{
+    const Instance *in = &s->inst;
+    const char *ctl = control_text(in);
+    size_t n = strlen(ctl), size = SER_FIXED + n;
+    Fields f;
+    int i;
+    fields_of(in, &f);
+    memset(b, 0, size);
+    memcpy(b, SER_MAGIC, 4);
+    ser_u32(b, 4, SER_VERSION);
+    ser_u32(b, 8, (unsigned long)size);
+    memcpy(b + 12, CF_GUID, sizeof CF_GUID - 1);
+    for (i = 0; i < SER_N_FLAGS; i++)
+        ser_u32(b, SER_FLAGS + 4 * (size_t)i, f.flag[i]);
+    for (i = 0; i < 9; i++)
+        ser_f64(b, SER_REALS + 8 * (size_t)i, f.real[i]);
+    ser_f64(b, SER_INPUTS, f.peek_x);
+    ser_f64(b, SER_INPUTS + 8, f.resp_x);
+    ser_f64(b, SER_INPUTS + 16, f.resp_input);
+    ser_f64(b, SER_INPUTS + 24, f.committed_input);
+    if (f.flag[F_LAW])
+        cf_law_get_state(&in->law, b + SER_LAW, CF_STATE_SIZE);
+    ser_u32(b, SER_CONTROL, (unsigned long)n);
+    memcpy(b + SER_CONTROL + 4, ctl, n);
+    ser_u64(b, size - 8, fnv1a64(b, size - 8));
+}
+
+static int all_zero(const unsigned char *b, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (b[i] != 0)
+            return 0;
+    return 1;
+}
+
+/* The blob's layout and fields, before any law is made: NULL if they are what an instance
+ * can hold, else why not.  Fills *f. */
+static const char *check_layout(const unsigned char *b, size_t size, Fields *f)
+{
+    static const char *const bad_flag[SER_N_FLAGS] = {
+        "its interface flag (Model Exchange) is neither 0 nor 1",
+        "its phase is not one of instantiated, initialization, stepping, terminated",
+        "its event-mode flag is neither 0 nor 1", "its jkr_fast_path is neither 0 nor 1",
+        "its law flag is neither 0 nor 1", "its committed-step flag is neither 0 nor 1",
+        "its pending-response flag is neither 0 nor 1",
+        "its response-cache flag is neither 0 nor 1", "its response flag is neither 0 nor 1"};
+    unsigned long n, k;
+    int i;
+    if (size < SER_FIXED || memcmp(b, SER_MAGIC, 4) != 0)
+        return "not a serialized state of the native contact FMU (no \"CFFS\" tag, or fewer "
+               "than 384 bytes)";
+    if (des_u32(b, 4) != SER_VERSION)
+        return "its format version is not 1";
+    if (des_u32(b, 8) != size)
+        return "its length is not the length it records (truncated or extended)";
+    n = des_u32(b, SER_CONTROL);
+    if (n > SER_MAX_CONTROL || SER_FIXED + n != size)
+        return "its control text's length does not match the blob's";
+    if (des_u64(b, size - 8) != fnv1a64(b, size - 8))
+        return "it is corrupt: its checksum does not match";
+    if (memcmp(b + 12, CF_GUID, sizeof CF_GUID - 1) != 0
+        || !all_zero(b + 12 + sizeof CF_GUID - 1, SER_GUID - (sizeof CF_GUID - 1)))
+        return "it is a state of another FMU (its GUID is not " CF_GUID ")";
+    memset(f, 0, sizeof *f);
+    for (i = 0; i < SER_N_FLAGS; i++) {
+        f->flag[i] = des_u32(b, SER_FLAGS + 4 * (size_t)i);
+        if (f->flag[i] > (i == F_PHASE ? (unsigned long)PHASE_TERMINATED : 1ul))
+            return bad_flag[i];
+    }
+    for (i = 0; i < 9; i++)
+        f->real[i] = des_f64(b, SER_REALS + 8 * (size_t)i);
+    f->peek_x = des_f64(b, SER_INPUTS);
+    f->resp_x = des_f64(b, SER_INPUTS + 8);
+    f->resp_input = des_f64(b, SER_INPUTS + 16);
+    f->committed_input = des_f64(b, SER_INPUTS + 24);
+    for (k = 0; k < n; k++)
+        if (b[SER_CONTROL + 4 + k] == 0)
+            return "its control text holds a NUL byte";
+    /* what an instance can be in (fmi2.c's transitions) */
+    if (f->flag[F_PHASE] >= PHASE_STEP && !f->flag[F_LAW])
+        return "it is initialized but holds no law";
+    if (f->flag[F_COMMITTED] && f->flag[F_PHASE] < PHASE_STEP)
+        return "it has committed a step before initialization";
+    if ((f->flag[F_PEEKED] || f->flag[F_RESP]) && !f->flag[F_LAW])
+        return "it holds a response without a law";
+    if (f->flag[F_RESP_OK] && !f->flag[F_RESP])
+        return "it holds a response outside the response cache";
+    if (!f->flag[F_ME] && f->flag[F_PHASE] == PHASE_STEP && !f->flag[F_EVENT_MODE])
+        return "a Co-Simulation state in Continuous-Time Mode";
+    if ((!f->flag[F_PEEKED] && !same_bits(f->peek_x, 0.0))
+        || (!f->flag[F_RESP] && !same_bits(f->resp_x, 0.0))
+        || (!f->flag[F_RESP_OK] && !same_bits(f->resp_input, 0.0))
+        || (!f->flag[F_COMMITTED] && !same_bits(f->committed_input, 0.0))
+        || (!f->flag[F_LAW] && !all_zero(b + SER_LAW, CF_STATE_SIZE)))
+        return "it holds an input or a law state that its flags say is absent";
+    if (f->flag[F_PEEKED] && f->flag[F_RESP_OK] && !same_bits(f->peek_x, f->resp_input))
+        return "its pending response and its response cache have different inputs";
+    return NULL;
+}
+
+/* The instance the blob describes, made into st (storage allocated: st->tab), its law built
+ * and checked by the core (cf_law_set_state) and its cached responses recomputed.  1, or 0
+ * with c->log saying why (st's control is then freed by the caller). */
+static int restore_into(Instance *c, const unsigned char *b, size_t size, State *st)
+{
+    Instance *in = &st->inst;
+    unsigned char initial[CF_STATE_SIZE], again[CF_STATE_SIZE];
+    int events[CF_MAX_STEP_EVENTS], n_events, i;
+    const char *why;
+    size_t n;
+    Fields f;
+    double sc;
+    cf_Output out;
+    why = check_layout(b, size, &f);
+    if (why != NULL) {
+        snprintf(c->log, sizeof c->log, "fmi2DeSerializeFMUstate refused: %s; nothing was "
+                 "changed", why);
+        return 0;
+    }
+    memset(in, 0, sizeof *in);
+    in->cb = c->cb;
+    in->name = c->name;
+    in->logging = c->logging;
+    in->tab = st->tab;
+    in->me = (int)f.flag[F_ME];
+    in->phase = (int)f.flag[F_PHASE];
+    in->event_mode = (int)f.flag[F_EVENT_MODE];
+    in->jkr = (int)f.flag[F_JKR];
+    memcpy(in->real, START_REAL, sizeof in->real);
+    for (i = 0; i < 9; i++)
+        in->real[SER_REAL_VR[i]] = f.real[i];
+    in->t_end = -INF_D;
+    n = des_u32(b, SER_CONTROL);
+    if (!(n == 12 && memcmp(b + SER_CONTROL + 4, "displacement", 12) == 0)) {
+        in->control = (char *)c->cb.allocateMemory(n + 1, 1);
+        if (in->control == NULL) {
+            snprintf(c->log, sizeof c->log, "fmi2DeSerializeFMUstate: out of memory; nothing "
+                     "was changed");
+            return 0;
+        }
+        memcpy(in->control, b + SER_CONTROL + 4, n);
+        in->control[n] = '\0';
+    }
+    if (!f.flag[F_LAW])
+        return 1;
+#define REFUSE_STATE(...) do { \
+        int k_ = snprintf(c->log, sizeof c->log, "fmi2DeSerializeFMUstate refused: "); \
+        snprintf(c->log + k_, sizeof c->log - (size_t)k_, __VA_ARGS__); \
+        return 0; } while (0)
+    if (!build_law(in))
+        REFUSE_STATE("the state's law cannot be made: %.400s; nothing was changed", in->log);
+    cf_law_get_state(&in->law, initial, sizeof initial);
+    if (cf_law_set_state(&in->law, b + SER_LAW, CF_STATE_SIZE, in->msg, sizeof in->msg)
+        != CF_OK)
+        REFUSE_STATE("the law refuses its state: %.400s; nothing was changed", in->msg);
+    cf_law_get_state(&in->law, again, sizeof again);
+    if (memcmp(again, b + SER_LAW, CF_STATE_SIZE) != 0)   /* e.g. an absent x_prev not 0 */
+        REFUSE_STATE("its law state does not read back as written (a field the law ignores "
+                     "is not 0); nothing was changed");
+    if (!f.flag[F_COMMITTED] && memcmp(initial, b + SER_LAW, CF_STATE_SIZE) != 0)
+        REFUSE_STATE("its law has left the initial state without a committed step; nothing "
+                     "was changed");
+    sc = in->law.s.in_scale;
+    in->has_committed = (int)f.flag[F_COMMITTED];
+    if (in->has_committed) {   /* the committed output: the law's state at its own input */
+        if (!(in->law.st.has_x && f.committed_input * sc == in->law.st.x)
+            || cf_law_respond(&in->law, f.committed_input, &in->committed, events, &n_events,
+                              in->msg, sizeof in->msg) != CF_OK)
+            REFUSE_STATE("its committed output's input is not the law state's; nothing was "
+                         "changed");
+        in->law.peeked = 0;
+    }
+    in->resp_valid = (int)f.flag[F_RESP];
+    in->resp_ok = (int)f.flag[F_RESP_OK];
+    in->resp_x = f.resp_x;
+    if (in->resp_ok) {         /* the response to the cached input, made with resp_input */
+        if (!(f.resp_input * sc == f.resp_x * sc)
+            || cf_law_respond(&in->law, f.resp_input, &in->resp, events, &n_events, in->msg,
+                              sizeof in->msg) != CF_OK)
+            REFUSE_STATE("its cached response is not one the law gives at its input; nothing "
+                         "was changed");
+        in->law.peeked = 0;
+    } else if (in->resp_valid && isfinite(f.resp_x)
+               && cf_law_respond(&in->law, f.resp_x, &out, events, &n_events, in->msg,
+                                 sizeof in->msg) == CF_OK) {
+        REFUSE_STATE("it says the law has no response at an input where it has one; nothing "
+                     "was changed");
+    }
+    in->law.peeked = 0;
+    if (f.flag[F_PEEKED]
+        && cf_law_respond(&in->law, f.peek_x, &out, events, &n_events, in->msg,
+                          sizeof in->msg) != CF_OK)
+        REFUSE_STATE("its pending response is not one the law gives; nothing was changed");
+#undef REFUSE_STATE
+    return 1;
+}
+
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
 {
     Instance *c = (Instance *)comp;
-    (void)state; (void)size;
+    const State *s = (const State *)state;
     if (c == NULL)
         return fmi2Error;
-    return refuse(c, fmi2Error, "fmi2SerializedFMUstateSize: serialization is not provided "
-                  "(canSerializeFMUstate = false)");
+    if (size == NULL)
+        return null_argument(c, "fmi2SerializedFMUstateSize");
+    if (s == NULL || !is_state(s))
+        return refuse(c, fmi2Error, "fmi2SerializedFMUstateSize: not an FMU state of this "
+                      "model");
+    *size = serialized_size(s);
+    return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte bytes[],
                                  size_t size)
 {
     Instance *c = (Instance *)comp;
-    (void)state; (void)bytes; (void)size;
+    const State *s = (const State *)state;
+    size_t need;
     if (c == NULL)
         return fmi2Error;
-    return refuse(c, fmi2Error, "fmi2SerializeFMUstate: serialization is not provided "
-                  "(canSerializeFMUstate = false)");
+    if (bytes == NULL)
+        return null_argument(c, "fmi2SerializeFMUstate");
+    if (s == NULL || !is_state(s))
+        return refuse(c, fmi2Error, "fmi2SerializeFMUstate: not an FMU state of this model");
+    need = serialized_size(s);
+    if (size < need) {
+        snprintf(c->log, sizeof c->log, "fmi2SerializeFMUstate: the buffer holds %lu bytes, "
+                 "the state needs %lu (fmi2SerializedFMUstateSize); nothing was written",
+                 (unsigned long)size, (unsigned long)need);
+        return refuse(c, fmi2Error, c->log);
+    }
+    serialize(s, (unsigned char *)bytes);
+    return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte bytes[], size_t size,
                                    fmi2FMUstate *state)
 {
     Instance *c = (Instance *)comp;
-    (void)bytes; (void)size; (void)state;
+    State *old, *s;
     if (c == NULL)
         return fmi2Error;
-    return refuse(c, fmi2Error, "fmi2DeSerializeFMUstate: serialization is not provided "
-                  "(canSerializeFMUstate = false)");
+    if (bytes == NULL || state == NULL)
+        return null_argument(c, "fmi2DeSerializeFMUstate");
+    old = (State *)*state;
+    if (old != NULL && !is_state(old))
+        return refuse(c, fmi2Error, "fmi2DeSerializeFMUstate: the state passed to overwrite "
+                      "is not one of this FMU's; nothing was changed");
+    /* made aside, so that a refused blob changes nothing (not even a state to overwrite) */
+    s = (State *)c->cb.allocateMemory(1, sizeof(State));
+    if (s != NULL) {
+        s->tab = (cf_BranchTable *)c->cb.allocateMemory(1, cf_branch_table_size());
+        if (s->tab == NULL) {
+            c->cb.freeMemory(s);
+            s = NULL;
+        }
+    }
+    if (s == NULL)
+        return refuse(c, fmi2Error, "fmi2DeSerializeFMUstate: out of memory; nothing was "
+                      "changed");
+    if (!restore_into(c, (const unsigned char *)bytes, size, s)) {
+        if (s->inst.control)
+            c->cb.freeMemory(s->inst.control);
+        c->cb.freeMemory(s->tab);
+        c->cb.freeMemory(s);
+        return refuse(c, fmi2Error, c->log);
+    }
+    memcpy(s->magic, STATE_MAGIC, sizeof STATE_MAGIC);
+    if (old == NULL) {
+        *state = (fmi2FMUstate)s;
+        return fmi2OK;
+    }
+    /* into the state passed, which keeps its storage */
+    if (old->inst.control)
+        c->cb.freeMemory(old->inst.control);
+    old->inst = s->inst;
+    memcpy(old->tab, s->tab, cf_branch_table_size());
+    old->inst.tab = old->tab;
+    old->inst.law.tab = old->tab;
+    c->cb.freeMemory(s->tab);
+    c->cb.freeMemory(s);
+    return fmi2OK;
 }

@@ -108,7 +108,7 @@ def model_description(name: str, guid: str, version: str) -> bytes:
         "completedIntegratorStepNotNeeded": "true",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false",
-        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
         "providesDirectionalDerivative": "true"})
     ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": name, "needsExecutionTool": "false",
@@ -116,7 +116,7 @@ def model_description(name: str, guid: str, version: str) -> bytes:
         "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0",
         "canRunAsynchronuously": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false",
-        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
+        "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
         "providesDirectionalDerivative": "true"})
     units = ET.SubElement(root, "UnitDefinitions")
     for unit, exponents in py_build.UNITS.items():
@@ -199,6 +199,12 @@ not terminated: correct the input and step again</td></tr>
 <tr><td>an output read at an input without a response (NaN, inf, out of range)</td>
 <td>fmi2OK</td><td>Real outputs NaN, discrete outputs those of the committed state</td></tr>
 <tr><td>a foreign FMU state in fmi2SetFMUstate</td><td>fmi2Error</td><td>unchanged</td></tr>
+<tr><td>fmi2DeSerializeFMUstate with a blob that is not a state of this FMU, or not one an
+instance can hold: truncated, extended, corrupt (checksum), another version or GUID, a flag or
+field out of range, parameters the law refuses or the law's state does not belong to, a law
+state off its branch, cached outputs the law would not give</td><td>fmi2Error</td><td>the
+instance and a state passed to be overwritten unchanged; the message says what is
+wrong</td></tr>
 <tr><td>a wrong GUID at fmi2Instantiate</td><td>NULL</td><td>no instance</td></tr>
 <tr><td>a Model Exchange call in a Co-Simulation instance or out of its mode, and the
 reverse</td><td>fmi2Error</td><td>unchanged</td></tr>
@@ -208,7 +214,11 @@ kept</td></tr>
 <p>fmi2Fatal is never returned.</p>
 <h2 id="limitations">Known limitations</h2>
 <ul>
-<li>FMU states can be got and set in memory but not serialized.</li>
+<li>A serialized FMU state (about 400 bytes: the parameters and inputs set, the phase, the
+law's state and the inputs behind the cached outputs, little-endian, checksummed) restores
+only in this FMU (the same GUID); it does not hold the branch table, which the restoring
+instance rebuilds from the parameters, nor the clock: after fmi2SetFMUstate the next
+communication point may be any time.</li>
 <li>The partial of <code>k_contact</code> in <code>fmi2GetDirectionalDerivative</code> is a
 central difference of the analytic slope (relative step 1e-6 in the radius); the other
 partials are analytic.</li>
