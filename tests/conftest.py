@@ -37,6 +37,26 @@ def native_core(tmp_path_factory):
         pytest.skip(str(exc))
 
 
+@pytest.fixture(scope="session")
+def native_fmus(tmp_path_factory):
+    """build(control=None): the native FMU (contact_fmu.native.fmu_build), built once per
+    test session and control variant (None: the mode chosen at run time; or a fixed mode,
+    contact-fmu build --native --control MODE); skipped where there is no C compiler."""
+    from contact_fmu.native import build as core_build
+    from contact_fmu.native import fmu_build
+
+    if core_build.find_compiler() is None:
+        pytest.skip(core_build.install_hint())
+    made = {}
+
+    def build(control=None):
+        if control not in made:
+            folder = tmp_path_factory.mktemp(f"native_{control or 'any'}")
+            made[control] = fmu_build.build_native_fmu(folder, control=control)
+        return made[control]
+    return build
+
+
 def reference_law(control: str = "displacement", **params):
     """The ContactLaw that an FMU instance should reproduce: FMU parameter values by variable
     name (R [m], mu [Pa], sigma [N/m], W [J/m^2], nu, k_support [N/m], jkr_fast_path), the

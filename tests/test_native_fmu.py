@@ -64,10 +64,8 @@ def settings_for(n):
 
 
 @pytest.fixture(scope="module")
-def native_fmu(tmp_path_factory):
-    if core_build.find_compiler() is None:
-        pytest.skip(core_build.install_hint())
-    return fmu_build.build_native_fmu(tmp_path_factory.mktemp("native") / "ContactFMUNative.fmu")
+def native_fmu(native_fmus):
+    return native_fmus()       # (conftest: built once per session)
 
 
 class Host:

@@ -22,18 +22,26 @@ def register(subparsers) -> None:
     p.add_argument("--native", action="store_true",
                    help="build the native FMU instead: the law compiled in C with the system "
                    "C compiler, no Python inside (needs cc, gcc or clang)")
+    p.add_argument("--control", choices=("displacement", "load", "compliant"), default=None,
+                   help="with --native: fix the control mode in the FMU (the parameter "
+                   "control accepts only MODE), so that each output's dependencies list "
+                   "only that mode's input (default: the mode is chosen at run time and "
+                   "every output lists all three inputs; default name then "
+                   "ContactFMUNative_MODE)")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.control is not None and not args.native:
+        raise ValueError("--control needs --native (the pythonfmu FMU chooses its mode at "
+                         "run time, with the parameter control)")
     if args.native:
         import sys
 
         from ..native.build import NoCompilerError
-        from ..native.fmu_build import DEFAULT_NAME, build_native_fmu
+        from ..native.fmu_build import build_native_fmu
         try:
-            path = build_native_fmu(args.output,
-                                    name=DEFAULT_NAME if args.name is None else args.name)
+            path = build_native_fmu(args.output, name=args.name, control=args.control)
         except NoCompilerError as exc:
             print(f"contact-fmu build --native: {exc}", file=sys.stderr)
             return 2

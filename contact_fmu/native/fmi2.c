@@ -12,6 +12,9 @@
  *   16 k_contact [N/m]  17 W_ext [J]  18 E_released [J]  19 omega [1]
  *   20 small_strain_ok (Boolean)                            -- outputs
  *
+ * Built with -DCF_FIXED_CONTROL=0|1|2 (contact-fmu build --native --control MODE) the mode is
+ * fixed: control accepts only that mode's name, and each output depends on its input alone.
+ *
  * Outputs are direct feedthrough: the response cf_law_respond(x) to the input currently set
  * (not committed); fmi2DoStep commits the input (cf_law_step, which reuses that response).
  * The law (cf_Law) and its branch-table storage belong to the instance and are allocated once,
@@ -131,9 +134,16 @@ static fmi2Status refuse(Instance *c, fmi2Status status, const char *text)
 }
 
 /* ------------------------------------------------------------------------------------------------ */
+/* The control text: a build with CF_FIXED_CONTROL (0, 1, 2: contact-fmu build --native
+ * --control MODE) has the mode fixed, and control is a constant of its model description. */
 static const char *control_text(const Instance *c)
 {
+#ifdef CF_FIXED_CONTROL
+    (void)c;
+    return CONTROL_NAME[CF_FIXED_CONTROL];
+#else
     return c->control ? c->control : "displacement";
+#endif
 }
 
 static void forget_law(Instance *c)
@@ -667,6 +677,14 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
                                  "set");
         if (value[i] == NULL)
             return null_argument(c, "fmi2SetString");
+#ifdef CF_FIXED_CONTROL
+        if (strcmp(value[i], control_text(c)) != 0) {
+            snprintf(c->log, sizeof c->log, "fmi2SetString: control is a constant of this FMU "
+                     "('%s': built with --control %s), not '%.200s'; nothing was set",
+                     control_text(c), control_text(c), value[i]);
+            return refuse(c, fmi2Error, c->log);
+        }
+#endif
         s = check_parameter(c, "control", strcmp(value[i], control_text(c)) == 0);
         if (s != fmi2OK)
             return s;
@@ -1482,6 +1500,11 @@ static int restore_into(Instance *c, const unsigned char *b, size_t size, State 
         }
         memcpy(in->control, b + SER_CONTROL + 4, n);
         in->control[n] = '\0';
+    }
+    if (strlen(control_text(in)) != n || memcmp(control_text(in), b + SER_CONTROL + 4, n) != 0) {
+        snprintf(c->log, sizeof c->log, "fmi2DeSerializeFMUstate refused: its control text is "
+                 "not this FMU's fixed control ('%s'); nothing was changed", control_text(in));
+        return 0;
     }
     if (!f.flag[F_LAW])
         return 1;

@@ -83,14 +83,19 @@ def _start_text(v) -> str | None:
     return str(v.start)
 
 
-def model_description(name: str, guid: str, version: str) -> bytes:
+def model_description(name: str, guid: str, version: str, control: str | None = None) -> bytes:
     """``modelDescription.xml`` (FMI 2.0, Model Exchange and Co-Simulation) of the native FMU, UTF-8.
 
     The variables are the pythonfmu FMU's (``slave.PARAMETERS``, ``INPUTS``, ``OUTPUTS``) in
     that order, value references 0, 1, ...; units and display units are ``fmu.build``'s.
-    Each output depends on the three inputs (which of them drives the law is chosen by the
-    parameter ``control``), ``omega`` on none; directional derivatives are provided.
+    Directional derivatives are provided.  The dependencies (``_structure``): with
+    ``control`` None, each output depends on the three inputs (the parameter ``control``
+    chooses at run time which of them drives the law); with ``control`` one of CONTROLS, the
+    build fixes that mode, ``control`` is a constant, and each output depends on that mode's
+    input only.  ``omega`` depends on no input.
     """
+    if control is not None and control not in CONTROLS:
+        raise NativeBuildError(f"control must be one of {', '.join(CONTROLS)} (got {control!r})")
     from contact_fmu.fmu import build as py_build
     from contact_fmu.fmu import slave
 
@@ -137,6 +142,9 @@ def model_description(name: str, guid: str, version: str) -> bytes:
     for vr, v in enumerate(variables):
         attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
                  "causality": v.causality}
+        fixed = control is not None and v.name == "control"
+        if fixed:      # the mode this build has: the one value the parameter accepts
+            attrs["description"] = f"{v.description} {_fixed_note(control)}"
         if v.causality == "parameter":
             attrs["variability"] = "fixed"
         elif v.type in ("Integer", "Boolean"):
@@ -153,28 +161,90 @@ def model_description(name: str, guid: str, version: str) -> bytes:
             typed["min"] = repr(float(v.min))
         if v.max is not None:
             typed["max"] = repr(float(v.max))
-        start = _start_text(v)
+        start = control if fixed else _start_text(v)
         if start is not None:
             typed["start"] = start
         ET.SubElement(sv, v.type, typed)
         index[v.name] = vr + 1
 
-    def refs(names):
-        return " ".join(str(k) for k in sorted(index[n] for n in names))
+    _structure(root, index, control)
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+#: the control modes a build can fix (``--control``), in the core's mode order (kernel.h)
+CONTROLS = ("displacement", "load", "compliant")
+
+
+def _fixed_note(control: str) -> str:
+    return (f"[this FMU is built with --control {control}: the parameter accepts only "
+            f"'{control}', its start value]")
+#: what omega (29a) is made of: the law's scales, no input
+OMEGA_PARAMETERS = ("R", "mu", "nu", "sigma", "W")
+
+
+def dependencies(control: str | None) -> dict[str, tuple[list[str], list[str], str | None]]:
+    """Per output: (the inputs it depends on, the variables its initial value depends on,
+    the dependenciesKind of its one input or None), as ``<ModelStructure>`` declares them.
+
+    With ``control`` None the parameter ``control`` picks the driving input at run time, so
+    each output may depend on any of the three: the union is declared.  With a fixed mode
+    each output depends on that mode's input alone (the others are read and ignored), and
+    initially on it and the law's parameters: R, mu, nu, sigma, W, jkr_fast_path (the
+    kernel) and, compliant, k_support (which no other mode reads).  In displacement control
+    depth is delta itself (``output_values``: depth = x, in contact or not): kind
+    "constant", and nothing else.  omega depends on the law's scales alone.  The discrete
+    outputs (in_contact, events, small_strain_ok) are, like the Real ones, the response to
+    the input set (direct feedthrough), so they depend on it as well.
+    """
+    from contact_fmu.fmu import slave
 
     inputs = [v.name for v in slave.INPUTS]
     params = [v.name for v in slave.PARAMETERS]
+    out = {}
+    for v, _ in slave.OUTPUTS:
+        if v.name == "omega":
+            out[v.name] = ([], list(OMEGA_PARAMETERS), None)
+        elif control is None:
+            out[v.name] = (inputs, inputs + params, None)
+        else:
+            x = inputs[CONTROLS.index(control)]
+            if control == "displacement" and v.name == "depth":
+                out[v.name] = ([x], [x], "constant")
+            else:
+                law = list(OMEGA_PARAMETERS) + ["jkr_fast_path"] + (
+                    ["k_support"] if control == "compliant" else [])
+                out[v.name] = ([x], [x] + law, "dependent")
+    return out
+
+
+def _structure(root, index: dict[str, int], control: str | None) -> None:
+    """``<ModelStructure>`` from :func:`dependencies` (``index``: variable name -> its
+    1-based index in ``<ModelVariables>``)."""
+    from contact_fmu.fmu import slave
+
+    def refs(names):
+        return " ".join(str(k) for k in sorted(index[n] for n in names))
+
     structure = ET.SubElement(root, "ModelStructure")
+    if control is None:
+        structure.append(ET.Comment(
+            " Each output lists all three inputs: the parameter control chooses at run time "
+            "which one drives the law, and the output depends on that one only.  An FMU built "
+            "with the mode fixed (contact-fmu build, options native and control MODE) lists "
+            "just that mode's input. "))   # (no double hyphen: XML comments forbid it)
+    deps = dependencies(control)
     outs = ET.SubElement(structure, "Outputs")
     init = ET.SubElement(structure, "InitialUnknowns")
     for v, _ in slave.OUTPUTS:
-        ET.SubElement(outs, "Unknown", index=str(index[v.name]),
-                      dependencies="" if v.name == "omega" else refs(inputs))
+        on, _, kind = deps[v.name]
+        attrs = {"index": str(index[v.name]), "dependencies": refs(on)}
+        if kind is not None:
+            attrs["dependenciesKind"] = kind
+        ET.SubElement(outs, "Unknown", attrs)
     for v, _ in slave.OUTPUTS:
-        deps = ["R", "mu", "nu", "sigma", "W"] if v.name == "omega" else inputs + params
-        ET.SubElement(init, "Unknown", index=str(index[v.name]), dependencies=refs(deps))
-    ET.indent(root, space="  ")
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+        ET.SubElement(init, "Unknown", index=str(index[v.name]),
+                      dependencies=refs(deps[v.name][1]))
 
 
 # --- the documentation page -----------------------------------------------------------------------
@@ -219,6 +289,12 @@ law's state and the inputs behind the cached outputs, little-endian, checksummed
 only in this FMU (the same GUID); it does not hold the branch table, which the restoring
 instance rebuilds from the parameters, nor the clock: after fmi2SetFMUstate the next
 communication point may be any time.</li>
+<li>Dependencies: in the default build the parameter <code>control</code> chooses at run
+time which input drives the law, so <code>&lt;ModelStructure&gt;</code> lists all three inputs
+for each output (their union), although each output depends on the chosen one only.  An FMU
+built with <code>contact-fmu build --native --control MODE</code> has the mode fixed
+(<code>control</code> a constant) and lists that mode's input alone; the other two inputs
+are read and ignored.</li>
 <li>The partial of <code>k_contact</code> in <code>fmi2GetDirectionalDerivative</code> is a
 central difference of the analytic slope (relative step 1e-6 in the radius); the other
 partials are analytic.</li>
@@ -226,12 +302,22 @@ partials are analytic.</li>
 """
 
 
-def documentation(model_desc: bytes, icon: bytes, tag: str) -> bytes:
+def documentation(model_desc: bytes, icon: bytes, tag: str, control: str | None = None) -> bytes:
     """The pythonfmu build's documentation page, its pythonfmu-specific sections (bad calls,
-    limitations) replaced by the native FMU's."""
+    limitations) replaced by the native FMU's; with ``control`` the parameter control's row
+    shows the fixed mode (its start value and what it accepts)."""
+    import html
     from contact_fmu.fmu import build as py_build
 
     page = py_build.documentation_html(model_desc, icon, tag).decode("utf-8")
+    if control is not None:
+        row = re.search(r'<tr id="var-control".*?</tr>', page, re.S)
+        if row is None:
+            raise NativeBuildError("the documentation page has no row for control")
+        new = re.sub(r'<td class="start">[^<]*</td>', f'<td class="start">{control}</td>',
+                     row.group(0))
+        new = new.replace("</td></tr>", " " + html.escape(_fixed_note(control)) + "</td></tr>")
+        page = page[:row.start()] + new + page[row.end():]
     start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
     if start < 0 or end < start:
         raise NativeBuildError("the documentation page has no bad-calls ... reference sections")
@@ -246,9 +332,10 @@ def documentation(model_desc: bytes, icon: bytes, tag: str) -> bytes:
 
 # --- compiling ------------------------------------------------------------------------------------
 def compile_binary(dest: Path, name: str, guid: str, *, cc: str | None = None,
-                   table_path=None) -> Path:
+                   table_path=None, control: str | None = None) -> Path:
     """Compile the core and the FMI layer into ``dest/<name>.so`` (sources copied into
-    ``dest`` and compiled under their bare names, so that no path enters the binary)."""
+    ``dest`` and compiled under their bare names, so that no path enters the binary); with
+    ``control`` (one of CONTROLS) the mode fixed (``-DCF_FIXED_CONTROL``)."""
     cc = cc or core_build.require_compiler()
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -258,7 +345,8 @@ def compile_binary(dest: Path, name: str, guid: str, *, cc: str | None = None,
             shutil.copyfile(src, dest / src.name)
     sources = [*core_build.CORE_SOURCES, *FMI_SOURCES, "tables_data.c"]
     out = name + _suffix()
-    args = [cc, *core_build.CFLAGS, *LINK_FLAGS, f"-DCF_GUID=\"{guid}\"", "-I.",
+    fixed = [] if control is None else [f"-DCF_FIXED_CONTROL={CONTROLS.index(control)}"]
+    args = [cc, *core_build.CFLAGS, *LINK_FLAGS, f"-DCF_GUID=\"{guid}\"", *fixed, "-I.",
             "-I", str(fmi_headers()), "-o", out, *sources, "-lm"]
     proc = subprocess.run(args, cwd=dest, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -302,8 +390,9 @@ def _entry(arcname: str) -> zipfile.ZipInfo:
     return info
 
 
-def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
-                     cc: str | None = None, table_path=None) -> Path:
+def build_native_fmu(output: str | os.PathLike | None = None, *, name: str | None = None,
+                     cc: str | None = None, table_path=None,
+                     control: str | None = None) -> Path:
     """Build the native FMU and return its path.
 
     Parameters
@@ -311,15 +400,24 @@ def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEF
     output : path, optional
         ``.fmu`` file to write, or an existing folder (then ``<name>.fmu`` in it); default
         ``./<name>.fmu``.
-    name : str
-        Model name and model identifier (a C identifier).
+    name : str, optional
+        Model name and model identifier (a C identifier); default ``DEFAULT_NAME``, with
+        ``control`` ``DEFAULT_NAME_<control>``.
     cc : str, optional
         The C compiler; default ``$CC``, cc, gcc or clang (``NoCompilerError`` if none).
     table_path : path, optional
         The β-table file; default the package's.
+    control : str, optional
+        Fix the control mode (one of CONTROLS): ``control`` becomes a constant and each
+        output's dependencies list that mode's input alone.  Default: chosen at run time.
     """
     from contact_fmu import __version__
     from contact_fmu.fmu import build as py_build
+
+    if control is not None and control not in CONTROLS:
+        raise NativeBuildError(f"control must be one of {', '.join(CONTROLS)} (got {control!r})")
+    if name is None:
+        name = DEFAULT_NAME if control is None else f"{DEFAULT_NAME}_{control}"
 
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise NativeBuildError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* "
@@ -330,15 +428,16 @@ def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEF
         tmp = Path(tmp)
         data = core_build.generate_data(tmp / "probe", table_path).read_bytes()
         parts = [name.encode(), __version__.encode(), data,
-                 model_description(name, "", __version__),
+                 model_description(name, "", __version__, control),
                  subprocess.run([cc, "--version"], capture_output=True).stdout]
         parts += [p.read_bytes() for p in sorted(core_build.NATIVE_DIR.iterdir())
                   if p.suffix in (".c", ".h")]
         guid = _guid(parts)
-        binary = compile_binary(tmp / "build", name, guid, cc=cc, table_path=table_path)
-        md = model_description(name, guid, __version__)
+        binary = compile_binary(tmp / "build", name, guid, cc=cc, table_path=table_path,
+                                control=control)
+        md = model_description(name, guid, __version__, control)
         icon = py_build.render_icon()
-        docs = documentation(md, icon, guid.strip("{}")[:8])
+        docs = documentation(md, icon, guid.strip("{}")[:8], control)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
