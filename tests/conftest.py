@@ -37,17 +37,28 @@ def native_core(tmp_path_factory):
         pytest.skip(str(exc))
 
 
+#: Environment variable naming a prebuilt default native FMU (for example one whose binary
+#: was compiled under the sanitizers); otherwise it is built once per session.
+NATIVE_FMU_ENV = "CONTACT_FMU_NATIVE_FMU"
+
+
 @pytest.fixture(scope="session")
 def native_fmus(tmp_path_factory):
     """build(control=None): the native FMU (contact_fmu.native.fmu_build), built once per
-    test session and control variant (None: the mode chosen at run time; or a fixed mode,
-    contact-fmu build --native --control MODE); skipped where there is no C compiler."""
+    test session and control variant (None: the mode chosen at run time, or the FMU named
+    by $CONTACT_FMU_NATIVE_FMU; or a fixed mode, contact-fmu build --native --control MODE);
+    skipped where there is no C compiler."""
+    import os
+    from pathlib import Path
+
     from contact_fmu.native import build as core_build
     from contact_fmu.native import fmu_build
 
     if core_build.find_compiler() is None:
         pytest.skip(core_build.install_hint())
     made = {}
+    if os.environ.get(NATIVE_FMU_ENV):
+        made[None] = Path(os.environ[NATIVE_FMU_ENV])
 
     def build(control=None):
         if control not in made:
