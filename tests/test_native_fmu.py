@@ -64,10 +64,8 @@ def settings_for(n):
 
 
 @pytest.fixture(scope="module")
-def native_fmu(tmp_path_factory):
-    if core_build.find_compiler() is None:
-        pytest.skip(core_build.install_hint())
-    return fmu_build.build_native_fmu(tmp_path_factory.mktemp("native") / "ContactFMUNative.fmu")
+def native_fmu(native_fmus):
+    return native_fmus()       # (conftest: built once per session)
 
 
 class Host:
@@ -86,7 +84,7 @@ class Host:
             # AArch64 Linux ABIs pass like a sixth named pointer argument.  (Not fmpy's
             # logger proxy: it keeps one process-wide callback, which simulate_fmu replaces.)
             self.formats.add(fmt)
-            self.messages.append((status, category.decode(), (text or b"").decode()))
+            self.messages.append((status, category.decode(), (text or b"").decode(errors="replace")))
         cb = fmi2CallbackFunctions()
         self._log = LOGGER6(log)        # kept alive as long as the instance
         cb.logger = ctypes.cast(self._log, fmi2CallbackLoggerTYPE)
@@ -207,7 +205,7 @@ def test_interface_is_the_pythonfmu_fmus(native_fmu):
         assert kind.modelIdentifier == md.coSimulation.modelIdentifier
         assert kind.needsExecutionTool is False and kind.canGetAndSetFMUstate is True
         assert kind.providesDirectionalDerivative is True
-        assert kind.canSerializeFMUstate is False
+        assert kind.canSerializeFMUstate is True
     assert md.numberOfEventIndicators == 1 and md.modelExchange is not None
     names = zipfile.ZipFile(native_fmu).namelist()
     assert "documentation/index.html" in names and "model.png" in names
