@@ -712,6 +712,17 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h,
         return discard_step(c, t, "communication time goes backwards (restore an FMU state "
                             "to go back)");
     x = c->real[VR_DELTA + c->mode];
+    if (c->resp_valid && c->resp_ok && c->resp_x == x && c->law.peeked && c->law.peek_x == x
+        && cf_law_commit(&c->law)) {
+        /* The outputs were read at this input (set, get, doStep): commit that response.
+         * cf_law_step would commit the same peeked state and compute the same outputs,
+         * output_values(peek_st, peek_x), a second time. */
+        c->committed = c->resp;
+        c->has_committed = 1;
+        c->t_end = t + h;
+        c->h_last = h;
+        return fmi2OK;
+    }
     status = cf_law_step(&c->law, x, &c->committed, events, &n_events, c->msg, sizeof c->msg);
     if (status != CF_OK) {
         snprintf(why, sizeof why, "input %s: %s", INPUT_NAME[c->mode], c->msg);
