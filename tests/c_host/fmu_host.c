@@ -32,7 +32,25 @@
  *                      the last step, outside the timed loop, for the output lines)
  *   time               1 to time the step loop with clock_gettime(CLOCK_MONOTONIC), one
  *                      reading at the start of every communication step and one after the
- *                      last; default 0 (no clock reads, no extra output)
+ *                      last; default 0 (no clock reads, no extra output); 2 as 1, and
+ *                      also the set-up lines init_ns and first_step_ns (below)
+ *
+ *   Options for other control modes and input sequences (contact_fmu/bench/native_cost.py);
+ *   without them the host runs the displacement cycle above, as it always did:
+ *   vr.control control vr.control is the value reference of the String parameter "control",
+ *                      control=0|1|2 sets it (fmi2SetString, in initialization mode) to
+ *                      displacement, load or compliant
+ *   vr.k_support k_support  the support stiffness [N/m] (set in initialization mode)
+ *   vr.input           the input set each step instead of vr.delta (F_applied, z)
+ *   inputs             a file of input values (numbers separated by white space, %.17g or
+ *                      repr() reads back exactly), used instead of the cycle: its first
+ *                      `warmup` values are stepped once, then the rest `cycles` times over;
+ *                      only those are timed (steps counts them, F_min is taken over them)
+ *   warmup             see inputs; default 0
+ *   block              with time=1|2: read the clock at the start of every block-th step
+ *                      only; step_ns is then the median over the run's whole blocks of a
+ *                      block's wall time divided by block (the clock's own cost and its
+ *                      granularity, tens of ns, spread over the block); default 1 (every step)
  *
  *   pythonfmu's binary does not link libpython: run with
  *     LD_PRELOAD=/path/to/libpython3.X.so.1.0 PYTHONHOME=<sys.base_prefix> fmu_host ...
@@ -44,6 +62,10 @@
  * the FMI calls of the step, as chosen by order and reads, plus the host's own few
  * arithmetic operations), and step_ns_mean, the whole loop's wall time divided by its number
  * of steps [ns] (includes the first, cold steps and any preemption; the median does not).
+ * With time=2 two more: init_ns, the wall time from before fmi2Instantiate to the return of
+ * fmi2ExitInitializationMode [ns] (instantiate, setupExperiment, enter, the parameters,
+ * exit), and first_step_ns, the wall time of the first communication step (the first warm-up
+ * step if there is one), measured alike.
  * Without the new options (cycles, order, reads, time) the output is what it always was.
  *
  * Exit status: 0 done; 2 usage (or no memory for time=1's clock readings); 3 dlopen/dlsym
@@ -54,6 +76,7 @@
 
 #include <dlfcn.h>
 #include <limits.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -94,6 +117,8 @@ typedef fmi2Status (*fmi2SetRealTYPE)(fmi2Component, const fmi2ValueReference[],
                                       const fmi2Real[]);
 typedef fmi2Status (*fmi2GetRealTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
                                       fmi2Real[]);
+typedef fmi2Status (*fmi2SetStringTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
+                                        const fmi2String[]);
 typedef fmi2Status (*fmi2GetIntegerTYPE)(fmi2Component, const fmi2ValueReference[], size_t,
                                          fmi2Integer[]);
 typedef fmi2Status (*fmi2DoStepTYPE)(fmi2Component, fmi2Real currentCommunicationPoint,
@@ -108,6 +133,7 @@ typedef struct {
     fmi2SetRealTYPE setReal;
     fmi2GetRealTYPE getReal;
     fmi2GetIntegerTYPE getInteger;
+    fmi2SetStringTYPE setString;
     fmi2DoStepTYPE doStep;
     fmi2FreeInstanceTYPE freeInstance;
 } Fmi2Api;
@@ -121,13 +147,22 @@ static const char *status_name(fmi2Status s)
 
 /* FMI 2.0 says the message is a printf format with the variadic arguments; pythonfmu passes
  * the already formatted Python text as the format and no arguments.  Printing it verbatim is
- * right for pythonfmu and keeps a '%' in a Python message from being read as a conversion. */
+ * right for pythonfmu and keeps a '%' in a Python message from being read as a conversion.
+ * The native FMU passes "%s" and its text as the one argument: that text is printed. */
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                    fmi2String category, fmi2String message, ...)
 {
     (void)env;
+    const char *text = message ? message : "";
+    va_list args;
+    va_start(args, message);
+    if (strcmp(text, "%s") == 0) {
+        const char *arg = va_arg(args, const char *);
+        text = arg ? arg : "";
+    }
+    va_end(args);
     fprintf(stderr, "[%s] %s%s%s: %s\n", status_name(status), instance ? instance : "",
-            category ? " " : "", category ? category : "", message ? message : "");
+            category ? " " : "", category ? category : "", text);
 }
 
 /* ---- command line ---------------------------------------------------------------------- */
@@ -140,8 +175,14 @@ typedef struct {
 enum {
     VR_R, VR_MU, VR_SIGMA, VR_W, VR_DELTA, VR_F, VR_E_RELEASED, VR_EVENTS,
     P_R, P_MU, P_SIGMA, P_W, C_START, C_TURN, C_END, C_STEPS, C_H, DO_DLCLOSE,
-    C_CYCLES, S_ORDER, S_READS, T_TIME, N_OPTIONS
+    C_CYCLES, S_ORDER, S_READS, T_TIME,
+    VR_CONTROL, S_CONTROL, VR_K_SUPPORT, P_K_SUPPORT, VR_INPUT, C_WARMUP, T_BLOCK, N_OPTIONS
 };
+
+/* the control texts of control=0|1|2 */
+static const char *const CONTROL_NAME[3] = {"displacement", "load", "compliant"};
+/* inputs=PATH: the one option whose value is text */
+static const char *inputs_path = NULL;
 
 /* Defaults: the FMU's start values, and the approach-retract cycle of tests/test_fmu_cosim.py
  * (-2 -> +3 -> -4 depth scales) for them (depth scale 3.0693071269607267e-07 m). */
@@ -159,6 +200,10 @@ static Option options[N_OPTIONS] = {
     [DO_DLCLOSE] = {"dlclose", 1, 0, 0},
     [C_CYCLES] = {"cycles", 1, 0, 0},   [S_ORDER] = {"order", 0, 0, 0},
     [S_READS] = {"reads", 0, 0, 0},     [T_TIME] = {"time", 0, 0, 0},
+    [VR_CONTROL] = {"vr.control", 0, 0, 0}, [S_CONTROL] = {"control", 0, 0, 0},
+    [VR_K_SUPPORT] = {"vr.k_support", 0, 0, 0}, [P_K_SUPPORT] = {"k_support", 0.1, 0, 0},
+    [VR_INPUT] = {"vr.input", 0, 0, 0}, [C_WARMUP] = {"warmup", 0, 0, 0},
+    [T_BLOCK] = {"block", 1, 0, 0},
 };
 
 static int parse_options(int argc, char **argv)
@@ -167,6 +212,10 @@ static int parse_options(int argc, char **argv)
         const char *eq = strchr(argv[i], '=');
         char *tail = NULL;
         int k = 0;
+        if (eq && eq - argv[i] == 6 && strncmp(argv[i], "inputs", 6) == 0) {
+            inputs_path = eq + 1;
+            continue;
+        }
         if (eq) {
             for (k = 0; k < N_OPTIONS; k++) {
                 size_t n = strlen(options[k].name);
@@ -205,13 +254,37 @@ static int parse_options(int argc, char **argv)
         fprintf(stderr, "fmu_host: cycles*(2*steps + 1) must be <= 1e9\n");
         return 0;
     }
-    const int flags[] = {S_ORDER, S_READS, T_TIME};
+    const int flags[] = {S_ORDER, S_READS};
     for (size_t f = 0; f < sizeof flags / sizeof flags[0]; f++) {
         const double v = options[flags[f]].value;
         if (v != 0 && v != 1) {
             fprintf(stderr, "fmu_host: %s must be 0 or 1\n", options[flags[f]].name);
             return 0;
         }
+    }
+    const double t = options[T_TIME].value;
+    if (t != 0 && t != 1 && t != 2) {
+        fprintf(stderr, "fmu_host: time must be 0, 1 or 2\n");
+        return 0;
+    }
+    const double m = options[S_CONTROL].value;
+    if (options[S_CONTROL].given && !(options[VR_CONTROL].given && (m == 0 || m == 1 || m == 2))) {
+        fprintf(stderr, "fmu_host: control must be 0, 1 or 2, with vr.control=...\n");
+        return 0;
+    }
+    if (options[P_K_SUPPORT].given && !options[VR_K_SUPPORT].given) {
+        fprintf(stderr, "fmu_host: k_support needs vr.k_support=...\n");
+        return 0;
+    }
+    const double w = options[C_WARMUP].value;
+    if (!(w >= 0 && w == (double)(long)w) || (w > 0 && inputs_path == NULL)) {
+        fprintf(stderr, "fmu_host: warmup must be a whole number >= 0, with inputs=...\n");
+        return 0;
+    }
+    const double b = options[T_BLOCK].value;
+    if (!(b >= 1 && b <= 1e6 && b == (double)(long)b)) {
+        fprintf(stderr, "fmu_host: block must be a whole number from 1 to 1e6\n");
+        return 0;
     }
     return 1;
 }
@@ -242,6 +315,7 @@ static int load_api(void *lib, Fmi2Api *api)
     LOAD(setReal, fmi2SetRealTYPE, "fmi2SetReal");
     LOAD(getReal, fmi2GetRealTYPE, "fmi2GetReal");
     LOAD(getInteger, fmi2GetIntegerTYPE, "fmi2GetInteger");
+    LOAD(setString, fmi2SetStringTYPE, "fmi2SetString");
     LOAD(doStep, fmi2DoStepTYPE, "fmi2DoStep");
     LOAD(freeInstance, fmi2FreeInstanceTYPE, "fmi2FreeInstance");
 #undef LOAD
@@ -289,63 +363,148 @@ static int compare_ll(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* inputs=PATH: read the numbers of the file into a malloc'ed array; 0 on failure. */
+static int read_inputs(const char *path, double **xs, int *n)
+{
+    FILE *f = fopen(path, "r");
+    int cap = 0;
+    double x;
+    *xs = NULL;
+    *n = 0;
+    if (!f) {
+        perror(path);
+        return 0;
+    }
+    while (fscanf(f, "%lf", &x) == 1) {
+        if (*n == cap) {
+            double *more = cap < (1 << 28) ? realloc(*xs, (size_t)(cap = cap ? 2 * cap : 1024)
+                                                              * sizeof *more) : NULL;
+            if (!more) {
+                fprintf(stderr, "fmu_host: no memory for the inputs of %s\n", path);
+                fclose(f);
+                return 0;
+            }
+            *xs = more;
+        }
+        (*xs)[(*n)++] = x;
+    }
+    const int bad = !feof(f);
+    fclose(f);
+    if (bad) fprintf(stderr, "fmu_host: not a number in %s after %d values\n", path, *n);
+    return !bad;
+}
+
+/* One communication step: set the input, the reads and doStep in the chosen order.
+ * doStep's fmi2Discard means "could not complete the step": a master stops there. */
+static int one_step(const Fmi2Api *api, fmi2Component c, fmi2ValueReference in_vr, double x,
+                    double t, double h, int after, int F_only,
+                    const fmi2ValueReference out_vr[2], fmi2ValueReference events_vr,
+                    fmi2Real out[2], fmi2Integer *events)
+{
+    return ok(api->setReal(c, &in_vr, 1, &x), "fmi2SetReal(input)")
+           && (!after || read_outputs(api, c, F_only, out_vr, events_vr, out, events))
+           && api->doStep(c, t, h, fmi2True) == fmi2OK
+           && (after || read_outputs(api, c, F_only, out_vr, events_vr, out, events));
+}
+
 /* The whole FMI session on one instance; returns the exit status. */
 static int run(const Fmi2Api *api, const char *guid, const char *resource_uri)
 {
     /* pythonfmu keeps a pointer to the callbacks for the life of the instance: static. */
     static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = api->instantiate("fmu_host", fmi2CoSimulation, guid, resource_uri,
-                                       &callbacks, fmi2False, fmi2True);
-    if (!c) {
-        fprintf(stderr, "fmu_host: fmi2Instantiate failed\n");
-        return 4;
-    }
-    int status = 5;
     const int steps = (int)options[C_STEPS].value;
     const double h = options[C_H].value;
     const fmi2ValueReference param_vr[4] = {vr(VR_R), vr(VR_MU), vr(VR_SIGMA), vr(VR_W)};
     const fmi2Real param[4] = {options[P_R].value, options[P_MU].value,
                                options[P_SIGMA].value, options[P_W].value};
-    const fmi2ValueReference in_vr = vr(VR_DELTA);
+    const fmi2ValueReference in_vr = options[VR_INPUT].given ? vr(VR_INPUT) : vr(VR_DELTA);
     const fmi2ValueReference out_vr[2] = {vr(VR_F), vr(VR_E_RELEASED)};
     const fmi2ValueReference events_vr = vr(VR_EVENTS);
     double F_min = 0.0, out[2] = {0.0, 0.0};
     fmi2Integer events = 0;
-    const int per_cycle = 2 * steps + 1;
+    double *xs = NULL;          /* inputs=: the values of the file */
+    int n_xs = 0;
+    const int warm = (int)options[C_WARMUP].value;
+    if (inputs_path) {
+        if (!read_inputs(inputs_path, &xs, &n_xs)) {
+            free(xs);
+            return 2;
+        }
+        if (n_xs <= warm || (double)(n_xs - warm) * options[C_CYCLES].value > 1.0e9) {
+            fprintf(stderr, "fmu_host: %s has %d values: more than warmup=%d and at most "
+                            "1e9/cycles needed\n", inputs_path, n_xs, warm);
+            free(xs);
+            return 2;
+        }
+    }
+    const int per_cycle = xs ? n_xs - warm : 2 * steps + 1;
     const int total = per_cycle * (int)options[C_CYCLES].value;
     const int after = options[S_ORDER].value != 0;   /* order=1: reads before doStep */
     const int F_only = options[S_READS].value != 0;
     const int timing = options[T_TIME].value != 0;
+    const int block = (int)options[T_BLOCK].value;
     long long *stamp = NULL;   /* time=1: clock at the start of step k, and after the last */
+    long long t_inst = 0, t_init = 0, t_first = 0;
 
+    if (timing && block > total) {
+        fprintf(stderr, "fmu_host: block=%d is more than the %d timed steps\n", block, total);
+        free(xs);
+        return 2;
+    }
     if (timing && !(stamp = malloc(((size_t)total + 1) * sizeof *stamp))) {
         fprintf(stderr, "fmu_host: no memory for %d clock readings\n", total + 1);
-        status = 2;
-        goto done;
+        free(xs);
+        return 2;
     }
+    t_inst = now_ns();
+    fmi2Component c = api->instantiate("fmu_host", fmi2CoSimulation, guid, resource_uri,
+                                       &callbacks, fmi2False, fmi2True);
+    if (!c) {
+        fprintf(stderr, "fmu_host: fmi2Instantiate failed\n");
+        free(stamp);
+        free(xs);
+        return 4;
+    }
+    int status = 5;
+    const fmi2ValueReference control_vr = vr(VR_CONTROL), k_vr = vr(VR_K_SUPPORT);
+    const fmi2String control = CONTROL_NAME[(int)options[S_CONTROL].value];
+    const fmi2Real k_support = options[P_K_SUPPORT].value;
 
     /* The parameters have variability "fixed": set them in initialization mode. */
     if (!ok(api->setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment")
         || !ok(api->enterInitializationMode(c), "fmi2EnterInitializationMode")
         || !ok(api->setReal(c, param_vr, 4, param), "fmi2SetReal(parameters)")
+        || (options[S_CONTROL].given
+            && !ok(api->setString(c, &control_vr, 1, &control), "fmi2SetString(control)"))
+        || (options[P_K_SUPPORT].given
+            && !ok(api->setReal(c, &k_vr, 1, &k_support), "fmi2SetReal(k_support)"))
         || !ok(api->exitInitializationMode(c), "fmi2ExitInitializationMode"))
         goto done;
+    t_init = now_ns();
 
+    for (int i = 0; i < warm; i++) {    /* inputs=: the warm-up steps, untimed */
+        if (!one_step(api, c, in_vr, xs[i], i * h, h, after, F_only, out_vr, events_vr, out,
+                      &events)) {
+            fprintf(stderr, "fmu_host: stopped at warm-up step %d\n", i);
+            goto done;
+        }
+        if (i == 0) t_first = now_ns();
+    }
     for (int i = 0; i < total; i++) {
-        if (timing) stamp[i] = now_ns();
-        const double delta = delta_at(i % per_cycle, steps, options[C_START].value,
-                                      options[C_TURN].value, options[C_END].value);
-        /* doStep's fmi2Discard means "could not complete the step": a master stops there. */
-        if (!ok(api->setReal(c, &in_vr, 1, &delta), "fmi2SetReal(delta)")
-            || (after && !read_outputs(api, c, F_only, out_vr, events_vr, out, &events))
-            || api->doStep(c, i * h, h, fmi2True) != fmi2OK
-            || (!after && !read_outputs(api, c, F_only, out_vr, events_vr, out, &events))) {
+        if (timing && i % block == 0) stamp[i / block] = now_ns();
+        const double x = xs ? xs[warm + i % per_cycle]
+                            : delta_at(i % per_cycle, steps, options[C_START].value,
+                                       options[C_TURN].value, options[C_END].value);
+        if (!one_step(api, c, in_vr, x, (warm + i) * h, h, after, F_only, out_vr, events_vr,
+                      out, &events)) {
             fprintf(stderr, "fmu_host: stopped at step %d\n", i);
             goto done;
         }
         if (i == 0 || out[0] < F_min) F_min = out[0];
+        if (i == 0 && warm == 0) t_first = now_ns();
     }
-    if (timing) stamp[total] = now_ns();
+    const int blocks = total / block;     /* whole blocks: stamps 0 .. blocks */
+    if (timing && total % block == 0) stamp[blocks] = now_ns();
     /* reads=1: the last E_released and events, read once, untimed, for the output lines */
     if (F_only && !read_outputs(api, c, 0, out_vr, events_vr, out, &events)) goto done;
     if (!ok(api->terminate(c), "fmi2Terminate")) goto done;
@@ -355,18 +514,23 @@ static int run(const Fmi2Api *api, const char *guid, const char *resource_uri)
     printf("E_released %.17g\n", out[1]);
     printf("events %d\n", (int)events);
     if (timing) {
-        const double mean = (double)(stamp[total] - stamp[0]) / total;
-        for (int i = 0; i < total; i++) stamp[i] = stamp[i + 1] - stamp[i];  /* durations */
-        qsort(stamp, (size_t)total, sizeof *stamp, compare_ll);
-        const int m = total / 2;
-        const double median = total % 2 ? (double)stamp[m]
-                                        : 0.5 * ((double)stamp[m - 1] + (double)stamp[m]);
-        printf("step_ns %.17g\n", median);
+        const double mean = (double)(stamp[blocks] - stamp[0]) / ((double)blocks * block);
+        for (int i = 0; i < blocks; i++) stamp[i] = stamp[i + 1] - stamp[i];  /* durations */
+        qsort(stamp, (size_t)blocks, sizeof *stamp, compare_ll);
+        const int m = blocks / 2;
+        const double median = blocks % 2 ? (double)stamp[m]
+                                         : 0.5 * ((double)stamp[m - 1] + (double)stamp[m]);
+        printf("step_ns %.17g\n", median / block);
         printf("step_ns_mean %.17g\n", mean);
+    }
+    if (options[T_TIME].value == 2) {
+        printf("init_ns %lld\n", t_init - t_inst);
+        printf("first_step_ns %lld\n", t_first - t_init);
     }
     status = 0;
 done:
     free(stamp);
+    free(xs);
     api->freeInstance(c);
     return status;
 }
@@ -377,7 +541,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: fmu_host FMU_DIR MODEL_IDENTIFIER GUID vr.R=.. vr.mu=.. "
                         "vr.sigma=.. vr.W=.. vr.delta=.. vr.F=.. vr.E_released=.. "
                         "vr.events=.. [R= mu= sigma= W= start= turn= end= steps= h= "
-                        "dlclose=0|1 cycles= order=0|1 reads=0|1 time=0|1]\n");
+                        "dlclose=0|1 cycles= order=0|1 reads=0|1 time=0|1|2 vr.control= control=0|1|2 "
+                        "vr.k_support= k_support= vr.input= inputs=FILE warmup=]\n");
         return 2;
     }
     char dir[PATH_MAX], so[PATH_MAX + 64], uri[3 * PATH_MAX + 32];
