@@ -73,7 +73,9 @@ def test_quick_bench_writes_report_results_and_plots(quick_run):
     report = (out / "REPORT.md").read_text(encoding="utf-8")
     for heading in ("## Goals", "## 1. Hertz-like factors", "## 2. Contact law",
                     "### In contact: every mode and input set", "### Set-up",
-                    "### Accuracy", "## 3. FMU", "### Every mode, input set and call order"):
+                    "### Accuracy", "## 3. FMU", "### Every mode, input set and call order",
+                    "## 4. Native FMU", "### C host", "### fmpy FMU2Slave loop",
+                    "### Accuracy against the Python law"):
         assert heading in report, heading
     assert "## Sections that failed" not in report
     for name in PLOTS.values():
@@ -184,6 +186,18 @@ def test_quick_bench_numbers_are_finite_and_meaningful(quick_run):
     assert goals["law_ratio"]["cases"] == 3 * len(inputs)
     assert goals["fmu_ratio"]["cases"] == 3 * len(fmu_inputs) * 2
 
+    nat = results["native"]
+    n_inputs = len(nat["sweep"]) + 1                       # the quick sweep and random input
+    for grid in (nat["host"]["rows"], nat["fmpy"]):
+        assert {(r["mode"], r["order"]) for r in grid} == \
+            {(m, o) for m in MODES for o in nat["orders"]}
+        assert len(grid) == 3 * n_inputs * 2 and all(r["ratio"] > 0 for r in grid)
+    # the host runs print the Python law's results, and the FMU gives the law's bits
+    assert nat["host"]["mismatches"] == []
+    assert nat["accuracy"]["steps"] > 50 and nat["accuracy"]["max_ulps"] == 0
+    assert nat["host"]["pythonfmu"] and all(r["speedup"] > 1 for r in nat["host"]["pythonfmu"])
+    assert 0 < goals["native_setup"]["value"] and 0 < goals["native_init"]["value"]
+
 
 @pytest.mark.slow
 def test_report_only_rewrites_the_report_from_results_json(quick_run, tmp_path):
@@ -279,8 +293,9 @@ def test_expected_run_time_scales_with_the_load_beyond_the_cores():
 
     assert load_factor(0.5, 2) == 1.0 and load_factor(2.0, 2) == 1.0
     assert load_factor(8.0, 2) == 4.0
-    full = expected_seconds(("factors", "law", "fmu"), quick=False)
-    assert full == REFERENCE_S["full"]
+    from contact_fmu.bench.runner import SECTIONS
+    full = expected_seconds(SECTIONS, quick=False)
+    assert full == REFERENCE_S["full"] and set(full) == set(SECTIONS)
     assert expected_seconds(("law",), quick=True, factor=3.0) == \
         {"law": 3.0 * REFERENCE_S["quick"]["law"]}
 

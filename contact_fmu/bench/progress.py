@@ -22,9 +22,12 @@ __all__ = ["REFERENCE_S", "REFERENCE_MACHINE", "expected_seconds", "load_factor"
 #: the full run of bench/results.json (contact-fmu bench --out bench, 291 s in all, load
 #: average 0.5-1.4) and a quick run (contact-fmu bench --quick --out /tmp/q, 25 s, load
 #: 1.0-1.3), both at commit 531b8de.
+#: native: `contact-fmu bench --only native` took 65.0 s (full) and 16.8 s (--quick) at load
+#: average 4.0-4.7, i.e. about 29 s and 7.5 s idle by load_factor; rounded up (its compiler
+#: runs are single-threaded and gain less from an idle machine).
 REFERENCE_S = {
-    "full": {"factors": 177.2, "law": 86.5, "fmu": 22.5},
-    "quick": {"factors": 8.8, "law": 9.4, "fmu": 5.1},
+    "full": {"factors": 177.2, "law": 86.5, "fmu": 22.5, "native": 35.0},
+    "quick": {"factors": 8.8, "law": 9.4, "fmu": 5.1, "native": 9.0},
 }
 #: The machine of the reference runs.
 REFERENCE_MACHINE = "2 shared AMD EPYC cores, load average about 1"

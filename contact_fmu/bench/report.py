@@ -29,6 +29,19 @@ _GOALS_TEXT = {
     "accuracy_a": "fast path vs iterative path: max |Δa| ≤ 1e-12 a_s",
     "accuracy_stiffness": "fast path vs iterative path: max |Δ stiffness| ≤ 1e-9 P_s/δ_s",
     "accuracy_work": "fast path vs iterative path: max |Δ external work| ≤ 1e-12 P_s δ_s",
+    "native_host_ratio": "native FMU in the C host (fmu_host.c; set, doStep, get, in contact) "
+                         "≤ 4× a native y = x FMU in the same loop, every mode, step h = 1e-6 "
+                         "… 1 X, random input and both call orders",
+    "native_speedup": "native FMU in the C host ≥ 300× faster than the pythonfmu FMU in the "
+                      "same host (random input, every mode and call order)",
+    "native_fmpy_ratio": "native FMU in an fmpy FMU2Slave loop ≤ 1.15× the native y = x FMU, "
+                         "every mode, input set and call order",
+    "native_setup": "native FMU, new parameter set to its first in-contact step ≤ 0.2 ms "
+                    "(median)",
+    "native_init": "native FMU instantiate + initialize ≤ 1 ms (median)",
+    "native_binary": "native FMU binary ≤ 2 MiB",
+    "native_accuracy": "native FMU vs the Python law over fuzz walks: every output within "
+                       "1e-13 of max(scale, |value|), the same events and refusals",
     "quick_run": "`contact-fmu bench --quick` under a minute",
     "full_run": "`contact-fmu bench` (full run) under 6 minutes",
 }
@@ -395,6 +408,37 @@ def _goal_cells(key: str, g: dict[str, Any]) -> tuple[str, str]:
         return (f"{g['value']:.1e} of the scale ({g['at']['mode']}, the worst mode; "
                 f"{g['steps']}-step random walks); per mode: "
                 f"{_per_mode(g['modes'], lambda v: f'{v:.1e}')}", _met(g["met"]))
+    if key in ("native_host_ratio", "native_fmpy_ratio"):
+        return (f"worst {g['value']:.3f}× ({_where(g.get('at'))}) over {g['cases']} cases; "
+                f"per order: {_per_mode(g['orders'], lambda v: f'{v:.2f}×')}; per mode: "
+                f"{_per_mode(g['modes'], lambda v: f'{v:.2f}×')}", _met(g["met"]))
+    if key == "native_speedup":
+        return (f"least {g['value']:.0f}× ({_where(g.get('at'))}: pythonfmu "
+                f"{fmt_time(g['pythonfmu_s'])}, native {fmt_time(g['native_s'])} a step); "
+                f"per mode: {_per_mode(g['modes'], lambda v: f'{v:.0f}×')}", _met(g["met"]))
+    if key in ("native_setup", "native_init"):
+        text = (f"{fmt_time(g['value'])} CPU time ({g['at']['mode']}, the slowest mode; median "
+                f"of {g['sets']} new parameter sets, an instance each, in one process through "
+                f"ctypes; wall {fmt_time(g['wall_value'])}); per mode: "
+                f"{_per_mode(g['modes'], fmt_time)}; slowest single set {fmt_time(g['max_s'])}")
+        cold = g.get("cold")
+        if cold:
+            text += (f"; the first instance of a fresh process (C host, wall time, loading "
+                     f"included): {fmt_time(cold['value'])} ({cold['at']['mode']}; per mode: "
+                     f"{_per_mode(cold['modes'], fmt_time)})")
+        if key == "native_init" and g.get("pythonfmu_median_s") is not None:
+            lo, hi = g["pythonfmu_range_s"]
+            text += (f"; the pythonfmu FMU there: {fmt_time(g['pythonfmu_median_s'])} "
+                     f"median ({fmt_time(lo)} – {fmt_time(hi)})")
+        return text, _met(g["met"])
+    if key == "native_binary":
+        return (f"{g['value'] / 1024:.0f} KiB shared library ({g['fmu_bytes'] / 1024:.0f} KiB "
+                "FMU)", _met(g["met"]))
+    if key == "native_accuracy":
+        return (f"max {g['max_rel']:.1e} of max(scale, |value|), max {g['max_ulps']:g} ulp, "
+                f"over {g['steps']} steps of {g['walks']} walks; steps with other events or "
+                f"in_contact: {g['discrete']}; other refusals: {g['refusals']}; C-host runs "
+                f"unlike the Python law: {g.get('mismatches', 0)}", _met(g["met"]))
     if key in ("quick_run", "full_run"):
         return fmt_time(g["seconds"]), _met(g["met"])
     return "", _met(g.get("met"))
@@ -689,6 +733,135 @@ def _fmu_md(fmu: dict[str, Any], plot: str) -> list[str]:
     return lines
 
 
+def _native_md(nat: dict[str, Any], command: str) -> list[str]:
+    host = nat.get("host") or {}
+    lines = ["## 4. Native FMU: C host, fmpy, set-up, size, accuracy", "",
+             "The native FMU (`contact-fmu build --native`: the law in C99, FMI 2.0 CS + ME, "
+             "no Python inside), the native y = x FMU (`contact_fmu/bench/native_identity.c`: "
+             "the same variables, every Real output the mode's input, the same compiler and "
+             "flags) and the pythonfmu FMU are built in the same run "
+             f"(native {fmt_time(nat['build_s']['native'])}, y = x "
+             f"{fmt_time(nat['build_s']['identity'])}, pythonfmu "
+             f"{fmt_time(nat['build_s']['pythonfmu'])}).  Rerun this section alone with "
+             f"`contact-fmu bench --only native --out DIR` (this run: `{command}`).", ""]
+    rows = host.get("rows") or []
+    if rows:
+        lines += ["### C host (tests/c_host/fmu_host.c), per communication step", "",
+                  f"One host process per run (no libpython loaded for the native FMUs): "
+                  "instantiate, initialize, the jump-in and the walk's last input untimed "
+                  f"(`warmup=2`), then the walk repeated to about {host['total']} timed "
+                  f"steps, F read each step (`reads=1`); the clock is read every "
+                  f"{host['block']}th step (`time=1 block={host['block']}`) and a step's time "
+                  "is the median over a run's blocks, divided by the block.  Runs interleaved "
+                  "(per repeat, input set and order: native, then y = x; "
+                  f"{host['repeat']} repeats); the table gives the medians and the median of "
+                  "the pairwise ratios (its range in brackets).  Every run's F_min, "
+                  "E_released and event count equal the Python law's on the same inputs"
+                  + ("" if not host.get("mismatches") else
+                     f" — **except {len(host['mismatches'])} cases**: "
+                     f"{host['mismatches'][:2]}") + ".", ""]
+        orders = list(dict.fromkeys(r["order"] for r in rows))
+        head = ["mode", "input set"]
+        for o in orders:
+            head += [f"y = x ({o})", f"native ({o})", "ratio"]
+        table = []
+        for mode in dict.fromkeys(r["mode"] for r in rows):
+            for spec in _grid_inputs([r for r in rows if r["mode"] == mode]):
+                row = [mode, _input_label(spec)]
+                for o in orders:
+                    r = next(r for r in rows if r["mode"] == mode and r["input"] == spec
+                             and r["order"] == o)
+                    row += [fmt_time(r["identity_s"]), fmt_time(r["native_s"]),
+                            f"{r['ratio']:.2f}× ({r['ratio_min']:.2f}–{r['ratio_max']:.2f})"]
+                table.append(row)
+        lines += _table(head, table) + [""]
+    py = host.get("pythonfmu") or []
+    if py:
+        lines += [f"The pythonfmu FMU in the same host (libpython preloaded), random input, "
+                  f"about {host['python_total']} timed steps a run, {host['python_repeat']} "
+                  "runs interleaved with the native ones above:", ""]
+        lines += _table(["mode", "order", "pythonfmu", "native", "native faster by"],
+                        [[r["mode"], r["order"], fmt_time(r["pythonfmu_s"]),
+                          fmt_time(r["native_s"]), f"{r['speedup']:.0f}×"] for r in py]) + [""]
+    elif host.get("pythonfmu_skipped"):
+        lines += [f"The pythonfmu FMU was not run in the C host: {host['pythonfmu_skipped']}.",
+                  ""]
+    elif host.get("skipped"):
+        lines += [f"The C host was not run: {host['skipped']}.", ""]
+    fm = nat.get("fmpy") or []
+    if fm:
+        lines += ["### fmpy FMU2Slave loop", "",
+                  "The loop of section 3 (`setReal([vr_in], [x])`, `doStep(t, h)`, "
+                  "`getReal([vr_F])`, each loop its own instance, warmed up untimed, loops "
+                  "timed interleaved in slices of 50 steps) on the native FMU and the native "
+                  "y = x FMU: the same value references and the same calls.", ""]
+        orders = list(dict.fromkeys(r["order"] for r in fm))
+        head = ["mode", "input set"]
+        for o in orders:
+            head += [f"y = x ({o})", f"native ({o})", "ratio"]
+        table = []
+        for mode in dict.fromkeys(r["mode"] for r in fm):
+            for spec in _grid_inputs([r for r in fm if r["mode"] == mode]):
+                row = [mode, _input_label(spec)]
+                for o in orders:
+                    r = next(r for r in fm if r["mode"] == mode and r["input"] == spec
+                             and r["order"] == o)
+                    row += [fmt_time(r["identity_s"]), fmt_time(r["native_s"]),
+                            f"{r['ratio']:.2f}×"]
+                table.append(row)
+        lines += _table(head, table) + [""]
+    setup = nat.get("setup") or {}
+    if setup.get("modes"):
+        lines += ["### Set-up in a fresh process (C host, `time=2`, wall time)", "",
+                  "A new process and a new parameter set (σ varied) per run: instantiate to the "
+                  "return of fmi2ExitInitializationMode (the law, its branch end and first "
+                  "table chunk are made there), then the jump-in step (input 0), the first in "
+                  "contact.", ""]
+        lines += _table(["mode", "sets", "instantiate + initialize (median)",
+                         "first step (median)", "to the first in-contact step (median)",
+                         "slowest"],
+                        [[m["mode"], m["sets"], fmt_time(m["init_median_s"]),
+                          fmt_time(m["first_step_median_s"]),
+                          fmt_time(m["to_contact_median_s"]), fmt_time(m["to_contact_max_s"])]
+                         for m in setup["modes"]]) + [""]
+    warm = (nat.get("setup_in_process") or {}).get("modes")
+    if warm:
+        lines += ["### Set-up in one process (ctypes, CPU time)", "",
+                  "The binary loaded once in this process (one untimed instance first), then "
+                  "per new parameter set one instance: instantiate, setupExperiment, enter, the "
+                  "parameters, exit (instantiate + initialize), then setReal(0), doStep, "
+                  "getReal(F), the jump-in (to the first in-contact step); the force is checked "
+                  "against the Python law.  CPU time of the thread (`time.thread_time`), the "
+                  "wall time beside it.", ""]
+        lines += _table(["mode", "sets", "instantiate + initialize (median)",
+                         "to the first in-contact step (median)", "slowest", "wall (medians)"],
+                        [[m["mode"], m["sets"], fmt_time(m["init_median_s"]),
+                          fmt_time(m["to_contact_median_s"]), fmt_time(m["to_contact_max_s"]),
+                          f"{fmt_time(m['wall_init_median_s'])}, "
+                          f"{fmt_time(m['wall_to_contact_median_s'])}"] for m in warm]) + [""]
+    acc = nat.get("accuracy")
+    if acc:
+        lines += ["### Accuracy against the Python law", "",
+                  f"{acc['walks']} seeded fuzz walks (seed {acc['seed']}; parameters "
+                  "log-uniform over the accepted box, modes "
+                  + ", ".join(f"{m} {n}" for m, n in acc["modes"].items())
+                  + f"; {acc['parameter_sets_refused']} drawn sets refused by the law and "
+                  "redrawn), each step through fmpy on the native FMU and through "
+                  f"`ContactLaw.step`: {acc['steps']} steps, {acc['in_contact']} in contact, "
+                  f"{acc['events']} events, {acc['refused_steps']} inputs refused by both.  "
+                  f"Steps with other events or in_contact: {acc['n_discrete_differences']}; "
+                  f"inputs refused by one only: {acc['n_refusal_differences']}.", ""]
+        lines += _table(["output", "max difference [ulp]", "max |Δ| / max(scale, |value|)"],
+                        [[k, f"{v['ulps']:g}", f"{v['rel']:.1e}"]
+                         for k, v in acc["per_output"].items()]) + [""]
+    b = nat.get("binary")
+    if b:
+        lines += [f"Binary: the native shared library {b['so_bytes'] / 1024:.0f} KiB, the FMU "
+                  f"{b['fmu_bytes'] / 1024:.0f} KiB (the y = x library "
+                  f"{b['identity_so_bytes'] / 1024:.0f} KiB).", ""]
+    return lines
+
+
 def _baseline_md(results, base) -> list[str]:
     def heads(r):
         r = r or {}
@@ -810,6 +983,8 @@ def write(results: dict[str, Any], out: Path, baseline: dict | None = None,
         lines += _law_md(results["law"], PLOTS["law"])
     if "fmu" in results:
         lines += _fmu_md(results["fmu"], PLOTS["fmu"])
+    if "native" in results:
+        lines += _native_md(results["native"], results.get("command", "?"))
     if results.get("profiles"):
         lines += ["## Profiles of the missed goals (cProfile, top functions by own time)", ""]
         for title, text in results["profiles"].items():

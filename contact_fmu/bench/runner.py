@@ -9,7 +9,10 @@ Sections (all by default, or ``--only``):
              parameter sets, memory per parameter set; accuracy of the fast path (branch
              tables) against the iterative path;
 ``fmu``      FMU step cost vs a trivial pythonfmu FMU for the same input sets, in every
-             control mode and both call orders; instantiate time, memory (:mod:`.fmu_cost`).
+             control mode and both call orders; instantiate time, memory (:mod:`.fmu_cost`);
+``native``   the native FMU (issue 16): step cost vs a native y = x FMU in the C host and in
+             fmpy, vs the pythonfmu FMU in the C host, set-up, binary size, accuracy against
+             the Python law over fuzz walks (:mod:`.native_cost`).
 
 Output in DIR: ``REPORT.md`` (its goals table is generated from the results: each goal, the
 measured figure, met or missed, and the command and machine that produced it),
@@ -36,24 +39,32 @@ from typing import Any
 from .factors import FactorsConfig, bench_betas
 from .fmu_cost import FMUCostConfig
 from .law_cost import LawCostConfig
+from .native_cost import NativeCostConfig
 
 __all__ = ["SECTIONS", "configs", "run", "main", "add_arguments", "run_from_args"]
 
-SECTIONS = ("factors", "law", "fmu")
+SECTIONS = ("factors", "law", "fmu", "native")
 
 #: Speed, memory and accuracy goals of the project (times in s, memory in bytes, errors as
 #: fractions of the law's scales).
 GOALS = {"solver_s": 0.2, "solver_err": 1e-9, "table_call_s": 1.5e-6, "table_load_s": 0.03,
          "law_step_s": 10e-6, "law_ratio": 3.0, "fmu_ratio": 1.3, "setup_new_s": 20e-3,
          "setup_seen_s": 1e-3, "memory_bytes": 300 * 1024, "acc_F": 1e-12, "acc_a": 1e-12,
-         "acc_stiffness": 1e-9, "acc_work": 1e-12, "quick_s": 60.0, "full_s": 360.0}
+         "acc_stiffness": 1e-9, "acc_work": 1e-12, "quick_s": 60.0, "full_s": 360.0,
+         "native_host_ratio": 4.0, "native_speedup": 300.0, "native_fmpy_ratio": 1.15,
+         "native_setup_s": 0.2e-3, "native_init_s": 1e-3, "native_binary_bytes": 2 * 1024 ** 2,
+         "native_acc": 1e-13}
 
 #: Which section produces each goal's figure ("run": the whole run).
 GOAL_SECTIONS = {"solver": "factors", "table_call": "factors", "table_load": "factors",
                  "law_ratio": "law", "law_time": "law", "setup_new": "law",
                  "setup_seen": "law", "memory": "law", "accuracy_F": "law",
                  "accuracy_a": "law", "accuracy_stiffness": "law", "accuracy_work": "law",
-                 "fmu_ratio": "fmu", "quick_run": "run", "full_run": "run"}
+                 "fmu_ratio": "fmu", "quick_run": "run", "full_run": "run",
+                 "native_host_ratio": "native", "native_speedup": "native",
+                 "native_fmpy_ratio": "native", "native_setup": "native",
+                 "native_init": "native", "native_binary": "native",
+                 "native_accuracy": "native"}
 
 
 def configs(quick: bool) -> dict[str, Any]:
@@ -68,8 +79,13 @@ def configs(quick: bool) -> dict[str, Any]:
                                  accuracy_steps=10_000),
             "fmu": FMUCostConfig(steps=300, coarse_steps=520, repeat=5, instances=3,
                                  cold_steps=400, cold_repeat=1),
+            "native": NativeCostConfig(host_total=1000, host_repeat=1, python_total=300,
+                                       python_repeat=1, python_modes=("displacement",),
+                                       steps=300, sweep=(1e-4, 1.0), event_cycle=False,
+                                       fmpy_repeat=3, setup_sets=3, accuracy_walks=8),
         }
-    return {"factors": FactorsConfig(), "law": LawCostConfig(), "fmu": FMUCostConfig()}
+    return {"factors": FactorsConfig(), "law": LawCostConfig(), "fmu": FMUCostConfig(),
+            "native": NativeCostConfig()}
 
 
 def _git(*args: str) -> str | None:
@@ -293,6 +309,37 @@ def evaluate_goals(results: dict[str, Any]) -> dict[str, Any]:
         goals["fmu_ratio"] = {"value": r["worst"], "at": r["worst_at"], "orders": r["orders"],
                               "modes": r["modes"], "cases": r["cases"],
                               "met": r["worst"] <= GOALS["fmu_ratio"]}
+    nat = results.get("native")
+    if nat:
+        goals.update(_native_goals(nat))
+    return goals
+
+
+def _native_goals(nat: dict[str, Any]) -> dict[str, Any]:
+    """The native FMU's goals (issue 16) from its section's results."""
+    from .native_cost import summarize_native
+    s = summarize_native(nat)
+    goals: dict[str, Any] = {}
+    for key, field in (("native_host_ratio", "host"), ("native_fmpy_ratio", "fmpy")):
+        if s.get(field):
+            goals[key] = {**s[field], "met": s[field]["value"] <= GOALS[key]}
+    if s.get("pythonfmu"):
+        goals["native_speedup"] = {**s["pythonfmu"],
+                                   "met": s["pythonfmu"]["value"] >= GOALS["native_speedup"]}
+    for key, goal in (("setup", "native_setup_s"), ("init", "native_init_s")):
+        if s.get(key):
+            goals[f"native_{key}"] = {**s[key], "met": s[key]["value"] <= GOALS[goal]}
+    if s.get("binary") is not None:
+        goals["native_binary"] = {"value": s["binary"],
+                                  "fmu_bytes": nat["binary"].get("fmu_bytes"),
+                                  "met": s["binary"] <= GOALS["native_binary_bytes"]}
+    acc = s.get("accuracy")
+    if acc:
+        goals["native_accuracy"] = {**acc, "value": acc["max_rel"],
+                                    "mismatches": s.get("mismatches", 0),
+                                    "met": acc["max_rel"] <= GOALS["native_acc"]
+                                    and acc["discrete"] == 0 and acc["refusals"] == 0
+                                    and s.get("mismatches", 0) == 0}
     return goals
 
 
@@ -362,6 +409,9 @@ def _run(out, quick, only, baseline, command, profile, baseline_label, log, bar)
                 res["summary"] = summarize(res)
             elif section == "fmu":
                 res = run_fmu_cost(cfg["fmu"], log)
+            elif section == "native":
+                from .native_cost import run_native_cost
+                res = run_native_cost(cfg["native"], log)
             else:
                 raise ValueError(f"unknown section {section!r}; choose from {SECTIONS}")
         except Exception as exc:  # noqa: BLE001 - a failing section is reported, not fatal
