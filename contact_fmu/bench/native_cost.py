@@ -731,3 +731,100 @@ def summarize_native(res: dict[str, Any]) -> dict[str, Any]:
                            "refusals": acc["n_refusal_differences"]}
     out["mismatches"] = len(host.get("mismatches") or [])
     return out
+
+
+# --- where the C host's time goes: instructions per step (valgrind) --------------------------------
+#: The functions whose inclusive instruction counts per step instruction_profile reports.
+PROFILED = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "cf_law_step", "cf_law_respond")
+
+
+def _callgrind_counts(out_file: Path, names) -> dict[str, int]:
+    """Inclusive instruction counts: the whole program and each function in ``names``."""
+    import re
+    import subprocess
+
+    text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100",
+                           str(out_file)], capture_output=True, text=True, check=True).stdout
+    counts = {"total": 0, **{n: 0 for n in names}}
+    for line in text.splitlines():
+        m = re.match(r"\s*([\d,]+) \([^)]*\)\s+(\S+)", line)
+        if not m:
+            continue
+        n, where = int(m.group(1).replace(",", "")), m.group(2)
+        if where == "PROGRAM":
+            counts["total"] = n
+        for name in names:
+            if where.endswith(":" + name):
+                counts[name] = max(counts[name], n)
+    return counts
+
+
+def instruction_profile(mode: str = "load", spec=RANDOM, steps: int = 520,
+                        cycles: tuple[int, int] = (10, 20), seed: int = SEED) -> dict[str, Any]:
+    """Instructions per communication step in the C host (valgrind's callgrind), for the
+    native FMU (rebuilt unstripped, so that its functions have names) and the y = x FMU, both
+    call orders: the difference of two runs of ``cycles`` repeats of one walk, over the steps
+    between them, so that loading and initialization cancel."""
+    import shutil
+    import subprocess
+
+    from contact_fmu.native import fmu_build
+
+    if shutil.which("valgrind") is None or shutil.which("callgrind_annotate") is None:
+        raise RuntimeError("instruction_profile needs valgrind (callgrind_annotate)")
+    with tempfile.TemporaryDirectory(prefix="contact_fmu_callgrind_") as tmp:
+        tmp = Path(tmp)
+        built = _Built(tmp, lambda *a: None)
+        info = built.info["native"]
+        saved = fmu_build.LINK_FLAGS
+        fmu_build.LINK_FLAGS = tuple(f for f in saved if f != "-s")     # keep the symbols
+        try:
+            so = fmu_build.compile_binary(tmp / "unstripped", info.model_identifier, info.guid)
+        finally:
+            fmu_build.LINK_FLAGS = saved
+        shutil.copyfile(so, info.binary)
+        i = MODES.index(mode)
+        x_off = make_law(mode).critical_inputs()["pull_off"]
+        xs = input_set(x_off, spec, steps, seed + i)
+        path = _write_inputs(tmp / "inputs.txt", [0.0, xs[-1]] + list(xs))
+        out: dict[str, Any] = {"mode": mode, "input": spec, "steps": len(xs), "cycles": cycles}
+        for fmu in HOST_FMUS:
+            for order_name, order in ORDERS.items():
+                counts = []
+                for c in cycles:
+                    f = tmp / f"cg_{fmu}_{order}_{c}.out"
+                    cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={f}"] + \
+                        _host_cmd(built, fmu, mode, dict(BENCH_PARAMS), path, warmup=2,
+                                  cycles=c, order=order, timing=0)
+                    subprocess.run(cmd, capture_output=True, check=True, env=_native_env())
+                    counts.append(_callgrind_counts(f, PROFILED if fmu == "native" else ()))
+                n = len(xs) * (cycles[1] - cycles[0])
+                out[fmu, order_name] = {k: (counts[1][k] - counts[0][k]) / n for k in counts[0]}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m contact_fmu.bench.native_cost [--mode M] [--input SPEC]``: where the C
+    host's step time goes, in instructions per step (valgrind)."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m contact_fmu.bench.native_cost",
+                                description=main.__doc__.splitlines()[0])
+    p.add_argument("--mode", choices=MODES, default="load")
+    p.add_argument("--input", default=RANDOM, help="random, events or a step h / X")
+    args = p.parse_args(argv)
+    spec = args.input if args.input in (RANDOM, EVENTS) else float(args.input)
+    r = instruction_profile(args.mode, spec)
+    print(f"instructions per communication step in the C host (callgrind), {args.mode}, "
+          f"input {args.input}, F read each step; inclusive counts per FMI function")
+    for order in ORDERS:
+        nat, ident = r["native", order], r["identity", order]
+        fmi = ", ".join(f"{k} {nat[k]:.0f}" for k in PROFILED if nat[k])
+        print(f"  {order}: native FMU {nat['total']:.0f} ({fmi}); y = x FMU "
+              f"{ident['total']:.0f}; ratio {nat['total'] / ident['total']:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+    sys.exit(main())

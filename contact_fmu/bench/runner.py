@@ -39,7 +39,6 @@ from typing import Any
 from .factors import FactorsConfig, bench_betas
 from .fmu_cost import FMUCostConfig
 from .law_cost import LawCostConfig
-from .native_cost import NativeCostConfig
 
 __all__ = ["SECTIONS", "configs", "run", "main", "add_arguments", "run_from_args"]
 
@@ -69,6 +68,7 @@ GOAL_SECTIONS = {"solver": "factors", "table_call": "factors", "table_load": "fa
 
 def configs(quick: bool) -> dict[str, Any]:
     """Configuration of every section for a quick or a full run."""
+    from .native_cost import NativeCostConfig   # here: python -m .native_cost stays clean
     if quick:
         return {
             "factors": FactorsConfig(betas=tuple(bench_betas(3, -2.0, 2.0)), paper_n=(10, 20),
