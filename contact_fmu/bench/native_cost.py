@@ -19,8 +19,9 @@ Figures:
   repeated to about ``host_total`` timed steps, F read each step.  The runs are interleaved
   (per repeat, input set and order: contact, then y = x); a ratio is the median of the
   pairwise ratios.  No libpython is loaded for the native FMUs.  The pythonfmu contact FMU
-  runs in the same host (libpython preloaded) on the random input of each mode, interleaved
-  with the native runs; its ratio to the native FMU is that of the medians.  Every host run's
+  runs in the same host (libpython preloaded) on the random input of each mode, each run
+  right after a native run of the same case and order; the speed-up is the median of those
+  pairwise ratios.  Every host run's
   F_min, E_released and event count are checked against the Python law replayed on the same
   inputs (bit for bit).
 * **fmpy** (``FMU2Slave``, as :mod:`.fmu_cost` drives the pythonfmu FMUs: the same ``_Loop``
@@ -77,8 +78,8 @@ class NativeCostConfig:
     host_total: int = 4000      # timed steps per C-host run (the walk repeated)
     host_block: int = 50        # steps per clock reading in the host (its block=)
     host_repeat: int = 7        # interleaved runs per FMU, mode, input set and order
-    python_total: int = 1500    # timed steps per run of the pythonfmu FMU in the host
-    python_repeat: int = 3
+    python_total: int = 1000    # timed steps per run of the pythonfmu FMU in the host
+    python_repeat: int = 5      # (its step time varies from run to run, 40-160 µs here)
     python_modes: tuple = MODES  # modes the pythonfmu FMU runs in the host (random input)
     steps: int = 520            # inputs per walk (the fmpy loop's slice; cf. fmu_cost)
     sweep: tuple = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)
@@ -223,7 +224,9 @@ def _host_grid(cfg: NativeCostConfig, built: _Built, tmp: Path, log) -> dict[str
                                               warmup=2, cycles=py_cycles, order=order,
                                               timing=2, block=cfg.host_block), py_env,
                                     timeout=600.0)
-                    py_runs[mode, order_name].append(res["step_ns"])
+                    # paired with the native run of the same case and order just before
+                    py_runs[mode, order_name].append(
+                        (res["step_ns"], runs[mode, spec, order_name, "native"][-1]))
                     py_init.append(res["init_ns"] * 1e-9)
                     py_printed[mode].add((res["steps"], res["F_min"], res["E_released"],
                                           res["events"], py_cycles))
@@ -261,13 +264,13 @@ def _host_grid(cfg: NativeCostConfig, built: _Built, tmp: Path, log) -> dict[str
             p = py_runs.get((mode, order_name))
             if not p:
                 continue
-            nat = next(r for r in rows if r["mode"] == mode and r["input"] == RANDOM
-                       and r["order"] == order_name)
             python.append({"mode": mode, "input": RANDOM, "order": order_name,
-                           "pythonfmu_s": statistics.median(p) * 1e-9,
-                           "native_s": nat["native_s"],
-                           "speedup": statistics.median(p) * 1e-9 / nat["native_s"],
-                           "runs_ns": p})
+                           "pythonfmu_s": statistics.median(a for a, _ in p) * 1e-9,
+                           "native_s": statistics.median(b for _, b in p) * 1e-9,
+                           "speedup": statistics.median(a / b for a, b in p),
+                           "speedup_min": min(a / b for a, b in p),
+                           "speedup_max": max(a / b for a, b in p),
+                           "runs_ns": [a for a, _ in p], "native_runs_ns": [b for _, b in p]})
     worst = max(rows, key=lambda r: r["ratio"])
     log(f"  C host: native/identity worst {worst['ratio']:.2f}× ({worst['mode']}, "
         f"{worst['input']}, {worst['order']}); native {worst['native_s'] * 1e9:.0f} ns, "

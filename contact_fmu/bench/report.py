@@ -779,10 +779,14 @@ def _native_md(nat: dict[str, Any], command: str) -> list[str]:
     if py:
         lines += [f"The pythonfmu FMU in the same host (libpython preloaded), random input, "
                   f"about {host['python_total']} timed steps a run, {host['python_repeat']} "
-                  "runs interleaved with the native ones above:", ""]
+                  "runs, each right after a native run of the same case and order (medians; "
+                  "the speed-up is the median of those pairwise ratios, its range in "
+                  "brackets):", ""]
         lines += _table(["mode", "order", "pythonfmu", "native", "native faster by"],
                         [[r["mode"], r["order"], fmt_time(r["pythonfmu_s"]),
-                          fmt_time(r["native_s"]), f"{r['speedup']:.0f}×"] for r in py]) + [""]
+                          fmt_time(r["native_s"]),
+                          f"{r['speedup']:.0f}× ({r.get('speedup_min', r['speedup']):.0f}–"
+                          f"{r.get('speedup_max', r['speedup']):.0f})"] for r in py]) + [""]
     elif host.get("pythonfmu_skipped"):
         lines += [f"The pythonfmu FMU was not run in the C host: {host['pythonfmu_skipped']}.",
                   ""]
