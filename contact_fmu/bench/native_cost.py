@@ -55,7 +55,7 @@ from pathlib import Path
 from typing import Any
 
 from .law_cost import (BENCH_PARAMS, EVENTS, MODES, RANDOM, SEED, fresh_parameters,
-                       input_set, is_coarse, make_law)
+                       input_set, make_law)
 
 __all__ = ["NativeCostConfig", "run_native_cost", "summarize_native", "ORDERS",
            "ulps", "fuzz_parameters", "fuzz_inputs"]
