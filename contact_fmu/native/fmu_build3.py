@@ -1,0 +1,338 @@
+"""Build the FMI 3.0 native FMU: the same C core, its FMI 3.0 layer ``fmi3.c``, no Python.
+
+``build_native_fmu3`` compiles ``fmi3.c`` with the core (:mod:`contact_fmu.native.build`'s
+sources, flags and generated β-table data) against the FMI 3.0 headers that fmpy ships, and
+writes an FMI 3.0 FMU with Model Exchange (one ``<EventIndicator>``) and Co-Simulation.  The
+variables are the FMI 2.0 native FMU's (:mod:`contact_fmu.native.fmu_build`, i.e. the pythonfmu
+FMU's): the same names, value references 0–20, units, display units and start values, with
+Real as ``Float64`` and Integer as ``Int32``.  FMI 3.0 also needs the independent variable
+(``time``, value reference 21) and an event indicator that is a variable
+(``contact_indicator``, 22, local).
+
+The build is reproducible as the FMI 2.0 one is (sources under bare names, stripped binary,
+fixed zip timestamps, an instantiation token hashed from everything that goes in), and it
+reuses that build's helpers (flags, GUID hash, zip entries, documentation page, icon).  The
+binary goes to the FMI 3.0 platform folder (``x86_64-linux``, ``aarch64-darwin``, ...),
+links only libc and libm and exports only the ``fmi3*`` functions.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from contact_fmu.native import build as core_build
+from contact_fmu.native import fmu_build as fmu2
+
+#: Default model name and FMI model identifier of the FMI 3.0 FMU (the FMI 2.0 native FMU is
+#: ``ContactFMUNative``; a different default keeps both files side by side).
+DEFAULT_NAME = "ContactFMUNative3"
+#: The FMI 3.0 layer's sources, beside the core's.
+FMI3_SOURCES = ("fmi3.c",)
+#: Where FMI 3.0 keeps the icon (FMI 2.0: model.png).
+ICON_FILE = "terminalsAndIcons/icon.png"
+#: The two variables FMI 3.0 needs beyond the FMI 2.0 FMU's 21.
+VR_TIME, VR_INDICATOR = 21, 22
+
+
+def fmi3_headers() -> Path:
+    """The folder of the FMI 3.0 headers fmpy ships (``fmpy/c-code``)."""
+    folder = fmu2.fmi_headers()
+    if not (folder / "fmi3Functions.h").is_file():
+        raise fmu2.NativeBuildError(f"fmpy's FMI 3.0 headers are missing in {folder}")
+    return folder
+
+
+def platform_tuple() -> str:
+    """The FMI 3.0 binaries folder of this platform (``<arch>-<os>``: x86_64-linux,
+    aarch64-linux, x86_64-windows, x86_64-darwin, aarch64-darwin, ...)."""
+    arch = {"amd64": "x86_64", "x64": "x86_64", "arm64": "aarch64"}.get(
+        platform.machine().lower(), platform.machine().lower())
+    if sys.platform.startswith("linux"):
+        system = "linux"
+    elif sys.platform == "darwin":
+        system = "darwin"
+    elif sys.platform.startswith("win"):
+        system = "windows"
+    else:
+        raise fmu2.NativeBuildError(f"no FMI 3.0 platform folder for {sys.platform}")
+    return f"{arch}-{system}"
+
+
+# --- the model description ------------------------------------------------------------------------
+FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+
+
+def model_description(name: str, token: str, version: str) -> bytes:
+    """``modelDescription.xml`` (FMI 3.0, Model Exchange and Co-Simulation), UTF-8.
+
+    The variables of :func:`contact_fmu.native.fmu_build.model_description` in the same order
+    and with the same value references, then ``time`` and ``contact_indicator``.  Each output
+    depends on the three inputs (the parameter ``control`` chooses which one drives the law),
+    ``omega`` on none; the event indicator on the inputs too.
+    """
+    from contact_fmu.fmu import build as py_build
+    from contact_fmu.fmu import slave
+
+    variables = list(slave.PARAMETERS) + list(slave.INPUTS) + [v for v, _ in slave.OUTPUTS]
+    root = ET.Element("fmiModelDescription", {
+        "fmiVersion": "3.0", "modelName": name, "instantiationToken": token,
+        "description": slave.ContactFMUSlave.description + " (native C, no Python inside)",
+        "author": "contact_fmu", "version": version, "license": "MIT",
+        "generationTool": f"contact_fmu {version} (native C)",
+        "variableNamingConvention": "flat"})
+    common = {"modelIdentifier": name, "needsExecutionTool": "false",
+              "canBeInstantiatedOnlyOncePerProcess": "false",
+              "canGetAndSetFMUState": "true", "canSerializeFMUState": "false",
+              "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true",
+              "providesPerElementDependencies": "false",
+              "providesEvaluateDiscreteStates": "false"}
+    # Model Exchange: no continuous states, one event indicator (fmi3.c); the jump is taken
+    # in fmi3UpdateDiscreteStates.
+    ET.SubElement(root, "ModelExchange", {**common, "needsCompletedIntegratorStep": "false"})
+    ET.SubElement(root, "CoSimulation", {
+        **common, "canHandleVariableCommunicationStepSize": "true",
+        "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
+        "mightReturnEarlyFromDoStep": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
+        "hasEventMode": "false"})
+    units = ET.SubElement(root, "UnitDefinitions")
+    all_units = dict(py_build.UNITS)
+    all_units.setdefault("s", {"s": 1})
+    for unit, exponents in all_units.items():
+        u = ET.SubElement(units, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
+        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
+            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
+    cats = ET.SubElement(root, "LogCategories")
+    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
+                      ("logStatusWarning", "inputs the law cannot respond to"),
+                      ("logEvents", "initialization (with logging on)")):
+        ET.SubElement(cats, "Category", name=cat, description=what)
+    exp = slave.ContactFMUSlave.default_experiment
+    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
+                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+    mv = ET.SubElement(root, "ModelVariables")
+    vr_of = {}
+    for vr, v in enumerate(variables):
+        attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
+                 "causality": v.causality}
+        if v.causality == "parameter":
+            attrs["variability"] = "fixed"
+        elif v.type in ("Integer", "Boolean"):
+            attrs["variability"] = "discrete"
+        else:
+            attrs["variability"] = "continuous"
+        if v.unit is not None:
+            attrs["unit"] = v.unit
+            if v.name in py_build.DISPLAY_UNIT_OF:
+                attrs["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
+        if v.min is not None:
+            attrs["min"] = repr(float(v.min))
+        if v.max is not None:
+            attrs["max"] = repr(float(v.max))
+        start = fmu2._start_text(v)
+        if start is not None and v.type != "String":
+            attrs["start"] = start
+        el = ET.SubElement(mv, FMI3_TYPE[v.type], attrs)
+        if start is not None and v.type == "String":
+            ET.SubElement(el, "Start", value=start)
+        vr_of[v.name] = vr
+    ET.SubElement(mv, "Float64", {"name": "time", "valueReference": str(VR_TIME),
+                                  "description": "simulation time (the quasi-static law does "
+                                  "not depend on it)", "causality": "independent",
+                                  "variability": "continuous", "unit": "s"})
+    ET.SubElement(mv, "Float64", {
+        "name": "contact_indicator", "valueReference": str(VR_INDICATOR),
+        "description": "event indicator in the control's normalized input X: -X out of "
+        "contact (touch at X = 0), X - X_end in contact (pull-off at the branch end; X "
+        "without adhesion); > 0 keeps the contact state, < 0 changes it",
+        "causality": "local", "variability": "continuous"})
+
+    def refs(names):
+        return " ".join(str(k) for k in sorted(vr_of[n] for n in names))
+
+    inputs = [v.name for v in slave.INPUTS]
+    params = [v.name for v in slave.PARAMETERS]
+    structure = ET.SubElement(root, "ModelStructure")
+    for v, _ in slave.OUTPUTS:
+        ET.SubElement(structure, "Output", valueReference=str(vr_of[v.name]),
+                      dependencies="" if v.name == "omega" else refs(inputs))
+    for v, _ in slave.OUTPUTS:
+        deps = ["R", "mu", "nu", "sigma", "W"] if v.name == "omega" else inputs + params
+        ET.SubElement(structure, "InitialUnknown", valueReference=str(vr_of[v.name]),
+                      dependencies=refs(deps))
+    ET.SubElement(structure, "EventIndicator", valueReference=str(VR_INDICATOR),
+                  dependencies=refs(inputs))
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+# --- the documentation page -----------------------------------------------------------------------
+_FMI3_SECTIONS = """<h2 id="fmi3">FMI 3.0</h2>
+<p>This FMU is the FMI 3.0 build of the native FMU: the same C core and the same variables
+as the FMI 2.0 one (Real as Float64, Integer as Int32), plus the independent variable
+<code>time</code> (value reference 21) and the event indicator <code>contact_indicator</code>
+(22, local) that FMI 3.0 requires to be variables.  Model Exchange has no continuous states
+and this one event indicator, in the control's normalized input X: &minus;X out of contact
+(touch and jump-in at X = 0), X &minus; X_end in contact (pull-off at the branch end; X without
+adhesion).  The jump is taken in <code>fmi3UpdateDiscreteStates</code>.  Co-Simulation has no
+Event Mode (<code>hasEventMode="false"</code>).</p>
+<h2 id="bad-calls">Behaviour on bad calls (native FMU, FMI 3.0)</h2>
+<p>Every refusal is logged through the importer's logMessage at category
+<code>logStatusError</code> (whether logging is on or not), and changes nothing.</p>
+<table id="statuses">
+<tr><th>situation</th><th>status</th><th>afterwards</th></tr>
+<tr><td>invalid parameter (at <code>fmi3ExitInitializationMode</code> or an output read
+before it); the message names the parameter and its accepted range</td><td>fmi3Error</td>
+<td>not initialized; fix the parameter and exit initialization again, or fmi3Reset</td></tr>
+<tr><td>unknown value reference, a variable of another type (Float32, Int8, ..., Binary,
+Clock: the model has none), one that cannot be set, NULL arrays, nValues other than
+nValueReferences</td><td>fmi3Error</td><td>nothing set (all or nothing)</td></tr>
+<tr><td>changing a parameter after initialization (the same value is OK)</td>
+<td>fmi3Error</td><td>the old value kept</td></tr>
+<tr><td>a call out of order (doStep before initialization or after fmi3Terminate, a second
+fmi3EnterInitializationMode, a Model Exchange call in a Co-Simulation instance or out of its
+mode, and the reverse)</td><td>fmi3Error</td><td>unchanged; fmi3Reset starts afresh</td></tr>
+<tr><td>doStep with a NaN, infinite or out-of-range input, a step size that is not finite
+and &gt; 0, or time going backwards</td><td>fmi3Discard</td><td>state, inputs and time kept
+(lastSuccessfulTime is where the state is); correct the input and step again</td></tr>
+<tr><td>fmi3UpdateDiscreteStates at an input the law refuses</td><td>fmi3Discard</td>
+<td>state kept</td></tr>
+<tr><td>an output read at an input without a response (NaN, inf, out of range)</td>
+<td>fmi3OK</td><td>Float64 outputs NaN, discrete outputs those of the committed state</td></tr>
+<tr><td>a foreign FMU state in fmi3SetFMUState</td><td>fmi3Error</td><td>unchanged</td></tr>
+<tr><td>what the FMU does not provide: serialization, clocks, configuration mode, Scheduled
+Execution, output derivatives, fmi3EvaluateDiscreteStates, fmi3EnterStepMode, per-element
+dependencies</td><td>fmi3Error (instantiation: NULL)</td><td>unchanged</td></tr>
+<tr><td>a wrong instantiation token, or eventModeUsed / intermediate variables at
+fmi3InstantiateCoSimulation</td><td>NULL</td><td>no instance</td></tr>
+</table>
+<p>fmi3Fatal is never returned.</p>
+<h2 id="limitations">Known limitations</h2>
+<ul>
+<li>FMU states can be got and set in memory but not serialized
+(<code>canSerializeFMUState="false"</code>).</li>
+<li>The partial of <code>k_contact</code> in fmi3GetDirectionalDerivative and
+fmi3GetAdjointDerivative is a central difference of the analytic slope (relative step 1e-6
+in the radius); the other partials are analytic.</li>
+</ul>
+"""
+
+
+def documentation(icon: bytes, tag: str, name: str, version: str) -> bytes:
+    """The pythonfmu build's documentation page (from the FMI 2.0 description of the same
+    variables), its pythonfmu-specific sections replaced by the FMI 3.0 native FMU's."""
+    from contact_fmu.fmu import build as py_build
+
+    md2 = fmu2.model_description(name, "", version)
+    page = py_build.documentation_html(md2, icon, tag).decode("utf-8")
+    start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
+    if start < 0 or end < start:
+        raise fmu2.NativeBuildError("the documentation page has no bad-calls ... reference "
+                                    "sections")
+    page = page[:start] + _FMI3_SECTIONS + page[end:]
+    what = "as an FMI 2.0 co-simulation FMU."
+    if what not in page:
+        raise fmu2.NativeBuildError("the documentation page no longer says what the FMU is")
+    page = page.replace(what, "as an FMI 3.0 FMU in native C (Co-Simulation and Model "
+                        "Exchange, no Python inside).", 1)
+    return page.encode("utf-8")
+
+
+# --- compiling ------------------------------------------------------------------------------------
+def _suffix() -> str:
+    return {"darwin": ".dylib"}.get(sys.platform, ".dll" if sys.platform.startswith("win")
+                                     else ".so")
+
+
+def compile_binary(dest: Path, name: str, token: str, *, cc: str | None = None,
+                   table_path=None) -> Path:
+    """Compile the core and ``fmi3.c`` into ``dest/<name>.so`` (sources copied into ``dest``
+    and compiled under their bare names, so that no path enters the binary)."""
+    cc = cc or core_build.require_compiler()
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    core_build.generate_data(dest, table_path)
+    for src in core_build.NATIVE_DIR.iterdir():
+        if src.suffix in (".c", ".h"):
+            shutil.copyfile(src, dest / src.name)
+    sources = [*core_build.CORE_SOURCES, *FMI3_SOURCES, "tables_data.c"]
+    out = name + _suffix()
+    args = [cc, *core_build.CFLAGS, *fmu2.LINK_FLAGS, f"-DCF_GUID=\"{token}\"", "-I.",
+            "-I", str(fmi3_headers()), "-o", out, *sources, "-lm"]
+    proc = subprocess.run(args, cwd=dest, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise core_build.CompileError(f"compiling the FMI 3.0 native FMU failed ({cc}):\n"
+                                      f"{proc.stderr}")
+    return dest / out
+
+
+def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) -> Path:
+    """Link ``fmi3_driver.c`` (a test host: the fuzz-walk protocol on stdin, or ``time N``)
+    with ``fmi3.c``, ``fmi2.c`` (for the same-run FMI 2.0 timing) and the core into
+    ``dest/fmi3_driver[-san]``; with ``sanitize`` under ASan and UBSan
+    (``build.SANITIZE_FLAGS``: any report ends the run)."""
+    cc = cc or core_build.require_compiler()
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    data = core_build.generate_data(dest)
+    exe = dest / ("fmi3_driver" + ("-san" if sanitize else ""))
+    srcs = [str(core_build.NATIVE_DIR / f) for f in
+            (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c")]
+    flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
+    proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
+                           "-I", str(fmi3_headers()), "-o", str(exe), *srcs, str(data), "-lm"],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise core_build.CompileError(f"compiling the FMI 3.0 driver failed ({cc}):\n"
+                                      f"{proc.stderr}")
+    return exe
+
+
+def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
+                      cc: str | None = None, table_path=None) -> Path:
+    """Build the FMI 3.0 native FMU and return its path.
+
+    Parameters as :func:`contact_fmu.native.fmu_build.build_native_fmu`: ``output`` a
+    ``.fmu`` file or an existing folder (default ``./<name>.fmu``), ``name`` the model name
+    and identifier (a C identifier), ``cc`` the C compiler, ``table_path`` the β-table file.
+    """
+    from contact_fmu import __version__
+    from contact_fmu.fmu import build as py_build
+
+    if not isinstance(name, str) or not fmu2._NAME_RE.fullmatch(name):
+        raise fmu2.NativeBuildError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* "
+                                    f"(got {name!r})")
+    cc = cc or core_build.require_compiler()
+    out = py_build._output_path(output, name)
+    with tempfile.TemporaryDirectory(prefix="contact_fmu_native3_") as tmp:
+        tmp = Path(tmp)
+        data = core_build.generate_data(tmp / "probe", table_path).read_bytes()
+        parts = [b"FMI 3.0", name.encode(), __version__.encode(), data,
+                 model_description(name, "", __version__),
+                 subprocess.run([cc, "--version"], capture_output=True).stdout]
+        parts += [p.read_bytes() for p in sorted(core_build.NATIVE_DIR.iterdir())
+                  if p.suffix in (".c", ".h")]
+        token = fmu2._guid(parts)
+        binary = compile_binary(tmp / "build", name, token, cc=cc, table_path=table_path)
+        md = model_description(name, token, __version__)
+        icon = py_build.render_icon()
+        docs = documentation(icon, token.strip("{}")[:8], name, __version__)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial = out.with_name(out.name + ".partial")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            for arcname, blob in (("modelDescription.xml", md),
+                                  (f"binaries/{platform_tuple()}/{binary.name}",
+                                   binary.read_bytes()),
+                                  (py_build.DOCUMENTATION_FILE, docs),
+                                  (ICON_FILE, icon)):
+                z.writestr(fmu2._entry(arcname), blob)
+        os.replace(partial, out)
+    return out
