@@ -22,10 +22,21 @@ def register(subparsers) -> None:
     p.add_argument("--native", action="store_true",
                    help="build the native FMU instead: the law compiled in C with the system "
                    "C compiler, no Python inside (needs cc, gcc or clang)")
+    p.add_argument("--fmi", choices=("2", "3"), default="2",
+                   help="with --native: the FMI version, 2 (default, FMI 2.0 CS + ME) or 3 "
+                   "(FMI 3.0 CS + ME, default name ContactFMUNative3)")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.fmi != "2" and not args.native:
+        import sys
+
+        print("contact-fmu build: --fmi 3 needs --native (the pythonfmu FMU is FMI 2.0 only)",
+              file=sys.stderr)
+        return 2
+    if args.native and args.fmi == "3":
+        return _run_fmi3(args)
     if args.native:
         import sys
 
@@ -43,4 +54,19 @@ def _run(args: argparse.Namespace) -> int:
 
     path = build_fmu(args.output, name="ContactFMU" if args.name is None else args.name)
     print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
+    return 0
+
+
+def _run_fmi3(args: argparse.Namespace) -> int:
+    import sys
+
+    from ..native.build import NoCompilerError
+    from ..native.fmu_build3 import DEFAULT_NAME, build_native_fmu3
+    try:
+        path = build_native_fmu3(args.output,
+                                 name=DEFAULT_NAME if args.name is None else args.name)
+    except NoCompilerError as exc:
+        print(f"contact-fmu build --native: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB, native, FMI 3.0)")
     return 0
