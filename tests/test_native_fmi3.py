@@ -715,3 +715,11 @@ def test_derivative_references_and_counts_are_checked(host):
         assert info.value.status == STATUS["error"]
         assert len(errors(host)) == 1 and ("value reference" in errors(host)[0]
                                            or "nSeed" in errors(host)[0]), errors(host)
+
+
+def test_cli_fmi3_refuses_an_empty_model_name(capsys, tmp_path):
+    from test_cli_edges import one_line_error
+
+    err = one_line_error(capsys, "build", "--native", "--fmi", "3", "--name", "", "-o",
+                         str(tmp_path / "x.fmu"))
+    assert "name" in err and not (tmp_path / "x.fmu").exists()
