@@ -166,7 +166,7 @@ def test_cli_build_fmi3_gives_the_same_bytes(fmu3, tmp_path):
                         str(tmp_path / "x.fmu")], capture_output=True, text=True, cwd=ROOT,
                        env=env)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
-    assert "--native" in r.stderr and not (tmp_path / "x.fmu").exists()
+    assert "error: --fmi 3 needs --native" in r.stderr and not (tmp_path / "x.fmu").exists()
 
 
 def test_interface_is_the_fmi2_fmus_plus_time_and_indicator(fmu3):

@@ -30,11 +30,7 @@ def register(subparsers) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     if args.fmi != "2" and not args.native:
-        import sys
-
-        print("contact-fmu build: --fmi 3 needs --native (the pythonfmu FMU is FMI 2.0 only)",
-              file=sys.stderr)
-        return 2
+        raise ValueError("--fmi 3 needs --native (the pythonfmu FMU is FMI 2.0 only)")
     if args.native and args.fmi == "3":
         return _run_fmi3(args)
     if args.native:
@@ -62,6 +58,9 @@ def _run_fmi3(args: argparse.Namespace) -> int:
 
     from ..native.build import NoCompilerError
     from ..native.fmu_build3 import DEFAULT_NAME, build_native_fmu3
+    if getattr(args, "control", None) is not None:   # a build option of the FMI 2.0 FMU
+        raise ValueError("--control is not available with --fmi 3 yet (the FMI 3.0 FMU "
+                         "chooses its mode at run time, with the parameter control)")
     try:
         path = build_native_fmu3(args.output,
                                  name=DEFAULT_NAME if args.name is None else args.name)
