@@ -216,7 +216,7 @@ def test_interface_is_the_fmi2_fmus_plus_time_and_indicator(fmu3):
     assert "binaries/x86_64-linux/ContactFMUNative3.so" in names or \
         "binaries/aarch64-linux/ContactFMUNative3.so" in names
     assert "terminalsAndIcons/icon.png" in names
-    assert "fmi3Discard" in doc and "fmi2Discard" not in doc
+    assert "fmi3Discard" in doc and "fmi2" not in doc and "FMI 2.0 co-simulation" not in doc
     assert "as an FMI 3.0 FMU in native C" in doc and "contact_indicator" in doc
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -243,7 +244,21 @@ def documentation(icon: bytes, tag: str, name: str, version: str) -> bytes:
         raise fmu2.NativeBuildError("the documentation page no longer says what the FMU is")
     page = page.replace(what, "as an FMI 3.0 FMU in native C (Co-Simulation and Model "
                         "Exchange, no Python inside).", 1)
+    for old, fmi3 in _FMI3_WORDS:
+        page = page.replace(old, fmi3)
+    left = sorted(set(re.findall(r"fmi2\w*|FMI 2\.0 co-simulation|FMUstate", page)))
+    if left:
+        raise fmu2.NativeBuildError(f"the documentation page still names FMI 2.0: {left}")
     return page.encode("utf-8")
+
+
+#: The FMI 2.0 words of the pythonfmu page and their FMI 3.0 counterparts.
+_FMI3_WORDS = (("(FMI 2.0 co-simulation)", "(FMI 3.0, native C)"),
+               ("fmi2GetReal", "fmi3GetFloat64"), ("fmi2SetReal", "fmi3SetFloat64"),
+               ("fmi2DoStep", "fmi3DoStep"), ("canGetAndSetFMUstate", "canGetAndSetFMUState"),
+               ("canSerializeFMUstate", "canSerializeFMUState"),
+               ("Real inputs and outputs are continuous, Integer and Boolean outputs discrete",
+                "Float64 inputs and outputs are continuous, Int32 and Boolean outputs discrete"))
 
 
 # --- compiling ------------------------------------------------------------------------------------
