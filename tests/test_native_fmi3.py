@@ -723,3 +723,34 @@ def test_cli_fmi3_refuses_an_empty_model_name(capsys, tmp_path):
     err = one_line_error(capsys, "build", "--native", "--fmi", "3", "--name", "", "-o",
                          str(tmp_path / "x.fmu"))
     assert "name" in err and not (tmp_path / "x.fmu").exists()
+
+
+def test_instantiate_free_cycles_keep_rss_flat(host):
+    """10^5 fmi3InstantiateCoSimulation/fmi3FreeInstance cycles (each allocates the 78 kB
+    branch table with malloc): the resident set grows by less than 1 MiB after a warm-up (a
+    leaked name, 8 bytes + malloc's overhead a cycle, would be over 2 MiB)."""
+    import os
+
+    def rss_kib():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") // 1024
+    lib = host.lib()
+    lib.fmi3InstantiateCoSimulation.restype = ctypes.c_void_p
+    lib.fmi3InstantiateCoSimulation.argtypes = [
+        ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_bool, ctypes.c_bool,
+        ctypes.c_bool, ctypes.c_bool, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
+        ctypes.c_void_p, ctypes.c_void_p]
+    lib.fmi3FreeInstance.argtypes = [ctypes.c_void_p]
+    lib.fmi3FreeInstance.restype = None
+    token = host.md.instantiationToken.encode()
+
+    def cycles(n):
+        for _ in range(n):
+            c = lib.fmi3InstantiateCoSimulation(b"cycle", token, b"", False, False, False,
+                                                False, None, 0, None, None, None)
+            assert c
+            lib.fmi3FreeInstance(c)
+    cycles(10_000)
+    before = rss_kib()
+    cycles(100_000)
+    assert rss_kib() - before < 1024
