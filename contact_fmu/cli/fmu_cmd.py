@@ -28,6 +28,9 @@ def register(subparsers) -> None:
                    "only that mode's input (default: the mode is chosen at run time and "
                    "every output lists all three inputs; default name then "
                    "ContactFMUNative_MODE)")
+    p.add_argument("--fmi", choices=("2", "3"), default="2",
+                   help="with --native: the FMI version, 2 (default, FMI 2.0 CS + ME) or 3 "
+                   "(FMI 3.0 CS + ME, default name ContactFMUNative3)")
     p.set_defaults(func=_run)
 
 
@@ -35,6 +38,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.control is not None and not args.native:
         raise ValueError("--control needs --native (the pythonfmu FMU chooses its mode at "
                          "run time, with the parameter control)")
+    if args.fmi != "2" and not args.native:
+        raise ValueError("--fmi 3 needs --native (the pythonfmu FMU is FMI 2.0 only)")
+    if args.native and args.fmi == "3":
+        return _run_fmi3(args)
     if args.native:
         import sys
 
@@ -51,4 +58,22 @@ def _run(args: argparse.Namespace) -> int:
 
     path = build_fmu(args.output, name="ContactFMU" if args.name is None else args.name)
     print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")
+    return 0
+
+
+def _run_fmi3(args: argparse.Namespace) -> int:
+    import sys
+
+    from ..native.build import NoCompilerError
+    from ..native.fmu_build3 import DEFAULT_NAME, build_native_fmu3
+    if getattr(args, "control", None) is not None:   # a build option of the FMI 2.0 FMU
+        raise ValueError("--control is not available with --fmi 3 yet (the FMI 3.0 FMU "
+                         "chooses its mode at run time, with the parameter control)")
+    try:
+        path = build_native_fmu3(args.output,
+                                 name=DEFAULT_NAME if args.name is None else args.name)
+    except NoCompilerError as exc:
+        print(f"contact-fmu build --native: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB, native, FMI 3.0)")
     return 0
