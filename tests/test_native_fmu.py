@@ -414,6 +414,9 @@ def test_unknown_value_reference_sets_nothing(host):
             call(*args)
         assert info.value.status == STATUS["error"]
         assert len(errors(host)) == 1 and "value reference" in errors(host)[0]
+        # the message says what did not happen: a set sets nothing, a get returns nothing
+        done = "set" if call.__name__.startswith("set") else "returned"
+        assert errors(host)[0].endswith(f"nothing was {done}"), errors(host)[0]
         assert f.getReal([vr["delta"]]) == [1e-9]
 
 

@@ -272,7 +272,7 @@ static fmi2Status bad_reference(Instance *c, const char *call, fmi2ValueReferenc
                                 const char *what)
 {
     snprintf(c->log, sizeof c->log, "%s: value reference %u is not %s; nothing was %s", call,
-             (unsigned)vr, what, call[3] == 'S' ? "set" : "returned");
+             (unsigned)vr, what, call[4] == 'S' ? "set" : "returned");
     return refuse(c, fmi2Error, c->log);
 }
 
