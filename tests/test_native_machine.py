@@ -272,3 +272,102 @@ def test_respond_commit_and_step_are_python_bit_for_bit(core, p, walk, script):
             assert got[1] == want[1]
         else:
             assert (as_bits(got[0]), got[1]) == (as_bits(want[0]), want[1]), (op, x)
+
+
+# --- the response without an event (Model Exchange's Continuous-Time Mode) -------------------
+def py_within(law, x):
+    """The Python reference of cf_law_respond_within, from the law's own pieces: (the
+    LawOutput, held).  held 0: no event at x, the law's peek; 1: out of contact past the
+    touch, the out-of-contact state at X (ContactLaw._out_of_contact); 2: in contact past
+    the pull-off, the state the branch has at its end input X_end (ContactLaw._follow;
+    W = 0: a = 0 with work = released + base, as ContactLaw._to_zero), read out at x
+    (ContactLaw.output).  Raises the law's ValueError for a refused input."""
+    from contact_fmu.law.machine import ContactLaw
+
+    X = law.normalized_input(x)
+    st = law.full_state(law._st)
+    adh = law._adhesive
+    if st.in_contact:
+        law._prepare()
+        event = X < law._X_min if adh else X <= 0.0
+    else:
+        event = X >= 0.0 if adh else X > 0.0
+    if not event:
+        return law.peek(x), 0
+    law._peeked = None                 # (the C drops its pending response here too)
+    if not st.in_contact:
+        return law.output(ContactLaw._out_of_contact(st, X), x), 1
+    if adh:
+        return law.output(law._follow(st, law._X_min), x), 2
+    end = st._replace(a=0.0, x=0.0, P=0.0, d=0.0, S=0.0, Fp=0.0, a_prev=0.0, x_prev=None,
+                      work=st.released + st.base)
+    return law.output(end, x), 2
+
+
+def c_within(claw, x):
+    out, state, held = cc.Output(), cc.LawState(), ctypes.c_int(-1)
+    buf = ctypes.create_string_buffer(cc.MESSAGE_SIZE)
+    status = claw.core.cf_law_respond_within(byref(claw.law), x, byref(out), byref(state),
+                                             byref(held), buf, cc.MESSAGE_SIZE)
+    if status != cc.OK:
+        return status, buf.value.decode()
+    vals = tuple(getattr(out, f) for f in OUT_FIELDS)
+    vals = vals[:3] + (bool(vals[3]), vals[4], cc.EVENTS[vals[5]]) + vals[6:10] + (
+        bool(vals[10]), vals[11])
+    return vals, held.value
+
+
+WITHIN_HELD: list = []
+
+
+@settings(max_examples=200, deadline=None)
+@given(p=parameter_sets(), walk=walks, amps=st.lists(st.floats(-12.0, 2.0), min_size=2,
+                                                      max_size=6))
+def test_respond_within_is_the_continuous_extension_bit_for_bit(core, p, walk, amps):
+    """Before every step of the fuzz walks, and of touch/pull-off cycles past the critical
+    inputs by rounding size to 100 scales: cf_law_respond_within gives the Python reference
+    (py_within) by bits, with the same kind of response (held); where it holds, the discrete
+    outputs and E_released are the committed state's; the step after it is
+    ContactLaw.step's, by bits (so the held response left no pending one behind)."""
+    from test_fmu_fuzz import input_scale
+    law, claw = make_law(p), CLaw(core, p)
+    xs = inputs_of(p, walk, law)
+    try:
+        crit = law.critical_inputs()
+    except (ValueError, ArithmeticError):
+        crit = {"touch": 0.0, "pull_off": 0.0}
+    s = input_scale(p, p["control"])
+    lo = min(crit["pull_off"], 0.0)
+    for i, e in enumerate(amps):
+        xs.append(10.0 ** e * s if i % 2 == 0 else lo - 10.0 ** e * s)
+    committed = None
+    for x in xs:
+        try:
+            want, held = py_within(law, x)
+            want = tuple(getattr(want, f) for f in OUT_FIELDS)
+        except ValueError as exc:
+            assert c_within(claw, x)[1] == str(exc)
+            assert claw.step(x)[1] == py_step(law, x)[1]
+            continue
+        got, c_held = c_within(claw, x)
+        assert (as_bits(got), c_held) == (as_bits(want), held), (x, held)
+        if held:
+            WITHIN_HELD.append((p["control"], p["W"] > 0.0, held))
+            if committed is not None:     # in_contact, events, last_event, E_released kept
+                assert (got[3], got[4], got[5], got[8]) == committed, x
+            else:
+                assert (got[3], got[4], got[5], got[8]) == (False, 0, "none", 0.0), x
+        wstep = py_step(law, x)
+        assert as_bits(claw.step(x)[0]) == as_bits(wstep[0]), x
+        assert bool(wstep[1]) == (held and p["W"] > 0.0), x    # an event exactly where held
+        o = wstep[0]
+        committed = (o[3], o[4], o[5], o[8])
+
+
+def test_respond_within_reached_every_kind():
+    """The comparison above held responses past the touch and past the pull-off, in every
+    mode, with adhesion and without."""
+    seen = set(WITHIN_HELD)
+    if not seen:
+        pytest.skip("run with test_respond_within_is_the_continuous_extension_bit_for_bit")
+    assert {(m, adh, h) for m in MODE for adh in (True, False) for h in (1, 2)} <= seen, seen

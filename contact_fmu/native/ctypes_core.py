@@ -198,6 +198,8 @@ _SIGNATURES = {
                             ctypes.c_size_t]),
     "cf_law_respond": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
                                ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_respond_within": (c_int, [P(Law), c_double, P(Output), P(LawState), P(c_int),
+                                      ctypes.c_char_p, ctypes.c_size_t]),
     "cf_law_commit": (c_int, [P(Law)]),
     "cf_law_get_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t]),
     "cf_law_set_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p,

@@ -720,6 +720,62 @@ int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP
     return CF_OK;
 }
 
+int cf_law_respond_within(cf_Law *law, double x, cf_Output *out, cf_LawState *st_out,
+                          int *held, char *msg, size_t n)
+{
+    const cf_LawState *st = &law->st;
+    const int adh = law->s.adhesive;
+    cf_LawState r;
+    double X;
+    int status = normalized_input(law, x, &X, msg, n);
+    if (status != CF_OK)
+        return status;
+    if (st->in_contact) {
+        status = prepare(law);              /* (made by the step that reached the branch) */
+        if (status != CF_OK)
+            return status;
+    }
+    if (st->in_contact ? (adh ? X >= law->X_min : X > 0.0) : (adh ? X < 0.0 : X <= 0.0)) {
+        int ev[CF_MAX_STEP_EVENTS], n_ev;  /* no event at X: the law's own response */
+        status = cf_law_respond(law, x, out, ev, &n_ev, msg, n);
+        if (status != CF_OK)
+            return status;
+        if (st_out != NULL)
+            *st_out = law->peek_st;
+        *held = 0;
+        return CF_OK;
+    }
+    if (!st->in_contact) {
+        /* past the touch, the jump-in not taken: out of contact at X */
+        out_of_contact(st, X, &r);
+        *held = 1;
+    } else if (adh) {
+        /* past the branch end (28a), (33): held at its input X_end (u = 0 of the table),
+         * the response a step to X_end gives, so continuous there */
+        status = follow(law, st, law->X_min, &r);
+        if (status != CF_OK)
+            return status;
+        *held = 2;
+    } else {
+        /* W = 0, at or below X = 0: the Hertz branch's end a~ = 0 (P~ = a~^3, d~ = a~^2,
+         * dP~/dd~ = 3a~/2 all 0 there, Pi(0) = 0: ContactLaw._to_zero), still in contact */
+        r = *st;
+        r.a = r.P = r.d = r.S = r.Fp = 0.0;
+        r.has_x = 1;
+        r.x = 0.0;
+        r.work = st->released + st->base;
+        r.a_prev = 0.0;
+        r.has_x_prev = 0;
+        r.x_prev = 0.0;
+        *held = 2;
+    }
+    law->peeked = 0;          /* the extension is not a response a step would commit */
+    output_values(law, &r, x, out);
+    if (st_out != NULL)
+        *st_out = r;
+    return CF_OK;
+}
+
 int cf_law_commit(cf_Law *law)
 {
     if (!law->peeked)

@@ -120,6 +120,25 @@ int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EV
 int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
                    int *n_events, char *msg, size_t n);
 
+/* The response to input x without taking an event: what a Model Exchange host reads in
+ * Continuous-Time Mode, where the discrete state may change only in Event Mode.  Where
+ * cf_law_step at x would take no event (and change no contact state), it is
+ * cf_law_respond's response, bit for bit, cached and pending as that one; *held = 0.  Else
+ * it is the continuous extension of the committed contact state, not pending (a later
+ * cf_law_step computes afresh) and without events:
+ *   *held = 1: out of contact at or past the touch (X >= 0; W = 0: X > 0): the
+ *              out-of-contact response at x (ContactLaw._out_of_contact), no jump-in;
+ *   *held = 2: in contact past the pull-off (X < X_end, the branch end's input; W = 0:
+ *              X <= 0): the state held at the branch end, the law's own response at X_end
+ *              (W = 0: at a~ = 0, P~ = d~ = S = 0, work = released + base), read out at x
+ *              (output_values: the controlled variable as given -- depth = delta in
+ *              displacement, F = F_applied in load, F = k (z - depth) compliant).
+ * Either way in_contact, events, last_event and E_released are the committed state's, and
+ * every output is continuous in x at the event input.  *st_out (if not NULL): the state
+ * behind *out.  Refusals as cf_law_respond (nothing changes). */
+int cf_law_respond_within(cf_Law *law, double x, cf_Output *out, cf_LawState *st_out,
+                          int *held, char *msg, size_t n);
+
 /* ContactLaw.commit: commit the last response if nothing has been stepped since; returns 1
  * if committed, 0 (nothing changed) otherwise. */
 int cf_law_commit(cf_Law *law);
