@@ -45,6 +45,7 @@ from contact_fmu.fmu import slave  # noqa: E402
 from contact_fmu.native import build as core_build  # noqa: E402
 from contact_fmu.native import fmu_build  # noqa: E402
 from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
+from test_native_machine import py_within  # noqa: E402
 
 OUT_NAMES = ("F", "a", "depth", "k_contact", "W_ext", "E_released", "in_contact", "events",
              "small_strain_ok")
@@ -510,7 +511,10 @@ ME_ATTR = ("force", "radius", "depth", "stiffness", "external_work", "energy_rel
                                          ("compliant", 1e-6)])
 def test_model_exchange_cvode_finds_the_laws_events(native_fmu, control, amp):
     """simulate_fmu as ME (CVode): the events are located where the law's critical inputs
-    are, and every output row replays bit for bit through ContactLaw.step."""
+    are, and every output row replays bit for bit through the law: the row fmpy records at
+    an event before fmi2NewDiscreteStates is the continuous extension of the state before it
+    (py_within: no jump, the discrete outputs unchanged), the row after it ContactLaw.step;
+    every other row is the law's response without an event."""
     import numpy as np
     from fmpy import simulate_fmu
 
@@ -523,10 +527,19 @@ def test_model_exchange_cvode_finds_the_laws_events(native_fmu, control, amp):
                        output=[name, *ME_OUT, "events", "in_contact"])
     law = reference_law(control)
     crit = law.critical_inputs()
-    for row in res:
-        o = law.step(float(row[name]))
+    held_rows = 0
+    for i, row in enumerate(res):
+        x = float(row[name])
+        o, held = py_within(law, x)
+        if int(row["events"]) != o.events:        # the row after fmi2NewDiscreteStates
+            o, held = law.step(x), 0
+            assert o.step_events and res[i - 1]["time"] == row["time"], row
+        if held:   # recorded at the event, before the jump: the next row takes it
+            held_rows += 1
+            assert res[i + 1]["time"] == row["time"] and res[i + 1]["events"] == o.events + 1
         assert same([row[n].item() for n in ME_OUT], [getattr(o, a) for a in ME_ATTR]), row
         assert (bool(row["in_contact"]), int(row["events"])) == (o.in_contact, o.events)
+    assert held_rows == 2
     changes = [row for prev, row in zip(res[:-1], res[1:]) if row["events"] != prev["events"]]
     assert len(changes) == 2, changes
     # CVode locates a root in t to ~100 eps (|t| + |h|); the input moves at most 14 amp per
@@ -654,6 +667,127 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
         f.newDiscreteStates()
         assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
         before = o.in_contact
+
+
+#: Parameter sets for the Continuous-Time Mode rule: adhesive (each mode, the JKR closed
+#: forms among them) and adhesionless (W = 0)
+CT_CASES = [(c, w, s) for c in ("displacement", "load", "compliant")
+            for w, s in ((1e-4, 0.02), (1e-4, 0.0), (0.0, 0.02))]
+
+
+@pytest.mark.parametrize("control,W,sigma", CT_CASES)
+def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, W, sigma):
+    """ME in Continuous-Time Mode (and in initialization): past each event input (the touch,
+    the jump-in, the pull-off; W = 0: contact gained at X > 0 and lost at X <= 0) the outputs
+    are the continuous extension of the committed discrete state (py_within, by bits):
+    out of contact the out-of-contact response, in contact the state held at the branch end.
+    in_contact, events and E_released are unchanged, the indicator is < 0 (its sign change
+    kept), the partials are those of the extension, and the extension joins the law's
+    response at the event input.  Then Event Mode + fmi2NewDiscreteStates takes the jump:
+    ContactLaw.step's outputs, by bits.  A held response survives serialization."""
+    h = me_host
+    p = {"control": control, "W": W, "sigma": sigma}
+    law = reference_law(control, W=W, sigma=sigma)
+    f, vr = h.fmu, h.vr
+    scale = input_scale({**{v.name: v.start for v in slave.PARAMETERS}, **p}, control)
+    crit = law.critical_inputs()
+    x_off = crit["pull_off"]                    # W = 0: 0
+    xin = [vr[INPUT[control]]]
+    zs = [vr[n] for n in ME_OUT]
+    z = (ctypes.c_double * 1)()
+
+    def indicator(x):
+        f.setReal(xin, [x])
+        f.fmi2GetEventIndicators(f.component, z, 1)
+        return z[0]
+
+    def check(x, held_expected):
+        """the FMU at x against py_within, which must hold (or not) as expected"""
+        f.setReal(xin, [x])
+        o, held = py_within(law, x)
+        assert held == held_expected, (x, held)
+        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), (x, held)
+        return o
+
+    def partials_match(x):
+        """the directional derivatives at x are the central differences of the extension"""
+        f.setReal(xin, [x])
+        status, d = dd_call(h, xin, zs, [1.0])
+        assert status == 0
+        dx = 1e-7 * scale
+        up, dn = py_within(law, x + dx)[0], py_within(law, x - dx)[0]
+        for n, a, got in zip(ME_OUT, ME_ATTR, d):
+            fd = (getattr(up, a) - getattr(dn, a)) / (2 * dx)
+            assert math.isclose(got, fd, rel_tol=1e-6, abs_tol=1e-12 * abs(getattr(up, a)) / scale
+                                + 1e-300), (n, x, got, fd)
+
+    # initialization: an input past the touch gives the out-of-contact response
+    f.reset()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    h.set_parameters(p)
+    past_touch = [0.0, 5e-324, 1e-12 * scale, 0.5 * scale, 3.0 * scale]
+    if W == 0.0:
+        past_touch = past_touch[1:]             # (W = 0: at X = 0 still out of contact)
+    check(past_touch[-1], 1)
+    f.exitInitializationMode()                  # -> Event Mode, before the initial update
+    check(past_touch[-1], 1)
+    f.setReal(xin, [-scale])
+    f.newDiscreteStates()
+    f.enterContinuousTimeMode()
+    law.step(-scale)
+    assert indicator(-scale) > 0.0
+    for x in past_touch:
+        o = check(x, 1)
+        assert (o.in_contact, o.events, o.energy_released) == (False, 0, 0.0)
+        assert indicator(x) < 0.0 or (x == 0.0 and indicator(x) == 0.0)   # (tie: the law's)
+    partials_match(0.5 * scale)
+    # the jump-in (W = 0: contact) in Event Mode
+    x = past_touch[-1]
+    f.setReal(xin, [x])
+    f.enterEventMode()
+    f.newDiscreteStates()
+    o = law.step(x)
+    assert o.in_contact and o.events == (1 if W > 0.0 else 0)
+    assert same(h.outputs()[:-1], law_row(law, o)[:-1])
+    f.enterContinuousTimeMode()
+    assert indicator(x) > 0.0
+    # down the branch, then past its end: held there
+    check(0.5 * (x + x_off), 0)
+    tiny = 1e-12 * scale
+    inside = x_off + tiny if W > 0.0 else tiny
+    o_in = check(inside, 0)
+    committed = (o.in_contact, o.events, o.energy_released)
+    past_end = [x_off - tiny, x_off - 0.3 * scale, x_off - 5.0 * scale]
+    if W == 0.0:
+        past_end = [0.0] + past_end
+    for xp in past_end:
+        o = check(xp, 2)
+        assert (o.in_contact, o.events, o.energy_released) == committed
+        assert indicator(xp) < 0.0 or (W == 0.0 and xp == 0.0 and indicator(xp) == 0.0)
+    # continuous at the event input: the held response at x_off - tiny against the law's
+    # at x_off + tiny (u = sqrt(X - X_end) ~ 1e-6 apart: within 1e-4 of the scales)
+    o_held = py_within(law, x_off - tiny)[0]
+    for a, sc in (("force", law._F), ("radius", law._L), ("depth", law._D),
+                  ("external_work", law._E)):
+        assert abs(getattr(o_held, a) - getattr(o_in, a)) <= 1e-4 * sc, a
+    partials_match(x_off - 0.3 * scale)
+    # a held response through serialization: restored elsewhere, the same bits
+    xp = past_end[1]
+    f.setReal(xin, [xp])
+    before = h.outputs()
+    blob = f.serializeFMUstate(f.getFMUstate())
+    f.setReal(xin, [x])
+    f.enterEventMode()
+    f.newDiscreteStates()                       # another state ...
+    f.setFMUstate(f.deSerializeFMUstate(blob))  # ... then back (in Continuous-Time Mode)
+    assert [bits(v) for v in h.outputs()] == [bits(v) for v in before]
+    # the pull-off (W = 0: contact lost) in Event Mode
+    f.enterEventMode()
+    f.newDiscreteStates()
+    o = law.step(xp)
+    assert not o.in_contact and o.events == (2 if W > 0.0 else 0)
+    assert same(h.outputs()[:-1], law_row(law, o)[:-1])
 
 
 # --- the command line -----------------------------------------------------------------------------
@@ -848,7 +982,8 @@ def san_driver(tmp_path_factory):
 def test_sanitized_fmi_layer_on_the_fuzz_walks(san_driver, p, walk, specials):
     """fmi2.c and the core under ASan+UBSan (fmi2_driver.c: a CS and an ME instance side by
     side, all in C), on the fuzz walks: no report (any ends the run), and every output as
-    the law gives it, the ME indicator rule included."""
+    the law gives it, the ME indicator rule and the ME response before the event (in Event
+    Mode, before fmi2NewDiscreteStates: py_within) included."""
     law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
     xs = inputs_of(p, walk, law)
     scale = input_scale(p, p["control"])
@@ -873,15 +1008,20 @@ def test_sanitized_fmi_layer_on_the_fuzz_walks(san_driver, p, walk, specials):
         s_cs, s_me = int(f[7]), int(f[8])
         cs = [float.fromhex(v) for v in f[9:15]] + [int(f[15]), int(f[16])]
         me = [float.fromhex(v) for v in f[17:23]] + [int(f[23]), int(f[24])]
+        pre = [float.fromhex(v) for v in f[25:31]] + [int(f[31]), int(f[32])]
         try:
+            within = py_within(law, x)[0]
+            within = [getattr(within, a) for a in ME_ATTR] + [int(within.in_contact),
+                                                              within.events]
             peek = law.peek(x)
         except ValueError:
             with pytest.raises(ValueError):
                 law.step(x)
             assert (s_cs, s_me) == (STATUS["discard"], STATUS["discard"])
-            assert all(math.isnan(v) for v in resp)
+            assert all(math.isnan(v) for v in resp + pre[:6])
             continue
         assert same(resp, [getattr(peek, a) for a in ME_ATTR]), x
+        assert same(pre, within), x
         o = law.step(x)
         expect = [getattr(o, a) for a in ME_ATTR] + [int(o.in_contact), o.events]
         assert (s_cs, s_me) == (0, 0) and same(cs, expect) and same(me, expect), x

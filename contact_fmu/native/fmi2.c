@@ -17,6 +17,8 @@
  *
  * Outputs are direct feedthrough: the response cf_law_respond(x) to the input currently set
  * (not committed); fmi2DoStep commits the input (cf_law_step, which reuses that response).
+ * A Model Exchange instance reads cf_law_respond_within(x) instead: the response without
+ * taking an event, so that the discrete state changes only in fmi2NewDiscreteStates.
  * The law (cf_Law) and its branch-table storage belong to the instance and are allocated once,
  * in fmi2Instantiate, through the importer's allocateMemory; nothing is allocated in a step
  * (only fmi2SetString, for the control text, fmi2GetFMUstate and fmi2DeSerializeFMUstate
@@ -103,6 +105,9 @@ typedef struct Instance {
     int resp_ok;            /* ... which the law accepted (else: no response, NaN outputs) */
     double resp_x;
     cf_Output resp;
+    int resp_held;          /* ME: resp is the continuous extension (machine.h: 1 past the
+                               touch, 2 past the pull-off), else 0 */
+    cf_LawState resp_st;    /* the law state behind resp */
     int has_committed;      /* a step has been committed: committed is its output */
     cf_Output committed;
     double t_end, h_last;   /* end and size of the last step (t_end -inf: none yet) */
@@ -224,10 +229,30 @@ static fmi2Status make_law(Instance *c)
     return build_law(c) ? fmi2OK : refuse(c, fmi2Error, c->log);
 }
 
+/* The instance's response to input x into c->resp, c->resp_st, c->resp_held: Co-Simulation
+ * the law's (cf_law_respond: an event the input reaches is in it, as the pythonfmu FMU and
+ * ContactLaw.peek have it; fmi2DoStep commits it), Model Exchange the response without an
+ * event (cf_law_respond_within: in Continuous-Time Mode, in initialization and in Event Mode
+ * before fmi2NewDiscreteStates the outputs continue the committed discrete state; the
+ * event's jump is taken by fmi2NewDiscreteStates alone). */
+static int respond_to(Instance *c, double x)
+{
+    int events[CF_MAX_STEP_EVENTS], n_events, status;
+    if (c->me)
+        return cf_law_respond_within(&c->law, x, &c->resp, &c->resp_st, &c->resp_held,
+                                     c->msg, sizeof c->msg);
+    status = cf_law_respond(&c->law, x, &c->resp, events, &n_events, c->msg, sizeof c->msg);
+    if (status == CF_OK) {
+        c->resp_st = c->law.peek_st;
+        c->resp_held = 0;
+    }
+    return status;
+}
+
 /* The response to the present input (ContactFMUSlave._state/_response), cached per input. */
 static fmi2Status response(Instance *c, const cf_Output **out)
 {
-    int events[CF_MAX_STEP_EVENTS], n_events, status;
+    int status;
     double x;
     fmi2Status s = make_law(c);
     if (s != fmi2OK)
@@ -238,8 +263,7 @@ static fmi2Status response(Instance *c, const cf_Output **out)
         c->resp_x = x;
         c->resp_ok = 0;
         if (isfinite(x)) {
-            status = cf_law_respond(&c->law, x, &c->resp, events, &n_events, c->msg,
-                                    sizeof c->msg);
+            status = respond_to(c, x);
             if (status == CF_OK) {
                 c->resp_ok = 1;
             } else {
@@ -746,6 +770,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h,
     }
     c->has_committed = 1;
     c->resp = c->committed;
+    c->resp_st = c->law.st;
+    c->resp_held = 0;
     c->resp_x = x;
     c->resp_ok = c->resp_valid = 1;
     c->t_end = t + h;
@@ -842,16 +868,30 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueRefer
  * ddepth/dz = k/(k_contact + k); dW_ext/dx = F ddepth/dx; dk_contact/dx from a central
  * difference of dP/dd along the branch (relative step 1e-6 in a~); E_released and omega 0.
  * Out of contact only the depth moves (= x in displacement and compliant control).
- * part[] is indexed by value reference (outputs 11 ... 19). */
+ * Model Exchange past the pull-off (the state held at the branch end, resp_held 2) only the
+ * controlled variable moves: the depth (= delta) in displacement, F (= F_applied) in load,
+ * and compliant whichever of F and depth output_values takes from z (F = k (z - depth) or
+ * depth = z - F/k).  part[] is indexed by value reference (outputs 11 ... 19). */
 static void partials(Instance *c, const cf_Output *o, double part[N_VARS])
 {
     const cf_Scales *s = &c->law.s;
-    const cf_LawState *st = c->law.peeked ? &c->law.peek_st : &c->law.st;
+    const cf_LawState *st = &c->resp_st;
     cf_KernelValues v, lo, hi;
     double X, dX, da, dd_dx, hstep, S_lo, S_hi;
     int i;
     for (i = 0; i < N_VARS; i++)
         part[i] = 0.0;
+    if (c->resp_held == 2) {
+        if (c->mode == CF_DISPLACEMENT)
+            part[VR_DEPTH] = 1.0;
+        else if (c->mode == CF_LOAD)
+            part[VR_F] = 1.0;
+        else if (fabs(st->P) * s->ik <= fabs(st->d))    /* output_values' force side */
+            part[VR_DEPTH] = 1.0;
+        else
+            part[VR_F] = s->k_si;
+        return;
+    }
     if (!o->in_contact || !(st->a > 0.0)
         || cf_kernel_eval(&c->law.kern, st->a, &v) != CF_OK) {
         part[VR_DEPTH] = c->mode == CF_LOAD ? 0.0 : 1.0;
@@ -920,8 +960,15 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
  * at X >= 0; W = 0: contact at X > 0); in contact X - X_end (the branch end's input, u^2 of
  * the branch table: pull-off at X < X_end) or X (W = 0: contact lost at X <= 0); X = x
  * in_scale is the mode's normalized input.  So z > 0 keeps the state and z < 0 changes it;
- * at z = 0 exactly the law's own tie rule decides.  The jump is taken in fmi2NewDiscreteStates, which commits the
- * input (cf_law_step); in Continuous-Time Mode the outputs are the response to the input. */
+ * at z = 0 exactly the law's own tie rule decides (an event out of contact with W > 0 and in
+ * contact with W = 0, none otherwise).  The jump is taken in fmi2NewDiscreteStates alone,
+ * which commits the input (cf_law_step, bit for bit ContactLaw.step).  Before it -- in
+ * Continuous-Time Mode, in initialization and in Event Mode -- the outputs are the
+ * continuous extension of the committed discrete state (cf_law_respond_within, machine.h):
+ * past the touch the out-of-contact response, past the pull-off the state held at the
+ * branch end; in_contact, events and E_released change only at the event.  The indicator
+ * depends on the committed state alone, so it keeps its sign past the event, continuous:
+ * -X < 0 past the touch, X - X_end < 0 past the pull-off. */
 static fmi2Status me_only(Instance *c, const char *call, int event_mode)
 {
     if (!c->me || c->phase != PHASE_STEP || (event_mode >= 0 && c->event_mode != event_mode)) {
@@ -975,6 +1022,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
     }
     c->has_committed = 1;
     c->resp = c->committed;
+    c->resp_st = c->law.st;
+    c->resp_held = 0;
     c->resp_x = x;
     c->resp_ok = c->resp_valid = 1;
     return fmi2OK;
@@ -1167,8 +1216,10 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     c->name = keep.name;
     c->logging = keep.logging;
     c->me = keep.me;
-    if (c->me != s->inst.me)    /* a CS state in an ME instance (or the reverse) */
+    if (c->me != s->inst.me) {  /* a CS state in an ME instance (or the reverse): */
         c->event_mode = 1;
+        c->resp_valid = 0;      /* the other interface's response (respond_to) */
+    }
     c->tab = keep.tab;
     c->control = control;
     memcpy(c->tab, s->tab, cf_branch_table_size());
@@ -1539,17 +1590,18 @@ static int restore_into(Instance *c, const unsigned char *b, size_t size, State 
     in->resp_ok = (int)f.flag[F_RESP_OK];
     in->resp_x = f.resp_x;
     if (in->resp_ok) {         /* the response to the cached input, made with resp_input */
-        if (!(f.resp_input * sc == f.resp_x * sc)
-            || cf_law_respond(&in->law, f.resp_input, &in->resp, events, &n_events, in->msg,
-                              sizeof in->msg) != CF_OK)
+        if (!(f.resp_input * sc == f.resp_x * sc) || respond_to(in, f.resp_input) != CF_OK)
             REFUSE_STATE("its cached response is not one the law gives at its input; nothing "
                          "was changed");
         in->law.peeked = 0;
-    } else if (in->resp_valid && isfinite(f.resp_x)
-               && cf_law_respond(&in->law, f.resp_x, &out, events, &n_events, in->msg,
-                                 sizeof in->msg) == CF_OK) {
-        REFUSE_STATE("it says the law has no response at an input where it has one; nothing "
-                     "was changed");
+    } else if (in->resp_valid && isfinite(f.resp_x)) {
+        int answered = respond_to(in, f.resp_x) == CF_OK;
+        memset(&in->resp, 0, sizeof in->resp);     /* (no response is kept) */
+        memset(&in->resp_st, 0, sizeof in->resp_st);
+        in->resp_held = 0;
+        if (answered)
+            REFUSE_STATE("it says the law has no response at an input where it has one; "
+                         "nothing was changed");
     }
     in->law.peeked = 0;
     if (f.flag[F_PEEKED]

@@ -4,9 +4,10 @@
  * stdin: one line "R mu nu sigma W k_support jkr_fast_path control", then one input x per
  * line (C99 strtod syntax: hex floats, nan, inf).  For every x it runs a Co-Simulation
  * instance (setReal, getReal = the response, doStep, getReal) and a Model Exchange instance
- * (setReal, getEventIndicators, newDiscreteStates, getReal) and prints one line:
- *   cs_status z me_status F a depth k_contact W_ext E_released (before) ... (after, CS)
- *   in_contact events ... (ME outputs)
+ * (setReal, getEventIndicators, getReal = the response without an event, newDiscreteStates,
+ * getReal) and prints one line:
+ *   z F a depth k_contact W_ext E_released (CS, before) cs_status me_status ... (CS, after)
+ *   in_contact events ... (ME, after) ... in_contact events (ME, before the event)
  * reals as %a.  Exit status 0, or 3 if an instance cannot be made or initialized.
  */
 #include <stdarg.h>
@@ -71,11 +72,25 @@ static void print_discrete(fmi2Component c)
     printf(" %d %d", b ? 1 : 0, (int)n);
 }
 
+/* the ME instance's outputs as print_reals and print_discrete write them, into buf */
+static void me_outputs(fmi2Component c, char *buf, size_t n)
+{
+    const fmi2ValueReference in_contact = 14, events = 15;
+    double v[6];
+    fmi2Boolean b = 0;
+    fmi2Integer k = 0;
+    fmi2GetReal(c, OUT, 6, v);
+    fmi2GetBoolean(c, &in_contact, 1, &b);
+    fmi2GetInteger(c, &events, 1, &k);
+    snprintf(buf, n, " %a %a %a %a %a %a %d %d", v[0], v[1], v[2], v[3], v[4], v[5],
+             b ? 1 : 0, (int)k);
+}
+
 int main(void)
 {
     double p[6], t = 0.0, z;
     int jkr, mode;
-    char control[64], line[256];
+    char control[64], line[256], before[512];
     fmi2Component cs, me;
     fmi2ValueReference in;
     fmi2EventInfo info;
@@ -96,6 +111,7 @@ int main(void)
         fmi2SetReal(me, &in, 1, &x);
         fmi2GetEventIndicators(me, &z, 1);
         printf("%a", z);
+        me_outputs(me, before, sizeof before);   /* in Event Mode, before the event */
         print_reals(cs);
         s = fmi2DoStep(cs, t, 1e-3, fmi2True);
         if (s == fmi2OK)
@@ -106,6 +122,7 @@ int main(void)
         print_discrete(cs);
         print_reals(me);
         print_discrete(me);
+        fputs(before, stdout);
         putchar('\n');
     }
     fmi2Terminate(cs);
