@@ -213,6 +213,8 @@ def test_interface_is_the_pythonfmu_fmus(native_fmu):
     doc = zipfile.ZipFile(native_fmu).read("documentation/index.html").decode()
     assert "fmi2Discard" in doc and "pythonfmu 0.7's status mapping" not in doc
     assert "Co-Simulation and Model Exchange" in doc and "co-simulation FMU" not in doc
+    me = doc[doc.index('<h2 id="model-exchange">'):doc.index('<h2 id="limitations">')]
+    assert "only in <code>fmi2NewDiscreteStates</code>" in me and "held at the branch end" in me
 
 
 def test_binary_needs_only_libc_and_libm(native_fmu, tmp_path):

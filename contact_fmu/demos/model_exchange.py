@@ -314,9 +314,11 @@ def integrate_me(fmu_path, mat: Material, cant: Cantilever, rtol: float = ME_RTO
 
     def crossed(x):
         """Is x past an event?  The indicator's sign; at z = 0 exactly, the law's own tie
-        rule (does the response at x take an event?)."""
+        rule: out of contact z = −X = 0 is the touch, where the law jumps in; in contact
+        z = X − X_end = 0 is still on the branch.  (In Continuous-Time Mode the FMU's
+        discrete outputs are the committed state's, so they cannot tell.)"""
         z = me.indicator(x)
-        return z < 0.0 or (z == 0.0 and me.outputs(x)["events"] > committed[0])
+        return z < 0.0 or (z == 0.0 and not me.outputs(x)["in_contact"])
 
     try:
         t, y = 0.0, np.array([x0, 0.0])
@@ -337,7 +339,10 @@ def integrate_me(fmu_path, mat: Material, cant: Cantilever, rtol: float = ME_RTO
                     continue
                 # the indicator changed sign in this step: bisect on the time inside it;
                 # every trial state is integrated afresh from the step's start, so no
-                # force from beyond the event enters the states before it
+                # force from beyond the event enters the states before it (past the event
+                # the FMU gives the continuous extension of its discrete state, not the
+                # jump, but past the pull-off that extension, the force held at the branch
+                # end, has a kink that the step's dense output would smear)
                 lo, hi = 0.0, solver.t - t_old
                 y_lo, y_hi, piece_lo = y_old, solver.y.copy(), None
                 while hi - lo > ROOT_TOL * T_n:

@@ -282,6 +282,21 @@ reverse</td><td>fmi2Error</td><td>unchanged</td></tr>
 kept</td></tr>
 </table>
 <p>fmi2Fatal is never returned.</p>
+<h2 id="model-exchange">Model Exchange</h2>
+<p>No continuous states and one event indicator in the mode's normalized input X: out of
+contact &minus;X (the touch, and the jump-in, at X = 0), in contact X &minus; X_end (the
+pull-off below the branch end's input X_end; without adhesion, W = 0: X).  It is &gt; 0
+while the contact state holds and &lt; 0 where the law would change it.  The jump is taken
+only in <code>fmi2NewDiscreteStates</code>, as the law's step takes it.  Before that (in
+initialization, in Continuous-Time Mode and in Event Mode) the outputs continue the
+current discrete state: past the touch they are the out-of-contact outputs at that input
+(no jump-in); past the pull-off the contact is held at the branch end (radius, stiffness
+and W_ext stay at their values there; the controlled variable is the input as given:
+depth = delta, F = F_applied, or F = k_support (z &minus; depth)).  <code>in_contact</code>,
+<code>events</code> and <code>E_released</code> change only at the event.  So an integrator
+that evaluates the model past an event before locating it sees continuous outputs and an
+indicator that keeps its sign.  A Co-Simulation instance is unchanged: its outputs before
+<code>fmi2DoStep</code> are the response including any jump, as the pythonfmu FMU's.</p>
 <h2 id="limitations">Known limitations</h2>
 <ul>
 <li>A serialized FMU state (about 400 bytes: the parameters and inputs set, the phase, the
