@@ -47,8 +47,9 @@ from contact_fmu.fmu import slave  # noqa: E402
 from contact_fmu.native import build as core_build  # noqa: E402
 from contact_fmu.native import fmu_build3  # noqa: E402
 from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
-from test_native_fmu import (ME_ATTR, ME_OUT, N_REAL, OUT_NAMES, SPECIAL, STATUS,  # noqa: E402
-                             bits, law_row, same, settings_for)
+from test_native_fmu import (CT_CASES, ME_ATTR, ME_OUT, N_REAL, OUT_NAMES, SPECIAL,  # noqa: E402
+                             STATUS, bits, law_row, same, settings_for)
+from test_native_machine import py_within  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 INPUTS = ("delta", "F_applied", "z")
@@ -341,6 +342,121 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
         before = o.in_contact
 
 
+@pytest.mark.parametrize("control,W,sigma", CT_CASES)
+def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, W, sigma):
+    """FMI 3.0 ME in Continuous-Time Mode (and in initialization), fmi2.c's rule: past each
+    event input (the touch, the jump-in, the pull-off; W = 0: contact gained at X > 0 and
+    lost at X <= 0) the outputs are the continuous extension of the committed discrete state
+    (py_within, by bits): out of contact the out-of-contact response, in contact the state
+    held at the branch end.  in_contact, events and E_released are unchanged, the indicator
+    is < 0 (its sign change kept), the partials are those of the extension, and the
+    extension joins the law's response at the event input.  Then Event Mode +
+    fmi3UpdateDiscreteStates takes the jump: ContactLaw.step's outputs, by bits."""
+    h = me_host
+    p = {"control": control, "W": W, "sigma": sigma}
+    law = reference_law(control, W=W, sigma=sigma)
+    f, vr = h.fmu, h.vr
+    scale = input_scale({**{v.name: v.start for v in slave.PARAMETERS}, **p}, control)
+    x_off = law.critical_inputs()["pull_off"]            # W = 0: 0
+    xin = [vr[INPUT[control]]]
+    zs = [vr[n] for n in ME_OUT]
+    z = (ctypes.c_double * 1)()
+
+    def indicator(x):
+        f.setFloat64(xin, [x])
+        f.getEventIndicators(z, 1)
+        assert bits(f.getFloat64([vr["contact_indicator"]])[0]) == bits(z[0])
+        return z[0]
+
+    def check(x, held_expected):
+        """the FMU at x against py_within, which must hold (or not) as expected"""
+        f.setFloat64(xin, [x])
+        o, held = py_within(law, x)
+        assert held == held_expected, (x, held)
+        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), (x, held)
+        return o
+
+    def partials_match(x):
+        """the directional derivatives at x are the central differences of the extension"""
+        f.setFloat64(xin, [x])
+        d = f.getDirectionalDerivative(zs, xin, [1.0])
+        dx = 1e-7 * scale
+        up, dn = py_within(law, x + dx)[0], py_within(law, x - dx)[0]
+        for n, a, got in zip(ME_OUT, ME_ATTR, d):
+            fd = (getattr(up, a) - getattr(dn, a)) / (2 * dx)
+            assert math.isclose(got, fd, rel_tol=1e-6, abs_tol=1e-12 * abs(getattr(up, a)) / scale
+                                + 1e-300), (n, x, got, fd)
+
+    def update():
+        assert f.updateDiscreteStates() == (False, False, False, False, False, 0.0)
+
+    # initialization: an input past the touch gives the out-of-contact response
+    f.reset()
+    f.enterInitializationMode(startTime=0.0)
+    h.set_parameters(p)
+    past_touch = [0.0, 5e-324, 1e-12 * scale, 0.5 * scale, 3.0 * scale]
+    if W == 0.0:
+        past_touch = past_touch[1:]             # (W = 0: at X = 0 still out of contact)
+    check(past_touch[-1], 1)
+    f.exitInitializationMode()                  # -> Event Mode, before the initial update
+    check(past_touch[-1], 1)
+    f.setFloat64(xin, [-scale])
+    update()
+    f.enterContinuousTimeMode()
+    law.step(-scale)
+    assert indicator(-scale) > 0.0
+    for x in past_touch:
+        o = check(x, 1)
+        assert (o.in_contact, o.events, o.energy_released) == (False, 0, 0.0)
+        assert indicator(x) < 0.0 or (x == 0.0 and indicator(x) == 0.0)   # (tie: the law's)
+    partials_match(0.5 * scale)
+    # the jump-in (W = 0: contact) in Event Mode
+    x = past_touch[-1]
+    f.setFloat64(xin, [x])
+    f.enterEventMode()
+    update()
+    o = law.step(x)
+    assert o.in_contact and o.events == (1 if W > 0.0 else 0)
+    assert same(h.outputs()[:-1], law_row(law, o)[:-1])
+    f.enterContinuousTimeMode()
+    assert indicator(x) > 0.0
+    # down the branch, then past its end: held there
+    check(0.5 * (x + x_off), 0)
+    tiny = 1e-12 * scale
+    o_in = check(x_off + tiny if W > 0.0 else tiny, 0)
+    committed = (o.in_contact, o.events, o.energy_released)
+    past_end = [x_off - tiny, x_off - 0.3 * scale, x_off - 5.0 * scale]
+    if W == 0.0:
+        past_end = [0.0] + past_end
+    for xp in past_end:
+        o = check(xp, 2)
+        assert (o.in_contact, o.events, o.energy_released) == committed
+        assert indicator(xp) < 0.0 or (W == 0.0 and xp == 0.0 and indicator(xp) == 0.0)
+    # continuous at the event input (u = sqrt(X - X_end) ~ 1e-6 apart: within 1e-4 of the
+    # scales)
+    o_held = py_within(law, x_off - tiny)[0]
+    for a, sc in (("force", law._F), ("radius", law._L), ("depth", law._D),
+                  ("external_work", law._E)):
+        assert abs(getattr(o_held, a) - getattr(o_in, a)) <= 1e-4 * sc, a
+    partials_match(x_off - 0.3 * scale)
+    # a held response through an FMU state: restored after another update, the same bits
+    xp = past_end[1]
+    f.setFloat64(xin, [xp])
+    before = h.outputs()
+    state = f.getFMUState()
+    f.setFloat64(xin, [x])
+    f.enterEventMode()
+    update()                                    # another state ...
+    f.setFMUState(state)                        # ... then back (in Continuous-Time Mode)
+    f.freeFMUState(state)
+    assert [bits(v) for v in h.outputs()] == [bits(v) for v in before]
+    # the pull-off (W = 0: contact lost) in Event Mode
+    f.enterEventMode()
+    update()
+    o = law.step(xp)
+    assert not o.in_contact and o.events == (2 if W > 0.0 else 0)
+    assert same(h.outputs()[:-1], law_row(law, o)[:-1])
+
 def test_simulate_fmu_cs_replays_through_the_law(fmu3):
     import numpy as np
     from fmpy import simulate_fmu
@@ -362,7 +478,10 @@ def test_simulate_fmu_cs_replays_through_the_law(fmu3):
                                          ("compliant", 1e-6)])
 def test_model_exchange_cvode_finds_the_laws_events(fmu3, control, amp):
     """simulate_fmu as FMI 3.0 ME (CVode): two events, located where the law's critical
-    inputs are, and every output row replays bit for bit through ContactLaw.step."""
+    inputs are, and every output row replays bit for bit through the law: the row fmpy
+    records at an event before fmi3UpdateDiscreteStates is the continuous extension of the
+    state before it (py_within: no jump, the discrete outputs unchanged), the row after it
+    ContactLaw.step; every other row is the law's response without an event."""
     import numpy as np
     from fmpy import simulate_fmu
 
@@ -375,10 +494,19 @@ def test_model_exchange_cvode_finds_the_laws_events(fmu3, control, amp):
                        output=[name, *ME_OUT, "events", "in_contact"])
     law = reference_law(control)
     crit = law.critical_inputs()
-    for row in res:
-        o = law.step(float(row[name]))
+    held_rows = 0
+    for i, row in enumerate(res):
+        x = float(row[name])
+        o, held = py_within(law, x)
+        if int(row["events"]) != o.events:        # the row after fmi3UpdateDiscreteStates
+            o, held = law.step(x), 0
+            assert o.step_events and res[i - 1]["time"] == row["time"], row
+        if held:   # recorded at the event, before the jump: the next row takes it
+            held_rows += 1
+            assert res[i + 1]["time"] == row["time"] and res[i + 1]["events"] == o.events + 1
         assert same([row[n].item() for n in ME_OUT], [getattr(o, a) for a in ME_ATTR]), row
         assert (bool(row["in_contact"]), int(row["events"])) == (o.in_contact, o.events)
+    assert held_rows == 2
     changes = [row for prev, row in zip(res[:-1], res[1:]) if row["events"] != prev["events"]]
     assert len(changes) == 2, changes
     # CVode locates a root in t to ~100 eps (|t| + |h|); the input moves at most 14 amp per

@@ -20,7 +20,9 @@
  * fmi3DoStep commits it (cf_law_step).  Model Exchange has no continuous states and one event
  * indicator in the mode's normalized input X (fmi2.c's rule): out of contact -X (the touch,
  * jump-in at X = 0), in contact X - X_end (the pull-off at the branch end; X for W = 0); the
- * jump is taken in fmi3UpdateDiscreteStates, which commits the input.
+ * jump is taken in fmi3UpdateDiscreteStates, which commits the input.  A Model Exchange
+ * instance reads cf_law_respond_within(x) instead of cf_law_respond(x): until the update the
+ * outputs continue the committed discrete state (fmi2.c's rule).
  *
  * FMI 3.0 has no memory callbacks: the instance, its name, its branch table (cf_BranchTable,
  * allocated once in fmi3Instantiate*), the control text (fmi3SetString) and FMU states
@@ -110,6 +112,9 @@ typedef struct Instance {
     int resp_ok;            /* ... which the law accepted (else: no response, NaN outputs) */
     double resp_x;
     cf_Output resp;
+    int resp_held;          /* ME: resp is the continuous extension (machine.h: 1 past the
+                               touch, 2 past the pull-off), else 0 */
+    cf_LawState resp_st;    /* the law state behind resp */
     int has_committed;      /* a step has been committed: committed is its output */
     cf_Output committed;
     double time;            /* the independent variable: start, doStep's end, fmi3SetTime */
@@ -218,10 +223,30 @@ static fmi3Status make_law(Instance *c)
     return fmi3OK;
 }
 
+/* The instance's response to input x into c->resp, c->resp_st, c->resp_held (fmi2.c's rule):
+ * Co-Simulation the law's (cf_law_respond: an event the input reaches is in it, as
+ * ContactLaw.peek; fmi3DoStep commits it), Model Exchange the response without an event
+ * (cf_law_respond_within: before fmi3UpdateDiscreteStates -- in Continuous-Time Mode, in
+ * initialization and in Event Mode -- the outputs continue the committed discrete state;
+ * the event's jump is taken by fmi3UpdateDiscreteStates alone). */
+static int respond_to(Instance *c, double x)
+{
+    int events[CF_MAX_STEP_EVENTS], n_events, status;
+    if (c->me)
+        return cf_law_respond_within(&c->law, x, &c->resp, &c->resp_st, &c->resp_held,
+                                     c->msg, sizeof c->msg);
+    status = cf_law_respond(&c->law, x, &c->resp, events, &n_events, c->msg, sizeof c->msg);
+    if (status == CF_OK) {
+        c->resp_st = c->law.peek_st;
+        c->resp_held = 0;
+    }
+    return status;
+}
+
 /* The response to the present input (ContactFMUSlave._state/_response), cached per input. */
 static fmi3Status response(Instance *c, const cf_Output **out)
 {
-    int events[CF_MAX_STEP_EVENTS], n_events, status;
+    int status;
     double x;
     fmi3Status s = make_law(c);
     if (s != fmi3OK)
@@ -232,8 +257,7 @@ static fmi3Status response(Instance *c, const cf_Output **out)
         c->resp_x = x;
         c->resp_ok = 0;
         if (isfinite(x)) {
-            status = cf_law_respond(&c->law, x, &c->resp, events, &n_events, c->msg,
-                                    sizeof c->msg);
+            status = respond_to(c, x);
             if (status == CF_OK) {
                 c->resp_ok = 1;
             } else {
@@ -1004,6 +1028,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
     }
     c->has_committed = 1;
     c->resp = c->committed;
+    c->resp_st = c->law.st;
+    c->resp_held = 0;
     c->resp_x = x;
     c->resp_ok = c->resp_valid = 1;
     c->t_end = t + h;
@@ -1020,17 +1046,31 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
  * (support k): dF/dz = k_contact k/(k_contact + k), ddepth/dz = k/(k_contact + k);
  * dW_ext/dx = F ddepth/dx; dk_contact/dx a central difference of dP/dd along the branch
  * (relative step 1e-6 in a~); E_released and omega 0.  Out of contact only the depth moves
- * (= x in displacement and compliant control).  fmi2.c's partials, term for term.
+ * (= x in displacement and compliant control).  Model Exchange past the pull-off (the state
+ * held at the branch end, resp_held 2) only the controlled variable moves: the depth in
+ * displacement, F in load, compliant whichever of F and depth output_values takes from z.
+ * fmi2.c's partials, term for term.
  * part[] is indexed by value reference. */
 static void partials(Instance *c, const cf_Output *o, double part[N_VARS])
 {
     const cf_Scales *s = &c->law.s;
-    const cf_LawState *st = c->law.peeked ? &c->law.peek_st : &c->law.st;
+    const cf_LawState *st = &c->resp_st;
     cf_KernelValues v, lo, hi;
     double X, dX, da, dd_dx, hstep, S_lo, S_hi;
     int i;
     for (i = 0; i < N_VARS; i++)
         part[i] = 0.0;
+    if (c->resp_held == 2) {
+        if (c->mode == CF_DISPLACEMENT)
+            part[VR_DEPTH] = 1.0;
+        else if (c->mode == CF_LOAD)
+            part[VR_F] = 1.0;
+        else if (fabs(st->P) * s->ik <= fabs(st->d))    /* output_values' force side */
+            part[VR_DEPTH] = 1.0;
+        else
+            part[VR_F] = s->k_si;
+        return;
+    }
     if (!o->in_contact || !(st->a > 0.0)
         || cf_kernel_eval(&c->law.kern, st->a, &v) != CF_OK) {
         part[VR_DEPTH] = c->mode == CF_LOAD ? 0.0 : 1.0;
@@ -1151,8 +1191,13 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
 
 /* --- Model Exchange: no continuous states, one event indicator ----------------------------------
  * The law's state changes only at events (see the top of the file for the indicator); the
- * jump is taken in fmi3UpdateDiscreteStates, which commits the input (cf_law_step); in
- * Continuous-Time Mode the outputs are the response to the input. */
+ * jump is taken in fmi3UpdateDiscreteStates alone, which commits the input (cf_law_step, bit
+ * for bit ContactLaw.step).  Before it -- in Continuous-Time Mode, in initialization and in
+ * Event Mode -- the outputs are the continuous extension of the committed discrete state
+ * (cf_law_respond_within, machine.h): past the touch the out-of-contact response, past the
+ * pull-off the state held at the branch end; in_contact, events and E_released change only
+ * at the event.  The indicator depends on the committed state alone, so it keeps its sign
+ * past the event, continuous: -X < 0 past the touch, X - X_end < 0 past the pull-off. */
 static fmi3Status me_only(Instance *c, const char *call, int event_mode)
 {
     if (!c->me || c->phase != PHASE_STEP || (event_mode >= 0 && c->event_mode != event_mode)) {
@@ -1213,6 +1258,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     *nextEventTime = 0.0;
     c->has_committed = 1;
     c->resp = c->committed;
+    c->resp_st = c->law.st;
+    c->resp_held = 0;
     c->resp_x = x;
     c->resp_ok = c->resp_valid = 1;
     return fmi3OK;
@@ -1421,8 +1468,10 @@ fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state)
     c->name = keep.name;
     c->logging = keep.logging;
     c->me = keep.me;
-    if (c->me != s->inst.me)    /* a CS state in an ME instance (or the reverse) */
+    if (c->me != s->inst.me) {  /* a CS state in an ME instance (or the reverse): */
         c->event_mode = c->me;
+        c->resp_valid = 0;      /* the other interface's response (respond_to) */
+    }
     c->tab = keep.tab;
     c->control = control;
     memcpy(c->tab, s->tab, cf_branch_table_size());
