@@ -16,6 +16,10 @@ output lists all three inputs) and the three builds with the mode fixed (``conta
 - a fixed build refuses another control text, runs as the law in its mode, and refuses the
   default build's serialized states (another GUID);
 - the command line: ``--control`` without ``--native``, or a bad mode, is one line, exit 2.
+
+Every check runs on the FMI 2.0 builds and on the FMI 3.0 ones (``contact-fmu build --native
+--fmi 3 [--control MODE]``, fmpy's FMU3Slave seen through the FMI 2.0 names the probes call),
+where ``<EventIndicator>`` lists the outputs' inputs too (the fixed builds: the mode's).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from fmpy.fmi1 import FMICallException  # noqa: E402
 from conftest import reference_law  # noqa: E402
 from contact_fmu.native import fmu_build  # noqa: E402
 from test_fmu_fuzz import INPUT, input_scale  # noqa: E402
+from contact_fmu.native import fmu_build3  # noqa: E402
 from test_native_fmu import STATUS, Host, bits, dd_call, law_row, same  # noqa: E402
 
 VARIANTS = (None, "displacement", "load", "compliant")
@@ -47,17 +52,70 @@ BASE = {"R": 1e-4, "mu": 1e3, "nu": 0.5, "sigma": 0.02, "W": 1e-4, "k_support": 
         "jkr_fast_path": True}
 
 
-@pytest.fixture(scope="module")
-def fmus(native_fmus):
-    return {c: native_fmus(c) for c in VARIANTS}
+class As2:
+    """An FMI 3.0 instance (fmpy FMU3Slave) under the FMI 2.0 names the probes call."""
+
+    def __init__(self, f):
+        self.fmi3 = f
+
+    def __getattr__(self, name):
+        return getattr(self.fmi3, name)
+
+    def getReal(self, vr):
+        return self.fmi3.getFloat64(vr)
+
+    def setReal(self, vr, values):
+        self.fmi3.setFloat64(vr, values)
+
+    def getInteger(self, vr):
+        return self.fmi3.getInt32(vr)
+
+    def getString(self, vr):
+        return [v.encode() for v in self.fmi3.getString(vr)]     # (FMI 2.0's fmpy: bytes)
+
+    def setupExperiment(self, startTime=0.0):
+        self.start_time = startTime
+
+    def enterInitializationMode(self, startTime=None):
+        self.fmi3.enterInitializationMode(
+            startTime=getattr(self, "start_time", 0.0) if startTime is None else startTime)
+
+
+@pytest.fixture(scope="module", params=["2", "3"])
+def fmi(request):
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def hosts(fmus):
-    hs = {c: Host(fmus[c]) for c in VARIANTS}
+def fmus(native_fmus, fmi, tmp_path_factory):
+    if fmi == "2":
+        return {c: native_fmus(c) for c in VARIANTS}
+    folder = tmp_path_factory.mktemp("fmi3_structure")
+    return {c: fmu_build3.build_native_fmu3(folder, control=c) for c in VARIANTS}
+
+
+@pytest.fixture(scope="module")
+def hosts(fmus, fmi):
+    if fmi == "2":
+        hs = {c: Host(fmus[c]) for c in VARIANTS}
+    else:
+        from test_native_fmi3 import Host as Host3
+        hs = {c: Host3(fmus[c]) for c in VARIANTS}
+        for h in hs.values():
+            h.fmu = As2(h.fmu)
     yield hs
     for h in hs.values():
         h.close()
+
+
+def derivative(h, u, z, dv):
+    """(status, partials) of the directional derivative, FMI 2.0 or 3.0"""
+    if not isinstance(h.fmu, As2):
+        return dd_call(h, u, z, dv)
+    try:
+        return 0, h.fmu.fmi3.getDirectionalDerivative(z, u, dv)
+    except FMICallException as exc:
+        return exc.status, []
 
 
 def declared(fmu):
@@ -65,6 +123,9 @@ def declared(fmu):
     outs = {u.variable.name: ({d.name for d in u.dependencies},
                               set(u.dependenciesKind or ()))
             for u in md.outputs}
+    if md.fmiVersion == "3.0":      # the event indicator reads what the outputs read
+        (ind,) = md.eventIndicators
+        outs["contact_indicator"] = ({d.name for d in ind.dependencies}, set())
     init = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
     return outs, init
 
@@ -96,6 +157,12 @@ def get_var(h, name):
     return h.fmu.getReal([h.vr[name]])[0]
 
 
+def indicator(h):
+    """the FMI 3.0 event indicator's variable (None in FMI 2.0, which has no such variable)"""
+    return bits(h.fmu.getReal([h.vr["contact_indicator"]])[0]) if isinstance(h.fmu, As2) \
+        else None
+
+
 # --- the declarations ---------------------------------------------------------------------------
 @pytest.mark.parametrize("control", VARIANTS)
 def test_declared_structure_is_fmu_builds_and_valid(fmus, control):
@@ -103,6 +170,9 @@ def test_declared_structure_is_fmu_builds_and_valid(fmus, control):
     assert validate_fmu(str(fmus[control])) == []
     outs, init = declared(fmus[control])
     expect = fmu_build.dependencies(control)
+    if "contact_indicator" in outs:
+        assert outs.pop("contact_indicator") == (set(INPUTS) if control is None else {
+            INPUTS[fmu_build.CONTROLS.index(control)]}, set())
     assert set(outs) == set(OUTPUTS) == set(init)
     for name in OUTPUTS:
         on, initially, kind = expect[name]
@@ -144,11 +214,12 @@ def check_outputs_ignore_unlisted(h, control, listed):
     output that lists it moved (the probe's own check)."""
     moved = {}
     base = read_all(h)
+    z0 = indicator(h)
     for u in INPUTS:
         keep = h.fmu.getReal([h.vr[u]])[0]
         quiet = [n for n in OUTPUTS if u not in listed[n][0]]
         loud = [n for n in OUTPUTS if u in listed[n][0]]
-        status, partials = dd_call(h, [h.vr[u]], [h.vr[n] for n in REAL_OUTPUTS], [1.0])
+        status, partials = derivative(h, [h.vr[u]], [h.vr[n] for n in REAL_OUTPUTS], [1.0])
         assert status == 0
         for n, d in zip(REAL_OUTPUTS, partials):
             if n in quiet:
@@ -160,6 +231,8 @@ def check_outputs_ignore_unlisted(h, control, listed):
             for n in quiet:
                 assert now[n] == base[n], (control, u, v, n)
             moved[u] |= any(now[n] != base[n] for n in loud)
+            if z0 is not None and u not in listed["contact_indicator"][0]:
+                assert indicator(h) == z0, (control, u, v)
         h.fmu.setReal([h.vr[u]], [keep])
         assert read_all(h) == base
     return moved
@@ -196,7 +269,7 @@ def test_depth_is_delta_in_displacement_control(hosts):
     n = 0
     for x in probe_states(h, "displacement", {}):
         assert bits(h.fmu.getReal([h.vr["depth"]])[0]) == bits(x)
-        status, (d,) = dd_call(h, [h.vr["delta"]], [h.vr["depth"]], [1.0])
+        status, (d,) = derivative(h, [h.vr["delta"]], [h.vr["depth"]], [1.0])
         assert status == 0 and d == 1.0
         n += h.fmu.getBoolean([h.vr["in_contact"]])[0]
     assert n >= 4                    # in contact at several of them
@@ -253,7 +326,8 @@ def test_fixed_build_runs_the_law_and_refuses_other_modes(hosts, fmus, control):
     md = read_model_description(str(fmus[control]))
     var = next(v for v in md.modelVariables if v.name == "control")
     assert (var.causality, var.variability, var.start) == ("parameter", "fixed", control)
-    assert md.coSimulation.modelIdentifier == f"ContactFMUNative_{control}"
+    base = "ContactFMUNative3" if md.fmiVersion == "3.0" else "ContactFMUNative"
+    assert md.coSimulation.modelIdentifier == f"{base}_{control}"
     h.start({"control": control})                      # the same value: accepted
     for other in fmu_build.CONTROLS + ("stiff",):
         if other == control:
@@ -277,8 +351,11 @@ def test_fixed_build_runs_the_law_and_refuses_other_modes(hosts, fmus, control):
     assert after[7] == 2
 
 
-def test_fixed_build_refuses_the_default_builds_states(hosts):
+def test_fixed_build_refuses_the_default_builds_states(hosts, fmi):
     from test_native_fmu_state import blob_of
+    if fmi == "3":
+        pytest.skip("the FMI 3.0 FMU does not serialize its states (canSerializeFMUState "
+                    "false)")
     general, load = hosts[None], hosts["load"]
     general.start({"control": "load"})
     general.step(1e-7)
@@ -322,3 +399,31 @@ def test_default_names_and_bad_modes_in_the_api(tmp_path):
     assert not list(tmp_path.iterdir())
     md = fmu_build.model_description("X", "{g}", "0")
     assert b"<!-- Each output lists all three inputs" in md       # says why, in the file
+
+
+def test_cli_fmi3_control_reaches_the_fmi3_build(capsys, tmp_path, monkeypatch):
+    """``--native --fmi 3 --control MODE`` builds the FMI 3.0 FMU with the mode fixed (it was
+    refused before); a bad mode is one line, and the API refuses it too."""
+    from test_cli_edges import one_line_error
+    from contact_fmu.cli import main
+
+    err = one_line_error(capsys, "build", "--native", "--fmi", "3", "--control", "stiff",
+                         "-o", str(tmp_path / "x.fmu"))
+    assert "--control" in err and "displacement" in err
+    with pytest.raises(fmu_build.NativeBuildError, match="control must be one of"):
+        fmu_build3.build_native_fmu3(tmp_path, control="Load")
+    with pytest.raises(fmu_build.NativeBuildError, match="control must be one of"):
+        fmu_build3.model_description("X", "", "0", control="")
+    assert not list(tmp_path.iterdir())
+    seen = {}
+
+    def fake(output, name=None, control=None):
+        seen.update(output=output, name=name, control=control)
+        path = tmp_path / "made3.fmu"
+        path.write_bytes(b"x")
+        return path
+    monkeypatch.setattr(fmu_build3, "build_native_fmu3", fake)
+    assert main(["build", "--native", "--fmi", "3", "--control", "load", "-o",
+                 str(tmp_path)]) == 0
+    assert seen == {"output": str(tmp_path), "name": None, "control": "load"}
+    assert "made3.fmu" in capsys.readouterr().out

@@ -30,7 +30,8 @@ def register(subparsers) -> None:
                    "ContactFMUNative_MODE)")
     p.add_argument("--fmi", choices=("2", "3"), default="2",
                    help="with --native: the FMI version, 2 (default, FMI 2.0 CS + ME) or 3 "
-                   "(FMI 3.0 CS + ME, default name ContactFMUNative3)")
+                   "(FMI 3.0 CS + ME, default name ContactFMUNative3, with --control "
+                   "ContactFMUNative3_MODE)")
     p.set_defaults(func=_run)
 
 
@@ -65,13 +66,10 @@ def _run_fmi3(args: argparse.Namespace) -> int:
     import sys
 
     from ..native.build import NoCompilerError
-    from ..native.fmu_build3 import DEFAULT_NAME, build_native_fmu3
-    if getattr(args, "control", None) is not None:   # a build option of the FMI 2.0 FMU
-        raise ValueError("--control is not available with --fmi 3 yet (the FMI 3.0 FMU "
-                         "chooses its mode at run time, with the parameter control)")
+    from ..native.fmu_build3 import build_native_fmu3
+    control = getattr(args, "control", None)
     try:
-        path = build_native_fmu3(args.output,
-                                 name=DEFAULT_NAME if args.name is None else args.name)
+        path = build_native_fmu3(args.output, name=args.name, control=control)
     except NoCompilerError as exc:
         print(f"contact-fmu build --native: {exc}", file=sys.stderr)
         return 2

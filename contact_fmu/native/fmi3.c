@@ -13,6 +13,10 @@
  *   20 small_strain_ok (Boolean)                            -- outputs
  *   21 time [s] (independent)  22 contact_indicator [1] (local: the event indicator)
  *
+ * Built with -DCF_FIXED_CONTROL=0|1|2 (contact-fmu build --native --fmi 3 --control MODE) the
+ * mode is fixed: control accepts only that mode's name, and each output depends on its input
+ * alone.
+ *
  * Real variables are Float64, Integer is Int32.  FMI 3.0 needs the independent variable and
  * an event indicator that is a variable: 21 and 22 are the two the FMI 2.0 FMU does not have.
  *
@@ -147,9 +151,16 @@ static fmi3Status refuse(Instance *c, fmi3Status status, const char *text)
 }
 
 /* ------------------------------------------------------------------------------------------------ */
+/* The control text: a build with CF_FIXED_CONTROL (0, 1, 2: contact-fmu build --native --fmi 3
+ * --control MODE) has the mode fixed, and control is a constant of its model description. */
 static const char *control_text(const Instance *c)
 {
+#ifdef CF_FIXED_CONTROL
+    (void)c;
+    return CONTROL_NAME[CF_FIXED_CONTROL];
+#else
     return c->control ? c->control : "displacement";
+#endif
 }
 
 static void forget_law(Instance *c)
@@ -821,6 +832,14 @@ fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], s
                                  "set");
         if (value[i] == NULL)
             return null_argument(c, "fmi3SetString");
+#ifdef CF_FIXED_CONTROL
+        if (strcmp(value[i], control_text(c)) != 0) {
+            snprintf(c->log, sizeof c->log, "fmi3SetString: control is a constant of this FMU "
+                     "('%s': built with --control %s), not '%.200s'; nothing was set",
+                     control_text(c), control_text(c), value[i]);
+            return refuse(c, fmi3Error, c->log);
+        }
+#endif
         s = check_parameter(c, "control", strcmp(value[i], control_text(c)) == 0);
         if (s != fmi3OK)
             return s;

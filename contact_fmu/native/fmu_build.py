@@ -321,18 +321,11 @@ def documentation(model_desc: bytes, icon: bytes, tag: str, control: str | None 
     """The pythonfmu build's documentation page, its pythonfmu-specific sections (bad calls,
     limitations) replaced by the native FMU's; with ``control`` the parameter control's row
     shows the fixed mode (its start value and what it accepts)."""
-    import html
     from contact_fmu.fmu import build as py_build
 
     page = py_build.documentation_html(model_desc, icon, tag).decode("utf-8")
     if control is not None:
-        row = re.search(r'<tr id="var-control".*?</tr>', page, re.S)
-        if row is None:
-            raise NativeBuildError("the documentation page has no row for control")
-        new = re.sub(r'<td class="start">[^<]*</td>', f'<td class="start">{control}</td>',
-                     row.group(0))
-        new = new.replace("</td></tr>", " " + html.escape(_fixed_note(control)) + "</td></tr>")
-        page = page[:row.start()] + new + page[row.end():]
+        page = show_fixed_control(page, control)
     start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
     if start < 0 or end < start:
         raise NativeBuildError("the documentation page has no bad-calls ... reference sections")
@@ -343,6 +336,20 @@ def documentation(model_desc: bytes, icon: bytes, tag: str, control: str | None 
     page = page.replace(what, "as an FMI 2.0 FMU in native C (Co-Simulation and Model "
                         "Exchange, no Python inside).", 1)
     return page.encode("utf-8")
+
+
+def show_fixed_control(page: str, control: str) -> str:
+    """The documentation page with the parameter control's row showing the fixed mode (its
+    start value and what it accepts); shared with the FMI 3.0 build."""
+    import html
+
+    row = re.search(r'<tr id="var-control".*?</tr>', page, re.S)
+    if row is None:
+        raise NativeBuildError("the documentation page has no row for control")
+    new = re.sub(r'<td class="start">[^<]*</td>', f'<td class="start">{control}</td>',
+                 row.group(0))
+    new = new.replace("</td></tr>", " " + html.escape(_fixed_note(control)) + "</td></tr>")
+    return page[:row.start()] + new + page[row.end():]
 
 
 # --- compiling ------------------------------------------------------------------------------------

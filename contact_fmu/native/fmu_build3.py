@@ -71,16 +71,23 @@ def platform_tuple() -> str:
 FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 
 
-def model_description(name: str, token: str, version: str) -> bytes:
+def model_description(name: str, token: str, version: str,
+                      control: str | None = None) -> bytes:
     """``modelDescription.xml`` (FMI 3.0, Model Exchange and Co-Simulation), UTF-8.
 
     The variables of :func:`contact_fmu.native.fmu_build.model_description` in the same order
-    and with the same value references, then ``time`` and ``contact_indicator``.  Each output
-    depends on the three inputs (the parameter ``control`` chooses which one drives the law),
-    ``omega`` on none; the event indicator on the inputs too.
+    and with the same value references, then ``time`` and ``contact_indicator``.  The
+    dependencies are :func:`contact_fmu.native.fmu_build.dependencies` (``control`` None: each
+    output on the three inputs, as the parameter ``control`` chooses at run time which one
+    drives the law; a fixed mode, ``--control MODE``: on that mode's input alone), ``omega``
+    on none; the event indicator on the same inputs as the outputs.
     """
     from contact_fmu.fmu import build as py_build
     from contact_fmu.fmu import slave
+
+    if control is not None and control not in fmu2.CONTROLS:
+        raise fmu2.NativeBuildError(f"control must be one of {', '.join(fmu2.CONTROLS)} "
+                                    f"(got {control!r})")
 
     variables = list(slave.PARAMETERS) + list(slave.INPUTS) + [v for v, _ in slave.OUTPUTS]
     root = ET.Element("fmiModelDescription", {
@@ -124,6 +131,9 @@ def model_description(name: str, token: str, version: str) -> bytes:
     for vr, v in enumerate(variables):
         attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
                  "causality": v.causality}
+        fixed = control is not None and v.name == "control"
+        if fixed:      # the mode this build has: the one value the parameter accepts
+            attrs["description"] = f"{v.description} {fmu2._fixed_note(control)}"
         if v.causality == "parameter":
             attrs["variability"] = "fixed"
         elif v.type in ("Integer", "Boolean"):
@@ -138,7 +148,7 @@ def model_description(name: str, token: str, version: str) -> bytes:
             attrs["min"] = repr(float(v.min))
         if v.max is not None:
             attrs["max"] = repr(float(v.max))
-        start = fmu2._start_text(v)
+        start = control if fixed else fmu2._start_text(v)
         if start is not None and v.type != "String":
             attrs["start"] = start
         el = ET.SubElement(mv, FMI3_TYPE[v.type], attrs)
@@ -160,17 +170,21 @@ def model_description(name: str, token: str, version: str) -> bytes:
         return " ".join(str(k) for k in sorted(vr_of[n] for n in names))
 
     inputs = [v.name for v in slave.INPUTS]
-    params = [v.name for v in slave.PARAMETERS]
+    deps = fmu2.dependencies(control)
     structure = ET.SubElement(root, "ModelStructure")
     for v, _ in slave.OUTPUTS:
-        ET.SubElement(structure, "Output", valueReference=str(vr_of[v.name]),
-                      dependencies="" if v.name == "omega" else refs(inputs))
+        on, _, kind = deps[v.name]
+        attrs = {"valueReference": str(vr_of[v.name]), "dependencies": refs(on)}
+        if kind is not None:
+            attrs["dependenciesKind"] = kind
+        ET.SubElement(structure, "Output", attrs)
     for v, _ in slave.OUTPUTS:
-        deps = ["R", "mu", "nu", "sigma", "W"] if v.name == "omega" else inputs + params
         ET.SubElement(structure, "InitialUnknown", valueReference=str(vr_of[v.name]),
-                      dependencies=refs(deps))
+                      dependencies=refs(deps[v.name][1]))
+    # the indicator reads the committed state and the mode's input (fmi3.c)
+    driving = inputs if control is None else [inputs[fmu2.CONTROLS.index(control)]]
     ET.SubElement(structure, "EventIndicator", valueReference=str(VR_INDICATOR),
-                  dependencies=refs(inputs))
+                  dependencies=refs(driving))
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
@@ -220,6 +234,11 @@ fmi3InstantiateCoSimulation</td><td>NULL</td><td>no instance</td></tr>
 <ul>
 <li>FMU states can be got and set in memory but not serialized
 (<code>canSerializeFMUState="false"</code>).</li>
+<li>Dependencies: in the default build the parameter <code>control</code> chooses at run
+time which input drives the law, so each <code>&lt;Output&gt;</code> and the
+<code>&lt;EventIndicator&gt;</code> list all three inputs (their union).  An FMU built with
+<code>contact-fmu build --native --fmi 3 --control MODE</code> has the mode fixed and lists
+that mode's input alone; the other two inputs are read and ignored.</li>
 <li>The partial of <code>k_contact</code> in fmi3GetDirectionalDerivative and
 fmi3GetAdjointDerivative is a central difference of the analytic slope (relative step 1e-6
 in the radius); the other partials are analytic.</li>
@@ -227,13 +246,17 @@ in the radius); the other partials are analytic.</li>
 """
 
 
-def documentation(icon: bytes, tag: str, name: str, version: str) -> bytes:
+def documentation(icon: bytes, tag: str, name: str, version: str,
+                  control: str | None = None) -> bytes:
     """The pythonfmu build's documentation page (from the FMI 2.0 description of the same
-    variables), its pythonfmu-specific sections replaced by the FMI 3.0 native FMU's."""
+    variables), its pythonfmu-specific sections replaced by the FMI 3.0 native FMU's; with
+    ``control`` the parameter control's row shows the fixed mode."""
     from contact_fmu.fmu import build as py_build
 
-    md2 = fmu2.model_description(name, "", version)
+    md2 = fmu2.model_description(name, "", version, control)
     page = py_build.documentation_html(md2, icon, tag).decode("utf-8")
+    if control is not None:
+        page = fmu2.show_fixed_control(page, control)
     start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
     if start < 0 or end < start:
         raise fmu2.NativeBuildError("the documentation page has no bad-calls ... reference "
@@ -268,9 +291,10 @@ def _suffix() -> str:
 
 
 def compile_binary(dest: Path, name: str, token: str, *, cc: str | None = None,
-                   table_path=None) -> Path:
+                   table_path=None, control: str | None = None) -> Path:
     """Compile the core and ``fmi3.c`` into ``dest/<name>.so`` (sources copied into ``dest``
-    and compiled under their bare names, so that no path enters the binary)."""
+    and compiled under their bare names, so that no path enters the binary); with
+    ``control`` the mode fixed (``-DCF_FIXED_CONTROL``, as the FMI 2.0 build)."""
     cc = cc or core_build.require_compiler()
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -280,7 +304,8 @@ def compile_binary(dest: Path, name: str, token: str, *, cc: str | None = None,
             shutil.copyfile(src, dest / src.name)
     sources = [*core_build.CORE_SOURCES, *FMI3_SOURCES, "tables_data.c"]
     out = name + _suffix()
-    args = [cc, *core_build.CFLAGS, *fmu2.LINK_FLAGS, f"-DCF_GUID=\"{token}\"", "-I.",
+    fixed = [] if control is None else [f"-DCF_FIXED_CONTROL={fmu2.CONTROLS.index(control)}"]
+    args = [cc, *core_build.CFLAGS, *fmu2.LINK_FLAGS, f"-DCF_GUID=\"{token}\"", *fixed, "-I.",
             "-I", str(fmi3_headers()), "-o", out, *sources, "-lm"]
     proc = subprocess.run(args, cwd=dest, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -311,16 +336,26 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
     return exe
 
 
-def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
-                      cc: str | None = None, table_path=None) -> Path:
+def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str | None = None,
+                      cc: str | None = None, table_path=None,
+                      control: str | None = None) -> Path:
     """Build the FMI 3.0 native FMU and return its path.
 
     Parameters as :func:`contact_fmu.native.fmu_build.build_native_fmu`: ``output`` a
     ``.fmu`` file or an existing folder (default ``./<name>.fmu``), ``name`` the model name
-    and identifier (a C identifier), ``cc`` the C compiler, ``table_path`` the β-table file.
+    and identifier (a C identifier; default ``DEFAULT_NAME``, with ``control``
+    ``DEFAULT_NAME_<control>``), ``cc`` the C compiler, ``table_path`` the β-table file,
+    ``control`` a fixed control mode (one of ``fmu_build.CONTROLS``; default: chosen at run
+    time).
     """
     from contact_fmu import __version__
     from contact_fmu.fmu import build as py_build
+
+    if control is not None and control not in fmu2.CONTROLS:
+        raise fmu2.NativeBuildError(f"control must be one of {', '.join(fmu2.CONTROLS)} "
+                                    f"(got {control!r})")
+    if name is None:
+        name = DEFAULT_NAME if control is None else f"{DEFAULT_NAME}_{control}"
 
     if not isinstance(name, str) or not fmu2._NAME_RE.fullmatch(name):
         raise fmu2.NativeBuildError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* "
@@ -331,15 +366,16 @@ def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str = DE
         tmp = Path(tmp)
         data = core_build.generate_data(tmp / "probe", table_path).read_bytes()
         parts = [b"FMI 3.0", name.encode(), __version__.encode(), data,
-                 model_description(name, "", __version__),
+                 model_description(name, "", __version__, control),
                  subprocess.run([cc, "--version"], capture_output=True).stdout]
         parts += [p.read_bytes() for p in sorted(core_build.NATIVE_DIR.iterdir())
                   if p.suffix in (".c", ".h")]
         token = fmu2._guid(parts)
-        binary = compile_binary(tmp / "build", name, token, cc=cc, table_path=table_path)
-        md = model_description(name, token, __version__)
+        binary = compile_binary(tmp / "build", name, token, cc=cc, table_path=table_path,
+                                control=control)
+        md = model_description(name, token, __version__, control)
         icon = py_build.render_icon()
-        docs = documentation(icon, token.strip("{}")[:8], name, __version__)
+        docs = documentation(icon, token.strip("{}")[:8], name, __version__, control)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
