@@ -203,7 +203,7 @@ def test_interface_is_the_fmi2_fmus_plus_time_and_indicator(fmu3):
     assert outs.pop("omega") == [] and all(d == sorted(INPUTS) for d in outs.values())
     for kind in (md.coSimulation, md.modelExchange):
         assert kind.modelIdentifier == "ContactFMUNative3"
-        assert kind.canGetAndSetFMUstate is True and kind.canSerializeFMUstate is False
+        assert kind.canGetAndSetFMUstate is True and kind.canSerializeFMUstate is True
     assert md.coSimulation.hasEventMode is False
     with zipfile.ZipFile(fmu3) as z:
         names = z.namelist()
@@ -213,7 +213,7 @@ def test_interface_is_the_fmi2_fmus_plus_time_and_indicator(fmu3):
         flags = root.find(tag).attrib
         assert flags["providesDirectionalDerivatives"] == "true", tag
         assert flags["providesAdjointDerivatives"] == "true", tag
-        assert flags["canSerializeFMUState"] == "false", tag
+        assert flags["canSerializeFMUState"] == "true", tag
     assert "binaries/x86_64-linux/ContactFMUNative3.so" in names or \
         "binaries/aarch64-linux/ContactFMUNative3.so" in names
     assert "terminalsAndIcons/icon.png" in names
@@ -706,7 +706,7 @@ def test_what_is_not_provided_is_an_error(host):
     f = host.fmu
     saved = f.getFMUState()
     try:
-        for call in (lambda: f.serializeFMUState(saved), f.enterConfigurationMode,
+        for call in (f.enterConfigurationMode,
                      lambda: f.getOutputDerivatives([11], [1]),
                      lambda: f.fmi3GetNumberOfVariableDependencies(
                          f.component, 11, ctypes.byref(ctypes.c_size_t())),
@@ -811,23 +811,32 @@ def test_fmi3_layer_has_no_globals_or_io(tmp_path):
     cc = core_build.find_compiler()
     if cc is None:
         pytest.skip(core_build.install_hint())
-    obj = tmp_path / "fmi3.o"
-    r = subprocess.run([cc, *core_build.CFLAGS, *EXTRA_WARNINGS, "-fPIC", "-c",
-                        '-DCF_GUID="{audit}"', "-I", str(core_build.NATIVE_DIR),
-                        "-isystem", str(fmu_build3.fmi3_headers()), "-o", str(obj),
-                        str(core_build.NATIVE_DIR / "fmi3.c")], capture_output=True, text=True)
-    assert r.returncode == 0 and r.stderr == "", r.stderr
-    syms = _symbols(obj)
-    assert not [(s, n) for s, n in syms if _writable(s)]
-    outside = {n for s, n in syms if s == "*UND*"}
-    assert outside and {n for n in outside if not n.startswith("cf_")} <= FMI3_ALLOWED, outside
-    # the allocations: instantiation, the control text and FMU states only (nothing per step)
-    src = (core_build.NATIVE_DIR / "fmi3.c").read_text()
     import re
-    funcs = re.split(r"\n(?=fmi3Status |fmi3Instance |static |void |const char)", src)
-    allocating = sorted({re.match(r"[\w ]*?\**(\w+)\(", f).group(1) for f in funcs
-                         if re.search(r"\b(malloc|calloc)\(", f)})
-    assert allocating == ["fmi3GetFMUState", "fmi3SetFMUState", "fmi3SetString", "instantiate"]
+    for name in fmu_build3.FMI3_SOURCES:            # fmi3.c and the shared fmu_common.c
+        obj = tmp_path / (name[:-2] + ".o")
+        r = subprocess.run([cc, *core_build.CFLAGS, *EXTRA_WARNINGS, "-fPIC", "-c",
+                            '-DCF_GUID="{audit}"', "-I", str(core_build.NATIVE_DIR),
+                            "-isystem", str(fmu_build3.fmi3_headers()), "-o", str(obj),
+                            str(core_build.NATIVE_DIR / name)], capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", (name, r.stderr)
+        syms = _symbols(obj)
+        assert not [(s, n) for s, n in syms if _writable(s)], name
+        outside = {n for s, n in syms if s == "*UND*"}
+        assert outside and {n for n in outside if not n.startswith("cf_")} <= FMI3_ALLOWED, \
+            (name, outside)
+    # the allocations: instantiation, the control text and FMU states only (nothing per
+    # step): fmi3.c allocates in its host callback and the instance alone, fmu_common.c
+    # calls that callback in these functions only
+    def allocating(name, pattern):
+        src = (core_build.NATIVE_DIR / name).read_text()
+        funcs = re.split(r"\n(?=fmi3Status |fmi3Instance |static |void |const char|int )", src)
+        return sorted({re.match(r"[\w ]*?\**(\w+)\(", f).group(1) for f in funcs
+                       if re.search(pattern, f)})
+    assert allocating("fmi3.c", r"\b(malloc|calloc)\(") == ["host_alloc", "instantiate"]
+    assert allocating("fmu_common.c", r"\b(malloc|calloc)\(") == []
+    assert allocating("fmu_common.c", r"host->alloc\(") == [
+        "cf_fmu_get_state", "cf_fmu_init", "cf_fmu_set_state", "cf_fmu_set_strings",
+        "new_state", "restore_into"]
 
 
 def test_derivative_references_and_counts_are_checked(host):

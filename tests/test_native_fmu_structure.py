@@ -20,6 +20,7 @@ output lists all three inputs) and the three builds with the mode fixed (``conta
 Every check runs on the FMI 2.0 builds and on the FMI 3.0 ones (``contact-fmu build --native
 --fmi 3 [--control MODE]``, fmpy's FMU3Slave seen through the FMI 2.0 names the probes call),
 where ``<EventIndicator>`` lists the outputs' inputs too (the fixed builds: the mode's).
+The serialized-state refusal uses each version's own serialization.
 """
 
 from __future__ import annotations
@@ -352,18 +353,26 @@ def test_fixed_build_runs_the_law_and_refuses_other_modes(hosts, fmus, control):
 
 
 def test_fixed_build_refuses_the_default_builds_states(hosts, fmi):
-    from test_native_fmu_state import blob_of
-    if fmi == "3":
-        pytest.skip("the FMI 3.0 FMU does not serialize its states (canSerializeFMUState "
-                    "false)")
     general, load = hosts[None], hosts["load"]
     general.start({"control": "load"})
     general.step(1e-7)
-    blob = blob_of(general)
+    if fmi == "2":
+        from test_native_fmu_state import blob_of
+        blob = blob_of(general)
+    else:
+        from test_native_fmi3_state import blob_of
+        general.fmu, load.fmu = general.fmu.fmi3, load.fmu.fmi3   # (FMU3Slave's own calls)
+        try:
+            blob = blob_of(general)
+        finally:
+            general.fmu, load.fmu = As2(general.fmu), As2(load.fmu)
     load.start({})
     load.messages.clear()
     with pytest.raises(FMICallException):
-        load.fmu.deSerializeFMUstate(blob)
+        if fmi == "2":
+            load.fmu.deSerializeFMUstate(blob)
+        else:
+            load.fmu.fmi3.deserializeFMUState(blob)
     assert "state of another FMU" in load.messages[-1][2]
 
 

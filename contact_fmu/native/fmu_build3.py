@@ -35,8 +35,8 @@ from contact_fmu.native import fmu_build as fmu2
 #: Default model name and FMI model identifier of the FMI 3.0 FMU (the FMI 2.0 native FMU is
 #: ``ContactFMUNative``; a different default keeps both files side by side).
 DEFAULT_NAME = "ContactFMUNative3"
-#: The FMI 3.0 layer's sources, beside the core's.
-FMI3_SOURCES = ("fmi3.c",)
+#: The FMI 3.0 layer's sources, beside the core's (fmu_common.c: what it shares with fmi2.c).
+FMI3_SOURCES = ("fmi3.c", "fmu_common.c")
 #: Where FMI 3.0 keeps the icon (FMI 2.0: model.png).
 ICON_FILE = "terminalsAndIcons/icon.png"
 #: The two variables FMI 3.0 needs beyond the FMI 2.0 FMU's 21.
@@ -98,7 +98,7 @@ def model_description(name: str, token: str, version: str,
         "variableNamingConvention": "flat"})
     common = {"modelIdentifier": name, "needsExecutionTool": "false",
               "canBeInstantiatedOnlyOncePerProcess": "false",
-              "canGetAndSetFMUState": "true", "canSerializeFMUState": "false",
+              "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
               "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true",
               "providesPerElementDependencies": "false",
               "providesEvaluateDiscreteStates": "false"}
@@ -223,7 +223,13 @@ and &gt; 0, or time going backwards</td><td>fmi3Discard</td><td>state, inputs an
 <tr><td>an output read at an input without a response (NaN, inf, out of range)</td>
 <td>fmi3OK</td><td>Float64 outputs NaN, discrete outputs those of the committed state</td></tr>
 <tr><td>a foreign FMU state in fmi3SetFMUState</td><td>fmi3Error</td><td>unchanged</td></tr>
-<tr><td>what the FMU does not provide: serialization, clocks, configuration mode, Scheduled
+<tr><td>fmi3DeserializeFMUState with a blob that is not a state of this FMU, or not one an
+instance can hold: truncated, extended, corrupt (checksum), another version or token, a flag
+or field out of range, parameters the law refuses or the law's state does not belong to, a
+law state off its branch, cached outputs the law would not give</td><td>fmi3Error</td><td>the
+instance and a state passed to be overwritten unchanged; the message says what is
+wrong</td></tr>
+<tr><td>what the FMU does not provide: clocks, configuration mode, Scheduled
 Execution, output derivatives, fmi3EvaluateDiscreteStates, fmi3EnterStepMode, per-element
 dependencies</td><td>fmi3Error (instantiation: NULL)</td><td>unchanged</td></tr>
 <tr><td>a wrong instantiation token, or eventModeUsed / intermediate variables at
@@ -232,8 +238,12 @@ fmi3InstantiateCoSimulation</td><td>NULL</td><td>no instance</td></tr>
 <p>fmi3Fatal is never returned.</p>
 <h2 id="limitations">Known limitations</h2>
 <ul>
-<li>FMU states can be got and set in memory but not serialized
-(<code>canSerializeFMUState="false"</code>).</li>
+<li>A serialized FMU state (about 400 bytes: the parameters and inputs set, the phase, the
+law's state and the inputs behind the cached outputs, little-endian, checksummed; the FMI 2.0
+FMU's format) restores only in this FMU (the same instantiation token); it does not hold the
+branch table, which the restoring instance rebuilds from the parameters, nor the clock or
+<code>time</code>: a deserialized state takes the time of the instance that deserializes
+it.</li>
 <li>Dependencies: in the default build the parameter <code>control</code> chooses at run
 time which input drives the law, so each <code>&lt;Output&gt;</code> and the
 <code>&lt;EventIndicator&gt;</code> list all three inputs (their union).  An FMU built with
@@ -324,8 +334,8 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
     dest.mkdir(parents=True, exist_ok=True)
     data = core_build.generate_data(dest)
     exe = dest / ("fmi3_driver" + ("-san" if sanitize else ""))
-    srcs = [str(core_build.NATIVE_DIR / f) for f in
-            (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c")]
+    srcs = [str(core_build.NATIVE_DIR / f) for f in dict.fromkeys(    # (fmu_common.c once)
+            (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c"))]
     flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
     proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
                            "-I", str(fmi3_headers()), "-o", str(exe), *srcs, str(data), "-lm"],

@@ -1,0 +1,177 @@
+/* fmu_common.h -- what the FMI 2.0 and FMI 3.0 layers of the native contact FMU share.
+ *
+ * The law is machine.h (Hui et al. 2015: the equilibrium branch G = W, (28a) and (33), with
+ * jump-in and pull-off).  fmi2.c and fmi3.c map their FMI calls onto one instance core,
+ * cf_FmuCore, and the functions below: the law made from the parameters, the response to the
+ * input set (Co-Simulation: cf_law_respond; Model Exchange: cf_law_respond_within), the
+ * partials, the event indicator, the step and the discrete update, the variables' get and
+ * set checks, FMU states in memory and their serialized form.  The interface has no FMI
+ * types: value references are cf_VR (32-bit unsigned, as fmi2ValueReference and
+ * fmi3ValueReference), statuses the CF_FMU_* numbers (those of fmi2Status and fmi3Status),
+ * and the layer gives its logger and allocator through cf_FmuHost.  Call names (they differ
+ * between the versions: fmi2GetReal / fmi3GetFloat64, FMUstate / FMUState) come from the
+ * layer, so every message names the call the importer made.  No globals, no I/O; nothing is
+ * allocated in a step (only the control text, FMU states and deserialization allocate, with
+ * the layer's allocator).
+ */
+#ifndef CF_FMU_COMMON_H
+#define CF_FMU_COMMON_H
+
+#include <stddef.h>
+
+#include "machine.h"
+
+/* the variables (contact_fmu/fmu/slave.py order; FMI 3.0 adds 21 and 22) */
+#define CF_VR_R 0
+#define CF_VR_MU 1
+#define CF_VR_NU 2
+#define CF_VR_SIGMA 3
+#define CF_VR_W 4
+#define CF_VR_CONTROL 5
+#define CF_VR_K_SUPPORT 6
+#define CF_VR_JKR 7
+#define CF_VR_DELTA 8
+#define CF_VR_F_APPLIED 9
+#define CF_VR_Z 10
+#define CF_VR_F 11
+#define CF_VR_A 12
+#define CF_VR_DEPTH 13
+#define CF_VR_IN_CONTACT 14
+#define CF_VR_EVENTS 15
+#define CF_VR_K_CONTACT 16
+#define CF_VR_W_EXT 17
+#define CF_VR_E_RELEASED 18
+#define CF_VR_OMEGA 19
+#define CF_VR_SMALL_STRAIN 20
+#define CF_VR_TIME 21          /* FMI 3.0 only: the independent variable */
+#define CF_VR_INDICATOR 22     /* FMI 3.0 only: the event indicator as a variable */
+#define CF_FMU_N_VARS 23       /* part[] of cf_fmu_partials is indexed by value reference */
+
+#define CF_FMU_LOG_SIZE 640
+
+typedef unsigned int cf_VR;    /* fmi2ValueReference, fmi3ValueReference (uint32) */
+
+/* statuses: the values of fmi2Status and fmi3Status */
+enum { CF_FMU_OK = 0, CF_FMU_WARNING = 1, CF_FMU_DISCARD = 2, CF_FMU_ERROR = 3 };
+
+/* the instance's phase: Instantiated, Initialization Mode, initialized (CS: stepping; ME:
+ * Event or Continuous-Time Mode, event_mode), Terminated */
+enum { CF_PHASE_INSTANTIATED, CF_PHASE_INIT, CF_PHASE_STEP, CF_PHASE_TERMINATED };
+
+struct cf_FmuCore;
+
+/* What the layer provides: its FMI version and call names, its logger, its allocator. */
+typedef struct cf_FmuHost {
+    const char *fmi;           /* "fmi2" or "fmi3": the prefix of the call names */
+    const char *state_word;    /* "FMUstate" or "FMUState" */
+    const char *update_call;   /* fmi2NewDiscreteStates or fmi3UpdateDiscreteStates */
+    const char *deserialize_call;
+    const char *real_type;     /* "Real" or "Float64" */
+    int fmi3_variables;        /* the variables time (21) and contact_indicator (22) exist */
+    void (*log)(const struct cf_FmuCore *c, int status, const char *category,
+                const char *text);
+    void *(*alloc)(const struct cf_FmuCore *c, size_t n);    /* n zeroed bytes, or NULL */
+    void (*release)(const struct cf_FmuCore *c, void *p);    /* p from alloc, or NULL */
+} cf_FmuHost;
+
+/* The instance, less what only one FMI version has (the layer's own struct starts with it). */
+typedef struct cf_FmuCore {
+    const cf_FmuHost *host;
+    char *name;
+    int logging;
+    int me;                 /* instantiated for Model Exchange */
+    int event_mode;         /* initialized: ME in Event Mode (else Continuous-Time Mode); CS 1 */
+    int phase;
+    double real[11];        /* parameters and inputs by value reference (5, 7 unused) */
+    int jkr;                /* jkr_fast_path */
+    char *control;          /* the control text as set (allocated), or NULL: the start value */
+    int law_ok;             /* law made from the present parameters */
+    int mode;               /* the law's mode (valid while law_ok) */
+    cf_Law law;
+    cf_BranchTable *tab;
+    int resp_valid;         /* resp is the response to input resp_x ... */
+    int resp_ok;            /* ... which the law accepted (else: no response, NaN outputs) */
+    double resp_x;
+    cf_Output resp;
+    int resp_held;          /* ME: resp is the continuous extension (machine.h: 1 past the
+                               touch, 2 past the pull-off), else 0 */
+    cf_LawState resp_st;    /* the law state behind resp */
+    int has_committed;      /* a step has been committed: committed is its output */
+    cf_Output committed;
+    double time;            /* FMI 3.0's independent variable (start, doStep's end, setTime) */
+    double t_end, h_last;   /* end and size of the last step (t_end -inf: none yet) */
+    char msg[CF_MESSAGE_SIZE];
+    char log[CF_FMU_LOG_SIZE];
+} cf_FmuCore;
+
+/* --- the instance ------------------------------------------------------------------------ */
+/* A new core (zeroed storage from the layer) for host, named name (copied), its branch table
+ * allocated: CF_FMU_OK, or CF_FMU_ERROR (no memory; everything released). */
+int cf_fmu_init(cf_FmuCore *c, const cf_FmuHost *host, const char *name, int me, int logging);
+void cf_fmu_free(cf_FmuCore *c);          /* releases what cf_fmu_init and the calls allocated */
+void cf_fmu_set_defaults(cf_FmuCore *c);  /* the start values, Instantiated (fmiXReset) */
+void cf_fmu_log(const cf_FmuCore *c, int status, const char *category, const char *text);
+int cf_fmu_refuse(cf_FmuCore *c, int status, const char *text);   /* logged, returns status */
+int cf_fmu_null_argument(cf_FmuCore *c, const char *call);
+int cf_fmu_bad_reference(cf_FmuCore *c, const char *call, cf_VR vr, const char *what);
+const char *cf_fmu_control_text(const cf_FmuCore *c);
+
+/* the law for the present parameters (ContactFMUSlave._make_law): CF_FMU_OK or CF_FMU_ERROR,
+ * logged with a message naming the parameter */
+int cf_fmu_make_law(cf_FmuCore *c);
+/* the response to the present input, cached per input; *out NULL without one */
+int cf_fmu_response(cf_FmuCore *c, const cf_Output **out);
+
+/* --- initialization and the steps ------------------------------------------------------------ */
+int cf_fmu_enter_initialization(cf_FmuCore *c);
+int cf_fmu_exit_initialization(cf_FmuCore *c);
+int cf_fmu_terminate(cf_FmuCore *c);
+/* fmiXDoStep from t over h: CF_FMU_DISCARD (nothing changed) for a step that may be retried */
+int cf_fmu_do_step(cf_FmuCore *c, double t, double h);
+
+/* --- get and set (all or nothing) ------------------------------------------------------------ */
+int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                     double value[]);
+int cf_fmu_get_integers(cf_FmuCore *c, const char *call, const char *type, const cf_VR vr[],
+                        size_t nvr, int value[]);
+/* Booleans: the references checked, then each value (0/1) read by cf_fmu_boolean */
+int cf_fmu_check_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr);
+int cf_fmu_boolean(cf_FmuCore *c, cf_VR vr, int *value);
+int cf_fmu_get_strings(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                       const char *value[]);
+int cf_fmu_set_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                     const double value[]);
+/* a Boolean set: each (vr, value) checked into *jkr (start it at c->jkr), then applied */
+int cf_fmu_check_boolean(cf_FmuCore *c, const char *call, cf_VR vr, int value, int *jkr);
+void cf_fmu_set_jkr(cf_FmuCore *c, int jkr);
+int cf_fmu_set_strings(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                       const char *const value[]);
+
+/* --- derivatives ------------------------------------------------------------------------------ */
+/* the references checked (unknowns Real outputs, knowns inputs), then the response and its
+ * partials by value reference (*o NULL: no response) */
+int cf_fmu_derivative_setup(cf_FmuCore *c, const char *call, const cf_VR unknowns[],
+                            size_t nu, const cf_VR knowns[], size_t nk, const cf_Output **o,
+                            double part[CF_FMU_N_VARS]);
+/* the seed of the mode's input among the knowns (the other inputs do not enter) */
+double cf_fmu_mode_seed(const cf_FmuCore *c, const cf_VR knowns[], size_t nk,
+                        const double seed[]);
+
+/* --- Model Exchange ---------------------------------------------------------------------------- */
+int cf_fmu_me_only(cf_FmuCore *c, const char *call, int event_mode);
+int cf_fmu_update(cf_FmuCore *c);         /* the discrete update (fmi2NewDiscreteStates ...) */
+int cf_fmu_no_states(cf_FmuCore *c, const char *call, size_t nx);
+int cf_fmu_indicator(cf_FmuCore *c, double *z);
+/* fmiXGetEventIndicators' checks and value; count the number the layer has asked for */
+int cf_fmu_event_indicators(cf_FmuCore *c, const char *call, double z[], size_t ni);
+
+/* --- FMU states -------------------------------------------------------------------------------- */
+/* An FMU state: a copy of the core, table included (an opaque pointer to the layer). */
+int cf_fmu_get_state(cf_FmuCore *c, void **state);
+int cf_fmu_set_state(cf_FmuCore *c, const void *state);
+int cf_fmu_free_state(cf_FmuCore *c, void **state);
+int cf_fmu_serialized_size(cf_FmuCore *c, const void *state, size_t *size);
+int cf_fmu_serialize(cf_FmuCore *c, const void *state, unsigned char *bytes, size_t size);
+int cf_fmu_deserialize(cf_FmuCore *c, const unsigned char *bytes, size_t size, void **state);
+
+#endif
