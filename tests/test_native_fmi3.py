@@ -176,7 +176,8 @@ def test_interface_is_the_fmi2_fmus_plus_time_and_indicator(fmu3):
     expect = list(slave.PARAMETERS) + list(slave.INPUTS) + [v for v, _ in slave.OUTPUTS]
     mvs = md.modelVariables
     assert [(v.name, v.valueReference) for v in mvs] == \
-        [(v.name, vr) for vr, v in enumerate(expect)] + [("time", 21), ("contact_indicator", 22)]
+        [(v.name, vr) for vr, v in enumerate(expect)] + [("time", 21), ("contact_indicator", 22),
+                                                         ("small_strain_indicator", 23)]
     py = slave.ContactFMUSlave(instance_name="ref")     # pythonfmu's numbering is the same
     assert {v.name: v.value_reference for v in py.vars.values()} == \
         {v.name: v.valueReference for v in mvs[:21]}
@@ -191,14 +192,16 @@ def test_interface_is_the_fmi2_fmus_plus_time_and_indicator(fmu3):
         if v.start is not None:
             start = {"Real": float, "Boolean": lambda s: s == "true", "String": str}[v.type]
             assert start(mv.start) == v.start, v.name
-    time, ind = mvs[21], mvs[22]
+    time, ind, strain = mvs[21], mvs[22], mvs[23]
     assert (time.causality, time.type, time.unit) == ("independent", "Float64", "s")
-    assert (ind.causality, ind.type, ind.variability) == ("local", "Float64", "continuous")
+    for v in (ind, strain):
+        assert (v.causality, v.type, v.variability) == ("local", "Float64", "continuous")
     units = {u.name: u for u in md.unitDefinitions}
     for unit, shown in py_build.DISPLAY_UNITS.items():
         assert {d.name: d.factor for d in units[unit].displayUnits} == shown
-    assert [e.variable.name for e in md.eventIndicators] == ["contact_indicator"]
-    assert md.numberOfEventIndicators == 1 and md.numberOfContinuousStates == 0
+    assert [e.variable.name for e in md.eventIndicators] == ["contact_indicator",
+                                                             "small_strain_indicator"]
+    assert md.numberOfEventIndicators == 2 and md.numberOfContinuousStates == 0
     outs = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
     assert outs.pop("omega") == [] and all(d == sorted(INPUTS) for d in outs.values())
     for kind in (md.coSimulation, md.modelExchange):
@@ -320,12 +323,15 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
     scale = input_scale(p, p["control"])
     for i, s in sorted(specials, reverse=True):
         xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
-    z = (ctypes.c_double * 1)()
-    before = False
+    z = (ctypes.c_double * 2)()
+    before, small = False, True
     for x in xs:
         f.setFloat64(h.x_vr, [x])
-        f.getEventIndicators(z, 1)
-        assert bits(f.getFloat64([h.vr["contact_indicator"]])[0]) == bits(z[0])
+        f.getEventIndicators(z, 2)
+        assert [bits(v) for v in f.getFloat64([h.vr["contact_indicator"],
+                                               h.vr["small_strain_indicator"]])] == \
+            [bits(z[0]), bits(z[1])]
+        assert bool(f.getBoolean([h.vr["small_strain_ok"]])[0]) == small    # held
         try:
             o = law.step(x)
         except ValueError:
@@ -335,11 +341,16 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
             continue
         if z[0] > 0.0:
             assert o.in_contact == before, (x, z[0])
+            # no jump: the second indicator's sign says whether small_strain_ok changes
+            if z[1] > 0.0:
+                assert o.small_strain_ok == small, (x, z[1])
+            elif z[1] < 0.0:
+                assert o.small_strain_ok != small, (x, z[1])
         elif z[0] < 0.0:
             assert o.in_contact != before, (x, z[0])
         assert f.updateDiscreteStates() == (False, False, False, False, False, 0.0)
         assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
-        before = o.in_contact
+        before, small = o.in_contact, o.small_strain_ok
 
 
 @pytest.mark.parametrize("control,W,sigma", CT_CASES)
@@ -360,20 +371,24 @@ def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, 
     x_off = law.critical_inputs()["pull_off"]            # W = 0: 0
     xin = [vr[INPUT[control]]]
     zs = [vr[n] for n in ME_OUT]
-    z = (ctypes.c_double * 1)()
+    z = (ctypes.c_double * 2)()
 
     def indicator(x):
         f.setFloat64(xin, [x])
-        f.getEventIndicators(z, 1)
+        f.getEventIndicators(z, 2)
         assert bits(f.getFloat64([vr["contact_indicator"]])[0]) == bits(z[0])
         return z[0]
 
+    committed_ok = [True]      # small_strain_ok of the committed state: held until the update
+
     def check(x, held_expected):
-        """the FMU at x against py_within, which must hold (or not) as expected"""
+        """the FMU at x against py_within, which must hold (or not) as expected, with
+        small_strain_ok (index 8) the committed state's"""
         f.setFloat64(xin, [x])
         o, held = py_within(law, x)
         assert held == held_expected, (x, held)
-        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), (x, held)
+        expect = law_row(law, o)[:-1]
+        assert same(h.outputs()[:-1], expect[:8] + (committed_ok[0],)), (x, held)
         return o
 
     def partials_match(x):
@@ -416,6 +431,7 @@ def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, 
     f.enterEventMode()
     update()
     o = law.step(x)
+    committed_ok[0] = o.small_strain_ok
     assert o.in_contact and o.events == (1 if W > 0.0 else 0)
     assert same(h.outputs()[:-1], law_row(law, o)[:-1])
     f.enterContinuousTimeMode()
@@ -456,6 +472,56 @@ def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, 
     o = law.step(xp)
     assert not o.in_contact and o.events == (2 if W > 0.0 else 0)
     assert same(h.outputs()[:-1], law_row(law, o)[:-1])
+
+@pytest.mark.parametrize("control,top", [("displacement", 16.0), ("compliant", 40.0)])
+def test_me_small_strain_ok_changes_only_at_its_event(me_host, control, top):
+    """FMI 3.0, as test_native_fmu.py's test: small_strain_ok keeps the committed state's
+    value in Continuous-Time Mode while the radius passes R/5; the second indicator
+    (fmi3GetEventIndicators' z[1] and variable 23, the same bits) is (R/5 - a)/L, < 0 past
+    the crossing; the update takes the law's value; out of contact it is R/(5 L)."""
+    import numpy as np
+    h = me_host
+    law = reference_law(control)
+    f, vr = h.fmu, h.vr
+    scale = input_scale({v.name: v.start for v in slave.PARAMETERS}, control)
+    R5, L = 0.2 * law.params.radius, law._L
+    xin = [vr[INPUT[control]]]
+    z = (ctypes.c_double * 2)()
+
+    def read(x):
+        f.setFloat64(xin, [x])
+        f.getEventIndicators(z, 2)
+        assert bits(f.getFloat64([vr["small_strain_indicator"]])[0]) == bits(z[1])
+        return z[1], bool(f.getBoolean([vr["small_strain_ok"]])[0])
+
+    def update(x):
+        f.setFloat64(xin, [x])
+        f.enterEventMode()
+        f.updateDiscreteStates()
+        f.enterContinuousTimeMode()
+        o = law.step(x)
+        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
+        return o
+
+    h.start({"control": control})
+    f.setFloat64(xin, [-scale])
+    f.updateDiscreteStates()
+    f.enterContinuousTimeMode()
+    law.step(-scale)
+    assert read(-scale) == read(0.5 * scale) == (R5 / L, True)
+    assert update(3.0 * scale).small_strain_ok
+    crossed = 0
+    for x in np.linspace(3.0 * scale, top * scale, 40):
+        ind, ok = read(x)
+        peek = law.peek(x)
+        assert ok is True and bits(ind) == bits((R5 - peek.radius) / L), x
+        crossed += not peek.small_strain_ok
+    assert crossed > 0
+    o = update(top * scale)
+    assert not o.small_strain_ok and read(top * scale) == ((o.radius - R5) / L, False)
+    ind, ok = read(3.0 * scale)
+    assert ok is False and ind < 0.0
+    assert update(3.0 * scale).small_strain_ok and read(3.0 * scale)[1] is True
 
 def test_simulate_fmu_cs_replays_through_the_law(fmu3):
     import numpy as np
@@ -566,7 +632,7 @@ def test_unknown_reference_wrong_type_or_count_sets_nothing(host):
     calls = [(f.setFloat64, ([vr["delta"], 99], [5e-9, 1.0])),
              (f.setFloat64, ([vr["delta"], vr["F"]], [5e-9, 1.0])),
              (f.setFloat64, ([vr["delta"], vr["time"]], [5e-9, 1.0])),
-             (f.getFloat64, ([vr["F"], 23],)),
+             (f.getFloat64, ([vr["F"], 24],)),
              (f.getInt32, ([vr["F"]],)),
              (f.setBoolean, ([vr["in_contact"]], [True])),
              (f.setString, ([vr["delta"]], ["x"])),
@@ -681,7 +747,7 @@ def test_me_calls_out_of_mode_are_errors(me_host):
     assert info.value.status == STATUS["error"] and "only in Event Mode" in errors(h)[0]
     assert _do_step(h.lib(), f, 0.0, 1e-3)[0] == STATUS["error"]
     assert "Model Exchange" in errors(h)[-1]
-    assert f.getNumberOfEventIndicators() == 1 and f.getNumberOfContinuousStates() == 0
+    assert f.getNumberOfEventIndicators() == 2 and f.getNumberOfContinuousStates() == 0
     f.setTime(0.25)
     assert f.getFloat64([h.vr["time"]]) == [0.25]
     f.enterEventMode()

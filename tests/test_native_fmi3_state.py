@@ -181,13 +181,13 @@ def test_model_exchange_state_goes_on_alike(fmu3):
         restore(fresh(other, FMU3Model), blob)
         other.x_vr = me.x_vr
         assert [bits(v) for v in other.outputs()] == [bits(v) for v in held]
-        z = (ctypes.c_double * 1)()
+        z = (ctypes.c_double * 2)()
         runs = []
         for h in (me, other):
             run = []
             for x in xs[3:]:
                 h.fmu.setFloat64(h.x_vr, [x])
-                h.fmu.getEventIndicators(z, 1)
+                h.fmu.getEventIndicators(z, 2)
                 h.fmu.enterEventMode()
                 h.fmu.updateDiscreteStates()
                 h.fmu.enterContinuousTimeMode()

@@ -26,6 +26,7 @@ import zipfile
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("fmpy")
@@ -207,7 +208,7 @@ def test_interface_is_the_pythonfmu_fmus(native_fmu):
         assert kind.needsExecutionTool is False and kind.canGetAndSetFMUstate is True
         assert kind.providesDirectionalDerivative is True
         assert kind.canSerializeFMUstate is True
-    assert md.numberOfEventIndicators == 1 and md.modelExchange is not None
+    assert md.numberOfEventIndicators == 2 and md.modelExchange is not None
     names = zipfile.ZipFile(native_fmu).namelist()
     assert "documentation/index.html" in names and "model.png" in names
     doc = zipfile.ZipFile(native_fmu).read("documentation/index.html").decode()
@@ -653,11 +654,12 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
     scale = input_scale(p, p["control"])
     for i, s in sorted(specials, reverse=True):
         xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
-    z = (ctypes.c_double * 1)()
-    before = False
+    z = (ctypes.c_double * 2)()
+    before, small = False, True
     for x in xs:
         f.setReal(h.x_vr, [x])
-        f.fmi2GetEventIndicators(f.component, z, 1)
+        assert f.fmi2GetEventIndicators(f.component, z, 2) == 0
+        assert bool(f.getBoolean([h.vr["small_strain_ok"]])[0]) == small    # held
         try:
             o = law.step(x)
         except ValueError:
@@ -667,11 +669,16 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
             continue
         if z[0] > 0.0:
             assert o.in_contact == before, (x, z[0])
+            # no jump: the second indicator's sign says whether small_strain_ok changes
+            if z[1] > 0.0:
+                assert o.small_strain_ok == small, (x, z[1])
+            elif z[1] < 0.0:
+                assert o.small_strain_ok != small, (x, z[1])
         elif z[0] < 0.0:
             assert o.in_contact != before, (x, z[0])
         f.newDiscreteStates()
         assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
-        before = o.in_contact
+        before, small = o.in_contact, o.small_strain_ok
 
 
 #: Parameter sets for the Continuous-Time Mode rule: adhesive (each mode, the JKR closed
@@ -699,19 +706,23 @@ def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, 
     x_off = crit["pull_off"]                    # W = 0: 0
     xin = [vr[INPUT[control]]]
     zs = [vr[n] for n in ME_OUT]
-    z = (ctypes.c_double * 1)()
+    z = (ctypes.c_double * 2)()
 
     def indicator(x):
         f.setReal(xin, [x])
-        f.fmi2GetEventIndicators(f.component, z, 1)
+        f.fmi2GetEventIndicators(f.component, z, 2)
         return z[0]
 
+    committed_ok = [True]      # small_strain_ok of the committed state: held until the update
+
     def check(x, held_expected):
-        """the FMU at x against py_within, which must hold (or not) as expected"""
+        """the FMU at x against py_within, which must hold (or not) as expected, with
+        small_strain_ok (index 8) the committed state's"""
         f.setReal(xin, [x])
         o, held = py_within(law, x)
         assert held == held_expected, (x, held)
-        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), (x, held)
+        expect = law_row(law, o)[:-1]
+        assert same(h.outputs()[:-1], expect[:8] + (committed_ok[0],)), (x, held)
         return o
 
     def partials_match(x):
@@ -753,6 +764,7 @@ def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, 
     f.enterEventMode()
     f.newDiscreteStates()
     o = law.step(x)
+    committed_ok[0] = o.small_strain_ok
     assert o.in_contact and o.events == (1 if W > 0.0 else 0)
     assert same(h.outputs()[:-1], law_row(law, o)[:-1])
     f.enterContinuousTimeMode()
@@ -794,6 +806,64 @@ def test_me_continuous_time_mode_continues_the_discrete_state(me_host, control, 
     assert not o.in_contact and o.events == (2 if W > 0.0 else 0)
     assert same(h.outputs()[:-1], law_row(law, o)[:-1])
 
+
+@pytest.mark.parametrize("control,top", [("displacement", 16.0), ("load", 16.0),
+                                         ("compliant", 40.0)])
+def test_me_small_strain_ok_changes_only_at_its_event(me_host, control, top):
+    """small_strain_ok (a <= R/5) is a discrete variable: in Model Exchange it keeps the
+    committed state's value in Continuous-Time Mode while the radius passes R/5, and the
+    second event indicator (R/5 - a)/L, a the response's radius, bit for bit, turns < 0
+    exactly where the law's response says a > R/5; the update takes the law's value, after
+    which the indicator is (a - R/5)/L > 0, and < 0 again back below R/5 until the next
+    update.  Out of contact it is the constant R/(5 L).  Co-Simulation is unchanged: there
+    small_strain_ok is the response's (a CS host sees it flip with the input)."""
+    h = me_host
+    law = reference_law(control)
+    f, vr = h.fmu, h.vr
+    scale = input_scale({v.name: v.start for v in slave.PARAMETERS}, control)
+    R5, L = 0.2 * law.params.radius, law._L
+    xin = [vr[INPUT[control]]]
+    z = (ctypes.c_double * 2)()
+
+    def read(x):
+        f.setReal(xin, [x])
+        assert f.fmi2GetEventIndicators(f.component, z, 2) == 0
+        return z[1], bool(f.getBoolean([vr["small_strain_ok"]])[0])
+
+    def update(x):
+        f.setReal(xin, [x])
+        f.enterEventMode()
+        f.newDiscreteStates()
+        f.enterContinuousTimeMode()
+        o = law.step(x)
+        assert same(h.outputs()[:-1], law_row(law, o)[:-1]), x
+        return o
+
+    h.start({"control": control})
+    f.setReal(xin, [-scale])
+    f.newDiscreteStates()
+    f.enterContinuousTimeMode()
+    law.step(-scale)
+    for x in (-scale, -3.0 * scale, 0.5 * scale):       # out of contact (the last past the
+        assert read(x) == (R5 / L, True)                # touch: no jump before the update)
+    o = update(3.0 * scale)
+    assert o.in_contact and o.small_strain_ok
+    crossed = 0
+    for x in np.linspace(3.0 * scale, top * scale, 60):
+        ind, ok = read(x)
+        peek = law.peek(x)
+        assert ok is True and bits(ind) == bits((R5 - peek.radius) / L), x
+        assert (ind >= 0.0) == peek.small_strain_ok, x
+        crossed += not peek.small_strain_ok
+    assert crossed > 0                                   # the walk passed R/5
+    o = update(top * scale)
+    assert not o.small_strain_ok and read(top * scale) == ((o.radius - R5) / L, False)
+    assert read(top * scale)[0] > 0.0
+    ind, ok = read(3.0 * scale)                          # back below R/5: held, < 0
+    assert ok is False and ind < 0.0 and bits(ind) == bits((law.peek(3.0 * scale).radius - R5)
+                                                            / L)
+    o = update(3.0 * scale)
+    assert o.small_strain_ok and read(3.0 * scale) == ((R5 - o.radius) / L, True)
 
 # --- the command line -----------------------------------------------------------------------------
 ROOT = Path(__file__).resolve().parent.parent

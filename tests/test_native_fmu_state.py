@@ -279,13 +279,13 @@ def test_model_exchange_state_goes_on_alike(native_fmu):
         assert decode(blob)["me"] == 1 and decode(blob)["event_mode"] == 0
         restore(fresh(other, FMU2Model), blob)
         other.x_vr = me.x_vr
-        z = (ctypes.c_double * 1)()
+        z = (ctypes.c_double * 2)()
         runs = []
         for h in (me, other):
             run = []
             for x in xs[3:]:
                 h.fmu.setReal(h.x_vr, [x])
-                h.fmu.fmi2GetEventIndicators(h.fmu.component, z, 1)
+                h.fmu.fmi2GetEventIndicators(h.fmu.component, z, 2)
                 h.fmu.enterEventMode()
                 h.fmu.newDiscreteStates()
                 h.fmu.enterContinuousTimeMode()

@@ -124,9 +124,9 @@ def declared(fmu):
     outs = {u.variable.name: ({d.name for d in u.dependencies},
                               set(u.dependenciesKind or ()))
             for u in md.outputs}
-    if md.fmiVersion == "3.0":      # the event indicator reads what the outputs read
-        (ind,) = md.eventIndicators
-        outs["contact_indicator"] = ({d.name for d in ind.dependencies}, set())
+    if md.fmiVersion == "3.0":      # the event indicators read what the outputs read
+        for ind in md.eventIndicators:
+            outs[ind.variable.name] = ({d.name for d in ind.dependencies}, set())
     init = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
     return outs, init
 
@@ -159,9 +159,12 @@ def get_var(h, name):
 
 
 def indicator(h):
-    """the FMI 3.0 event indicator's variable (None in FMI 2.0, which has no such variable)"""
-    return bits(h.fmu.getReal([h.vr["contact_indicator"]])[0]) if isinstance(h.fmu, As2) \
-        else None
+    """the FMI 3.0 event indicators' variables (None in FMI 2.0, which has no such
+    variables)"""
+    if not isinstance(h.fmu, As2):
+        return None
+    return [bits(v) for v in h.fmu.getReal([h.vr["contact_indicator"],
+                                            h.vr["small_strain_indicator"]])]
 
 
 # --- the declarations ---------------------------------------------------------------------------
@@ -172,8 +175,9 @@ def test_declared_structure_is_fmu_builds_and_valid(fmus, control):
     outs, init = declared(fmus[control])
     expect = fmu_build.dependencies(control)
     if "contact_indicator" in outs:
-        assert outs.pop("contact_indicator") == (set(INPUTS) if control is None else {
-            INPUTS[fmu_build.CONTROLS.index(control)]}, set())
+        for name in ("contact_indicator", "small_strain_indicator"):
+            assert outs.pop(name) == (set(INPUTS) if control is None else {
+                INPUTS[fmu_build.CONTROLS.index(control)]}, set())
     assert set(outs) == set(OUTPUTS) == set(init)
     for name in OUTPUTS:
         on, initially, kind = expect[name]

@@ -18,8 +18,11 @@ The same system is run twice on the native FMU (``contact-fmu build --native``):
 
 * **Model Exchange** (the reference): the host integrates (x, x') with scipy's DOP853 at
   rtol 1e-10 and reads F through ``fmi2SetReal``/``fmi2GetReal`` in Continuous-Time Mode.
-  After each accepted step it reads the FMU's event indicator (``fmi2GetEventIndicators``:
-  −X out of contact, X − X_end in contact, X = δ/δ_s).  When it turns negative the event
+  After each accepted step it reads the FMU's contact event indicator (the first of
+  ``fmi2GetEventIndicators``' two: −X out of contact, X − X_end in contact, X = δ/δ_s).  The
+  second, small_strain_ok's (the radius crossing R/5), is not located: that flag does not
+  enter the force, so it stays the committed state's value until the next contact event.
+  When the contact indicator turns negative the event
   is located by bisection on the step, each trial state integrated afresh from the step's
   start, to a bracket of 1e-13 T_n in time; at the first state past the crossing the host
   calls ``fmi2EnterEventMode`` and ``fmi2NewDiscreteStates``, which takes the jump, and
@@ -198,7 +201,7 @@ class MEInstance:
         self._vd, self._vf = [vr["delta"]], [vr["F"]]
         self._vout = [vr[n] for n in ("F", "a", "k_contact")]
         self._vint, self._vbool = [vr["events"]], [vr["in_contact"]]
-        self._z = (ctypes.c_double * 1)()
+        self._z = (ctypes.c_double * 2)()   # the contact and the small-strain indicator
         self.fmu = FMU2Model(guid=md.guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=md.modelExchange.modelIdentifier,
                              instanceName=name)
@@ -228,9 +231,10 @@ class MEInstance:
         return self.fmu.getReal(self._vf)[0]
 
     def indicator(self, x: float) -> float:
-        """The event indicator at δ = x [m]: > 0 keeps the contact state, < 0 changes it."""
+        """The contact event indicator at δ = x [m]: > 0 keeps the contact state, < 0
+        changes it (the FMU's first; the second, small_strain_ok's, is not used here)."""
         self.fmu.setReal(self._vd, [x])
-        self.fmu.getEventIndicators(self._z, 1)
+        self.fmu.getEventIndicators(self._z, 2)
         return self._z[0]
 
     def outputs(self, x: float) -> dict[str, Any]:

@@ -525,6 +525,8 @@ static fmi2Status discrete(Instance *c, fmi2ValueReference vr, int *v)
         return s;
     if (o == NULL && c->has_committed)
         o = &c->committed;
+    if (vr == VR_SMALL_STRAIN && c->me)     /* a discrete variable: held until the update */
+        o = c->has_committed ? &c->committed : NULL;
     if (vr == VR_IN_CONTACT)
         *v = o ? o->in_contact : 0;
     else if (vr == VR_EVENTS)
@@ -1119,6 +1121,33 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x_nomi
     return no_states((Instance *)comp, "fmi2GetNominalsOfContinuousStates", x_nominal, nx);
 }
 
+/* The second indicator, small_strain_ok's (a/R <= 0.2, the small-strain limit of the
+ * theory): that output is a discrete variable, so in Model Exchange it is the committed
+ * state's until the update (discrete()); in contact it changes where the response's radius
+ * crosses R/5.  z = (R/5 - a)/L while the committed state has a <= R/5, (a - R/5)/L while
+ * it has a > R/5, a the response's radius (the continuous extension of the committed
+ * state, so held past the pull-off): > 0 keeps small_strain_ok, < 0 changes it, and at 0
+ * the output's own rule a <= R/5 decides.  Out of contact (committed) a = 0 < R/5 stays:
+ * the constant R/(5 L) > 0.  NaN where the input has no response. */
+static fmi2Status strain_indicator(Instance *c, double *z)
+{
+    const cf_Scales *sc;
+    const cf_Output *o;
+    fmi2Status s = response(c, &o);
+    if (s != fmi2OK)
+        return s;
+    sc = &c->law.s;
+    if (!c->law.st.in_contact)
+        *z = sc->R5 / sc->L;
+    else if (o == NULL)
+        *z = NAN_D;
+    else if (c->has_committed && !c->committed.small_strain_ok)
+        *z = (o->radius - sc->R5) / sc->L;
+    else
+        *z = (sc->R5 - o->radius) / sc->L;
+    return fmi2OK;
+}
+
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t ni)
 {
     Instance *c = (Instance *)comp;
@@ -1130,9 +1159,9 @@ fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t ni)
     if (!c->me)
         return refuse(c, fmi2Error, "fmi2GetEventIndicators refused: the instance is "
                       "Co-Simulation");
-    if (ni != 1 || z == NULL) {
-        snprintf(c->log, sizeof c->log, "fmi2GetEventIndicators: the model has one event "
-                 "indicator (got ni = %lu%s)", (unsigned long)ni, z == NULL ? ", z NULL" : "");
+    if (ni != 2 || z == NULL) {
+        snprintf(c->log, sizeof c->log, "fmi2GetEventIndicators: the model has two event "
+                 "indicators (got ni = %lu%s)", (unsigned long)ni, z == NULL ? ", z NULL" : "");
         return refuse(c, fmi2Error, c->log);
     }
     if ((s = make_law(c)) != fmi2OK)
@@ -1143,7 +1172,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real z[], size_t ni)
         z[0] = -X;                                       /* touch at X = 0 */
     else
         z[0] = c->law.s.adhesive ? X - c->law.X_min : X;  /* pull-off at X_end (W = 0: 0) */
-    return fmi2OK;
+    return strain_indicator(c, &z[1]);
 }
 
 static int is_state(const State *s)

@@ -88,7 +88,7 @@ static void me_outputs(fmi2Component c, char *buf, size_t n)
 
 int main(void)
 {
-    double p[6], t = 0.0, z;
+    double p[6], t = 0.0, z[2];   /* the contact and the small-strain indicator */
     int jkr, mode;
     char control[64], line[256], before[512];
     fmi2Component cs, me;
@@ -109,8 +109,8 @@ int main(void)
         fmi2Status s, sm;
         fmi2SetReal(cs, &in, 1, &x);
         fmi2SetReal(me, &in, 1, &x);
-        fmi2GetEventIndicators(me, &z, 1);
-        printf("%a", z);
+        fmi2GetEventIndicators(me, z, 2);
+        printf("%a", z[0]);
         me_outputs(me, before, sizeof before);   /* in Event Mode, before the event */
         print_reals(cs);
         s = fmi2DoStep(cs, t, 1e-3, fmi2True);

@@ -11,19 +11,21 @@
  *   11 F [N]  12 a [m]  13 depth [m]  14 in_contact (Boolean)  15 events (Int32)
  *   16 k_contact [N/m]  17 W_ext [J]  18 E_released [J]  19 omega [1]
  *   20 small_strain_ok (Boolean)                            -- outputs
- *   21 time [s] (independent)  22 contact_indicator [1] (local: the event indicator)
+ *   21 time [s] (independent)  22 contact_indicator [1]  23 small_strain_indicator [1]
+ *   (local: the event indicators)
  *
  * Built with -DCF_FIXED_CONTROL=0|1|2 (contact-fmu build --native --fmi 3 --control MODE) the
  * mode is fixed: control accepts only that mode's name, and each output depends on its input
  * alone.
  *
  * Real variables are Float64, Integer is Int32.  FMI 3.0 needs the independent variable and
- * an event indicator that is a variable: 21 and 22 are the two the FMI 2.0 FMU does not have.
+ * event indicators that are variables: 21, 22 and 23 are what the FMI 2.0 FMU does not have.
  *
  * Outputs are direct feedthrough: the response cf_law_respond(x) to the input currently set;
- * fmi3DoStep commits it (cf_law_step).  Model Exchange has no continuous states and one event
- * indicator in the mode's normalized input X (fmi2.c's rule): out of contact -X (the touch,
- * jump-in at X = 0), in contact X - X_end (the pull-off at the branch end; X for W = 0); the
+ * fmi3DoStep commits it (cf_law_step).  Model Exchange has no continuous states and two event
+ * indicators (fmi2.c's): the contact state's, in the mode's normalized input X, out of
+ * contact -X (the touch, jump-in at X = 0), in contact X - X_end (the pull-off at the branch
+ * end; X for W = 0); and small_strain_ok's, where the radius crosses R/5 (fmu_common.c).  The
  * jump is taken in fmi3UpdateDiscreteStates, which commits the input.  A Model Exchange
  * instance reads cf_law_respond_within(x) instead of cf_law_respond(x): until the update the
  * outputs continue the committed discrete state (fmi2.c's rule).
@@ -649,7 +651,7 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
     return fmi3OK;
 }
 
-/* --- Model Exchange: no continuous states, one event indicator (fmu_common.c) ------------------- */
+/* --- Model Exchange: no continuous states, two event indicators (fmu_common.c) ------------------ */
 fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
     if (instance == NULL)
@@ -753,7 +755,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
     return no_states(instance, "fmi3GetNominalsOfContinuousStates", nx);
 }
 
-/* the number of continuous states (0) or of event indicators (1) */
+/* the number of continuous states (0) or of event indicators (2) */
 static fmi3Status count_of(fmi3Instance instance, const char *call, size_t *n, size_t count)
 {
     fmi3Status s = no_states(instance, call, 0);
@@ -772,7 +774,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n)
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n)
 {
-    return count_of(instance, "fmi3GetNumberOfEventIndicators", n, 1);
+    return count_of(instance, "fmi3GetNumberOfEventIndicators", n, CF_FMU_N_INDICATORS);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 z[], size_t ni)

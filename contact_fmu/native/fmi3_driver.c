@@ -83,7 +83,7 @@ static void print_discrete(fmi3Instance c)
 
 static int walk(void)
 {
-    double p[6], t = 0.0, z;
+    double p[6], t = 0.0, z[2];   /* the contact and the small-strain indicator */
     int jkr, mode;
     char control[64], line[256];
     fmi3Instance cs, me;
@@ -105,8 +105,8 @@ static int walk(void)
         fmi3Status s, sm;
         fmi3SetFloat64(cs, &in, 1, &x, 1);
         fmi3SetFloat64(me, &in, 1, &x, 1);
-        fmi3GetEventIndicators(me, &z, 1);
-        printf("%a", z);
+        fmi3GetEventIndicators(me, z, 2);
+        printf("%a", z[0]);
         print_reals(cs);
         s = fmi3DoStep(cs, t, 1e-3, fmi3True, &ev, &term, &early, &last_t);
         if (s == fmi3OK)

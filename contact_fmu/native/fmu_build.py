@@ -105,7 +105,7 @@ def model_description(name: str, guid: str, version: str, control: str | None = 
         "description": slave.ContactFMUSlave.description + " (native C, no Python inside)",
         "author": "contact_fmu", "version": version, "license": "MIT",
         "generationTool": f"contact_fmu {version} (native C)",
-        "variableNamingConvention": "flat", "numberOfEventIndicators": "1"})
+        "variableNamingConvention": "flat", "numberOfEventIndicators": "2"})
     # Model Exchange: no continuous states, one event indicator (fmi2.c); the jump is taken
     # in fmi2NewDiscreteStates.
     ET.SubElement(root, "ModelExchange", {
@@ -283,7 +283,8 @@ kept</td></tr>
 </table>
 <p>fmi2Fatal is never returned.</p>
 <h2 id="model-exchange">Model Exchange</h2>
-<p>No continuous states and one event indicator in the mode's normalized input X: out of
+<p>No continuous states and two event indicators.  The first, the contact state's, is in
+the mode's normalized input X: out of
 contact &minus;X (the touch, and the jump-in, at X = 0), in contact X &minus; X_end (the
 pull-off below the branch end's input X_end; without adhesion, W = 0: X).  It is &gt; 0
 while the contact state holds and &lt; 0 where the law would change it.  The jump is taken
@@ -297,6 +298,12 @@ depth = delta, F = F_applied, or F = k_support (z &minus; depth)).  <code>in_con
 that evaluates the model past an event before locating it sees continuous outputs and an
 indicator that keeps its sign.  A Co-Simulation instance is unchanged: its outputs before
 <code>fmi2DoStep</code> are the response including any jump, as the pythonfmu FMU's.</p>
+<p>The second indicator is <code>small_strain_ok</code>'s.  That output (a/R &le; 0.2) is a
+discrete variable, so in Model Exchange it keeps the committed state's value until
+<code>fmi2NewDiscreteStates</code>; in contact the indicator changes sign where the radius
+crosses R/5: (R/5 &minus; a)/L while small_strain_ok holds, (a &minus; R/5)/L while it does not
+(&gt; 0 keeps it, &lt; 0 changes it); out of contact it is the constant R/(5 L).  In
+Co-Simulation small_strain_ok is the response's, as the other outputs.</p>
 <h2 id="limitations">Known limitations</h2>
 <ul>
 <li>A serialized FMU state (about 400 bytes: the parameters and inputs set, the phase, the

@@ -2,12 +2,12 @@
 
 ``build_native_fmu3`` compiles ``fmi3.c`` with the core (:mod:`contact_fmu.native.build`'s
 sources, flags and generated β-table data) against the FMI 3.0 headers that fmpy ships, and
-writes an FMI 3.0 FMU with Model Exchange (one ``<EventIndicator>``) and Co-Simulation.  The
+writes an FMI 3.0 FMU with Model Exchange (two ``<EventIndicator>``) and Co-Simulation.  The
 variables are the FMI 2.0 native FMU's (:mod:`contact_fmu.native.fmu_build`, i.e. the pythonfmu
 FMU's): the same names, value references 0–20, units, display units and start values, with
 Real as ``Float64`` and Integer as ``Int32``.  FMI 3.0 also needs the independent variable
-(``time``, value reference 21) and an event indicator that is a variable
-(``contact_indicator``, 22, local).
+(``time``, value reference 21) and event indicators that are variables
+(``contact_indicator``, 22, and ``small_strain_indicator``, 23, local).
 
 The build is reproducible as the FMI 2.0 one is (sources under bare names, stripped binary,
 fixed zip timestamps, an instantiation token hashed from everything that goes in), and it
@@ -39,8 +39,9 @@ DEFAULT_NAME = "ContactFMUNative3"
 FMI3_SOURCES = ("fmi3.c", "fmu_common.c")
 #: Where FMI 3.0 keeps the icon (FMI 2.0: model.png).
 ICON_FILE = "terminalsAndIcons/icon.png"
-#: The two variables FMI 3.0 needs beyond the FMI 2.0 FMU's 21.
-VR_TIME, VR_INDICATOR = 21, 22
+#: The variables FMI 3.0 needs beyond the FMI 2.0 FMU's 21: the independent variable and the
+#: two event indicators (the contact state's, small_strain_ok's).
+VR_TIME, VR_INDICATOR, VR_STRAIN_INDICATOR = 21, 22, 23
 
 
 def fmi3_headers() -> Path:
@@ -76,11 +77,11 @@ def model_description(name: str, token: str, version: str,
     """``modelDescription.xml`` (FMI 3.0, Model Exchange and Co-Simulation), UTF-8.
 
     The variables of :func:`contact_fmu.native.fmu_build.model_description` in the same order
-    and with the same value references, then ``time`` and ``contact_indicator``.  The
+    and with the same value references, then ``time`` and the two indicators.  The
     dependencies are :func:`contact_fmu.native.fmu_build.dependencies` (``control`` None: each
     output on the three inputs, as the parameter ``control`` chooses at run time which one
     drives the law; a fixed mode, ``--control MODE``: on that mode's input alone), ``omega``
-    on none; the event indicator on the same inputs as the outputs.
+    on none; the event indicators on the same inputs as the outputs.
     """
     from contact_fmu.fmu import build as py_build
     from contact_fmu.fmu import slave
@@ -102,7 +103,7 @@ def model_description(name: str, token: str, version: str,
               "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true",
               "providesPerElementDependencies": "false",
               "providesEvaluateDiscreteStates": "false"}
-    # Model Exchange: no continuous states, one event indicator (fmi3.c); the jump is taken
+    # Model Exchange: no continuous states, two event indicators (fmi3.c); the jump is taken
     # in fmi3UpdateDiscreteStates.
     ET.SubElement(root, "ModelExchange", {**common, "needsCompletedIntegratorStep": "false"})
     ET.SubElement(root, "CoSimulation", {
@@ -165,6 +166,12 @@ def model_description(name: str, token: str, version: str,
         "contact (touch at X = 0), X - X_end in contact (pull-off at the branch end; X "
         "without adhesion); > 0 keeps the contact state, < 0 changes it",
         "causality": "local", "variability": "continuous"})
+    ET.SubElement(mv, "Float64", {
+        "name": "small_strain_indicator", "valueReference": str(VR_STRAIN_INDICATOR),
+        "description": "event indicator of small_strain_ok (a/R <= 0.2): in contact (R/5 - a)/L "
+        "while small_strain_ok holds, (a - R/5)/L while it does not; out of contact R/(5 L); "
+        "> 0 keeps small_strain_ok, < 0 changes it",
+        "causality": "local", "variability": "continuous"})
 
     def refs(names):
         return " ".join(str(k) for k in sorted(vr_of[n] for n in names))
@@ -183,8 +190,9 @@ def model_description(name: str, token: str, version: str,
                       dependencies=refs(deps[v.name][1]))
     # the indicator reads the committed state and the mode's input (fmi3.c)
     driving = inputs if control is None else [inputs[fmu2.CONTROLS.index(control)]]
-    ET.SubElement(structure, "EventIndicator", valueReference=str(VR_INDICATOR),
-                  dependencies=refs(driving))
+    for vr in (VR_INDICATOR, VR_STRAIN_INDICATOR):
+        ET.SubElement(structure, "EventIndicator", valueReference=str(vr),
+                      dependencies=refs(driving))
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
@@ -193,12 +201,19 @@ def model_description(name: str, token: str, version: str,
 _FMI3_SECTIONS = """<h2 id="fmi3">FMI 3.0</h2>
 <p>This FMU is the FMI 3.0 build of the native FMU: the same C core and the same variables
 as the FMI 2.0 one (Real as Float64, Integer as Int32), plus the independent variable
-<code>time</code> (value reference 21) and the event indicator <code>contact_indicator</code>
-(22, local) that FMI 3.0 requires to be variables.  Model Exchange has no continuous states
-and this one event indicator, in the control's normalized input X: &minus;X out of contact
-(touch and jump-in at X = 0), X &minus; X_end in contact (pull-off at the branch end; X without
-adhesion).  The jump is taken in <code>fmi3UpdateDiscreteStates</code>.  Co-Simulation has no
-Event Mode (<code>hasEventMode="false"</code>).</p>
+<code>time</code> (value reference 21) and the event indicators <code>contact_indicator</code>
+(22) and <code>small_strain_indicator</code> (23), local, that FMI 3.0 requires to be
+variables.  Model Exchange has no continuous states and these two event indicators.  The
+first is in the control's normalized input X: &minus;X out of contact (touch and jump-in at
+X = 0), X &minus; X_end in contact (pull-off at the branch end; X without adhesion).  The jump
+is taken in <code>fmi3UpdateDiscreteStates</code>; before it the outputs continue the
+committed discrete state (past the touch the out-of-contact outputs, past the pull-off the
+contact held at the branch end).  The second is <code>small_strain_ok</code>'s: that output
+(a/R &le; 0.2) is a discrete variable, so in Model Exchange it keeps the committed state's
+value until the update, and the indicator changes sign where the radius crosses R/5 in
+contact ((R/5 &minus; a)/L while it holds, (a &minus; R/5)/L while it does not; out of contact
+the constant R/(5 L)).  Co-Simulation has no Event Mode (<code>hasEventMode="false"</code>);
+there <code>small_strain_ok</code> is the response's, as the other outputs.</p>
 <h2 id="bad-calls">Behaviour on bad calls (native FMU, FMI 3.0)</h2>
 <p>Every refusal is logged through the importer's logMessage at category
 <code>logStatusError</code> (whether logging is on or not), and changes nothing.</p>

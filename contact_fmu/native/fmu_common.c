@@ -390,11 +390,12 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
         return cf_fmu_null_argument(c, call);
     for (i = 0; i < nvr; i++) {
         if (!(is_real_parameter(vr[i]) || is_input(vr[i]) || is_real_output(vr[i])
-              || (extra && (vr[i] == CF_VR_TIME || vr[i] == CF_VR_INDICATOR)))) {
+              || (extra && vr[i] >= CF_VR_TIME && vr[i] <= CF_VR_STRAIN_INDICATOR))) {
             snprintf(what, sizeof what, "a %s variable", c->host->real_type);
             return cf_fmu_bad_reference(c, call, vr[i], what);
         }
-        need |= is_real_output(vr[i]) && vr[i] != CF_VR_OMEGA;
+        need |= (is_real_output(vr[i]) && vr[i] != CF_VR_OMEGA)
+                || vr[i] == CF_VR_STRAIN_INDICATOR;
         law |= vr[i] == CF_VR_OMEGA || vr[i] == CF_VR_INDICATOR;
     }
     if (need) {
@@ -420,6 +421,10 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
             cf_fmu_indicator(c, &z);
             value[i] = z;
             break;
+        case CF_VR_STRAIN_INDICATOR:
+            cf_fmu_strain_indicator(c, &z);
+            value[i] = z;
+            break;
         default: value[i] = c->real[vr[i]]; break;
         }
     }
@@ -436,6 +441,8 @@ static int discrete(cf_FmuCore *c, cf_VR vr, int *v)
         return s;
     if (o == NULL && c->has_committed)
         o = &c->committed;
+    if (vr == CF_VR_SMALL_STRAIN && c->me)  /* a discrete variable: held until the update */
+        o = c->has_committed ? &c->committed : NULL;
     if (vr == CF_VR_IN_CONTACT)
         *v = o ? o->in_contact : 0;
     else if (vr == CF_VR_EVENTS)
@@ -691,7 +698,7 @@ double cf_fmu_mode_seed(const cf_FmuCore *c, const cf_VR knowns[], size_t nk,
     return dx;
 }
 
-/* --- Model Exchange: no continuous states, one event indicator ----------------------------------
+/* --- Model Exchange: no continuous states, two event indicators ---------------------------------
  * The law's state changes only at events.  Out of contact the indicator is -X (the jump-in
  * at X >= 0; W = 0: contact at X > 0); in contact X - X_end (the branch end's input, u^2 of
  * the branch table: pull-off at X < X_end) or X (W = 0: contact lost at X <= 0); X = x
@@ -769,17 +776,47 @@ int cf_fmu_indicator(cf_FmuCore *c, double *z)
     return CF_FMU_OK;
 }
 
+/* The second indicator, small_strain_ok's (a/R <= 0.2, the small-strain limit of the
+ * theory): that output is a discrete variable, so in Model Exchange it is the committed
+ * state's until the update (discrete()); in contact it changes where the response's radius
+ * crosses R/5.  z = (R/5 - a)/L while the committed state has a <= R/5, (a - R/5)/L while
+ * it has a > R/5, a the response's radius (the continuous extension of the committed
+ * state, so held past the pull-off): > 0 keeps small_strain_ok, < 0 changes it, and at 0
+ * the output's own rule a <= R/5 decides.  Out of contact (committed) a = 0 < R/5 stays:
+ * the constant R/(5 L) > 0.  NaN where the input has no response. */
+int cf_fmu_strain_indicator(cf_FmuCore *c, double *z)
+{
+    const cf_Scales *sc;
+    const cf_Output *o;
+    int s = cf_fmu_response(c, &o);
+    if (s != CF_FMU_OK)
+        return s;
+    sc = &c->law.s;
+    if (!c->law.st.in_contact)
+        *z = sc->R5 / sc->L;
+    else if (o == NULL)
+        *z = NAN_D;
+    else if (c->has_committed && !c->committed.small_strain_ok)
+        *z = (o->radius - sc->R5) / sc->L;
+    else
+        *z = (sc->R5 - o->radius) / sc->L;
+    return CF_FMU_OK;
+}
+
 int cf_fmu_event_indicators(cf_FmuCore *c, const char *call, double z[], size_t ni)
 {
+    int s;
     if (!c->me)
         return refusef(c, CF_FMU_ERROR, "%s refused: the instance is Co-Simulation%s%s", call,
                        "", "");
-    if (ni != 1 || z == NULL) {
-        snprintf(c->log, sizeof c->log, "%s: the model has one event indicator (got %lu%s)",
+    if (ni != CF_FMU_N_INDICATORS || z == NULL) {
+        snprintf(c->log, sizeof c->log, "%s: the model has two event indicators (got %lu%s)",
                  call, (unsigned long)ni, z == NULL ? ", NULL array" : "");
         return cf_fmu_refuse(c, CF_FMU_ERROR, c->log);
     }
-    return cf_fmu_indicator(c, &z[0]);
+    if ((s = cf_fmu_indicator(c, &z[0])) != CF_FMU_OK)
+        return s;
+    return cf_fmu_strain_indicator(c, &z[1]);
 }
 
 /* --- FMU state serialization ---------------------------------------------------------------------

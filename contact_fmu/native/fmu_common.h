@@ -44,8 +44,10 @@
 #define CF_VR_OMEGA 19
 #define CF_VR_SMALL_STRAIN 20
 #define CF_VR_TIME 21          /* FMI 3.0 only: the independent variable */
-#define CF_VR_INDICATOR 22     /* FMI 3.0 only: the event indicator as a variable */
-#define CF_FMU_N_VARS 23       /* part[] of cf_fmu_partials is indexed by value reference */
+#define CF_VR_INDICATOR 22     /* FMI 3.0 only: the contact event indicator as a variable */
+#define CF_VR_STRAIN_INDICATOR 23   /* FMI 3.0 only: the small-strain event indicator */
+#define CF_FMU_N_VARS 24       /* part[] of cf_fmu_partials is indexed by value reference */
+#define CF_FMU_N_INDICATORS 2  /* the contact state's and small_strain_ok's */
 
 #define CF_FMU_LOG_SIZE 640
 
@@ -67,7 +69,7 @@ typedef struct cf_FmuHost {
     const char *update_call;   /* fmi2NewDiscreteStates or fmi3UpdateDiscreteStates */
     const char *deserialize_call;
     const char *real_type;     /* "Real" or "Float64" */
-    int fmi3_variables;        /* the variables time (21) and contact_indicator (22) exist */
+    int fmi3_variables;        /* the variables time (21) and the indicators (22, 23) exist */
     void (*log)(const struct cf_FmuCore *c, int status, const char *category,
                 const char *text);
     void *(*alloc)(const struct cf_FmuCore *c, size_t n);    /* n zeroed bytes, or NULL */
@@ -161,8 +163,9 @@ double cf_fmu_mode_seed(const cf_FmuCore *c, const cf_VR knowns[], size_t nk,
 int cf_fmu_me_only(cf_FmuCore *c, const char *call, int event_mode);
 int cf_fmu_update(cf_FmuCore *c);         /* the discrete update (fmi2NewDiscreteStates ...) */
 int cf_fmu_no_states(cf_FmuCore *c, const char *call, size_t nx);
-int cf_fmu_indicator(cf_FmuCore *c, double *z);
-/* fmiXGetEventIndicators' checks and value; count the number the layer has asked for */
+int cf_fmu_indicator(cf_FmuCore *c, double *z);           /* the contact state's */
+int cf_fmu_strain_indicator(cf_FmuCore *c, double *z);    /* small_strain_ok's */
+/* fmiXGetEventIndicators: the checks (ME, ni = CF_FMU_N_INDICATORS, z) and both values */
 int cf_fmu_event_indicators(cf_FmuCore *c, const char *call, double z[], size_t ni);
 
 /* --- FMU states -------------------------------------------------------------------------------- */
