@@ -1108,8 +1108,9 @@ def test_sanitized_fmi_layer_on_the_fuzz_walks(san_driver, p, walk, specials):
 
 
 # --- no globals, no I/O, no allocation but the importer's ----------------------------------------
-#: What fmi2.c may call from outside itself: the core, string and memory functions, snprintf
-#: (into the instance's own buffers), and nothing that allocates or does I/O.
+#: What fmi2.c and fmu_common.c may call from outside themselves: the core, string and memory
+#: functions, snprintf (into the instance's own buffers), and nothing that allocates or does
+#: I/O (fmu_common.c allocates through the layer's host, fmi2.c through the importer's).
 FMI_ALLOWED = {"snprintf", "strlen", "strcmp", "strstr", "memcpy", "memcmp", "memset",
                "memmove", "_GLOBAL_OFFSET_TABLE_"}
 
@@ -1120,15 +1121,19 @@ def test_fmi_layer_has_no_globals_io_or_allocation(tmp_path):
     cc = core_build.find_compiler()
     if cc is None:
         pytest.skip(core_build.install_hint())
-    obj = tmp_path / "fmi2.o"
-    r = subprocess.run([cc, *core_build.CFLAGS, *EXTRA_WARNINGS, "-fPIC", "-c",
-                        '-DCF_GUID="{audit}"', "-I", str(core_build.NATIVE_DIR),
-                        "-I", str(fmu_build.fmi_headers()), "-o", str(obj),
-                        str(core_build.NATIVE_DIR / "fmi2.c")], capture_output=True, text=True)
-    assert r.returncode == 0 and r.stderr == "", r.stderr
-    syms = _symbols(obj)
-    assert not [(s, n) for s, n in syms if _writable(s)]
-    outside = {n for s, n in syms if s == "*UND*"}
-    assert outside and {n for n in outside if not n.startswith("cf_")} <= FMI_ALLOWED, outside
+    defined = set()
+    for name in fmu_build.FMI_SOURCES:        # fmi2.c and the shared fmu_common.c
+        obj = tmp_path / (name[:-2] + ".o")
+        r = subprocess.run([cc, *core_build.CFLAGS, *EXTRA_WARNINGS, "-fPIC", "-c",
+                            '-DCF_GUID="{audit}"', "-I", str(core_build.NATIVE_DIR),
+                            "-I", str(fmu_build.fmi_headers()), "-o", str(obj),
+                            str(core_build.NATIVE_DIR / name)], capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", (name, r.stderr)
+        syms = _symbols(obj)
+        assert not [(s, n) for s, n in syms if _writable(s)], name
+        outside = {n for s, n in syms if s == "*UND*"}
+        assert outside and {n for n in outside if not n.startswith("cf_")} <= FMI_ALLOWED, \
+            (name, outside)
+        defined |= {n for s, n in syms if s == ".text"}
     assert {"fmi2Instantiate", "fmi2DoStep", "fmi2NewDiscreteStates",
-            "fmi2GetDirectionalDerivative"} <= {n for s, n in syms if s == ".text"}
+            "fmi2GetDirectionalDerivative", "cf_fmu_do_step", "cf_fmu_deserialize"} <= defined

@@ -44,7 +44,8 @@
  * reference, a wrong type, NULL arrays, nValues != nValueReferences, an invalid parameter, a
  * call out of order, a foreign or corrupt FMU state, a function the FMU does not provide),
  * nothing changed; fmi3Fatal is never returned.  A serialized state is fmu_common.c's blob
- * (docs/native.md, "Serialized FMU states"), tagged with this FMU's instantiation token.  Every refusal is logged at category logStatusError.
+ * (docs/native.md, "Serialized FMU states"), tagged with this FMU's instantiation token.
+ * Every refusal is logged at category logStatusError.
  * No globals, no I/O.
  */
 #include <math.h>
@@ -107,17 +108,6 @@ static fmi3Status check_count(Instance *c, const char *call, size_t nvr, size_t 
 
 /* --- FMI 3.0: common functions ----------------------------------------------------------------- */
 const char *fmi3GetVersion(void) { return fmi3Version; }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
-                               const fmi3String categories[])
-{
-    (void)nCategories;
-    (void)categories;
-    if (instance == NULL)
-        return fmi3Error;
-    CORE(instance)->logging = loggingOn ? 1 : 0;
-    return fmi3OK;
-}
 
 static void log_before_instance(fmi3InstanceEnvironment env, fmi3LogMessageCallback logger,
                                 const char *text)
@@ -222,38 +212,17 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Float64 tolerance, fmi3Float64 startTime,
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
 {
-    cf_FmuCore *k = CORE(instance);
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    if (instance == NULL)
-        return fmi3Error;
-    if (cf_fmu_enter_initialization(k) != CF_FMU_OK)
-        return fmi3Error;
-    k->time = startTime;
-    k->t_end = isfinite(startTime) ? startTime : -(double)INFINITY;
-    k->h_last = 0.0;
-    return fmi3OK;
+    int s = instance ? cf_fmu_enter_initialization(CORE(instance)) : CF_FMU_ERROR;
+    if (s == CF_FMU_OK)
+        s = cf_fmu_experiment(CORE(instance), toleranceDefined, tolerance, startTime,
+                              stopTimeDefined, stopTime);
+    return (fmi3Status)s;
 }
 
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
-{
-    return instance ? (fmi3Status)cf_fmu_exit_initialization(CORE(instance)) : fmi3Error;
-}
-
-fmi3Status fmi3Terminate(fmi3Instance instance)
-{
-    return instance ? (fmi3Status)cf_fmu_terminate(CORE(instance)) : fmi3Error;
-}
-
-fmi3Status fmi3Reset(fmi3Instance instance)
-{
-    if (instance == NULL)
-        return fmi3Error;
-    cf_fmu_set_defaults(CORE(instance));
-    return fmi3OK;
-}
+/* the calls whose one argument is the instance (fmu_common.h's list) */
+#define INSTANCE_CALL(suffix, fn) CF_FMU_ENTRY0(fmi3##suffix, fmi3Status, fmi3Instance, fmi3Error, fn)
+CF_FMU_INSTANCE_CALLS(INSTANCE_CALL)
+#undef INSTANCE_CALL
 
 /* --- get ------------------------------------------------------------------------------------------ */
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
@@ -277,28 +246,25 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
                                            value);
 }
 
+static void store_boolean(void *values, size_t i, int v)
+{
+    ((fmi3Boolean *)values)[i] = v ? fmi3True : fmi3False;
+}
+
+static int load_boolean(const void *values, size_t i)
+{
+    return ((const fmi3Boolean *)values)[i] != fmi3False;
+}
+
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Boolean value[], size_t nValues)
 {
-    cf_FmuCore *k = CORE(instance);
-    size_t i;
-    int v, s;
     if (instance == NULL)
         return fmi3Error;
     if (check_count((Instance *)instance, "fmi3GetBoolean", nvr, nValues) != fmi3OK)
         return fmi3Error;
-    if (nvr == 0)
-        return fmi3OK;
-    if (vr == NULL || value == NULL)
-        return (fmi3Status)cf_fmu_null_argument(k, "fmi3GetBoolean");
-    if ((s = cf_fmu_check_booleans(k, "fmi3GetBoolean", vr, nvr)) != CF_FMU_OK)
-        return (fmi3Status)s;
-    for (i = 0; i < nvr; i++) {
-        if ((s = cf_fmu_boolean(k, vr[i], &v)) != CF_FMU_OK)
-            return (fmi3Status)s;
-        value[i] = v ? fmi3True : fmi3False;
-    }
-    return fmi3OK;
+    return (fmi3Status)cf_fmu_get_booleans(CORE(instance), "fmi3GetBoolean", vr, nvr, value,
+                                           store_boolean);
 }
 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
@@ -375,35 +341,19 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
         return fmi3Error;
     if (check_count((Instance *)instance, "fmi3SetInt32", nvr, nValues) != fmi3OK)
         return fmi3Error;
-    if (nvr == 0)
-        return fmi3OK;
-    if (vr == NULL || value == NULL)
-        return (fmi3Status)cf_fmu_null_argument(CORE(instance), "fmi3SetInt32");
-    return (fmi3Status)cf_fmu_bad_reference(CORE(instance), "fmi3SetInt32", vr[0],
-                                            "an Int32 variable that can be set");
+    return (fmi3Status)cf_fmu_set_integers(CORE(instance), "fmi3SetInt32", "Int32", vr, nvr,
+                                           value);
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Boolean value[], size_t nValues)
 {
-    cf_FmuCore *k = CORE(instance);
-    size_t i;
-    int v, s;
     if (instance == NULL)
         return fmi3Error;
     if (check_count((Instance *)instance, "fmi3SetBoolean", nvr, nValues) != fmi3OK)
         return fmi3Error;
-    if (nvr == 0)
-        return fmi3OK;
-    if (vr == NULL || value == NULL)
-        return (fmi3Status)cf_fmu_null_argument(k, "fmi3SetBoolean");
-    v = k->jkr;
-    for (i = 0; i < nvr; i++)
-        if ((s = cf_fmu_check_boolean(k, "fmi3SetBoolean", vr[i], value[i] != fmi3False, &v))
-            != CF_FMU_OK)
-            return (fmi3Status)s;
-    cf_fmu_set_jkr(k, v);
-    return fmi3OK;
+    return (fmi3Status)cf_fmu_set_booleans(CORE(instance), "fmi3SetBoolean", vr, nvr, value,
+                                           load_boolean);
 }
 
 fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
@@ -578,26 +528,15 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
 }
 
 /* --- derivatives: the partials of fmu_common.c (the branch (28a), (33)) ------------------------ */
-/* The checks of both derivative calls; on fmi3OK *o is the response (NULL: none) and part[]
- * its partials. */
-static fmi3Status derivative_setup(cf_FmuCore *k, const char *call,
-                                   const fmi3ValueReference unknowns[], size_t nUnknowns,
-                                   const fmi3ValueReference knowns[], size_t nKnowns,
-                                   const void *seed, size_t nSeed, const void *sens,
-                                   size_t nSens, size_t want_seed, size_t want_sens,
-                                   const cf_Output **o, double part[CF_FMU_N_VARS])
+/* every variable is a scalar: one seed per known (adjoint: unknown), one sensitivity per
+ * unknown (adjoint: known) */
+static fmi3Status counts_refused(cf_FmuCore *k, const char *call, size_t nSeed, size_t nSens,
+                                 size_t want_seed, size_t want_sens)
 {
-    if (nSeed != want_seed || nSens != want_sens) {
-        snprintf(k->log, sizeof k->log, "%s: nSeed = %lu and nSensitivity = %lu, expected %lu "
-                 "and %lu (every variable is a scalar)", call, (unsigned long)nSeed,
-                 (unsigned long)nSens, (unsigned long)want_seed, (unsigned long)want_sens);
-        return (fmi3Status)cf_fmu_refuse(k, CF_FMU_ERROR, k->log);
-    }
-    if ((nKnowns > 0 && knowns == NULL) || (nUnknowns > 0 && unknowns == NULL)
-        || (nSeed > 0 && seed == NULL) || (nSens > 0 && sens == NULL))
-        return (fmi3Status)cf_fmu_null_argument(k, call);
-    return (fmi3Status)cf_fmu_derivative_setup(k, call, unknowns, nUnknowns, knowns, nKnowns,
-                                               o, part);
+    snprintf(k->log, sizeof k->log, "%s: nSeed = %lu and nSensitivity = %lu, expected %lu "
+             "and %lu (every variable is a scalar)", call, (unsigned long)nSeed,
+             (unsigned long)nSens, (unsigned long)want_seed, (unsigned long)want_sens);
+    return (fmi3Status)cf_fmu_refuse(k, CF_FMU_ERROR, k->log);
 }
 
 /* sensitivity[i] = sum_j d unknown_i / d known_j seed[j] */
@@ -608,21 +547,13 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance,
                                         fmi3Float64 sensitivity[], size_t nSensitivity)
 {
     cf_FmuCore *k = CORE(instance);
-    const cf_Output *o = NULL;
-    double part[CF_FMU_N_VARS], dx;
-    size_t i;
-    fmi3Status st;
     if (instance == NULL)
         return fmi3Error;
-    st = derivative_setup(k, "fmi3GetDirectionalDerivative", unknowns, nUnknowns, knowns,
-                          nKnowns, seed, nSeed, sensitivity, nSensitivity, nKnowns, nUnknowns,
-                          &o, part);
-    if (st != fmi3OK)
-        return st;
-    dx = cf_fmu_mode_seed(k, knowns, nKnowns, seed);
-    for (i = 0; i < nUnknowns; i++)
-        sensitivity[i] = o == NULL ? (double)NAN : part[unknowns[i]] * dx;
-    return fmi3OK;
+    if (nSeed != nKnowns || nSensitivity != nUnknowns)
+        return counts_refused(k, "fmi3GetDirectionalDerivative", nSeed, nSensitivity, nKnowns,
+                              nUnknowns);
+    return (fmi3Status)cf_fmu_directional(k, "fmi3GetDirectionalDerivative", unknowns,
+                                          nUnknowns, knowns, nKnowns, seed, sensitivity);
 }
 
 /* sensitivity[j] = sum_i seed[i] d unknown_i / d known_j */
@@ -631,17 +562,22 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
                                     size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
                                     fmi3Float64 sensitivity[], size_t nSensitivity)
 {
+    const char *call = "fmi3GetAdjointDerivative";
     cf_FmuCore *k = CORE(instance);
     const cf_Output *o = NULL;
     double part[CF_FMU_N_VARS], dual = 0.0;
     size_t i;
-    fmi3Status st;
+    int st;
     if (instance == NULL)
         return fmi3Error;
-    st = derivative_setup(k, "fmi3GetAdjointDerivative", unknowns, nUnknowns, knowns, nKnowns,
-                          seed, nSeed, sensitivity, nSensitivity, nUnknowns, nKnowns, &o, part);
-    if (st != fmi3OK)
-        return st;
+    if (nSeed != nUnknowns || nSensitivity != nKnowns)
+        return counts_refused(k, call, nSeed, nSensitivity, nUnknowns, nKnowns);
+    if ((nKnowns > 0 && (knowns == NULL || sensitivity == NULL))
+        || (nUnknowns > 0 && (unknowns == NULL || seed == NULL)))
+        return (fmi3Status)cf_fmu_null_argument(k, call);
+    st = cf_fmu_derivative_setup(k, call, unknowns, nUnknowns, knowns, nKnowns, &o, part);
+    if (st != CF_FMU_OK)
+        return (fmi3Status)st;
     if (o != NULL)
         for (i = 0; i < nUnknowns; i++)
             dual += seed[i] * part[unknowns[i]];
@@ -652,15 +588,6 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
 }
 
 /* --- Model Exchange: no continuous states, two event indicators (fmu_common.c) ------------------ */
-fmi3Status fmi3EnterEventMode(fmi3Instance instance)
-{
-    if (instance == NULL)
-        return fmi3Error;
-    if (cf_fmu_me_only(CORE(instance), "fmi3EnterEventMode", -1) != CF_FMU_OK)
-        return fmi3Error;
-    CORE(instance)->event_mode = 1;
-    return fmi3OK;
-}
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation,
@@ -688,77 +615,10 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     return fmi3OK;
 }
 
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
-{
-    if (instance == NULL)
-        return fmi3Error;
-    if (cf_fmu_me_only(CORE(instance), "fmi3EnterContinuousTimeMode", 1) != CF_FMU_OK)
-        return fmi3Error;
-    CORE(instance)->event_mode = 0;
-    return fmi3OK;
-}
-
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
-                                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi3Boolean *enterEventMode,
-                                       fmi3Boolean *terminateSimulation)
-{
-    (void)noSetFMUStatePriorToCurrentPoint;
-    if (instance == NULL)
-        return fmi3Error;
-    if (enterEventMode == NULL || terminateSimulation == NULL)
-        return (fmi3Status)cf_fmu_null_argument(CORE(instance), "fmi3CompletedIntegratorStep");
-    if (cf_fmu_me_only(CORE(instance), "fmi3CompletedIntegratorStep", 0) != CF_FMU_OK)
-        return fmi3Error;
-    *enterEventMode = fmi3False;
-    *terminateSimulation = fmi3False;
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
-{
-    if (instance == NULL)
-        return fmi3Error;
-    if (!CORE(instance)->me)
-        return not_provided(instance, "fmi3SetTime refused: the instance is Co-Simulation");
-    CORE(instance)->time = time;   /* the quasi-static law does not depend on time */
-    return fmi3OK;
-}
-
-static fmi3Status no_states(fmi3Instance instance, const char *call, size_t nx)
-{
-    return instance ? (fmi3Status)cf_fmu_no_states(CORE(instance), call, nx) : fmi3Error;
-}
-
-fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx)
-{
-    (void)x;
-    return no_states(instance, "fmi3SetContinuousStates", nx);
-}
-
-fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[], size_t nx)
-{
-    (void)dx;
-    return no_states(instance, "fmi3GetContinuousStateDerivatives", nx);
-}
-
-fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx)
-{
-    (void)x;
-    return no_states(instance, "fmi3GetContinuousStates", nx);
-}
-
-fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
-                                             size_t nx)
-{
-    (void)nominals;
-    return no_states(instance, "fmi3GetNominalsOfContinuousStates", nx);
-}
-
 /* the number of continuous states (0) or of event indicators (2) */
 static fmi3Status count_of(fmi3Instance instance, const char *call, size_t *n, size_t count)
 {
-    fmi3Status s = no_states(instance, call, 0);
+    fmi3Status s = instance ? (fmi3Status)cf_fmu_no_states(CORE(instance), call, 0) : fmi3Error;
     if (s != fmi3OK)
         return s;
     if (n == NULL)
@@ -784,38 +644,7 @@ fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 z[], size_t
     return (fmi3Status)cf_fmu_event_indicators(CORE(instance), "fmi3GetEventIndicators", z, ni);
 }
 
-/* --- FMU states: in memory and serialized (fmu_common.c) ------------------------------------------ */
-fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *state)
-{
-    return instance ? (fmi3Status)cf_fmu_get_state(CORE(instance), state) : fmi3Error;
-}
-
-fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state)
-{
-    return instance ? (fmi3Status)cf_fmu_set_state(CORE(instance), state) : fmi3Error;
-}
-
-fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *state)
-{
-    return instance ? (fmi3Status)cf_fmu_free_state(CORE(instance), state) : fmi3Error;
-}
-
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t *size)
-{
-    return instance ? (fmi3Status)cf_fmu_serialized_size(CORE(instance), state, size)
-                    : fmi3Error;
-}
-
-fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[],
-                                 size_t size)
-{
-    return instance ? (fmi3Status)cf_fmu_serialize(CORE(instance), state, bytes, size)
-                    : fmi3Error;
-}
-
-fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size,
-                                   fmi3FMUState *state)
-{
-    return instance ? (fmi3Status)cf_fmu_deserialize(CORE(instance), bytes, size, state)
-                    : fmi3Error;
-}
+/* --- FMU states (in memory and serialized) and fmiXCompletedIntegratorStep: fmu_common.h's list */
+#define FORWARD(s2, s3, fn, params, args) CF_FMU_ENTRY(fmi3##s3, fmi3Status, fmi3Instance, fmi3Error, fn, params, args)
+CF_FMU_FORWARDED_CALLS(FORWARD, fmi3Byte, fmi3Boolean, fmi3Float64)
+#undef FORWARD

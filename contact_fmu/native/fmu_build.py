@@ -31,7 +31,7 @@ from contact_fmu.native import build as core_build
 #: Default model name and FMI model identifier (the pythonfmu FMU's is ``ContactFMU``).
 DEFAULT_NAME = "ContactFMUNative"
 #: The FMI layer's sources, beside the core's.
-FMI_SOURCES = ("fmi2.c",)
+FMI_SOURCES = ("fmi2.c", "fmu_common.c")   # fmu_common.c: what fmi3.c shares
 #: Link flags: only the fmi2* functions exported, libgcc static, no build-specific section.
 LINK_FLAGS = ("-fPIC", "-shared", "-fvisibility=hidden", "-static-libgcc", "-s",
               "-Wl,--build-id=none")

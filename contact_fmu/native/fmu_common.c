@@ -118,6 +118,20 @@ void cf_fmu_set_defaults(cf_FmuCore *c)
     c->h_last = 0.0;
 }
 
+int cf_fmu_reset(cf_FmuCore *c)
+{
+    cf_fmu_set_defaults(c);
+    return CF_FMU_OK;
+}
+
+int cf_fmu_set_debug_logging(cf_FmuCore *c, int on, size_t n, const char *const categories[])
+{
+    (void)n;
+    (void)categories;
+    c->logging = on ? 1 : 0;
+    return CF_FMU_OK;
+}
+
 int cf_fmu_init(cf_FmuCore *c, const cf_FmuHost *host, const char *name, int me, int logging)
 {
     size_t n = strlen(name) + 1;
@@ -292,6 +306,19 @@ int cf_fmu_enter_initialization(cf_FmuCore *c)
         return refusef(c, CF_FMU_ERROR, "%sEnterInitializationMode refused: the instance is "
                        "already initialized (%sReset starts afresh)%s", f, f, "");
     c->phase = CF_PHASE_INIT;
+    return CF_FMU_OK;
+}
+
+int cf_fmu_experiment(cf_FmuCore *c, int tolerance_defined, double tolerance, double start,
+                      int stop_defined, double stop)
+{
+    (void)tolerance_defined;
+    (void)tolerance;
+    (void)stop_defined;
+    (void)stop;
+    c->time = start;
+    c->t_end = isfinite(start) ? start : -INF_D;
+    c->h_last = 0.0;
     return CF_FMU_OK;
 }
 
@@ -474,22 +501,29 @@ int cf_fmu_get_integers(cf_FmuCore *c, const char *call, const char *type, const
     return CF_FMU_OK;
 }
 
-int cf_fmu_check_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr)
+int cf_fmu_get_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                        void *value, cf_StoreBoolean store)
 {
     size_t i;
+    int v, s;
+    if (nvr == 0)
+        return CF_FMU_OK;
+    if (vr == NULL || value == NULL)
+        return cf_fmu_null_argument(c, call);
     for (i = 0; i < nvr; i++)
         if (vr[i] != CF_VR_JKR && vr[i] != CF_VR_IN_CONTACT && vr[i] != CF_VR_SMALL_STRAIN)
             return cf_fmu_bad_reference(c, call, vr[i], "a Boolean variable");
-    return CF_FMU_OK;
-}
-
-int cf_fmu_boolean(cf_FmuCore *c, cf_VR vr, int *value)
-{
-    if (vr == CF_VR_JKR) {
-        *value = c->jkr != 0;
-        return CF_FMU_OK;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] == CF_VR_JKR) {
+            v = c->jkr != 0;
+        } else {
+            s = discrete(c, vr[i], &v);
+            if (s != CF_FMU_OK)
+                return s;
+        }
+        store(value, i, v != 0);
     }
-    return discrete(c, vr, value);
+    return CF_FMU_OK;
 }
 
 int cf_fmu_get_strings(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
@@ -539,24 +573,40 @@ int cf_fmu_set_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
     return CF_FMU_OK;
 }
 
-int cf_fmu_check_boolean(cf_FmuCore *c, const char *call, cf_VR vr, int value, int *jkr)
+int cf_fmu_set_integers(cf_FmuCore *c, const char *call, const char *type, const cf_VR vr[],
+                        size_t nvr, const void *value)
 {
-    int s;
-    if (vr != CF_VR_JKR)
-        return cf_fmu_bad_reference(c, call, vr, "a Boolean variable that can be set");
-    s = check_parameter(c, "jkr_fast_path", (value != 0) == (c->jkr != 0));
-    if (s != CF_FMU_OK)
-        return s;
-    *jkr = value != 0;
-    return CF_FMU_OK;
+    char what[48];
+    if (nvr == 0)
+        return CF_FMU_OK;
+    if (vr == NULL || value == NULL)
+        return cf_fmu_null_argument(c, call);
+    snprintf(what, sizeof what, "an %s variable that can be set", type);
+    return cf_fmu_bad_reference(c, call, vr[0], what);
 }
 
-void cf_fmu_set_jkr(cf_FmuCore *c, int jkr)
+int cf_fmu_set_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                        const void *value, cf_LoadBoolean load)
 {
-    if (jkr != c->jkr) {
-        c->jkr = jkr;
+    size_t i;
+    int v = c->jkr, s;
+    if (nvr == 0)
+        return CF_FMU_OK;
+    if (vr == NULL || value == NULL)
+        return cf_fmu_null_argument(c, call);
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] != CF_VR_JKR)
+            return cf_fmu_bad_reference(c, call, vr[i], "a Boolean variable that can be set");
+        s = check_parameter(c, "jkr_fast_path", (load(value, i) != 0) == (c->jkr != 0));
+        if (s != CF_FMU_OK)
+            return s;
+        v = load(value, i) != 0;
+    }
+    if (v != c->jkr) {
+        c->jkr = v;
         forget_law(c);
     }
+    return CF_FMU_OK;
 }
 
 int cf_fmu_set_strings(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
@@ -698,6 +748,25 @@ double cf_fmu_mode_seed(const cf_FmuCore *c, const cf_VR knowns[], size_t nk,
     return dx;
 }
 
+int cf_fmu_directional(cf_FmuCore *c, const char *call, const cf_VR unknowns[], size_t nu,
+                       const cf_VR knowns[], size_t nk, const double seed[], double sens[])
+{
+    const cf_Output *o = NULL;
+    double part[CF_FMU_N_VARS], dx;
+    size_t i;
+    int s;
+    if ((nk > 0 && (knowns == NULL || seed == NULL))
+        || (nu > 0 && (unknowns == NULL || sens == NULL)))
+        return cf_fmu_null_argument(c, call);
+    s = cf_fmu_derivative_setup(c, call, unknowns, nu, knowns, nk, &o, part);
+    if (s != CF_FMU_OK)
+        return s;
+    dx = cf_fmu_mode_seed(c, knowns, nk, seed);
+    for (i = 0; i < nu; i++)
+        sens[i] = o == NULL ? NAN_D : part[unknowns[i]] * dx;
+    return CF_FMU_OK;
+}
+
 /* --- Model Exchange: no continuous states, two event indicators ---------------------------------
  * The law's state changes only at events.  Out of contact the indicator is -X (the jump-in
  * at X >= 0; W = 0: contact at X > 0); in contact X - X_end (the branch end's input, u^2 of
@@ -722,6 +791,55 @@ int cf_fmu_me_only(cf_FmuCore *c, const char *call, int event_mode)
                  : event_mode ? "only in Event Mode" : "only in Continuous-Time Mode");
         return cf_fmu_refuse(c, CF_FMU_ERROR, c->log);
     }
+    return CF_FMU_OK;
+}
+
+int cf_fmu_enter_event_mode(cf_FmuCore *c)
+{
+    char call[40];
+    int s;
+    snprintf(call, sizeof call, "%sEnterEventMode", c->host->fmi);
+    s = cf_fmu_me_only(c, call, -1);
+    if (s == CF_FMU_OK)
+        c->event_mode = 1;
+    return s;
+}
+
+int cf_fmu_enter_continuous_time_mode(cf_FmuCore *c)
+{
+    char call[40];
+    int s;
+    snprintf(call, sizeof call, "%sEnterContinuousTimeMode", c->host->fmi);
+    s = cf_fmu_me_only(c, call, 1);
+    if (s == CF_FMU_OK)
+        c->event_mode = 0;
+    return s;
+}
+
+int cf_fmu_completed_integrator_step(cf_FmuCore *c, int no_set_state_prior,
+                                     void *enter_event_mode, void *terminate,
+                                     cf_StoreBoolean store)
+{
+    char call[40];
+    int s;
+    (void)no_set_state_prior;       /* no FMU state is kept for the importer's sake */
+    snprintf(call, sizeof call, "%sCompletedIntegratorStep", c->host->fmi);
+    if (enter_event_mode == NULL || terminate == NULL)
+        return cf_fmu_null_argument(c, call);
+    s = cf_fmu_me_only(c, call, 0);
+    if (s == CF_FMU_OK) {
+        store(enter_event_mode, 0, 0);
+        store(terminate, 0, 0);
+    }
+    return s;
+}
+
+int cf_fmu_set_time(cf_FmuCore *c, double time)
+{
+    if (!c->me)
+        return refusef(c, CF_FMU_ERROR, "%sSetTime refused: the instance is Co-Simulation%s%s",
+                       c->host->fmi, "", "");
+    c->time = time;   /* the quasi-static law does not depend on time */
     return CF_FMU_OK;
 }
 
@@ -757,6 +875,39 @@ int cf_fmu_no_states(cf_FmuCore *c, const char *call, size_t nx)
         return cf_fmu_refuse(c, CF_FMU_ERROR, c->log);
     }
     return CF_FMU_OK;
+}
+
+/* the calls on continuous states: the call's name in the layer's version, then no_states */
+static int no_states_named(cf_FmuCore *c, const char *suffix, size_t nx)
+{
+    char call[48];
+    snprintf(call, sizeof call, "%s%s", c->host->fmi, suffix);
+    return cf_fmu_no_states(c, call, nx);
+}
+
+int cf_fmu_set_continuous_states(cf_FmuCore *c, const double x[], size_t nx)
+{
+    (void)x;
+    return no_states_named(c, "SetContinuousStates", nx);
+}
+
+int cf_fmu_get_derivatives(cf_FmuCore *c, double dx[], size_t nx)
+{
+    (void)dx;
+    return no_states_named(c, c->host->fmi3_variables ? "GetContinuousStateDerivatives"
+                                                       : "GetDerivatives", nx);
+}
+
+int cf_fmu_get_continuous_states(cf_FmuCore *c, double x[], size_t nx)
+{
+    (void)x;
+    return no_states_named(c, "GetContinuousStates", nx);
+}
+
+int cf_fmu_get_nominals(cf_FmuCore *c, double nominals[], size_t nx)
+{
+    (void)nominals;
+    return no_states_named(c, "GetNominalsOfContinuousStates", nx);
 }
 
 /* The event indicator from the committed state and the input set now (see above). */
@@ -1120,7 +1271,8 @@ static int restore_into(cf_FmuCore *c, const unsigned char *b, size_t size, Stat
         memcpy(in->control, b + SER_CONTROL + 4, n);
         in->control[n] = '\0';
     }
-    if (strlen(cf_fmu_control_text(in)) != n || memcmp(cf_fmu_control_text(in), b + SER_CONTROL + 4, n) != 0) {
+    if (strlen(cf_fmu_control_text(in)) != n
+        || memcmp(cf_fmu_control_text(in), b + SER_CONTROL + 4, n) != 0) {
         snprintf(c->log, sizeof c->log, "%s refused: its control text is not this FMU's fixed "
                  "control ('%s'); nothing was changed", c->host->deserialize_call,
                  cf_fmu_control_text(in));

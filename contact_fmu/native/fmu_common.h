@@ -111,7 +111,10 @@ typedef struct cf_FmuCore {
  * allocated: CF_FMU_OK, or CF_FMU_ERROR (no memory; everything released). */
 int cf_fmu_init(cf_FmuCore *c, const cf_FmuHost *host, const char *name, int me, int logging);
 void cf_fmu_free(cf_FmuCore *c);          /* releases what cf_fmu_init and the calls allocated */
-void cf_fmu_set_defaults(cf_FmuCore *c);  /* the start values, Instantiated (fmiXReset) */
+void cf_fmu_set_defaults(cf_FmuCore *c);  /* the start values, Instantiated */
+int cf_fmu_reset(cf_FmuCore *c);          /* fmiXReset: the same, CF_FMU_OK */
+/* fmiXSetDebugLogging: logging on or off (the categories are not filtered) */
+int cf_fmu_set_debug_logging(cf_FmuCore *c, int on, size_t n, const char *const categories[]);
 void cf_fmu_log(const cf_FmuCore *c, int status, const char *category, const char *text);
 int cf_fmu_refuse(cf_FmuCore *c, int status, const char *text);   /* logged, returns status */
 int cf_fmu_null_argument(cf_FmuCore *c, const char *call);
@@ -126,6 +129,10 @@ int cf_fmu_response(cf_FmuCore *c, const cf_Output **out);
 
 /* --- initialization and the steps ------------------------------------------------------------ */
 int cf_fmu_enter_initialization(cf_FmuCore *c);
+/* the experiment (fmi2SetupExperiment, fmi3EnterInitializationMode): the clock starts at
+ * start (the quasi-static law needs no tolerance and no stop time) */
+int cf_fmu_experiment(cf_FmuCore *c, int tolerance_defined, double tolerance, double start,
+                      int stop_defined, double stop);
 int cf_fmu_exit_initialization(cf_FmuCore *c);
 int cf_fmu_terminate(cf_FmuCore *c);
 /* fmiXDoStep from t over h: CF_FMU_DISCARD (nothing changed) for a step that may be retried */
@@ -136,16 +143,20 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
                      double value[]);
 int cf_fmu_get_integers(cf_FmuCore *c, const char *call, const char *type, const cf_VR vr[],
                         size_t nvr, int value[]);
-/* Booleans: the references checked, then each value (0/1) read by cf_fmu_boolean */
-int cf_fmu_check_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr);
-int cf_fmu_boolean(cf_FmuCore *c, cf_VR vr, int *value);
+/* Booleans through the layer's own type (fmi2Boolean int, fmi3Boolean bool): store puts
+ * value v (0/1) at index i of the layer's array, load reads index i as 0/1 */
+typedef void (*cf_StoreBoolean)(void *values, size_t i, int v);
+typedef int (*cf_LoadBoolean)(const void *values, size_t i);
+int cf_fmu_get_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                        void *value, cf_StoreBoolean store);
 int cf_fmu_get_strings(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
                        const char *value[]);
 int cf_fmu_set_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
                      const double value[]);
-/* a Boolean set: each (vr, value) checked into *jkr (start it at c->jkr), then applied */
-int cf_fmu_check_boolean(cf_FmuCore *c, const char *call, cf_VR vr, int value, int *jkr);
-void cf_fmu_set_jkr(cf_FmuCore *c, int jkr);
+int cf_fmu_set_integers(cf_FmuCore *c, const char *call, const char *type, const cf_VR vr[],
+                        size_t nvr, const void *value);      /* none can be set */
+int cf_fmu_set_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
+                        const void *value, cf_LoadBoolean load);
 int cf_fmu_set_strings(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
                        const char *const value[]);
 
@@ -158,11 +169,27 @@ int cf_fmu_derivative_setup(cf_FmuCore *c, const char *call, const cf_VR unknown
 /* the seed of the mode's input among the knowns (the other inputs do not enter) */
 double cf_fmu_mode_seed(const cf_FmuCore *c, const cf_VR knowns[], size_t nk,
                         const double seed[]);
+/* sens[i] = sum_j d unknown_i / d known_j seed[j] (NaN without a response) */
+int cf_fmu_directional(cf_FmuCore *c, const char *call, const cf_VR unknowns[], size_t nu,
+                       const cf_VR knowns[], size_t nk, const double seed[], double sens[]);
 
 /* --- Model Exchange ---------------------------------------------------------------------------- */
 int cf_fmu_me_only(cf_FmuCore *c, const char *call, int event_mode);
+int cf_fmu_enter_event_mode(cf_FmuCore *c);
+int cf_fmu_enter_continuous_time_mode(cf_FmuCore *c);
+/* fmiXCompletedIntegratorStep: the checks, then both outputs false (through store) */
+int cf_fmu_completed_integrator_step(cf_FmuCore *c, int no_set_state_prior,
+                                     void *enter_event_mode, void *terminate,
+                                     cf_StoreBoolean store);
+int cf_fmu_set_time(cf_FmuCore *c, double time);
 int cf_fmu_update(cf_FmuCore *c);         /* the discrete update (fmi2NewDiscreteStates ...) */
 int cf_fmu_no_states(cf_FmuCore *c, const char *call, size_t nx);
+/* the calls on continuous states, which the model has none of: refused unless Model
+ * Exchange and nx = 0 */
+int cf_fmu_set_continuous_states(cf_FmuCore *c, const double x[], size_t nx);
+int cf_fmu_get_derivatives(cf_FmuCore *c, double dx[], size_t nx);
+int cf_fmu_get_continuous_states(cf_FmuCore *c, double x[], size_t nx);
+int cf_fmu_get_nominals(cf_FmuCore *c, double nominals[], size_t nx);
 int cf_fmu_indicator(cf_FmuCore *c, double *z);           /* the contact state's */
 int cf_fmu_strain_indicator(cf_FmuCore *c, double *z);    /* small_strain_ok's */
 /* fmiXGetEventIndicators: the checks (ME, ni = CF_FMU_N_INDICATORS, z) and both values */
@@ -176,5 +203,59 @@ int cf_fmu_free_state(cf_FmuCore *c, void **state);
 int cf_fmu_serialized_size(cf_FmuCore *c, const void *state, size_t *size);
 int cf_fmu_serialize(cf_FmuCore *c, const void *state, unsigned char *bytes, size_t size);
 int cf_fmu_deserialize(cf_FmuCore *c, const unsigned char *bytes, size_t size, void **state);
+
+/* --- the entry points both versions forward to the core ---------------------------------------
+ * Each layer expands these lists with its own types (fmi2.c, fmi3.c), so that what the two
+ * forward alike is listed once.  CF_FMU_ENTRY makes one such entry point: NAME(INSTANCE
+ * instance, params...) returning fn(core, args...) as STATUS, or ERROR for a NULL instance
+ * (the core is the instance's first member); CF_FMU_ENTRY0 the same without parameters. */
+#define CF_FMU_UNPAREN(...) __VA_ARGS__
+#define CF_FMU_ENTRY(NAME, STATUS, INSTANCE, ERROR, fn, params, args)                        \
+    STATUS NAME(INSTANCE instance, CF_FMU_UNPAREN params)                                   \
+    { return instance ? (STATUS)fn((cf_FmuCore *)instance, CF_FMU_UNPAREN args) : ERROR; }
+#define CF_FMU_ENTRY0(NAME, STATUS, INSTANCE, ERROR, fn)                                    \
+    STATUS NAME(INSTANCE instance)                                                          \
+    { return instance ? (STATUS)fn((cf_FmuCore *)instance) : ERROR; }
+
+/*  X(suffix, core function): the calls whose one argument is
+ * the instance (fmi2<suffix>, fmi3<suffix>). */
+#define CF_FMU_INSTANCE_CALLS(X)                                                            \
+    X(ExitInitializationMode, cf_fmu_exit_initialization)                                   \
+    X(Terminate, cf_fmu_terminate)                                                          \
+    X(Reset, cf_fmu_reset)                                                                  \
+    X(EnterEventMode, cf_fmu_enter_event_mode)                                              \
+    X(EnterContinuousTimeMode, cf_fmu_enter_continuous_time_mode)
+
+/* X(FMI 2.0 suffix, FMI 3.0 suffix, core function, (parameters after the instance),
+ * (arguments after the core)): the calls with more arguments whose parameters are alike in
+ * both versions; BYTE, BOOL and REAL are the layer's byte, Boolean and real types (fmi2Byte,
+ * fmi3Byte; fmi2Boolean, fmi3Boolean; fmi2Real, fmi3Float64) and store_boolean its
+ * cf_StoreBoolean; the FMU states are void pointers in both versions. */
+#define CF_FMU_FORWARDED_CALLS(X, BYTE, BOOL, REAL)                                         \
+    X(SetTime, SetTime, cf_fmu_set_time, (REAL time), (time))                              \
+    X(SetContinuousStates, SetContinuousStates, cf_fmu_set_continuous_states,              \
+      (const REAL x[], size_t nx), (x, nx))                                                \
+    X(GetDerivatives, GetContinuousStateDerivatives, cf_fmu_get_derivatives,               \
+      (REAL dx[], size_t nx), (dx, nx))                                                    \
+    X(GetContinuousStates, GetContinuousStates, cf_fmu_get_continuous_states,              \
+      (REAL x[], size_t nx), (x, nx))                                                      \
+    X(GetNominalsOfContinuousStates, GetNominalsOfContinuousStates, cf_fmu_get_nominals,   \
+      (REAL nominals[], size_t nx), (nominals, nx))                                        \
+    X(SetDebugLogging, SetDebugLogging, cf_fmu_set_debug_logging,                          \
+      (BOOL logging_on, size_t n_categories, const char *const categories[]),             \
+      (logging_on, n_categories, categories))                                              \
+    X(CompletedIntegratorStep, CompletedIntegratorStep, cf_fmu_completed_integrator_step,   \
+      (BOOL no_set_state_prior, BOOL *enter_event_mode, BOOL *terminate_simulation),       \
+      (no_set_state_prior, enter_event_mode, terminate_simulation, store_boolean))         \
+    X(GetFMUstate, GetFMUState, cf_fmu_get_state, (void **state), (state))                 \
+    X(SetFMUstate, SetFMUState, cf_fmu_set_state, (void *state), (state))                  \
+    X(FreeFMUstate, FreeFMUState, cf_fmu_free_state, (void **state), (state))              \
+    X(SerializedFMUstateSize, SerializedFMUStateSize, cf_fmu_serialized_size,              \
+      (void *state, size_t *size), (state, size))                                          \
+    X(SerializeFMUstate, SerializeFMUState, cf_fmu_serialize,                              \
+      (void *state, BYTE bytes[], size_t size), (state, (unsigned char *)bytes, size))     \
+    X(DeSerializeFMUstate, DeserializeFMUState, cf_fmu_deserialize,                        \
+      (const BYTE bytes[], size_t size, void **state),                                     \
+      ((const unsigned char *)bytes, size, state))
 
 #endif
