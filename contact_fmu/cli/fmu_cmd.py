@@ -22,6 +22,11 @@ def register(subparsers) -> None:
     p.add_argument("--native", action="store_true",
                    help="build the native FMU instead: the law compiled in C with the system "
                    "C compiler, no Python inside (needs cc, gcc or clang)")
+    p.add_argument("--platforms", default=None, metavar="all|LIST",
+                   help="with --native: cross-compile with zig (pip install "
+                   "'contact_fmu[native]') for 'all' platforms (linux64, win64, darwin64, "
+                   "aarch64-linux) or a comma-separated list of them, instead of this "
+                   "platform with the system C compiler")
     p.set_defaults(func=_run)
 
 
@@ -31,14 +36,21 @@ def _run(args: argparse.Namespace) -> int:
 
         from ..native.build import NoCompilerError
         from ..native.fmu_build import DEFAULT_NAME, build_native_fmu
+        platforms = args.platforms
+        if platforms is not None and platforms != "all":
+            platforms = [p.strip() for p in platforms.split(",") if p.strip()]
         try:
             path = build_native_fmu(args.output,
-                                    name=DEFAULT_NAME if args.name is None else args.name)
+                                    name=DEFAULT_NAME if args.name is None else args.name,
+                                    platforms=platforms)
         except NoCompilerError as exc:
             print(f"contact-fmu build --native: {exc}", file=sys.stderr)
             return 2
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB, native)")
         return 0
+    if args.platforms is not None:
+        raise ValueError("--platforms needs --native (the pythonfmu FMU is built for this "
+                         "platform only)")
     from ..fmu.build import build_fmu
 
     path = build_fmu(args.output, name="ContactFMU" if args.name is None else args.name)

@@ -34,8 +34,10 @@
 #include "fmi2Functions.h"
 #include "machine.h"
 
+/* The GUID: -DCF_GUID="{...}" in the project's builds, else the source FMU's generated
+ * header (fmu_build.write_sources), so that an importer compiles sources/ as listed. */
 #ifndef CF_GUID
-#error "CF_GUID must be defined by the build (contact_fmu/native/fmu_build.py)"
+#include "cf_guid.h"
 #endif
 
 #define N_VARS 21

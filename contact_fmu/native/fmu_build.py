@@ -19,14 +19,17 @@ import hashlib
 import os
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import Sequence
 from xml.etree import ElementTree as ET
 
 from contact_fmu.native import build as core_build
+from contact_fmu.native import gen_tables
 
 #: Default model name and FMI model identifier (the pythonfmu FMU's is ``ContactFMU``).
 DEFAULT_NAME = "ContactFMUNative"
@@ -103,14 +106,15 @@ def model_description(name: str, guid: str, version: str) -> bytes:
         "variableNamingConvention": "flat", "numberOfEventIndicators": "1"})
     # Model Exchange: no continuous states, one event indicator (fmi2.c); the jump is taken
     # in fmi2NewDiscreteStates.
-    ET.SubElement(root, "ModelExchange", {
+    me = ET.SubElement(root, "ModelExchange", {
         "modelIdentifier": name, "needsExecutionTool": "false",
         "completedIntegratorStepNotNeeded": "true",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false",
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
         "providesDirectionalDerivative": "true"})
-    ET.SubElement(root, "CoSimulation", {
+    _add_source_listing(me)      # sources/ (the source FMU): the FMI 2.0 listing
+    cs = ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": name, "needsExecutionTool": "false",
         "canHandleVariableCommunicationStepSize": "true",
         "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0",
@@ -118,6 +122,7 @@ def model_description(name: str, guid: str, version: str) -> bytes:
         "canNotUseMemoryManagementFunctions": "false",
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "false",
         "providesDirectionalDerivative": "true"})
+    _add_source_listing(cs)
     units = ET.SubElement(root, "UnitDefinitions")
     for unit, exponents in py_build.UNITS.items():
         u = ET.SubElement(units, "Unit", name=unit)
@@ -216,16 +221,68 @@ partials are analytic.</li>
 """
 
 
-def documentation(model_desc: bytes, icon: bytes, tag: str) -> bytes:
+#: Per binaries folder: what the binary is for, and where the project's tests run it
+#: (tests/test_native_platforms.py; the default build's binary: tests/test_native_fmu.py).
+PLATFORM_NOTES = {
+    "linux64": ("x86-64 Linux, glibc 2.17 or later",
+                "run: fmpy (Co-Simulation and Model Exchange) and the project's C host, "
+                "on x86-64 Debian 12"),
+    "win64": ("x86-64 Windows 10 or later (the Universal C runtime)",
+              "run: the project's C host (Co-Simulation and Model Exchange), built for "
+              "Windows with zig, under Wine 8 on x86-64 Linux"),
+    "darwin64": ("macOS: one universal binary, x86-64 (10.13 or later) and arm64 (11 or "
+                 "later)",
+                 "not run (no macOS here): both architectures and the exported fmi2* "
+                 "functions checked"),
+    "aarch64-linux": ("ARM64 Linux, glibc 2.17 or later (FMI 2.0 names no folder for it: "
+                      "FMI 3.0's platform tuple)",
+                      "run: the project's C host (Co-Simulation and Model Exchange) under "
+                      "qemu-aarch64, with Debian 12's arm64 glibc"),
+}
+
+
+def platform_table_html(platforms: Sequence[str], cross: bool = True) -> str:
+    """The documentation page's table of this FMU's binaries and its sources: platform,
+    FMI version, interfaces, and where the project's tests run it."""
+    from html import escape
+
+    rows = []
+    for p in platforms:
+        what, where = PLATFORM_NOTES.get(p, (p, "not run"))
+        if not cross:
+            what = f"this build machine's platform, built with its C compiler ({p})"
+            where = "run: fmpy and the project's C host, on the build machine's platform"
+        rows.append((f"binaries/{p}", what, where))
+    rows.append(("sources/", "any platform with a C99 compiler: the files listed in the "
+                 "model description and sources/buildDescription.xml, with its "
+                 "compilerOptions, against the FMI 2.0 headers, linking libm",
+                 "compiled with cc from the description alone, and with fmpy's "
+                 "build_platform_binary; run: fmpy, the same outputs as the binary"))
+    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td><td>2.0</td>"
+                   f"<td>Co-Simulation, Model Exchange</td><td>{escape(c)}</td></tr>\n"
+                   for a, b, c in rows)
+    return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
+            "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
+            "<th>tested</th></tr>\n" + body + "</table>\n"
+            "<p>On win64 and aarch64-linux the outputs are those of linux64 bit for bit "
+            "on the project's fuzz walks, or within the bound stated in the project's "
+            "docs/native.md.</p>\n")
+
+
+def documentation(model_desc: bytes, icon: bytes, tag: str,
+                  platforms: Sequence[str] | None = None) -> bytes:
     """The pythonfmu build's documentation page, its pythonfmu-specific sections (bad calls,
-    limitations) replaced by the native FMU's."""
+    limitations) replaced by the native FMU's, and the table of the binaries in this FMU
+    (``platforms``: its binaries folders; default this platform's)."""
     from contact_fmu.fmu import build as py_build
 
     page = py_build.documentation_html(model_desc, icon, tag).decode("utf-8")
     start, end = page.find('<h2 id="bad-calls">'), page.find('<h2 id="reference">')
     if start < 0 or end < start:
         raise NativeBuildError("the documentation page has no bad-calls ... reference sections")
-    page = page[:start] + _NATIVE_SECTIONS + page[end:]
+    page = page[:start] + _NATIVE_SECTIONS + (
+        platform_table_html(platforms) if platforms else
+        platform_table_html((platform_folder(),), cross=False)) + page[end:]
     what = "as an FMI 2.0 co-simulation FMU."
     if what not in page:
         raise NativeBuildError("the documentation page no longer says what the FMU is")
@@ -241,14 +298,9 @@ def compile_binary(dest: Path, name: str, guid: str, *, cc: str | None = None,
     ``dest`` and compiled under their bare names, so that no path enters the binary)."""
     cc = cc or core_build.require_compiler()
     dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    core_build.generate_data(dest, table_path)
-    for src in core_build.NATIVE_DIR.iterdir():
-        if src.suffix in (".c", ".h"):
-            shutil.copyfile(src, dest / src.name)
-    sources = [*core_build.CORE_SOURCES, *FMI_SOURCES, "tables_data.c"]
+    sources = write_sources(dest, guid, table_path=table_path)
     out = name + _suffix()
-    args = [cc, *core_build.CFLAGS, *LINK_FLAGS, f"-DCF_GUID=\"{guid}\"", "-I.",
+    args = [cc, *core_build.CFLAGS, *LINK_FLAGS, "-I.",
             "-I", str(fmi_headers()), "-o", out, *sources, "-lm"]
     proc = subprocess.run(args, cwd=dest, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -293,7 +345,8 @@ def _entry(arcname: str) -> zipfile.ZipInfo:
 
 
 def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
-                     cc: str | None = None, table_path=None) -> Path:
+                     cc: str | None = None, table_path=None,
+                     platforms: Sequence[str] | str | None = None) -> Path:
     """Build the native FMU and return its path.
 
     Parameters
@@ -307,6 +360,12 @@ def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEF
         The C compiler; default ``$CC``, cc, gcc or clang (``NoCompilerError`` if none).
     table_path : path, optional
         The β-table file; default the package's.
+    platforms : "all" or binaries folder names of :data:`ZIG_TARGETS`, optional
+        Cross-compile with zig (the ``native`` extra) for these platforms instead of
+        compiling for this one with ``cc``.
+
+    Every build also writes ``sources/`` (:func:`write_sources`) with
+    ``buildDescription.xml``, listed in the model description: a source FMU.
     """
     from contact_fmu import __version__
     from contact_fmu.fmu import build as py_build
@@ -314,29 +373,211 @@ def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEF
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise NativeBuildError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* "
                                f"(got {name!r})")
-    cc = cc or core_build.require_compiler()
+    if platforms is not None:
+        platforms = list(ZIG_TARGETS) if platforms == "all" else list(platforms)
+        for p in platforms:
+            if p not in ZIG_TARGETS:
+                raise NativeBuildError(f"unknown platform {p!r}: one of "
+                                       f"{', '.join(ZIG_TARGETS)} or 'all'")
+        if not platforms:
+            raise NativeBuildError("no platform to build for")
+        tool = zig_version() + " ".join(t for p in platforms for t in ZIG_TARGETS[p]).encode()
+    else:
+        cc = cc or core_build.require_compiler()
+        tool = subprocess.run([cc, "--version"], capture_output=True).stdout
     out = py_build._output_path(output, name)
     with tempfile.TemporaryDirectory(prefix="contact_fmu_native_") as tmp:
         tmp = Path(tmp)
         data = core_build.generate_data(tmp / "probe", table_path).read_bytes()
         parts = [name.encode(), __version__.encode(), data,
-                 model_description(name, "", __version__),
-                 subprocess.run([cc, "--version"], capture_output=True).stdout]
+                 model_description(name, "", __version__), tool]
         parts += [p.read_bytes() for p in sorted(core_build.NATIVE_DIR.iterdir())
                   if p.suffix in (".c", ".h")]
         guid = _guid(parts)
-        binary = compile_binary(tmp / "build", name, guid, cc=cc, table_path=table_path)
+        if platforms is None:
+            binary = compile_binary(tmp / "build", name, guid, cc=cc, table_path=table_path)
+            binaries = [(platform_folder(), binary.name, binary.read_bytes())]
+        else:
+            binaries = [(p, name + target_suffix(ZIG_TARGETS[p][0]),
+                         compile_platform(tmp / p, name, guid, p, table_path=table_path))
+                        for p in platforms]
+        sources = tmp / "sources"
+        units = write_sources(sources, guid, table_path=table_path)
         md = model_description(name, guid, __version__)
         icon = py_build.render_icon()
-        docs = documentation(md, icon, guid.strip("{}")[:8])
+        docs = documentation(md, icon, guid.strip("{}")[:8], platforms)
         out.parent.mkdir(parents=True, exist_ok=True)
         partial = out.with_name(out.name + ".partial")
+        entries = [("modelDescription.xml", md)]
+        entries += [(f"binaries/{folder}/{file}", blob) for folder, file, blob in binaries]
+        entries += [(f"sources/{f}", (sources / f).read_bytes())
+                    for f in sorted({*units, *(p.name for p in sources.glob("*.h"))})]
+        entries += [(f"sources/{BUILD_DESCRIPTION}", build_description(name)),
+                    (py_build.DOCUMENTATION_FILE, docs), (py_build.ICON_FILE, icon)]
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-            for arcname, blob in (("modelDescription.xml", md),
-                                  (f"binaries/{platform_folder()}/{binary.name}",
-                                   binary.read_bytes()),
-                                  (py_build.DOCUMENTATION_FILE, docs),
-                                  (py_build.ICON_FILE, icon)):
+            for arcname, blob in entries:
                 z.writestr(_entry(arcname), blob)
         os.replace(partial, out)
     return out
+
+
+# --- the source FMU: sources/ ---------------------------------------------------------------------
+#: The generated header that carries the GUID into a build of ``sources/`` (fmi2.c includes
+#: it when the build does not define ``CF_GUID``).
+GUID_HEADER = "cf_guid.h"
+#: The FMI 3.0 build description beside the sources.
+BUILD_DESCRIPTION = "buildDescription.xml"
+#: The compiler options a build of ``sources/`` needs for the project's doubles: the core's
+#: flags without the warnings (C99, -O2, no FMA contraction, no fast math, pow a libm call).
+SOURCE_OPTIONS = tuple(f for f in core_build.CFLAGS if not f.startswith("-W") and f != "-pedantic")
+
+
+def translation_units(fmi_sources: Sequence[str] = FMI_SOURCES) -> list[str]:
+    """The C files of one binary, in link order: the core, the FMI layer, the table data."""
+    return [*core_build.CORE_SOURCES, *fmi_sources, gen_tables.DATA_FILE]
+
+
+def write_sources(dest: str | os.PathLike, guid: str, *, table_path=None,
+                  fmi_sources: Sequence[str] = FMI_SOURCES) -> list[str]:
+    """Write what a build of the FMU needs into the folder ``dest``: the core's and the FMI
+    layer's C files, every header of the core, the generated ``tables_data.c`` and
+    ``cf_guid.h``.  Returns the translation units (:func:`translation_units`), which
+    compile in ``dest`` against the FMI headers alone (``-I <fmi headers> -lm``).  The same
+    folder is the FMU's ``sources/`` and the build folder of every binary."""
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    core_build.generate_data(dest, table_path)
+    units = translation_units(fmi_sources)
+    for f in [u for u in units if u != gen_tables.DATA_FILE] + sorted(
+            p.name for p in core_build.NATIVE_DIR.glob("*.h")):
+        shutil.copyfile(core_build.NATIVE_DIR / f, dest / f)
+    (dest / GUID_HEADER).write_text(
+        "/* generated by contact_fmu.native.fmu_build -- do not edit */\n"
+        f"#define CF_GUID \"{guid}\"\n", encoding="ascii")
+    return units
+
+
+def build_description(name: str, fmi_sources: Sequence[str] = FMI_SOURCES) -> bytes:
+    """``sources/buildDescription.xml`` (FMI 3.0 schema): one configuration, C99, the
+    translation units, :data:`SOURCE_OPTIONS` and libm."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    conf = ET.SubElement(root, "BuildConfiguration", {
+        "modelIdentifier": name,
+        "description": "the contact law's C core and its FMI layer; compile every source "
+                       "file in this folder with the options given, against the FMI headers, "
+                       "into one shared library, and link libm"})
+    files = ET.SubElement(conf, "SourceFileSet", language="C99",
+                          compilerOptions=" ".join(SOURCE_OPTIONS))
+    for unit in translation_units(fmi_sources):
+        ET.SubElement(files, "SourceFile", name=unit)
+    ET.SubElement(files, "IncludeDirectory", name=".")
+    ET.SubElement(conf, "Library", name="m", description="the C math library (log, pow, "
+                  "exp, cos, acos, sqrt); part of the C library on Windows and macOS")
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
+def _add_source_listing(element: ET.Element, fmi_sources: Sequence[str] = FMI_SOURCES) -> None:
+    """The FMI 2.0 ``<SourceFiles>`` of a ModelExchange or CoSimulation element."""
+    listing = ET.SubElement(element, "SourceFiles")
+    for unit in translation_units(fmi_sources):
+        ET.SubElement(listing, "File", name=unit)
+
+
+# --- other platforms: zig cc ----------------------------------------------------------------------
+#: The binaries folders of ``--platforms all`` and the zig targets of each one's binary.
+#: linux64 is built for glibc 2.17 (2012) and the x86-64 baseline CPU.  FMI 2.0 has one
+#: macOS folder, so darwin64 holds a universal binary of both architectures (macOS 10.13+ on
+#: Intel, 11+ on Apple silicon).  FMI 2.0 names no ARM Linux folder: aarch64-linux is FMI
+#: 3.0's platform tuple.
+ZIG_TARGETS = {
+    "linux64": ("x86_64-linux-gnu.2.17",),
+    "win64": ("x86_64-windows-gnu",),
+    "darwin64": ("x86_64-macos.10.13", "aarch64-macos.11.0"),
+    "aarch64-linux": ("aarch64-linux-gnu.2.17",),
+}
+#: The pip extra that brings zig.
+NATIVE_EXTRA = "native"
+#: zig cc's link flags: a shared library exporting only the fmi* functions, stripped.
+ZIG_LINK_FLAGS = ("-shared", "-fvisibility=hidden", "-s", "-mcpu=baseline")
+
+
+def find_zig() -> list[str] | None:
+    """The command that runs zig (``python -m ziglang``), or None without the package."""
+    import importlib.util
+
+    if importlib.util.find_spec("ziglang") is None:
+        return None
+    return [sys.executable, "-m", "ziglang"]
+
+
+def zig_command() -> list[str]:
+    """:func:`find_zig`, or a one-line NativeBuildError naming the extra that brings zig."""
+    zig = find_zig()
+    if zig is None:
+        raise NativeBuildError(f"building for other platforms needs zig: pip install "
+                               f"'contact_fmu[{NATIVE_EXTRA}]' (the ziglang package)")
+    return zig
+
+
+def target_suffix(target: str) -> str:
+    """The shared-library suffix of a zig target."""
+    return ".dll" if "windows" in target else ".dylib" if "macos" in target else ".so"
+
+
+def compile_target(dest: str | os.PathLike, name: str, guid: str, target: str, *,
+                   table_path=None, fmi_sources: Sequence[str] = FMI_SOURCES) -> Path:
+    """Cross-compile the core and the FMI layer with ``zig cc -target <target>`` into
+    ``dest/<name><suffix>`` (sources written into ``dest`` by :func:`write_sources` and
+    compiled under their bare names; the core's flags, baseline CPU, stripped)."""
+    dest = Path(dest)
+    units = write_sources(dest, guid, table_path=table_path, fmi_sources=fmi_sources)
+    out = name + target_suffix(target)
+    pic = () if "windows" in target else ("-fPIC",)
+    args = [*zig_command(), "cc", "-target", target, *core_build.CFLAGS, *pic,
+            *ZIG_LINK_FLAGS, "-I.", "-I", str(fmi_headers()), "-o", out, *units, "-lm"]
+    proc = subprocess.run(args, cwd=dest, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise core_build.CompileError(f"compiling the native FMU for {target} failed "
+                                      f"(zig cc):\n{proc.stderr}")
+    return dest / out
+
+
+#: Mach-O: the 64-bit header's magic, the fat header's, and a slice's alignment (2^14).
+MH_MAGIC_64, FAT_MAGIC, FAT_ALIGN = 0xFEEDFACF, 0xCAFEBABE, 14
+
+
+def universal_macho(slices: Sequence[bytes]) -> bytes:
+    """One universal (fat) Mach-O file of the thin 64-bit ``slices`` (what ``lipo -create``
+    writes): the big-endian fat header, one fat_arch (cputype, cpusubtype, offset, size,
+    align) per slice, and each slice at a 2^14-aligned offset."""
+    align = 1 << FAT_ALIGN
+    offset, archs = align, b""          # the header fits in the first 2^14 bytes
+    for s in slices:
+        magic, cputype, subtype = struct.unpack_from("<IiI", s)
+        if magic != MH_MAGIC_64:
+            raise NativeBuildError("a universal binary is made of thin 64-bit Mach-O files")
+        archs += struct.pack(">iIIII", cputype, subtype, offset, len(s), FAT_ALIGN)
+        offset += -(-len(s) // align) * align
+    out = bytearray(struct.pack(">II", FAT_MAGIC, len(slices)) + archs)
+    for s in slices:
+        out += b"\0" * ((-len(out)) % align)
+        out += s
+    return bytes(out)
+
+
+def compile_platform(dest: str | os.PathLike, name: str, guid: str, platform: str, *,
+                     table_path=None, fmi_sources: Sequence[str] = FMI_SOURCES) -> bytes:
+    """The binary of one binaries folder of :data:`ZIG_TARGETS`: each target compiled in
+    ``dest/<target>``; darwin64's two fused into one universal binary."""
+    if platform not in ZIG_TARGETS:
+        raise NativeBuildError(f"unknown platform {platform!r}: one of "
+                               f"{', '.join(ZIG_TARGETS)} or 'all'")
+    blobs = [compile_target(Path(dest) / t, name, guid, t, table_path=table_path,
+                            fmi_sources=fmi_sources).read_bytes()
+             for t in ZIG_TARGETS[platform]]
+    return blobs[0] if len(blobs) == 1 else universal_macho(blobs)
+
+
+def zig_version() -> bytes:
+    return subprocess.run([*zig_command(), "version"], capture_output=True).stdout
