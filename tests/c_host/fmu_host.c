@@ -10,6 +10,8 @@
  *   fmu_host FMU_DIR MODEL_IDENTIFIER GUID name=value...
  *
  *   FMU_DIR            an extracted FMU: binaries/linux64/<MODEL_IDENTIFIER>.so, resources/
+ *                      (the folder and suffix of the platform the host is built for:
+ *                      win64/.dll, darwin64/.dylib, aarch64-linux/.so; dynlib.h)
  *   vr.R vr.mu vr.sigma vr.W vr.delta vr.F vr.E_released vr.events
  *                      value references from modelDescription.xml (required: read them there,
  *                      they are not hard-coded here so that a rebuilt FMU cannot go stale)
@@ -52,12 +54,17 @@
  */
 #define _XOPEN_SOURCE 700 /* realpath() (XSI), PATH_MAX */
 
-#include <dlfcn.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include "dynlib.h" /* dlopen, or LoadLibrary in the Windows build */
+
+#ifndef PATH_MAX
+#define PATH_MAX 4096
+#endif
 
 /* ---- the FMI 2.0 declarations this host needs (FMI 2.0 standard, section 2.1) ---------- */
 typedef void *fmi2Component;
@@ -219,15 +226,17 @@ static int parse_options(int argc, char **argv)
 static fmi2ValueReference vr(int k) { return (fmi2ValueReference)options[k].value; }
 
 /* ---- loading the binary ---------------------------------------------------------------- */
-static int load_api(void *lib, Fmi2Api *api)
+static int load_api(DynLib lib, Fmi2Api *api)
 {
     /* POSIX guarantees that a dlsym() result can be used as a function pointer; ISO C has no
      * cast between the two, so copy the bits (clean under -pedantic). */
+    char why[256];
 #define LOAD(field, type, symbol)                                                    \
     do {                                                                             \
-        void *sym = dlsym(lib, symbol);                                              \
+        void *sym = dyn_sym(lib, symbol);                                            \
         if (!sym) {                                                                  \
-            fprintf(stderr, "fmu_host: dlsym(%s): %s\n", symbol, dlerror());         \
+            fprintf(stderr, "fmu_host: dlsym(%s): %s\n", symbol,                     \
+                    dyn_error(why, sizeof why));                                     \
             return 0;                                                                \
         }                                                                            \
         type fn;                                                                     \
@@ -275,12 +284,19 @@ static int read_outputs(const Fmi2Api *api, fmi2Component c, int F_only,
            && ok(api->getInteger(c, &events_vr, 1, events), "fmi2GetInteger(events)");
 }
 
-/* CLOCK_MONOTONIC [ns] */
+/* CLOCK_MONOTONIC [ns] (Windows: the performance counter) */
 static long long now_ns(void)
 {
+#if defined(_WIN32)
+    LARGE_INTEGER count, freq;
+    QueryPerformanceCounter(&count);
+    QueryPerformanceFrequency(&freq);
+    return (long long)((double)count.QuadPart * 1e9 / (double)freq.QuadPart);
+#else
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (long long)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+#endif
 }
 
 static int compare_ll(const void *a, const void *b)
@@ -380,12 +396,16 @@ int main(int argc, char **argv)
                         "dlclose=0|1 cycles= order=0|1 reads=0|1 time=0|1]\n");
         return 2;
     }
-    char dir[PATH_MAX], so[PATH_MAX + 64], uri[3 * PATH_MAX + 32];
+    char dir[PATH_MAX], so[PATH_MAX + 64], uri[3 * PATH_MAX + 32], why[512];
+#if defined(_WIN32)
+    if (!_fullpath(dir, argv[1], sizeof dir)) {
+#else
     if (!realpath(argv[1], dir)) {
+#endif
         perror(argv[1]);
         return 2;
     }
-    snprintf(so, sizeof so, "%s/binaries/linux64/%s.so", dir, argv[2]);
+    snprintf(so, sizeof so, "%s/binaries/" DYN_PLATFORM "/%s" DYN_SUFFIX, dir, argv[2]);
 
     /* The resource location is a file URI.  pythonfmu turns it back into a path by dropping
      * "file://" and decoding "%20" only, so encode spaces and nothing else. */
@@ -397,10 +417,10 @@ int main(int argc, char **argv)
     uri[n] = '\0';
     snprintf(uri + n, sizeof uri - n, "/resources");
 
-    void *lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
+    DynLib lib = dyn_open(so);
     if (!lib) {
         /* Without libpython preloaded this says "undefined symbol: Py...". */
-        fprintf(stderr, "fmu_host: dlopen: %s\n", dlerror());
+        fprintf(stderr, "fmu_host: dlopen: %s\n", dyn_error(why, sizeof why));
         return 3;
     }
     Fmi2Api api;
@@ -416,7 +436,7 @@ int main(int argc, char **argv)
      * returns, whether or not we dlclose: first the static destructor of pythonfmu's
      * std::shared_ptr<PyState> (Py_Finalize), then its __attribute__((destructor)), which
      * assigns to that already destroyed shared_ptr.  This host does nothing about either. */
-    if (options[DO_DLCLOSE].value != 0 && dlclose(lib) != 0)
-        fprintf(stderr, "fmu_host: dlclose: %s\n", dlerror());
+    if (options[DO_DLCLOSE].value != 0 && dyn_close(lib) != 0)
+        fprintf(stderr, "fmu_host: dlclose: %s\n", dyn_error(why, sizeof why));
     return status;
 }
