@@ -58,7 +58,8 @@ ATTRS = ("force", "radius", "depth", "stiffness", "external_work", "energy_relea
 SPECIAL = st.sampled_from([math.nan, math.inf, -math.inf, 1e95, -1e95])
 #: Debian's arm64 glibc (libc6-arm64-cross), the sysroot of qemu-aarch64
 ARM64_SYSROOT = Path("/usr/aarch64-linux-gnu")
-N_WALKS = 120
+#: fuzz walks per run (``CONTACT_FMU_PLATFORM_WALKS`` for a longer measurement)
+N_WALKS = int(os.environ.get("CONTACT_FMU_PLATFORM_WALKS", "120"))
 
 
 def missing(what: str):
@@ -257,7 +258,11 @@ def linux64_lines(unzipped, hosts, cases):
 
 def test_linux64_binary_is_the_law_on_the_fuzz_walks(cases, linux64_lines):
     steps, refused, in_contact = check_against_the_law(cases, linux64_lines)
-    assert steps > 600 and refused > 50 and in_contact > 200, (steps, refused, in_contact)
+    print(f"{steps} steps, {refused} refused, {in_contact} in contact")
+    # not vacuous (the walks vary a little with the session: Hypothesis also draws
+    # constants from the modules loaded)
+    assert steps > 3 * N_WALKS and refused > N_WALKS // 10 and in_contact > N_WALKS, \
+        (steps, refused, in_contact)
 
 
 #: The win64 bound (docs/native.md "Other platforms"): the Windows C runtime's exp, cos, acos

@@ -11,6 +11,12 @@ is stripped, and the GUID is a hash of everything that goes into the FMU.
 
 The binary links only libc and libm (``-static-libgcc``; nothing else is used) and exports
 only the ``fmi2*`` functions (``-fvisibility=hidden``).
+
+Every FMU also carries ``sources/`` (:func:`write_sources`, :func:`build_description`, the
+FMI 2.0 ``<SourceFiles>``), so an importer can compile it on its own platform.  With
+``platforms`` (``--platforms all``) the binaries are cross-compiled with zig instead
+(:data:`ZIG_TARGETS`, :func:`compile_target`, :func:`compile_platforms`; the ``native``
+extra), darwin64 as one universal binary (:func:`universal_macho`).
 """
 
 from __future__ import annotations
@@ -264,9 +270,11 @@ def platform_table_html(platforms: Sequence[str], cross: bool = True) -> str:
     return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
             "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
             "<th>tested</th></tr>\n" + body + "</table>\n"
-            "<p>On win64 and aarch64-linux the outputs are those of linux64 bit for bit "
-            "on the project's fuzz walks, or within the bound stated in the project's "
-            "docs/native.md.</p>\n")
+            "<p>On the project's fuzz walks, linux64 gives the Python law's outputs bit "
+            "for bit, and aarch64-linux gives linux64's.  win64 gives the same statuses, "
+            "events and contact states, and reals within 1e-12 relative (2.8e-13 measured): "
+            "the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's for "
+            "some arguments.</p>\n")
 
 
 def documentation(model_desc: bytes, icon: bytes, tag: str,
@@ -398,9 +406,7 @@ def build_native_fmu(output: str | os.PathLike | None = None, *, name: str = DEF
             binary = compile_binary(tmp / "build", name, guid, cc=cc, table_path=table_path)
             binaries = [(platform_folder(), binary.name, binary.read_bytes())]
         else:
-            binaries = [(p, name + target_suffix(ZIG_TARGETS[p][0]),
-                         compile_platform(tmp / p, name, guid, p, table_path=table_path))
-                        for p in platforms]
+            binaries = compile_platforms(tmp, name, guid, platforms, table_path=table_path)
         sources = tmp / "sources"
         units = write_sources(sources, guid, table_path=table_path)
         md = model_description(name, guid, __version__)
@@ -577,6 +583,29 @@ def compile_platform(dest: str | os.PathLike, name: str, guid: str, platform: st
                             fmi_sources=fmi_sources).read_bytes()
              for t in ZIG_TARGETS[platform]]
     return blobs[0] if len(blobs) == 1 else universal_macho(blobs)
+
+
+def compile_platforms(dest: str | os.PathLike, name: str, guid: str, platforms: Sequence[str],
+                      *, table_path=None, fmi_sources: Sequence[str] = FMI_SOURCES,
+                      jobs: int | None = None) -> list[tuple[str, str, bytes]]:
+    """(folder, file name, binary) of each of ``platforms`` (:func:`compile_platform`), the
+    zig targets compiled ``jobs`` at a time (default: the CPU count, at most 4): a cold zig
+    cache builds each target's C runtime first, which takes most of the time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    targets = [(p, t) for p in platforms for t in ZIG_TARGETS[p]]
+    jobs = jobs or max(1, min(4, os.cpu_count() or 1))
+    with ThreadPoolExecutor(jobs) as pool:
+        built = dict(zip(targets, pool.map(
+            lambda pt: compile_target(Path(dest) / pt[0] / pt[1], name, guid, pt[1],
+                                      table_path=table_path,
+                                      fmi_sources=fmi_sources).read_bytes(), targets)))
+    out = []
+    for p in platforms:
+        blobs = [built[(p, t)] for t in ZIG_TARGETS[p]]
+        out.append((p, name + target_suffix(ZIG_TARGETS[p][0]),
+                    blobs[0] if len(blobs) == 1 else universal_macho(blobs)))
+    return out
 
 
 def zig_version() -> bytes:
