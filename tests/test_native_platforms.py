@@ -626,3 +626,21 @@ def test_source_fmu_built_by_fmpy_simulates_as_the_binary(host_fmu, tmp_path):
                             output=names, fmi_type=kind)
         assert len(got) > 50 and got.tobytes() == want.tobytes(), kind
         assert want["events"][-1] >= 2
+
+
+def test_all_platforms_fmu_in_fmpy_simulates_as_the_default_build(all_fmu, host_fmu):
+    """fmpy loads the all-platforms FMU's linux64 binary (zig, glibc 2.17) in CS and ME: the
+    results of the default build (system cc), which test_native_fmu.py replays through the
+    law, byte for byte."""
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    t = np.linspace(0.0, 1.0, 11)
+    delta = np.array([-2.0, 0.5, 1.0, 3.0, 1.5, 0.0, -0.5, -1.0, -2.0, 1.0, -4.0]) * 1e-6
+    signal = np.array(list(zip(t, delta)), dtype=[("time", float), ("delta", float)])
+    names = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "events"]
+    for kind in ("CoSimulation", "ModelExchange"):
+        got, want = (simulate_fmu(str(f), stop_time=1.0, step_size=1e-2, input=signal,
+                                  output=names, fmi_type=kind) for f in (all_fmu, host_fmu))
+        assert len(got) > 50 and got.tobytes() == want.tobytes(), kind
+        assert want["events"][-1] >= 2
