@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import os
 import platform
+import re
 import shutil
 import struct
 import subprocess
@@ -411,6 +412,11 @@ def test_all_platforms_fmu_is_valid_small_and_complete(all_fmu):
     at = struct.unpack_from("<I", pe, 0x3C)[0]
     assert pe[:2] == b"MZ" and pe[at:at + 4] == b"PE\0\0"
     assert struct.unpack_from("<H", pe, at + 4)[0] == 0x8664
+    dll = all_fmu.parent / "exports.dll"
+    dll.write_bytes(pe)
+    table = subprocess.run(["objdump", "-p", str(dll)], capture_output=True, text=True).stdout
+    exported = set(re.findall(r"^\s+\[\s*\d+\] (\w+)$", table, re.M))
+    assert len(exported) == 44 and all(n.startswith("fmi2") for n in exported), exported
     assert [cpu for cpu, _ in macho_slices(blobs["darwin64"])] == [CPU_X86_64, CPU_ARM64]
     assert {"c-code", "darwin64", "linux64", "win64"} <= set(supported_platforms(str(all_fmu)))
 
