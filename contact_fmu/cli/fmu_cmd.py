@@ -31,6 +31,11 @@ def register(subparsers) -> None:
     p.add_argument("--fmi", choices=("2", "3"), default="2",
                    help="with --native: the FMI version, 2 (default, FMI 2.0 CS + ME) or 3 "
                    "(FMI 3.0 CS + ME, default name ContactFMUNative3)")
+    p.add_argument("--platforms", default=None, metavar="all|LIST",
+                   help="with --native: cross-compile with zig (pip install "
+                   "'contact_fmu[native]') for 'all' platforms (linux64, win64, darwin64, "
+                   "aarch64-linux) or a comma-separated list of them, instead of this "
+                   "platform with the system C compiler")
     p.set_defaults(func=_run)
 
 
@@ -47,13 +52,20 @@ def _run(args: argparse.Namespace) -> int:
 
         from ..native.build import NoCompilerError
         from ..native.fmu_build import build_native_fmu
+        platforms = args.platforms
+        if platforms is not None and platforms != "all":
+            platforms = [p.strip() for p in platforms.split(",") if p.strip()]
         try:
-            path = build_native_fmu(args.output, name=args.name, control=args.control)
+            path = build_native_fmu(args.output, name=args.name, control=args.control,
+                                    platforms=platforms)
         except NoCompilerError as exc:
             print(f"contact-fmu build --native: {exc}", file=sys.stderr)
             return 2
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB, native)")
         return 0
+    if args.platforms is not None:
+        raise ValueError("--platforms needs --native (the pythonfmu FMU is built for this "
+                         "platform only)")
     from ..fmu.build import build_fmu
 
     path = build_fmu(args.output, name="ContactFMU" if args.name is None else args.name)
@@ -66,6 +78,9 @@ def _run_fmi3(args: argparse.Namespace) -> int:
 
     from ..native.build import NoCompilerError
     from ..native.fmu_build3 import DEFAULT_NAME, build_native_fmu3
+    if getattr(args, "platforms", None) is not None:   # so far the FMI 2.0 FMU's only
+        raise ValueError("--platforms is not available with --fmi 3 yet (the FMI 3.0 FMU "
+                         "is built for this platform with the system C compiler)")
     if getattr(args, "control", None) is not None:   # a build option of the FMI 2.0 FMU
         raise ValueError("--control is not available with --fmi 3 yet (the FMI 3.0 FMU "
                          "chooses its mode at run time, with the parameter control)")
