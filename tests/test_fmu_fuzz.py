@@ -109,7 +109,10 @@ def parameter_sets(draw, modes=MODES):
         # units) lies in reach of the branch table, so that both sides of it are walked; and
         # the range's ends, where one of them dwarfs the other (a soft support's spring
         # energy ~1/k passes through each cycle)
-        k_hat = draw(st.one_of(log_uniform(*K_HAT), log_uniform(1e-3, 1e3),
+        # (the ends pulled in by 1e-7: k = k_hat * scale read back as k / scale can round to
+        # just outside the accepted range, which the law rightly refuses)
+        k_hat = draw(st.one_of(log_uniform(1.0000001 * K_HAT[0], 0.9999999 * K_HAT[1]),
+                               log_uniform(1e-3, 1e3),
                                st.sampled_from([1.0000001 * K_HAT[0], 1e-12, 1e-8, 1e8, 1e12,
                                                 0.9999999 * K_HAT[1]])))
         p["k_support"] = k_hat * scales(p)[3]

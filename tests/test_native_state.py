@@ -172,6 +172,8 @@ def change(d: dict, py: dict, field: str, how):
             return False
         flag = "has_" + field
         d[flag] = 1 - d[flag]
+        if d[flag] == 0:
+            d[field] = 0.0               # how the core writes an absent input
         py[field] = None if d[flag] == 0 else d[field]
         return True
     new = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf, "neg": -v - 1e-300,
@@ -216,6 +218,29 @@ def test_a_tampered_field_is_refused_exactly_when_the_python_refuses_it(core, p,
             assert msg.startswith("state ") and python_refuses.startswith("state ")
     else:
         assert get_blob(claw) == bad
+
+
+def test_an_absent_input_with_a_value_is_refused(core):
+    """The core writes an absent x / x_prev as +0.0; a blob (checksum valid) that says
+    'absent' but carries other bits is not one it wrote, and is refused, changing nothing."""
+    p = dict(R=1e-4, mu=1e3, nu=0.5, sigma=0.02, W=1e-4, control="displacement",
+             jkr_fast_path=True)
+    claw = CLaw(core, p)
+    claw.step(-1e-9)                     # out of contact: x present, x_prev absent
+    blob = get_blob(claw)
+    d = decode(blob)
+    assert d["has_x"] == 1 and d["has_x_prev"] == 0 and d["x_prev"] == 0.0
+    for field, value in (("x", -1e-9), ("x", -0.0), ("x_prev", 5e-324), ("x_prev", -0.0)):
+        e = dict(d)
+        e["has_" + field] = 0
+        e[field] = value
+        status, msg = set_blob(claw, encode(e))
+        assert status == cc.BAD_STATE and f"state field {field} is absent" in msg, msg
+        assert get_blob(claw) == blob
+    e = dict(d, has_x=0, x=0.0)          # the canonical absent x is a state like any other
+    status, msg = set_blob(claw, encode(e))
+    assert status == cc.OK, msg
+    assert get_blob(claw) == encode(e)
 
 
 def test_corrupt_truncated_foreign_and_absent_blobs_are_refused_and_change_nothing(core):

@@ -954,8 +954,9 @@ static int number(char *msg, size_t n, const char *name, double x, double scale,
 static int input_or_none(char *msg, size_t n, const char *name, int has, double x)
 {
     int status;
-    if (!has)
-        return CF_OK;
+    if (!has)   /* an absent input is written as +0.0: any other bits are not a blob we wrote */
+        return x == 0.0 && !signbit(x) ? CF_OK
+                                       : bad_field(msg, n, name, "is absent, so must be 0.0", x);
     status = number(msg, n, name, x, 1.0, -HUGE_VAL);
     if (status != CF_OK)
         return status;
@@ -1091,10 +1092,6 @@ int cf_law_set_state(cf_Law *law, const unsigned char *buf, size_t n, char *msg,
         (status = input_or_none(msg, msg_n, "x_prev", st.has_x_prev, st.x_prev)) != CF_OK ||
         (status = number(msg, msg_n, "base", st.base, s->E, -HUGE_VAL)) != CF_OK)
         return status;
-    if (!st.has_x)
-        st.x = 0.0;
-    if (!st.has_x_prev)
-        st.x_prev = 0.0;
     touch = s->adhesive ? 0.0 : 5e-324;     /* the smallest input in contact */
     if (!st.in_contact) {
         if (st.a != 0.0 || st.P != 0.0 || st.d != 0.0 || st.S != 0.0 || st.Fp != 0.0 ||
