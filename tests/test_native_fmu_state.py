@@ -436,7 +436,7 @@ def tampered(blobs: dict, other_law: bytes, stepped_law: bytes):
         (pend, {"law_blob": bytes(nudged)}, "not the branch's"),
         (pend, {"law_blob": bytes(many)}, "events"),
         (pend, {"law_blob": bytes(LAW_SIZE)}, "not a ContactLaw state"),
-        (pend, {"law_blob": bytes(stray)}, "does not read back as written"),
+        (pend, {"law_blob": bytes(stray)}, "x_prev is absent, so must be 0.0"),  # the core
         (init, {"law_blob": stepped_law}, "initial state without a committed step"),
         (init, {"committed": 1}, "committed output's input"),
         (blobs["before init"], {"peeked": 1}, "response without a law"),

@@ -303,14 +303,15 @@ def test_cli_control_needs_native_and_a_known_mode(capsys, tmp_path, monkeypatch
     assert not list(tmp_path.iterdir())
     seen = {}
 
-    def fake(output, name=None, control=None):
-        seen.update(output=output, name=name, control=control)
+    def fake(output, name=None, control=None, platforms=None):
+        seen.update(output=output, name=name, control=control, platforms=platforms)
         path = tmp_path / "made.fmu"
         path.write_bytes(b"x")
         return path
     monkeypatch.setattr(fmu_build, "build_native_fmu", fake)
     assert main(["build", "--native", "--control", "compliant", "-o", str(tmp_path)]) == 0
-    assert seen == {"output": str(tmp_path), "name": None, "control": "compliant"}
+    assert seen == {"output": str(tmp_path), "name": None, "control": "compliant",
+                    "platforms": None}
     assert "made.fmu" in capsys.readouterr().out
 
 

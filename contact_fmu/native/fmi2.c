@@ -1583,7 +1583,8 @@ static int restore_into(Instance *c, const unsigned char *b, size_t size, State 
         != CF_OK)
         REFUSE_STATE("the law refuses its state: %.400s; nothing was changed", in->msg);
     cf_law_get_state(&in->law, again, sizeof again);
-    if (memcmp(again, b + SER_LAW, CF_STATE_SIZE) != 0)   /* e.g. an absent x_prev not 0 */
+    if (memcmp(again, b + SER_LAW, CF_STATE_SIZE) != 0)   /* (the core refuses what it
+                                                              would not write; kept as a guard) */
         REFUSE_STATE("its law state does not read back as written (a field the law ignores "
                      "is not 0); nothing was changed");
     if (!f.flag[F_COMMITTED] && memcmp(initial, b + SER_LAW, CF_STATE_SIZE) != 0)
