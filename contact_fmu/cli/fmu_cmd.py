@@ -34,8 +34,9 @@ def register(subparsers) -> None:
     p.add_argument("--platforms", default=None, metavar="all|LIST",
                    help="with --native: cross-compile with zig (pip install "
                    "'contact_fmu[native]') for 'all' platforms (linux64, win64, darwin64, "
-                   "aarch64-linux) or a comma-separated list of them, instead of this "
-                   "platform with the system C compiler")
+                   "aarch64-linux; with --fmi 3 FMI 3.0's x86_64-linux, x86_64-windows, "
+                   "x86_64-darwin, aarch64-darwin, aarch64-linux) or a comma-separated list "
+                   "of them, instead of this platform with the system C compiler")
     p.set_defaults(func=_run)
 
 
@@ -78,15 +79,16 @@ def _run_fmi3(args: argparse.Namespace) -> int:
 
     from ..native.build import NoCompilerError
     from ..native.fmu_build3 import DEFAULT_NAME, build_native_fmu3
-    if getattr(args, "platforms", None) is not None:   # so far the FMI 2.0 FMU's only
-        raise ValueError("--platforms is not available with --fmi 3 yet (the FMI 3.0 FMU "
-                         "is built for this platform with the system C compiler)")
+    platforms = getattr(args, "platforms", None)
+    if platforms is not None and platforms != "all":
+        platforms = [p.strip() for p in platforms.split(",") if p.strip()]
     if getattr(args, "control", None) is not None:   # a build option of the FMI 2.0 FMU
         raise ValueError("--control is not available with --fmi 3 yet (the FMI 3.0 FMU "
                          "chooses its mode at run time, with the parameter control)")
     try:
         path = build_native_fmu3(args.output,
-                                 name=DEFAULT_NAME if args.name is None else args.name)
+                                 name=DEFAULT_NAME if args.name is None else args.name,
+                                 platforms=platforms)
     except NoCompilerError as exc:
         print(f"contact-fmu build --native: {exc}", file=sys.stderr)
         return 2

@@ -41,8 +41,11 @@
 #include "fmi3Functions.h"
 #include "machine.h"
 
+/* The instantiation token: -DCF_GUID="{...}" in the host-platform build (fmu_build3.py),
+ * else the generated header of the zig builds and of the source FMU (fmu_build.write_sources),
+ * so that an importer compiles sources/ as buildDescription.xml lists it. */
 #ifndef CF_GUID
-#error "CF_GUID must be defined by the build (contact_fmu/native/fmu_build3.py)"
+#include "cf_guid.h"
 #endif
 
 #define N_VARS 23

@@ -719,13 +719,17 @@ def compile_platform(dest: str | os.PathLike, name: str, guid: str, platform: st
 def compile_platforms(dest: str | os.PathLike, name: str, guid: str, platforms: Sequence[str],
                       *, table_path=None, fmi_sources: Sequence[str] = FMI_SOURCES,
                       jobs: int | None = None,
-                      control: str | None = None) -> list[tuple[str, str, bytes]]:
+                      control: str | None = None,
+                      table: dict[str, tuple[str, ...]] | None = None
+                      ) -> list[tuple[str, str, bytes]]:
     """(folder, file name, binary) of each of ``platforms`` (:func:`compile_platform`), the
     zig targets compiled ``jobs`` at a time (default: the CPU count, at most 4): a cold zig
-    cache builds each target's C runtime first, which takes most of the time."""
+    cache builds each target's C runtime first, which takes most of the time.  ``table``:
+    each folder's zig targets, default :data:`ZIG_TARGETS` (FMI 3.0's: ``fmu_build3``)."""
     from concurrent.futures import ThreadPoolExecutor
 
-    targets = [(p, t) for p in platforms for t in ZIG_TARGETS[p]]
+    table = ZIG_TARGETS if table is None else table
+    targets = [(p, t) for p in platforms for t in table[p]]
     jobs = jobs or max(1, min(4, os.cpu_count() or 1))
     with ThreadPoolExecutor(jobs) as pool:
         built = dict(zip(targets, pool.map(
@@ -734,8 +738,8 @@ def compile_platforms(dest: str | os.PathLike, name: str, guid: str, platforms: 
                                       control=control).read_bytes(), targets)))
     out = []
     for p in platforms:
-        blobs = [built[(p, t)] for t in ZIG_TARGETS[p]]
-        out.append((p, name + target_suffix(ZIG_TARGETS[p][0]),
+        blobs = [built[(p, t)] for t in table[p]]
+        out.append((p, name + target_suffix(table[p][0]),
                     blobs[0] if len(blobs) == 1 else universal_macho(blobs)))
     return out
 

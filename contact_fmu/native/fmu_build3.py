@@ -312,12 +312,14 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
 
 
 def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
-                      cc: str | None = None, table_path=None) -> Path:
+                      cc: str | None = None, table_path=None, platforms=None) -> Path:
     """Build the FMI 3.0 native FMU and return its path.
 
     Parameters as :func:`contact_fmu.native.fmu_build.build_native_fmu`: ``output`` a
     ``.fmu`` file or an existing folder (default ``./<name>.fmu``), ``name`` the model name
-    and identifier (a C identifier), ``cc`` the C compiler, ``table_path`` the β-table file.
+    and identifier (a C identifier), ``cc`` the C compiler, ``table_path`` the β-table file,
+    ``platforms`` "all" or FMI 3.0 folders of :data:`ZIG_TARGETS`: cross-compile with zig
+    instead (:func:`build_platforms_fmu3`; ``cc`` is not used).
     """
     from contact_fmu import __version__
     from contact_fmu.fmu import build as py_build
@@ -325,6 +327,9 @@ def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str = DE
     if not isinstance(name, str) or not fmu2._NAME_RE.fullmatch(name):
         raise fmu2.NativeBuildError(f"name must be a C identifier [A-Za-z_][A-Za-z0-9_]* "
                                     f"(got {name!r})")
+    if platforms is not None:
+        return build_platforms_fmu3(output, name=name, table_path=table_path,
+                                    platforms=platforms)
     cc = cc or core_build.require_compiler()
     out = py_build._output_path(output, name)
     with tempfile.TemporaryDirectory(prefix="contact_fmu_native3_") as tmp:
@@ -348,6 +353,134 @@ def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str = DE
                                    binary.read_bytes()),
                                   (py_build.DOCUMENTATION_FILE, docs),
                                   (ICON_FILE, icon)):
+                z.writestr(fmu2._entry(arcname), blob)
+        os.replace(partial, out)
+    return out
+
+
+# --- every platform: zig cc (``--platforms``) -----------------------------------------------------
+#: The FMI 3.0 binaries folders of ``--fmi 3 --platforms all`` and each one's zig target.
+#: FMI 3.0 has one folder per architecture, so macOS gets two thin binaries (no universal
+#: one); the targets are the FMI 2.0 build's (``fmu_build.ZIG_TARGETS``): glibc 2.17 for
+#: Linux, macOS 10.13 on Intel and 11 on Apple silicon.
+ZIG_TARGETS = {
+    "x86_64-linux": ("x86_64-linux-gnu.2.17",),
+    "x86_64-windows": ("x86_64-windows-gnu",),
+    "x86_64-darwin": ("x86_64-macos.10.13",),
+    "aarch64-darwin": ("aarch64-macos.11.0",),
+    "aarch64-linux": ("aarch64-linux-gnu.2.17",),
+}
+
+#: Per binaries folder: what the binary is for, and where the project's tests run it
+#: (tests/test_native_platforms3.py).
+PLATFORM_NOTES = {
+    "x86_64-linux": ("x86-64 Linux, glibc 2.17 or later",
+                     "run: fmpy (Co-Simulation and Model Exchange) and the project's FMI 3.0 "
+                     "C host, on x86-64 Debian 12"),
+    "x86_64-windows": ("x86-64 Windows 10 or later (the Universal C runtime)",
+                       "run: the project's FMI 3.0 C host (Co-Simulation and Model "
+                       "Exchange), built for Windows with zig, under Wine 8 on x86-64 Linux"),
+    "x86_64-darwin": ("macOS 10.13 or later on Intel",
+                      "not run (no macOS here): the architecture and the exported fmi3* "
+                      "functions checked"),
+    "aarch64-darwin": ("macOS 11 or later on Apple silicon",
+                       "not run (no macOS here): the architecture and the exported fmi3* "
+                       "functions checked"),
+    "aarch64-linux": ("ARM64 Linux, glibc 2.17 or later",
+                      "run: the project's FMI 3.0 C host (Co-Simulation and Model Exchange) "
+                      "under qemu-aarch64, with Debian 12's arm64 glibc"),
+}
+
+
+def platform_list(platforms) -> list[str]:
+    """``platforms`` ("all" or FMI 3.0 folder names of :data:`ZIG_TARGETS`) as a list, or a
+    NativeBuildError naming the folders."""
+    chosen = list(ZIG_TARGETS) if platforms == "all" else list(platforms)
+    for p in chosen:
+        if p not in ZIG_TARGETS:
+            raise fmu2.NativeBuildError(f"unknown FMI 3.0 platform {p!r}: one of "
+                                        f"{', '.join(ZIG_TARGETS)} or 'all'")
+    if not chosen:
+        raise fmu2.NativeBuildError("no platform to build for")
+    return chosen
+
+
+def platform_table_html(platforms) -> str:
+    """The documentation page's table of this FMU's binaries and its sources: folder,
+    platform, FMI version, interfaces, and where the project's tests run it."""
+    from html import escape
+
+    rows = [(f"binaries/{p}", *PLATFORM_NOTES[p]) for p in platforms]
+    rows.append(("sources/", "any platform with a C99 compiler: the files that "
+                 "sources/buildDescription.xml lists, with its compilerOptions, against the "
+                 "FMI 3.0 headers, linking libm",
+                 "compiled with cc from the description alone; run: the project's FMI 3.0 "
+                 "C host, the same outputs as the binary"))
+    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td><td>3.0</td>"
+                   f"<td>Co-Simulation, Model Exchange</td><td>{escape(c)}</td></tr>\n"
+                   for a, b, c in rows)
+    return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
+            "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
+            "<th>tested</th></tr>\n" + body + "</table>\n"
+            "<p>On the project's fuzz walks, x86_64-linux gives the Python law's outputs bit "
+            "for bit, and aarch64-linux gives x86_64-linux's.  x86_64-windows gives the same "
+            "statuses, events, contact states and event indicators, and reals within 1e-12 "
+            "relative: the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's "
+            "for some arguments.</p>\n")
+
+
+def with_platform_table(page: bytes, platforms) -> bytes:
+    """The documentation page (:func:`documentation`) with :func:`platform_table_html`
+    before its reference section."""
+    text = page.decode("utf-8")
+    at = text.find('<h2 id="reference">')
+    if at < 0:
+        raise fmu2.NativeBuildError("the documentation page has no reference section")
+    return (text[:at] + platform_table_html(platforms) + text[at:]).encode("utf-8")
+
+
+def build_platforms_fmu3(output: str | os.PathLike | None = None, *, name: str = DEFAULT_NAME,
+                         table_path=None, platforms="all") -> Path:
+    """The FMI 3.0 FMU with binaries for ``platforms`` ("all" or folders of
+    :data:`ZIG_TARGETS`), cross-compiled with zig (``fmu_build.compile_platforms``, the
+    ``native`` extra), and ``sources/`` with ``buildDescription.xml`` (the core and
+    :data:`FMI3_SOURCES`, ``fmu_build.write_sources``): the FMI 2.0 build's pieces with the
+    FMI 3.0 layer.  The instantiation token hashes what the default build's does, with zig's
+    version and the targets as the compiler; the FMU's bytes are reproducible."""
+    from contact_fmu import __version__
+    from contact_fmu.fmu import build as py_build
+
+    platforms = platform_list(platforms)
+    tool = fmu2.zig_version() + " ".join(t for p in platforms for t in ZIG_TARGETS[p]).encode()
+    out = py_build._output_path(output, name)
+    with tempfile.TemporaryDirectory(prefix="contact_fmu_native3_") as tmp:
+        tmp = Path(tmp)
+        data = core_build.generate_data(tmp / "probe", table_path).read_bytes()
+        parts = [b"FMI 3.0", name.encode(), __version__.encode(), data,
+                 model_description(name, "", __version__), tool]
+        parts += [p.read_bytes() for p in sorted(core_build.NATIVE_DIR.iterdir())
+                  if p.suffix in (".c", ".h")]
+        token = fmu2._guid(parts)
+        binaries = fmu2.compile_platforms(tmp, name, token, platforms, table_path=table_path,
+                                          fmi_sources=FMI3_SOURCES, table=ZIG_TARGETS)
+        sources = tmp / "sources"
+        units = fmu2.write_sources(sources, token, table_path=table_path,
+                                   fmi_sources=FMI3_SOURCES)
+        md = model_description(name, token, __version__)
+        icon = py_build.render_icon()
+        docs = with_platform_table(documentation(icon, token.strip("{}")[:8], name,
+                                                 __version__), platforms)
+        entries = [("modelDescription.xml", md)]
+        entries += [(f"binaries/{folder}/{file}", blob) for folder, file, blob in binaries]
+        entries += [(f"sources/{f}", (sources / f).read_bytes())
+                    for f in sorted({*units, *(p.name for p in sources.glob("*.h"))})]
+        entries += [(f"sources/{fmu2.BUILD_DESCRIPTION}",
+                     fmu2.build_description(name, FMI3_SOURCES)),
+                    (py_build.DOCUMENTATION_FILE, docs), (ICON_FILE, icon)]
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial = out.with_name(out.name + ".partial")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            for arcname, blob in entries:
                 z.writestr(fmu2._entry(arcname), blob)
         os.replace(partial, out)
     return out
