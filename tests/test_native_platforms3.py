@@ -1,0 +1,261 @@
+"""The FMI 3.0 native FMU for every platform (``contact-fmu build --native --fmi 3 --platforms
+all``), each binary run where this machine can run it, and its source FMU.
+
+- the FMU: ``fmpy validate`` clean, FMI 3.0's five binaries folders with their machine types,
+  each Windows/Linux binary exporting exactly the 75 fmi3* functions, ``sources/`` listing
+  ``fmi3.c``, at most 8 MiB, the platform table on its documentation page;
+- the fuzz walks of tests/test_native_platforms.py through ``tests/c_host/fmu3_walk.c`` (the
+  FMI 3.0 twin of fmu_walk.c: a Co-Simulation and a Model Exchange instance side by side,
+  every output as its bits):
+  - x86_64-linux (zig, glibc 2.17 baseline) natively: bit-identical to the Python law;
+  - x86_64-windows: the host built for Windows with zig, under Wine: x86_64-linux's within
+    the FMI 2.0 tests' bound (the same cause: the Windows C runtime's libm);
+  - aarch64-linux: the host built for ARM64 with zig, under qemu-aarch64: bit-identical;
+- x86_64-darwin and aarch64-darwin (not runnable here): thin Mach-O files of the right
+  architecture, each exporting exactly the Linux binary's fmi3* functions, linking only
+  libSystem;
+- fmpy simulates the x86_64-linux binary in CS and ME as the default FMI 3.0 build;
+- ``sources/`` compiled by ``cc`` from ``buildDescription.xml`` alone: the binary's outputs.
+
+A machine without zig, Wine, qemu-aarch64 or the arm64 glibc skips what needs it, naming
+what is missing; under CI (``CI`` set, as ``.ci/run`` does) a missing tool fails instead.
+"""
+
+from __future__ import annotations
+
+import re
+import struct
+import subprocess
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+
+# the helpers of the FMI 2.0 platform tests (that module skips off x86-64 Linux, and so this)
+from test_native_platforms import (CPU_ARM64, CPU_X86_64, ELF_MACHINE, HOST_DIR,  # noqa: E402
+                                   LINKER_DEFINED, N_WALKS, WALK_VARS, WIN64_REL_BOUND,
+                                   check_against_the_law, collect_walks,
+                                   compare_within_bound, compile_from_the_description,
+                                   macho_slices, macho_symbols, qemu_or_skip, run_walks,
+                                   sources_only, walk_text, wine_env, wine_or_skip,
+                                   zig_or_skip)
+
+from contact_fmu.native import build as core_build  # noqa: E402
+from contact_fmu.native import fmu_build, fmu_build3  # noqa: E402
+
+NAME = fmu_build3.DEFAULT_NAME
+WINDOWS, ARM64 = "x86_64-windows-gnu", "aarch64-linux-gnu.2.17"
+#: FMI 3.0 folder -> the FMI 2.0 folder whose ELF machine it has
+ELF_FOLDERS = {"x86_64-linux": "linux64", "aarch64-linux": "aarch64-linux"}
+
+
+@pytest.fixture(scope="module")
+def all_fmu3(tmp_path_factory):
+    """The FMU as the command line builds it."""
+    from contact_fmu.cli import main
+
+    zig_or_skip()
+    out = tmp_path_factory.mktemp("all3") / f"{NAME}.fmu"
+    t0 = time.perf_counter()
+    assert main(["build", "--native", "--fmi", "3", "--platforms", "all", "-o", str(out)]) == 0
+    print(f"--fmi 3 --platforms all: built in {time.perf_counter() - t0:.1f} s, "
+          f"{out.stat().st_size} bytes")
+    return out
+
+
+@pytest.fixture(scope="module")
+def unzipped3(all_fmu3, tmp_path_factory):
+    from fmpy import read_model_description
+
+    d = tmp_path_factory.mktemp("all3_x")
+    with zipfile.ZipFile(all_fmu3) as z:
+        z.extractall(d)
+    md = read_model_description(str(d))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    return d, md, ",".join(str(vr[n]) for n in WALK_VARS)
+
+
+def compile_host3(dest: Path, target: str | None) -> Path:
+    """tests/c_host/fmu3_walk.c against fmpy's FMI 3.0 headers: the system cc for this
+    machine, or zig cc -target."""
+    windows = target is not None and "windows" in target
+    exe = dest / ("fmu3_walk" + (".exe" if windows else f"-{target}" if target else ""))
+    cmd = [core_build.require_compiler()] if target is None else \
+        [*zig_or_skip(), "cc", "-target", target]
+    libs = [] if windows else ["-ldl", "-lm"]
+    r = subprocess.run([*cmd, "-std=c99", "-O2", "-fno-builtin", "-Wall", "-Wextra",
+                        "-I", str(fmu_build3.fmi3_headers()), "-o", str(exe),
+                        str(HOST_DIR / "fmu3_walk.c"), *libs], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return exe
+
+
+@pytest.fixture(scope="module")
+def hosts3(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hosts3")
+    return {t: compile_host3(d, t) for t in (None, WINDOWS, ARM64)}
+
+
+@pytest.fixture(scope="module")
+def walks3():
+    cases = collect_walks()
+    return cases, walk_text(cases)
+
+
+def binary(d: Path, folder: str) -> Path:
+    suffix = fmu_build.target_suffix(fmu_build3.ZIG_TARGETS[folder][0])
+    return d / "binaries" / folder / f"{NAME}{suffix}"
+
+
+@pytest.fixture(scope="module")
+def linux_lines3(unzipped3, hosts3, walks3):
+    d, md, vrs = unzipped3
+    lines, wall = run_walks([str(hosts3[None]), str(binary(d, "x86_64-linux")),
+                             md.instantiationToken, vrs], walks3[1])
+    print(f"x86_64-linux walks natively: {wall:.2f} s")
+    return lines
+
+
+# --- the FMU ----------------------------------------------------------------------------------------
+def linux_fmi3_exports(d: Path) -> set[str]:
+    out = subprocess.run(["nm", "-D", "--defined-only", str(binary(d, "x86_64-linux"))],
+                         capture_output=True, text=True).stdout.split()
+    return {s for s in out if s.startswith("fmi")}
+
+
+def test_fmi3_all_platforms_fmu_is_valid_small_and_complete(all_fmu3, unzipped3):
+    from fmpy.validation import validate_fmu
+
+    d, md, _ = unzipped3
+    assert md.fmiVersion == "3.0"
+    assert validate_fmu(str(all_fmu3)) == []
+    assert all_fmu3.stat().st_size <= 8 * 2 ** 20
+    with zipfile.ZipFile(all_fmu3) as z:
+        names = z.namelist()
+    folders = sorted({n.split("/")[1] for n in names if n.startswith("binaries/")})
+    assert folders == sorted(fmu_build3.ZIG_TARGETS)
+    for folder, fmi2_folder in ELF_FOLDERS.items():
+        blob = binary(d, folder).read_bytes()
+        assert blob[:4] == b"\x7fELF"
+        assert struct.unpack_from("<H", blob, 18)[0] == ELF_MACHINE[fmi2_folder]
+    pe = binary(d, "x86_64-windows").read_bytes()
+    at = struct.unpack_from("<I", pe, 0x3C)[0]
+    assert pe[:2] == b"MZ" and pe[at:at + 4] == b"PE\0\0"
+    assert struct.unpack_from("<H", pe, at + 4)[0] == 0x8664
+    table = subprocess.run(["objdump", "-p", str(binary(d, "x86_64-windows"))],
+                           capture_output=True, text=True).stdout
+    exported = set(re.findall(r"^\s+\[\s*\d+\] (\w+)$", table, re.M))
+    fmi3 = linux_fmi3_exports(d)
+    # every function fmi3Functions.h declares, and nothing else, on both
+    declared = set(re.findall(r"^FMI3_Export \w+TYPE\s+(fmi3\w+);",
+                              (fmu_build3.fmi3_headers() / "fmi3Functions.h").read_text(), re.M))
+    assert len(declared) == 75 and fmi3 == declared and exported == declared
+    # sources/: the core and fmi3.c as the build description lists them, no FMI 2.0 layer
+    shipped = {n[len("sources/"):] for n in names if n.startswith("sources/")}
+    units = fmu_build.translation_units(fmu_build3.FMI3_SOURCES)
+    assert {n for n in shipped if n.endswith(".c")} == set(units) and "fmi3.c" in units
+    assert fmu_build.GUID_HEADER in shipped and fmu_build.BUILD_DESCRIPTION in shipped
+    assert md.instantiationToken in (d / "sources" / fmu_build.GUID_HEADER).read_text()
+    # the documentation page: one FMI 3.0 row per binaries folder, and sources/
+    page = (d / "documentation" / "index.html").read_text()
+    rows = re.findall(r"<tr><td><code>([^<]+)</code></td><td>[^<]*</td><td>3\.0</td>", page)
+    assert rows == [f"binaries/{f}" for f in fmu_build3.ZIG_TARGETS] + ["sources/"]
+
+
+def test_fmi3_darwin_binaries_are_thin_and_export_the_fmi3_functions(unzipped3):
+    d, _, _ = unzipped3
+    want = {"_" + s for s in linux_fmi3_exports(d)} | LINKER_DEFINED
+    for folder, cpu in (("x86_64-darwin", CPU_X86_64), ("aarch64-darwin", CPU_ARM64)):
+        blob = binary(d, folder).read_bytes()
+        assert struct.unpack_from("<I", blob)[0] == fmu_build.MH_MAGIC_64   # thin, not fat
+        ((got_cpu, thin),) = macho_slices(blob)
+        assert got_cpu == cpu, (folder, hex(got_cpu))
+        defined, undefined, dylibs = macho_symbols(thin)
+        assert defined == want, (folder, sorted(defined ^ want))
+        assert dylibs == ["/usr/lib/libSystem.B.dylib"], dylibs
+        assert undefined and all(not s.startswith(("_cf_", "_fmi3")) for s in undefined)
+
+
+def test_fmi3_platforms_refused_in_one_line(monkeypatch, capsys, tmp_path):
+    """An FMI 2.0 folder name is refused naming FMI 3.0's; without zig the line names the
+    extra; no file is written."""
+    from contact_fmu.cli import main
+
+    out = tmp_path / "x.fmu"
+    rc = main(["build", "--native", "--fmi", "3", "--platforms", "linux64", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "'linux64'" in err and all(f in err for f in fmu_build3.ZIG_TARGETS), err
+    monkeypatch.setattr(fmu_build, "find_zig", lambda: None)
+    rc = main(["build", "--native", "--fmi", "3", "--platforms", "all", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "contact_fmu[native]" in err and "ziglang" in err
+    assert not out.exists()
+
+
+# --- every binary on the fuzz walks -------------------------------------------------------------------
+def test_fmi3_x86_64_linux_binary_is_the_law_on_the_fuzz_walks(walks3, linux_lines3):
+    steps, refused, in_contact = check_against_the_law(walks3[0], linux_lines3)
+    print(f"{steps} steps, {refused} refused, {in_contact} in contact")
+    assert steps > 3 * N_WALKS and refused > N_WALKS // 10 and in_contact > N_WALKS, \
+        (steps, refused, in_contact)
+
+
+def test_fmi3_x86_64_windows_binary_under_wine_is_linux_within_the_bound(
+        unzipped3, hosts3, walks3, linux_lines3):
+    wine = wine_or_skip()
+    d, md, vrs = unzipped3
+    lines, wall = run_walks([wine, str(hosts3[WINDOWS]), str(binary(d, "x86_64-windows")),
+                             md.instantiationToken, vrs], walks3[1], env=wine_env())
+    differ, worst = compare_within_bound(lines, linux_lines3, WIN64_REL_BOUND)
+    print(f"x86_64-windows walks under Wine: {wall:.2f} s, {differ} of {len(lines)} lines "
+          f"differ, worst relative {worst:.3g}")
+    # not vacuous: the Windows runtime's libm differs (test_native_platforms.py's probe)
+    assert differ > 0 and worst > 0.0
+
+
+def test_fmi3_aarch64_linux_binary_under_qemu_is_linux_bit_for_bit(
+        unzipped3, hosts3, walks3, linux_lines3):
+    qemu = qemu_or_skip()
+    d, md, vrs = unzipped3
+    lines, wall = run_walks([*qemu, str(hosts3[ARM64]), str(binary(d, "aarch64-linux")),
+                             md.instantiationToken, vrs], walks3[1])
+    print(f"aarch64-linux walks under qemu: {wall:.2f} s")
+    assert lines == linux_lines3
+
+
+# --- the source FMU and fmpy ----------------------------------------------------------------------------
+def test_fmi3_sources_compiled_from_the_description_give_the_binarys_outputs(
+        all_fmu3, unzipped3, hosts3, walks3, linux_lines3, tmp_path):
+    """What an importer does with sources/ (buildDescription.xml alone, the system cc,
+    fmpy's FMI 3.0 headers): the zig-built x86_64-linux binary's lines, bit for bit."""
+    if core_build.find_compiler() is None:
+        pytest.skip(core_build.install_hint())
+    _, md, vrs = unzipped3
+    built = compile_from_the_description(sources_only(all_fmu3, tmp_path / "src"))
+    lines, _ = run_walks([str(hosts3[None]), str(built), md.instantiationToken, vrs],
+                         walks3[1])
+    assert lines == linux_lines3
+
+
+def test_fmi3_all_platforms_fmu_in_fmpy_simulates_as_the_default_build(all_fmu3, tmp_path):
+    """fmpy loads the x86_64-linux binary (zig, glibc 2.17) in CS and ME: the results of the
+    default FMI 3.0 build (system cc), which test_native_fmi3.py replays through the law,
+    byte for byte."""
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    if core_build.find_compiler() is None:
+        pytest.skip(core_build.install_hint())
+    default = fmu_build3.build_native_fmu3(tmp_path / f"{NAME}.fmu")
+    t = np.linspace(0.0, 1.0, 11)
+    delta = np.array([-2.0, 0.5, 1.0, 3.0, 1.5, 0.0, -0.5, -1.0, -2.0, 1.0, -4.0]) * 1e-6
+    signal = np.array(list(zip(t, delta)), dtype=[("time", float), ("delta", float)])
+    names = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "events"]
+    for kind in ("CoSimulation", "ModelExchange"):
+        got, want = (simulate_fmu(str(f), stop_time=1.0, step_size=1e-2, input=signal,
+                                  output=names, fmi_type=kind) for f in (all_fmu3, default))
+        assert len(got) > 50 and got.tobytes() == want.tobytes(), kind
+        assert want["events"][-1] >= 2
