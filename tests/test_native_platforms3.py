@@ -117,7 +117,7 @@ def linux_lines3(unzipped3, hosts3, walks3):
     return lines
 
 
-# --- the FMU ----------------------------------------------------------------------------------------
+# --- the FMU --------------------------------------------------------------------------------------
 def linux_fmi3_exports(d: Path) -> set[str]:
     out = subprocess.run(["nm", "-D", "--defined-only", str(binary(d, "x86_64-linux"))],
                          capture_output=True, text=True).stdout.split()
@@ -195,7 +195,7 @@ def test_fmi3_platforms_refused_in_one_line(monkeypatch, capsys, tmp_path):
     assert not out.exists()
 
 
-# --- every binary on the fuzz walks -------------------------------------------------------------------
+# --- every binary on the fuzz walks ---------------------------------------------------------------
 def test_fmi3_x86_64_linux_binary_is_the_law_on_the_fuzz_walks(walks3, linux_lines3):
     steps, refused, in_contact = check_against_the_law(walks3[0], linux_lines3)
     print(f"{steps} steps, {refused} refused, {in_contact} in contact")
@@ -226,7 +226,7 @@ def test_fmi3_aarch64_linux_binary_under_qemu_is_linux_bit_for_bit(
     assert lines == linux_lines3
 
 
-# --- the source FMU and fmpy ----------------------------------------------------------------------------
+# --- the source FMU and fmpy ----------------------------------------------------------------------
 def test_fmi3_sources_compiled_from_the_description_give_the_binarys_outputs(
         all_fmu3, unzipped3, hosts3, walks3, linux_lines3, tmp_path):
     """What an importer does with sources/ (buildDescription.xml alone, the system cc,

@@ -14,6 +14,10 @@ fixed zip timestamps, an instantiation token hashed from everything that goes in
 reuses that build's helpers (flags, GUID hash, zip entries, documentation page, icon).  The
 binary goes to the FMI 3.0 platform folder (``x86_64-linux``, ``aarch64-darwin``, ...),
 links only libc and libm and exports only the ``fmi3*`` functions.
+
+With ``platforms`` (``--fmi 3 --platforms all``) the binaries are cross-compiled with zig
+for FMI 3.0's folders (:data:`ZIG_TARGETS`, :func:`build_platforms_fmu3`) by
+``fmu_build``'s functions, and the FMU carries ``sources/`` with ``buildDescription.xml``.
 """
 
 from __future__ import annotations
