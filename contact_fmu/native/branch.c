@@ -350,45 +350,65 @@ int cf_branch_covers(cf_BranchTable *t, double u, int *covered)
 
 int cf_branch_index(const cf_BranchTable *t, double u)
 {
-    /* bisect_right(u_edges, u) - 1: the last edge <= u (the top panel for u at the top) */
-    int lo = 0, hi = t->n_panels + 1;
-    while (lo < hi) {
-        int m = lo + (hi - lo) / 2;
-        if (u < t->u_edges[m])
-            hi = m;
-        else
-            lo = m + 1;
+    /* bisect_right(u_edges, u) - 1: the last edge <= u (the top panel for u at the top).
+     * Without branches on u: base stays on an edge <= u (u_edges[0] <= u when covered) and
+     * the span [base, base + len) holds the last such edge; each pass halves it.  The
+     * edges increase strictly, so this is the index bisect_right gives. */
+    const double *e = t->u_edges;
+    int base = 0, len = t->n_panels + 1;
+    while (len > 1) {
+        int half = len / 2;
+        base = e[base + half] <= u ? base + half : base;
+        len -= half;
     }
-    lo -= 1;
-    if (lo >= t->n_panels)
-        lo = t->n_panels - 1;
-    return lo < 0 ? 0 : lo;   /* (u below the table: never asked, it is not covered) */
+    if (base >= t->n_panels)
+        base = t->n_panels - 1;
+    return base < 0 ? 0 : base;   /* (u below the table: never asked, it is not covered) */
+}
+
+/* (horner is written out for NODES = 8) */
+typedef char cf_horner_nodes_is_8[NODES == 8 ? 1 : -1];
+
+/* the degree NODES - 1 interpolant of coefficients c at x, by Horner's rule from the top
+ * coefficient (v = v x + c_k, k = NODES - 2 ... 0: branch.py's nested form, same order) */
+static double horner(const double c[NODES], double x)
+{
+    double v = c[7];
+    v = v * x + c[6];
+    v = v * x + c[5];
+    v = v * x + c[4];
+    v = v * x + c[3];
+    v = v * x + c[2];
+    v = v * x + c[1];
+    return v * x + c[0];
+}
+
+/* the potential column, one degree more */
+static double horner_column(const double c[NODES + 1], double x)
+{
+    return horner(c + 1, x) * x + c[0];
+}
+
+void cf_branch_panel_values(const cf_BranchTable *t, int i, double u, double out[4])
+{
+    const double *row = t->rows[i];
+    const double x = u * row[0] - row[1];   /* t = u g - o on the panel */
+    out[0] = horner(row + 2, x);
+    out[1] = horner(row + 2 + NODES, x);
+    out[2] = horner(row + 2 + 2 * NODES, x);
+    out[3] = horner_column(row + 2 + 3 * NODES, x);
 }
 
 void cf_branch_values(const cf_BranchTable *t, double u, double out[4])
 {
-    const double *row = t->rows[cf_branch_index(t, u)];
-    double x = u * row[0] - row[1], v;
-    int c, k, base;
-    for (c = 0; c < 3; ++c) {
-        base = 2 + c * NODES;
-        v = row[base + NODES - 1];
-        for (k = base + NODES - 2; k >= base; --k)
-            v = v * x + row[k];
-        out[c] = v;
-    }
-    base = 2 + 3 * NODES;
-    v = row[base + NODES];
-    for (k = base + NODES - 1; k >= base; --k)
-        v = v * x + row[k];
-    out[3] = v;
+    cf_branch_panel_values(t, cf_branch_index(t, u), u, out);
 }
 
 double cf_branch_potential(const cf_BranchTable *t, double u)
 {
     int i = cf_branch_index(t, u);
     double val[4], y, C, X;
-    cf_branch_values(t, u, val);
+    cf_branch_panel_values(t, i, u, val);
     y = val[1];
     C = val[3];
     X = t->X_end + u * u;

@@ -75,6 +75,9 @@ int cf_branch_index(const cf_BranchTable *t, double u);
 /* BranchTable.values: (a~, y, u dy/du, C) at a covered u. */
 void cf_branch_values(const cf_BranchTable *t, double u, double out[4]);
 
+/* The same values on panel i (cf_branch_index(t, u)), for a caller that has the index. */
+void cf_branch_panel_values(const cf_BranchTable *t, int i, double u, double out[4]);
+
 /* BranchTable.potential: Pi(u) = int P~ dd~ up to the table's constant [E_s] (u covered). */
 double cf_branch_potential(const cf_BranchTable *t, double u);
 

@@ -37,7 +37,7 @@ int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, doub
         }
     }
     i = cf_branch_index(tab, u);
-    cf_branch_values(tab, u, val);
+    cf_branch_panel_values(tab, i, u, val);
     a = val[0];
     y = val[1];
     v = val[2];        /* u dy/du */
