@@ -228,6 +228,22 @@ static int panel(cf_BranchTable *t, double a0, double a1, double u0, double *u1_
     return CF_OK;
 }
 
+/* The least u2 whose u = (u2 > 0 ? sqrt(u2) : 0), as the law takes u from X - X_end, is
+ * >= the edge e: -inf for e <= 0; else near e^2, found exactly by stepping one double at a
+ * time (sqrt is correctly rounded and monotone, so u >= e exactly when u2 >= it). */
+static double sqrt_threshold(double e)
+{
+    double t;
+    if (!(e > 0.0))
+        return -HUGE_VAL;
+    t = e * e;
+    while (!(sqrt(t) >= e))
+        t = nextafter(t, HUGE_VAL);
+    while (t > 0.0 && sqrt(nextafter(t, 0.0)) >= e)
+        t = nextafter(t, 0.0);
+    return t > 0.0 ? t : nextafter(0.0, 1.0);
+}
+
 /* BranchTable._grow_up: the next chunk of CF_BRANCH_CHUNK panels above the built range */
 static int grow_up(cf_BranchTable *t)
 {
@@ -272,6 +288,7 @@ static int grow_up(cf_BranchTable *t)
             cf_control(t->mode, t->ik, &v0, &X0, &dX0);
             t->u_edges[0] = sqrt(X0 > 0.0 ? X0 : 0.0);
         }
+        t->u2_min[0] = sqrt_threshold(t->u_edges[0]);
         t->have_pred = 0;
     } else {
         a0 = t->a_edges[t->n_panels];
@@ -283,6 +300,7 @@ static int grow_up(cf_BranchTable *t)
         if (st != CF_OK)
             return st;
         t->u_edges[t->n_panels + 1] = u1;
+        t->u2_min[t->n_panels + 1] = sqrt_threshold(u1);
         t->a_edges[t->n_panels + 1] = a1;
         ++t->n_panels;
         a0 = a1;
@@ -350,21 +368,55 @@ int cf_branch_covers(cf_BranchTable *t, double u, int *covered)
 
 int cf_branch_index(const cf_BranchTable *t, double u)
 {
-    /* bisect_right(u_edges, u) - 1: the last edge <= u (the top panel for u at the top).
-     * Without branches on u: base stays on an edge <= u (u_edges[0] <= u when covered) and
-     * the span [base, base + len) holds the last such edge; each pass halves it.  The
-     * edges increase strictly, so this is the index bisect_right gives. */
+    /* bisect_right(u_edges, u) - 1: the last edge <= u, capped at the top panel (u on the
+     * top edge).  For u_edges[0] <= u that is the number of edges u_edges[1 ... n_panels]
+     * <= u, capped at n_panels - 1.  The table is built in whole chunks of CF_BRANCH_CHUNK
+     * panels, so it is CF_BRANCH_CHUNK c + the edges <= u among the CF_BRANCH_CHUNK above
+     * the first of chunk c, c the number of chunks' first edges above u_edges[0] that are
+     * <= u.  Compares that do not depend on each other, summed in four parts: no chain of
+     * loads as in a bisection, no branch on u.  The edges increase strictly, so this is the
+     * index bisect_right gives. */
     const double *e = t->u_edges;
-    int base = 0, len = t->n_panels + 1;
-    while (len > 1) {
-        int half = len / 2;
-        base = e[base + half] <= u ? base + half : base;
-        len -= half;
+    int c = 0, j0 = 0, j1 = 0, j2 = 0, j3 = 0, i, k, m;
+    for (k = 1; k < t->chunks; ++k)
+        c += e[k * CF_BRANCH_CHUNK] <= u;
+    e += c * CF_BRANCH_CHUNK;
+    for (m = 1; m <= CF_BRANCH_CHUNK; m += 4) {
+        j0 += e[m] <= u;
+        j1 += e[m + 1] <= u;
+        j2 += e[m + 2] <= u;
+        j3 += e[m + 3] <= u;
     }
-    if (base >= t->n_panels)
-        base = t->n_panels - 1;
-    return base < 0 ? 0 : base;   /* (u below the table: never asked, it is not covered) */
+    i = c * CF_BRANCH_CHUNK + ((j0 + j1) + (j2 + j3));
+    if (i > t->n_panels - 1)
+        i = t->n_panels - 1;
+    return t->u_edges[0] <= u ? i : 0;   /* (u below the table: never asked, not covered) */
 }
+
+int cf_branch_index_u2(const cf_BranchTable *t, double u2)
+{
+    /* cf_branch_index(t, u) for u = (u2 > 0 ? sqrt(u2) : 0): the same count, of the edges'
+     * thresholds u2_min <= u2 (u_edges[j] <= u exactly when u2_min[j] <= u2), so that it
+     * needs no square root */
+    const double *e = t->u2_min;
+    int c = 0, j0 = 0, j1 = 0, j2 = 0, j3 = 0, i, k, m;
+    for (k = 1; k < t->chunks; ++k)
+        c += e[k * CF_BRANCH_CHUNK] <= u2;
+    e += c * CF_BRANCH_CHUNK;
+    for (m = 1; m <= CF_BRANCH_CHUNK; m += 4) {
+        j0 += e[m] <= u2;
+        j1 += e[m + 1] <= u2;
+        j2 += e[m + 2] <= u2;
+        j3 += e[m + 3] <= u2;
+    }
+    i = c * CF_BRANCH_CHUNK + ((j0 + j1) + (j2 + j3));
+    if (i > t->n_panels - 1)
+        i = t->n_panels - 1;
+    return t->u2_min[0] <= u2 ? i : 0;
+}
+
+/* (cf_branch_index counts the edges of a chunk four at a time) */
+typedef char cf_chunk_is_a_multiple_of_4[CF_BRANCH_CHUNK % 4 == 0 ? 1 : -1];
 
 /* (horner is written out for NODES = 8) */
 typedef char cf_horner_nodes_is_8[NODES == 8 ? 1 : -1];
@@ -397,6 +449,14 @@ void cf_branch_panel_values(const cf_BranchTable *t, int i, double u, double out
     out[1] = horner(row + 2 + NODES, x);
     out[2] = horner(row + 2 + 2 * NODES, x);
     out[3] = horner_column(row + 2 + 3 * NODES, x);
+}
+
+void cf_branch_panel_ay(const cf_BranchTable *t, int i, double u, double *a, double *y)
+{
+    const double *row = t->rows[i];
+    const double x = u * row[0] - row[1];
+    *a = horner(row + 2, x);
+    *y = horner(row + 2 + NODES, x);
 }
 
 void cf_branch_values(const cf_BranchTable *t, double u, double out[4])

@@ -58,6 +58,9 @@ typedef struct cf_BranchTable {
     long k_next;
     int have_pred;
     double pred[2][3];      /* ((a, u, da/du) at the last node, at the one before) */
+    /* u2_min[j]: the least u^2 = X - X_end whose u (u2 > 0 ? sqrt(u2) : 0) is >= u_edges[j]
+     * (-inf for u_edges[j] = 0), for cf_branch_index_u2 */
+    double u2_min[CF_BRANCH_PANELS + 1];
 } cf_BranchTable;
 
 /* BranchTable(kern, mode, ik, end): the first chunk.  Returns CF_OK, or the status of the
@@ -72,11 +75,18 @@ int cf_branch_covers(cf_BranchTable *t, double u, int *covered);
 /* BranchTable.index: the panel holding u (u covered). */
 int cf_branch_index(const cf_BranchTable *t, double u);
 
+/* cf_branch_index(t, u) for u = (u2 > 0 ? sqrt(u2) : 0), from u2 itself (the same index,
+ * without waiting for the square root). */
+int cf_branch_index_u2(const cf_BranchTable *t, double u2);
+
 /* BranchTable.values: (a~, y, u dy/du, C) at a covered u. */
 void cf_branch_values(const cf_BranchTable *t, double u, double out[4]);
 
 /* The same values on panel i (cf_branch_index(t, u)), for a caller that has the index. */
 void cf_branch_panel_values(const cf_BranchTable *t, int i, double u, double out[4]);
+
+/* Only the first two of them, a~ and y, on panel i (the same operations as there). */
+void cf_branch_panel_ay(const cf_BranchTable *t, int i, double u, double *a, double *y);
 
 /* BranchTable.potential: Pi(u) = int P~ dd~ up to the table's constant [E_s] (u covered). */
 double cf_branch_potential(const cf_BranchTable *t, double u);

@@ -107,14 +107,15 @@ class BranchTable(ctypes.Structure):
                 ("dside", c_int * BRANCH_PANELS),
                 ("left_side", c_int), ("left_value", c_double), ("left_P", c_double),
                 ("left_d", c_double), ("k_next", ctypes.c_long), ("have_pred", c_int),
-                ("pred", (c_double * 3) * 2)]
+                ("pred", (c_double * 3) * 2), ("u2_min", c_double * (BRANCH_PANELS + 1))]
 
 
 class LawState(ctypes.Structure):
     _fields_ = [("in_contact", c_int), ("a", c_double), ("has_x", c_int), ("x", c_double),
                 *_fields("P d S Fp work released"), ("events", c_int),
                 ("last_event", c_int), ("a_prev", c_double), ("has_x_prev", c_int),
-                ("x_prev", c_double), ("base", c_double)]
+                ("x_prev", c_double), ("base", c_double),
+                ("deferred", c_int), ("panel", c_int), ("u", c_double)]
 
 
 class Law(ctypes.Structure):
@@ -129,7 +130,8 @@ class Law(ctypes.Structure):
 class Output(ctypes.Structure):
     _fields_ = [*_fields("force radius depth"), ("in_contact", c_int), ("events", c_int),
                 ("last_event", c_int), *_fields("stiffness external_work energy_released omega"),
-                ("small_strain_ok", c_int), ("input", c_double)]
+                ("small_strain_ok", c_int), ("input", c_double),
+                ("pending", c_int), ("panel", c_int), *_fields("u X released base")]
 
 
 #: machine.h's event codes, by the Python's names
@@ -187,6 +189,7 @@ _SIGNATURES = {
                                      P(BranchEnd)]),
     "cf_branch_covers": (c_int, [P(BranchTable), c_double, P(c_int)]),
     "cf_branch_index": (c_int, [P(BranchTable), c_double]),
+    "cf_branch_index_u2": (c_int, [P(BranchTable), c_double]),
     "cf_branch_values": (None, [P(BranchTable), c_double, P(c_double)]),
     "cf_branch_potential": (c_double, [P(BranchTable), c_double]),
     "cf_branch_top_potential": (c_double, [P(BranchTable)]),
@@ -198,6 +201,11 @@ _SIGNATURES = {
                             ctypes.c_size_t]),
     "cf_law_respond": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
                                ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_step_deferred": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
+                                     ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_respond_deferred": (c_int, [P(Law), c_double, P(Output), P(c_int), P(c_int),
+                                        ctypes.c_char_p, ctypes.c_size_t]),
+    "cf_law_complete_output": (c_int, [P(Law), P(Output)]),
     "cf_law_commit": (c_int, [P(Law)]),
     "cf_law_get_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t]),
     "cf_law_set_state": (c_int, [P(Law), ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p,

@@ -238,8 +238,8 @@ static fmi2Status response(Instance *c, const cf_Output **out)
         c->resp_x = x;
         c->resp_ok = 0;
         if (isfinite(x)) {
-            status = cf_law_respond(&c->law, x, &c->resp, events, &n_events, c->msg,
-                                    sizeof c->msg);
+            status = cf_law_respond_deferred(&c->law, x, &c->resp, events, &n_events,
+                                             c->msg, sizeof c->msg);
             if (status == CF_OK) {
                 c->resp_ok = 1;
             } else {
@@ -251,6 +251,15 @@ static fmi2Status response(Instance *c, const cf_Output **out)
     }
     *out = c->resp_ok ? &c->resp : NULL;
     return fmi2OK;
+}
+
+/* The response's stiffness and external work, deferred by the law's table step, evaluated
+ * (cf_law_complete_output: the same bits as a step that evaluated them at once). */
+static void complete_response(Instance *c)
+{
+    if (cf_law_complete_output(&c->law, &c->resp) != CF_OK)
+        log_text(c, fmi2Warning, "logStatusWarning", "the stiffness and external work of "
+                 "this input could not be evaluated (NaN)");
 }
 
 static int is_input(fmi2ValueReference vr)
@@ -453,7 +462,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     Instance *c = (Instance *)comp;
     const cf_Output *o = NULL;
     size_t i;
-    int need = 0, omega = 0;
+    int need = 0, omega = 0, deferred = 0;
     fmi2Status s;
     if (c == NULL)
         return fmi2Error;
@@ -466,11 +475,14 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             return bad_reference(c, "fmi2GetReal", vr[i], "a Real variable");
         need |= is_real_output(vr[i]) && vr[i] != VR_OMEGA;
         omega |= vr[i] == VR_OMEGA;
+        deferred |= vr[i] == VR_K_CONTACT || vr[i] == VR_W_EXT;
     }
     if (need) {
         s = response(c, &o);
         if (s != fmi2OK)
             return s;
+        if (deferred && o != NULL && o->pending)
+            complete_response(c);   /* read: evaluate the deferred pair */
     } else if (omega) {
         s = make_law(c);   /* omega needs the law, not a response */
         if (s != fmi2OK)
@@ -750,7 +762,8 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h,
         c->h_last = h;
         return fmi2OK;
     }
-    status = cf_law_step(&c->law, x, &c->committed, events, &n_events, c->msg, sizeof c->msg);
+    status = cf_law_step_deferred(&c->law, x, &c->committed, events, &n_events, c->msg,
+                                  sizeof c->msg);
     if (status != CF_OK) {
         snprintf(why, sizeof why, "input %s: %s", INPUT_NAME[c->mode], c->msg);
         return discard_step(c, t, why);
@@ -919,6 +932,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
     for (i = 0; i < nu; i++)
         if (u[i] == (fmi2ValueReference)(VR_DELTA + c->mode))
             seed += dv[i];           /* the other inputs do not enter */
+    if (o != NULL && o->pending)
+        complete_response(c);
     if (o != NULL)
         partials(c, o, part);
     for (i = 0; i < nz; i++)

@@ -20,10 +20,84 @@ static int kernel_slope(const cf_Kernel *kern, double a, double *S)
     return CF_OK;
 }
 
+/* The branch point's conjugate pair on panel i at input X from the panel's y: (28a), (33)
+ * in the mode's variables (compliant: P~ = k~(z~ - d~) or d~ = z~ - P~/k~ by the side the
+ * panel holds) */
+static void table_pair(const cf_BranchTable *tab, double k, double ik, int i, double X,
+                       double y, double *P, double *d)
+{
+    if (tab->mode == CF_DISPLACEMENT) {
+        *P = y;
+        *d = X;
+    } else if (tab->mode == CF_LOAD) {
+        *P = X;
+        *d = y;
+    } else if (tab->dside[i]) {
+        *P = k * (X - y);
+        *d = y;
+    } else {
+        *P = y;
+        *d = X - ik * y;
+    }
+}
+
+/* The stiffness S = dP~/dd~ along the branch and the branch potential Pi = int P~ dd~ at u
+ * on panel i, from the panel's values val = (a~, y, v = u dy/du, C) and the pair (P, d):
+ * S from v and u dX/du = 2u^2 (at u = 0 the end's slope), Pi from the potential column in
+ * the panel's form (branch.h) */
+static int table_slope_work(const cf_BranchTable *tab, const cf_BranchEnd *end, double k,
+                            double ik, int i, double u, double X, const double val[4],
+                            double P, double d, double *S_out, double *Pi_out)
+{
+    const double a = val[0], y = val[1], v = val[2];   /* v = u dy/du */
+    double Pi = val[3];                                /* the potential column */
+    double w = 2.0 * u * u;                            /* u dX/du */
+    double S;
+    int status;
+    if (tab->mode == CF_DISPLACEMENT) {
+        S = u > 0.0 ? v / w : cf_slope(end->dP_lo, end->dd_lo, end->a_lo);
+    } else if (tab->mode == CF_LOAD) {
+        S = u > 0.0 ? w / v : 0.0;
+        Pi = X * y - Pi;
+    } else if (tab->dside[i]) {
+        /* d~ held: u dd~/du = v, u dP~/du = k~(2u^2 - v) */
+        if (u > 0.0) {
+            if (v > 0.0) {
+                S = k * (w - v) / v;
+            } else {
+                status = kernel_slope(&tab->kern, a, &S);
+                if (status != CF_OK)
+                    return status;
+            }
+        } else {
+            S = -k;
+        }
+        Pi = d * (P + 0.5 * k * d) - Pi;
+    } else {
+        /* P~ held: u dd~/du = 2u^2 - v/k~ */
+        double dd = w - ik * v;
+        if (u > 0.0) {
+            if (dd > 0.0) {
+                S = v / dd;
+            } else {
+                status = kernel_slope(&tab->kern, a, &S);
+                if (status != CF_OK)
+                    return status;
+            }
+        } else {
+            S = -k;
+        }
+        Pi -= 0.5 * ik * P * P;
+    }
+    *S_out = S;
+    *Pi_out = Pi;
+    return CF_OK;
+}
+
 int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, double ik,
                     const cf_LawState *st, double X, cf_LawState *out, int *covered)
 {
-    double u2 = X - tab->X_end, u, val[4], a, y, v, Pi, w, P, d, S;
+    double u2 = X - tab->X_end, u, val[4], P, d, S, Pi;
     int i, status, inside;
     u = u2 > 0.0 ? sqrt(u2) : 0.0;
     inside = tab->u_edges[0] <= u && u <= tab->u_edges[tab->n_panels];
@@ -38,57 +112,12 @@ int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, doub
     }
     i = cf_branch_index(tab, u);
     cf_branch_panel_values(tab, i, u, val);
-    a = val[0];
-    y = val[1];
-    v = val[2];        /* u dy/du */
-    Pi = val[3];       /* the potential column */
-    w = 2.0 * u * u;   /* u dX/du */
-    if (tab->mode == CF_DISPLACEMENT) {
-        P = y;
-        d = X;
-        S = u > 0.0 ? v / w : cf_slope(end->dP_lo, end->dd_lo, end->a_lo);
-    } else if (tab->mode == CF_LOAD) {
-        P = X;
-        d = y;
-        S = u > 0.0 ? w / v : 0.0;
-        Pi = X * y - Pi;
-    } else if (tab->dside[i]) {
-        /* d~ held: P~ = k~(z~ - d~), u dd~/du = v, u dP~/du = k~(2u^2 - v) */
-        P = k * (X - y);
-        d = y;
-        if (u > 0.0) {
-            if (v > 0.0) {
-                S = k * (w - v) / v;
-            } else {
-                status = kernel_slope(&tab->kern, a, &S);
-                if (status != CF_OK)
-                    return status;
-            }
-        } else {
-            S = -k;
-        }
-        Pi = d * (P + 0.5 * k * d) - Pi;
-    } else {
-        /* P~ held: d~ = z~ - P~/k~, u dd~/du = 2u^2 - v/k~ */
-        double dd;
-        P = y;
-        d = X - ik * y;
-        dd = w - ik * v;
-        if (u > 0.0) {
-            if (dd > 0.0) {
-                S = v / dd;
-            } else {
-                status = kernel_slope(&tab->kern, a, &S);
-                if (status != CF_OK)
-                    return status;
-            }
-        } else {
-            S = -k;
-        }
-        Pi -= 0.5 * ik * P * P;
-    }
+    table_pair(tab, k, ik, i, X, val[1], &P, &d);
+    status = table_slope_work(tab, end, k, ik, i, u, X, val, P, d, &S, &Pi);
+    if (status != CF_OK)
+        return status;
     out->in_contact = 1;
-    out->a = a;
+    out->a = val[0];
     out->has_x = 1;
     out->x = X;
     out->P = P;
@@ -103,7 +132,82 @@ int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, doub
     out->has_x_prev = 0;
     out->x_prev = 0.0;
     out->base = st->base;
+    out->deferred = 0;
+    out->panel = 0;
+    out->u = 0.0;
     *covered = 1;
+    return CF_OK;
+}
+
+/* machine._table_step: the in-contact step within the built table, as cf_follow_table
+ * takes it (same u, panel and Horner order), with a~ and the pair evaluated and S and the
+ * work deferred (deferred = 1).  Returns 0, *out untouched, where u lies outside the built
+ * table (the caller's cf_follow_table builds further or falls back).  out may be st: of st
+ * only released, events, last_event and base are read, and they are kept. */
+static int table_step(const cf_BranchTable *tab, double k, double ik, const cf_LawState *st,
+                      double X, cf_LawState *out)
+{
+    double u2 = X - tab->X_end, u, a, y, P, d;
+    int i;
+    u = u2 > 0.0 ? sqrt(u2) : 0.0;
+    if (!(tab->u_edges[0] <= u && u <= tab->u_edges[tab->n_panels]))
+        return 0;
+    i = cf_branch_index_u2(tab, u2);     /* cf_branch_index(tab, u), found beside the sqrt */
+    cf_branch_panel_ay(tab, i, u, &a, &y);
+    table_pair(tab, k, ik, i, X, y, &P, &d);
+    out->in_contact = 1;
+    out->a = a;
+    out->has_x = 1;
+    out->x = X;
+    out->P = P;
+    out->d = d;
+    out->S = NAN;
+    out->Fp = 0.0;
+    out->work = NAN;
+    out->released = st->released;
+    out->events = st->events;
+    out->last_event = st->last_event;
+    out->a_prev = 0.0;
+    out->has_x_prev = 0;
+    out->x_prev = 0.0;
+    out->base = st->base;
+    out->deferred = 1;
+    out->panel = i;
+    out->u = u;
+    return 1;
+}
+
+/* The stiffness and work of a deferred state at its input X = x, panel and u, from its
+ * released and base (ContactLaw.full_state) */
+static int deferred_values(const cf_Law *law, int i, double u, double X, double released,
+                           double base, double *S, double *work)
+{
+    const cf_BranchTable *tab = law->tab;
+    double val[4], P, d, Pi;
+    int status;
+    cf_branch_panel_values(tab, i, u, val);
+    table_pair(tab, law->s.k, law->s.ik, i, X, val[1], &P, &d);
+    status = table_slope_work(tab, &law->end, law->s.k, law->s.ik, i, u, X, val, P, d, S,
+                              &Pi);
+    if (status != CF_OK)
+        return status;
+    *work = released + (base + Pi);
+    return CF_OK;
+}
+
+/* st with every field a value (a deferred state evaluated; others unchanged) */
+static int full_state(const cf_Law *law, cf_LawState *st)
+{
+    int status;
+    if (!st->deferred)
+        return CF_OK;
+    status = deferred_values(law, st->panel, st->u, st->x, st->released, st->base, &st->S,
+                             &st->work);
+    if (status != CF_OK)
+        return status;
+    st->deferred = 0;
+    st->panel = 0;
+    st->u = 0.0;
     return CF_OK;
 }
 
@@ -160,7 +264,7 @@ static int jkr_deviation(double w, double a_min, double *dev)
 }
 
 static const cf_LawState initial_state = {0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0,
-                                          CF_EVENT_NONE, 0.0, 0, 0.0, 0.0};
+                                          CF_EVENT_NONE, 0.0, 0, 0.0, 0.0, 0, 0, 0.0};
 
 int cf_law_init(cf_Law *law, const cf_Parameters *p, int mode, double support_stiffness,
                 int jkr_fast_path, cf_BranchTable *tab, char *msg, size_t n)
@@ -300,6 +404,7 @@ static int from_closed_form(const cf_Law *law, const cf_LawState *st, double X,
     r.a_prev = 0.0;
     r.has_x_prev = 0;
     r.x_prev = 0.0;
+    r.deferred = 0;
     *out = r;
     return CF_OK;
 }
@@ -362,6 +467,7 @@ static int from_iteration(const cf_Law *law, const cf_LawState *st, double X,
     r.a_prev = inc ? st->a : 0.0;
     r.has_x_prev = inc && st->has_x;
     r.x_prev = inc ? st->x : 0.0;
+    r.deferred = 0;
     *out = r;
     return CF_OK;
 }
@@ -464,6 +570,7 @@ static int landing(cf_Law *law, const cf_LawState *st, cf_LawState *out)
     r.has_x_prev = 0;
     r.x_prev = 0.0;
     r.base = st->base - Pi;
+    r.deferred = 0;
     *out = r;
     return CF_OK;
 }
@@ -480,6 +587,7 @@ static void out_of_contact(const cf_LawState *st, double X, cf_LawState *out)
     r.a_prev = 0.0;
     r.has_x_prev = 0;
     r.x_prev = 0.0;
+    r.deferred = 0;
     *out = r;
 }
 
@@ -499,17 +607,29 @@ static int count_event(int events, int *out, char *msg, size_t n)
     return CF_OK;
 }
 
+/* _deferred's in-contact shortcut applies: st in contact on an adhesive branch, and X a new
+ * input at or above the branch end */
+static int on_branch(const cf_Law *law, const cf_LawState *st, double X)
+{
+    return st->in_contact && law->s.adhesive && law->prepared && X >= law->X_min
+           && !(st->has_x && X == st->x);
+}
+
 /* ContactLaw._advance (with _deferred's in-contact shortcut, the same function): the new
  * state and this step's events for input X, a pure function of st and X */
 static int advance(cf_Law *law, const cf_LawState *st0, double X, cf_LawState *out,
                    int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg, size_t n)
 {
     const int adh = law->s.adhesive;
-    cf_LawState st = *st0;
+    cf_LawState st;
     int pass, status;
     *n_events = 0;
-    if (st.in_contact && adh && law->prepared && X >= law->X_min && !(st.has_x && X == st.x))
-        return follow(law, &st, X, out);
+    if (on_branch(law, st0, X)) {
+        if (law->has_table && table_step(law->tab, law->s.k, law->s.ik, st0, X, out))
+            return CF_OK;
+        return follow(law, st0, X, out);
+    }
+    st = *st0;
     if (st.has_x && X == st.x) {           /* cache: an unchanged input */
         *out = st;
         return CF_OK;
@@ -591,6 +711,7 @@ static int advance(cf_Law *law, const cf_LawState *st0, double X, cf_LawState *o
             st.has_x_prev = 0;
             st.x_prev = 0.0;
             st.base = base;
+            st.deferred = 0;
         }
     }
     return CF_NO_CONVERGENCE;   /* (the event loop settles within two passes) */
@@ -622,12 +743,37 @@ static void output_values(const cf_Law *law, const cf_LawState *st, double x, cf
     o->in_contact = inc;
     o->events = st->events;
     o->last_event = st->last_event;
-    o->stiffness = inc ? st->S * s->S : 0.0;
-    o->external_work = st->work * s->E;
     o->energy_released = st->released * s->E;
     o->omega = s->omega;
     o->small_strain_ok = radius <= s->R5;
     o->input = x;
+    o->pending = st->deferred;
+    if (st->deferred) {
+        o->stiffness = o->external_work = NAN;
+        o->panel = st->panel;
+        o->u = st->u;
+        o->X = st->x;
+        o->released = st->released;
+        o->base = st->base;
+    } else {
+        o->stiffness = inc ? st->S * s->S : 0.0;
+        o->external_work = st->work * s->E;
+    }
+}
+
+int cf_law_complete_output(const cf_Law *law, cf_Output *o)
+{
+    double S, work;
+    int status;
+    if (!o->pending)
+        return CF_OK;
+    o->pending = 0;
+    status = deferred_values(law, o->panel, o->u, o->X, o->released, o->base, &S, &work);
+    if (status != CF_OK)
+        return status;
+    o->stiffness = S * law->s.S;            /* (in contact) */
+    o->external_work = work * law->s.E;
+    return CF_OK;
 }
 
 /* the input x as a step takes it (ContactLaw._normalize), or CF_BAD_INPUT with the
@@ -671,8 +817,10 @@ static void copy_events(const int *from, int n_from, int *to, int *n_to)
     *n_to = n_from;
 }
 
-int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
-                int *n_events, char *msg, size_t n)
+/* ContactLaw.step (defer = 0: the output whole; 1: a table step's stiffness and work left
+ * pending in the state and the output) */
+static int law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                    int *n_events, char *msg, size_t n, int defer)
 {
     cf_LawState st;
     double X;
@@ -680,24 +828,50 @@ int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EV
     if (status != CF_OK)
         return status;
     if (law->peeked) {                  /* ContactLaw.step: a peeked step is committed */
-        law->peeked = 0;
         if (law->peek_X == X) {
+            if (!defer && (status = full_state(law, &law->peek_st)) != CF_OK)
+                return status;
+            law->peeked = 0;
             law->st = law->peek_st;
             copy_events(law->peek_events, law->peek_n, events, n_events);
             output_values(law, &law->st, law->peek_x, out);   /* the peeked output */
             return CF_OK;
         }
+        law->peeked = 0;
+    }
+    if (defer && law->has_table && on_branch(law, &law->st, X)
+        && table_step(law->tab, law->s.k, law->s.ik, &law->st, X, &law->st)) {
+        /* advance's table step, into the committed state itself (table_step reads of the
+         * state only the fields it keeps) */
+        *n_events = 0;
+        output_values(law, &law->st, x, out);
+        return CF_OK;
     }
     status = advance(law, &law->st, X, &st, events, n_events, msg, n);
     if (status != CF_OK)
+        return status;
+    if (!defer && (status = full_state(law, &st)) != CF_OK)
         return status;
     law->st = st;
     output_values(law, &st, x, out);
     return CF_OK;
 }
 
-int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
-                   int *n_events, char *msg, size_t n)
+int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                int *n_events, char *msg, size_t n)
+{
+    return law_step(law, x, out, events, n_events, msg, n, 0);
+}
+
+int cf_law_step_deferred(cf_Law *law, double x, cf_Output *out,
+                         int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg, size_t n)
+{
+    return law_step(law, x, out, events, n_events, msg, n, 1);
+}
+
+/* ContactLaw.peek (defer as law_step) */
+static int law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                       int *n_events, char *msg, size_t n, int defer)
 {
     cf_LawState st;
     int ev[CF_MAX_STEP_EVENTS], n_ev = 0;
@@ -709,15 +883,32 @@ int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP
         status = advance(law, &law->st, X, &st, ev, &n_ev, msg, n);
         if (status != CF_OK)
             return status;
+        if (!defer && (status = full_state(law, &st)) != CF_OK)
+            return status;
         law->peeked = 1;
         law->peek_X = X;
         law->peek_x = x;
         law->peek_st = st;
         copy_events(ev, n_ev, law->peek_events, &law->peek_n);
+    } else if (!defer && (status = full_state(law, &law->peek_st)) != CF_OK) {
+        return status;
     }
     copy_events(law->peek_events, law->peek_n, events, n_events);
     output_values(law, &law->peek_st, law->peek_x, out);
     return CF_OK;
+}
+
+int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
+                   int *n_events, char *msg, size_t n)
+{
+    return law_respond(law, x, out, events, n_events, msg, n, 0);
+}
+
+int cf_law_respond_deferred(cf_Law *law, double x, cf_Output *out,
+                            int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg,
+                            size_t n)
+{
+    return law_respond(law, x, out, events, n_events, msg, n, 1);
 }
 
 int cf_law_commit(cf_Law *law)
@@ -811,11 +1002,14 @@ static void fingerprint(const cf_Law *law, double fp[6])
 
 int cf_law_get_state(const cf_Law *law, unsigned char *buf, size_t n)
 {
-    const cf_LawState *st = &law->st;
+    cf_LawState full = law->st;
+    const cf_LawState *st = &full;
     double fp[6];
     size_t at = 0;
     int i;
     if (buf == NULL || n < CF_STATE_SIZE)
+        return CF_BAD_STATE;
+    if (full_state(law, &full) != CF_OK)
         return CF_BAD_STATE;
     buf[at++] = 'C';
     buf[at++] = 'F';
@@ -992,6 +1186,9 @@ int cf_law_set_state(cf_Law *law, const unsigned char *buf, size_t n, char *msg,
                                      "control");
     for (i = 0; i < 5; ++i)
         flags[i] = get_u32(buf, &at);
+    st.deferred = 0;
+    st.panel = 0;
+    st.u = 0.0;
     st.in_contact = (int)flags[0];
     st.has_x = (int)flags[1];
     st.has_x_prev = (int)flags[2];

@@ -50,6 +50,13 @@ typedef struct cf_LawState {
     int has_x_prev;
     double x_prev;     /* ... and its input */
     double base;       /* work - released - Pi(X): constant along the branch */
+    /* deferred = 1: a state of the in-contact table step (machine._table_step), with
+     * a~, P~, d~ evaluated and S and work not yet (NaN here): they are evaluated where they
+     * are read, on the same panel at the same u = sqrt(X - X_end) (LawState.table_u), by
+     * the arithmetic of cf_follow_table, so with the same bits.  0 otherwise. */
+    int deferred;
+    int panel;         /* (deferred) the panel holding u */
+    double u;
 } cf_LawState;
 
 /* ContactLaw._follow on the branch table: the state at input X on the stable branch,
@@ -94,6 +101,11 @@ typedef struct cf_Output {
     double stiffness, external_work, energy_released, omega;
     int small_strain_ok;
     double input;
+    /* pending = 1: the output of a deferred state; stiffness and external_work are NaN
+     * until cf_law_complete_output evaluates them from the state's panel, u, X, released
+     * and base (kept here, so that the output completes without its state) */
+    int pending, panel;
+    double u, X, released, base;
 } cf_Output;
 
 /* ContactLaw(ContactParameters(*p), mode, support_stiffness, jkr_fast_path): checks as
@@ -119,6 +131,25 @@ int cf_law_step(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EV
  * without recomputing.  Refusals as cf_law_step (nothing changes). */
 int cf_law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_STEP_EVENTS],
                    int *n_events, char *msg, size_t n);
+
+/* cf_law_step and cf_law_respond as the FMI layer takes them: an in-contact step within the
+ * built table (machine._table_step) evaluates a~ and the force or depth, and leaves the
+ * stiffness and the work deferred in the state (cf_LawState.deferred) and pending in the
+ * output (NaN until cf_law_complete_output).  Every other field, the state blob
+ * (cf_law_get_state evaluates a deferred state) and every later step are as after
+ * cf_law_step; cf_law_step and cf_law_respond are these plus the evaluation. */
+int cf_law_step_deferred(cf_Law *law, double x, cf_Output *out,
+                         int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg, size_t n);
+int cf_law_respond_deferred(cf_Law *law, double x, cf_Output *out,
+                            int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg,
+                            size_t n);
+
+/* The stiffness and external_work of an output with pending = 1 (as ContactLaw.full_state
+ * evaluates a deferred state: the same bits as a step that evaluated them at once); an
+ * output without pending is left as it is.  law: the law that made it (its table, which
+ * only grows, still holds the panel).  On a failing computation (a kernel status, which no
+ * accepted input is known to reach) both are NaN, pending is 0 and the status returned. */
+int cf_law_complete_output(const cf_Law *law, cf_Output *o);
 
 /* ContactLaw.commit: commit the last response if nothing has been stepped since; returns 1
  * if committed, 0 (nothing changed) otherwise. */
