@@ -366,6 +366,18 @@ int cf_branch_covers(cf_BranchTable *t, double u, int *covered)
     return CF_OK;
 }
 
+/* How many of e[1 ... CF_BRANCH_CHUNK] (increasing) are <= x: all of e[1 ... 8] if e[8] is
+ * (then those of e[9 ... 16]), else those of e[1 ... 8]; the same again on that half's
+ * e[h + 4]; then the four left, compared at once.  A conditional move, not a branch, at each
+ * halving (written out for CF_BRANCH_CHUNK = 16). */
+static int count_chunk(const double *e, double x)
+{
+    int h = e[8] <= x ? 8 : 0;
+    h += e[h + 4] <= x ? 4 : 0;
+    e += h;
+    return h + (((e[1] <= x) + (e[2] <= x)) + ((e[3] <= x) + (e[4] <= x)));
+}
+
 int cf_branch_index(const cf_BranchTable *t, double u)
 {
     /* bisect_right(u_edges, u) - 1: the last edge <= u, capped at the top panel (u on the
@@ -373,21 +385,14 @@ int cf_branch_index(const cf_BranchTable *t, double u)
      * <= u, capped at n_panels - 1.  The table is built in whole chunks of CF_BRANCH_CHUNK
      * panels, so it is CF_BRANCH_CHUNK c + the edges <= u among the CF_BRANCH_CHUNK above
      * the first of chunk c, c the number of chunks' first edges above u_edges[0] that are
-     * <= u.  Compares that do not depend on each other, summed in four parts: no chain of
-     * loads as in a bisection, no branch on u.  The edges increase strictly, so this is the
+     * <= u.  Compares that do not depend on each other (count_chunk): no chain of loads as
+     * in a bisection, no branch on u.  The edges increase strictly, so this is the
      * index bisect_right gives. */
     const double *e = t->u_edges;
-    int c = 0, j0 = 0, j1 = 0, j2 = 0, j3 = 0, i, k, m;
+    int c = 0, i, k;
     for (k = 1; k < t->chunks; ++k)
         c += e[k * CF_BRANCH_CHUNK] <= u;
-    e += c * CF_BRANCH_CHUNK;
-    for (m = 1; m <= CF_BRANCH_CHUNK; m += 4) {
-        j0 += e[m] <= u;
-        j1 += e[m + 1] <= u;
-        j2 += e[m + 2] <= u;
-        j3 += e[m + 3] <= u;
-    }
-    i = c * CF_BRANCH_CHUNK + ((j0 + j1) + (j2 + j3));
+    i = c * CF_BRANCH_CHUNK + count_chunk(e + c * CF_BRANCH_CHUNK, u);
     if (i > t->n_panels - 1)
         i = t->n_panels - 1;
     return t->u_edges[0] <= u ? i : 0;   /* (u below the table: never asked, not covered) */
@@ -399,24 +404,17 @@ int cf_branch_index_u2(const cf_BranchTable *t, double u2)
      * thresholds u2_min <= u2 (u_edges[j] <= u exactly when u2_min[j] <= u2), so that it
      * needs no square root */
     const double *e = t->u2_min;
-    int c = 0, j0 = 0, j1 = 0, j2 = 0, j3 = 0, i, k, m;
+    int c = 0, i, k;
     for (k = 1; k < t->chunks; ++k)
         c += e[k * CF_BRANCH_CHUNK] <= u2;
-    e += c * CF_BRANCH_CHUNK;
-    for (m = 1; m <= CF_BRANCH_CHUNK; m += 4) {
-        j0 += e[m] <= u2;
-        j1 += e[m + 1] <= u2;
-        j2 += e[m + 2] <= u2;
-        j3 += e[m + 3] <= u2;
-    }
-    i = c * CF_BRANCH_CHUNK + ((j0 + j1) + (j2 + j3));
+    i = c * CF_BRANCH_CHUNK + count_chunk(e + c * CF_BRANCH_CHUNK, u2);
     if (i > t->n_panels - 1)
         i = t->n_panels - 1;
     return t->u2_min[0] <= u2 ? i : 0;
 }
 
-/* (cf_branch_index counts the edges of a chunk four at a time) */
-typedef char cf_chunk_is_a_multiple_of_4[CF_BRANCH_CHUNK % 4 == 0 ? 1 : -1];
+/* (count_chunk is written out for chunks of 16 panels) */
+typedef char cf_chunk_is_16[CF_BRANCH_CHUNK == 16 ? 1 : -1];
 
 /* (horner is written out for NODES = 8) */
 typedef char cf_horner_nodes_is_8[NODES == 8 ? 1 : -1];

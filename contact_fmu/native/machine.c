@@ -879,7 +879,15 @@ static int law_respond(cf_Law *law, double x, cf_Output *out, int events[CF_MAX_
     int status = normalized_input(law, x, &X, msg, n);
     if (status != CF_OK)
         return status;
-    if (!(law->peeked && law->peek_X == X)) {
+    if (!(law->peeked && law->peek_X == X) && defer && law->has_table
+        && on_branch(law, &law->st, X)
+        && table_step(law->tab, law->s.k, law->s.ik, &law->st, X, &law->peek_st)) {
+        /* advance's table step, into the response itself */
+        law->peeked = 1;
+        law->peek_X = X;
+        law->peek_x = x;
+        law->peek_n = 0;
+    } else if (!(law->peeked && law->peek_X == X)) {
         status = advance(law, &law->st, X, &st, ev, &n_ev, msg, n);
         if (status != CF_OK)
             return status;
