@@ -428,9 +428,11 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
         return s;
     c->phase = PHASE_STEP;
     c->event_mode = 1;      /* ME: Event Mode follows initialization */
-    snprintf(c->log, sizeof c->log, "native contact FMU initialized: control = %s, omega = %.6g",
-             CONTROL_NAME[c->mode], c->law.s.omega);
-    log_text(c, fmi2OK, "logEvents", c->log);
+    if (c->logging) {   /* (formatted only to be logged: a first printf costs ~10 us) */
+        snprintf(c->log, sizeof c->log, "native contact FMU initialized: control = %s, "
+                 "omega = %.6g", CONTROL_NAME[c->mode], c->law.s.omega);
+        log_text(c, fmi2OK, "logEvents", c->log);
+    }
     return fmi2OK;
 }
 
