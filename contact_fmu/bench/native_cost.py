@@ -738,7 +738,8 @@ def summarize_native(res: dict[str, Any]) -> dict[str, Any]:
 
 # --- where the C host's time goes: instructions per step (valgrind) --------------------------------
 #: The functions whose inclusive instruction counts per step instruction_profile reports.
-PROFILED = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "cf_law_step", "cf_law_respond")
+PROFILED = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "cf_law_step", "cf_law_respond",
+            "cf_law_step_deferred", "cf_law_respond_deferred", "cf_law_complete_output")
 
 
 def _callgrind_counts(out_file: Path, names) -> dict[str, int]:

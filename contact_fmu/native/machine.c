@@ -94,8 +94,10 @@ static int table_slope_work(const cf_BranchTable *tab, const cf_BranchEnd *end, 
     return CF_OK;
 }
 
-int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, double ik,
-                    const cf_LawState *st, double X, cf_LawState *out, int *covered)
+/* cf_follow_table, and the branch potential Pi of the point in *Pi_out */
+static int follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, double ik,
+                        const cf_LawState *st, double X, cf_LawState *out, int *covered,
+                        double *Pi_out)
 {
     double u2 = X - tab->X_end, u, val[4], P, d, S, Pi;
     int i, status, inside;
@@ -136,7 +138,15 @@ int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, doub
     out->panel = 0;
     out->u = 0.0;
     *covered = 1;
+    *Pi_out = Pi;
     return CF_OK;
+}
+
+int cf_follow_table(cf_BranchTable *tab, const cf_BranchEnd *end, double k, double ik,
+                    const cf_LawState *st, double X, cf_LawState *out, int *covered)
+{
+    double Pi;
+    return follow_table(tab, end, k, ik, st, X, out, covered, &Pi);
 }
 
 /* machine._table_step: the in-contact step within the built table, as cf_follow_table
@@ -535,8 +545,23 @@ static int landing(cf_Law *law, const cf_LawState *st, cf_LawState *out)
     int status;
     if (law->has_table) {
         /* the landing as the table has it: Pi at X = 0 from the initial state, then the
-         * state there with base - Pi */
+         * state there with base - Pi (the same branch point: its values are t's, only the
+         * carried fields and the work differ, work = released + (base + Pi)) */
         cf_LawState t, s2 = *st;
+        int covered;
+        status = follow_table(law->tab, &law->end, law->s.k, law->s.ik, &initial_state, 0.0,
+                              &t, &covered, &Pi);
+        if (status != CF_OK)
+            return status;
+        if (covered) {
+            *out = t;
+            out->released = st->released;
+            out->events = st->events;
+            out->last_event = st->last_event;
+            out->base = st->base - t.work;
+            out->work = out->released + (out->base + Pi);
+            return CF_OK;
+        }
         status = follow(law, &initial_state, 0.0, &t);
         if (status != CF_OK)
             return status;
@@ -681,8 +706,13 @@ static int advance(cf_Law *law, const cf_LawState *st0, double X, cf_LawState *o
             out_of_contact(&st, X, out);
             return CF_OK;
         }
-        if (X >= e->X_min)
+        if (X >= e->X_min) {
+            /* (deferred where the table step applies; cf_law_step evaluates it) */
+            if (law->has_table && X != st.x
+                && table_step(law->tab, law->s.k, law->s.ik, &st, X, out))
+                return CF_OK;
             return follow(law, &st, X, out);
+        }
         {   /* the step passes the branch end: move there, then pull off */
             double b, en[3], released, base;
             int count;
