@@ -15,7 +15,7 @@
  * so every coefficient is a function of the parameters alone (and equal to the Python's,
  * bit for bit).
  *
- * Storage: cf_BranchTable has a fixed capacity (CF_BRANCH_PANELS panels, ~75 kB); the
+ * Storage: cf_BranchTable has a fixed capacity (CF_BRANCH_PANELS panels, ~80 kB); the
  * caller provides it once per parameter set (the core allocates nothing).  Building a
  * chunk is computation only.  C99, no globals, no allocation, no I/O.
  */
