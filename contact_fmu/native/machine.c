@@ -641,7 +641,9 @@ static int on_branch(const cf_Law *law, const cf_LawState *st, double X)
 }
 
 /* ContactLaw._advance (with _deferred's in-contact shortcut, the same function): the new
- * state and this step's events for input X, a pure function of st and X */
+ * state and this step's events for input X, a pure function of st and X.  The state may be
+ * deferred (table_step: S and work NaN): a caller that reads them runs full_state first, as
+ * law_step and law_respond do without defer. */
 static int advance(cf_Law *law, const cf_LawState *st0, double X, cf_LawState *out,
                    int events[CF_MAX_STEP_EVENTS], int *n_events, char *msg, size_t n)
 {
