@@ -228,6 +228,22 @@ static int panel(cf_BranchTable *t, double a0, double a1, double u0, double *u1_
     return CF_OK;
 }
 
+/* The least u2 whose u = (u2 > 0 ? sqrt(u2) : 0), as the law takes u from X - X_end, is
+ * >= the edge e: -inf for e <= 0; else near e^2, found exactly by stepping one double at a
+ * time (sqrt is correctly rounded and monotone, so u >= e exactly when u2 >= it). */
+static double sqrt_threshold(double e)
+{
+    double t;
+    if (!(e > 0.0))
+        return -HUGE_VAL;
+    t = e * e;
+    while (!(sqrt(t) >= e))
+        t = nextafter(t, HUGE_VAL);
+    while (t > 0.0 && sqrt(nextafter(t, 0.0)) >= e)
+        t = nextafter(t, 0.0);
+    return t > 0.0 ? t : nextafter(0.0, 1.0);
+}
+
 /* BranchTable._grow_up: the next chunk of CF_BRANCH_CHUNK panels above the built range */
 static int grow_up(cf_BranchTable *t)
 {
@@ -272,6 +288,7 @@ static int grow_up(cf_BranchTable *t)
             cf_control(t->mode, t->ik, &v0, &X0, &dX0);
             t->u_edges[0] = sqrt(X0 > 0.0 ? X0 : 0.0);
         }
+        t->u2_min[0] = sqrt_threshold(t->u_edges[0]);
         t->have_pred = 0;
     } else {
         a0 = t->a_edges[t->n_panels];
@@ -283,6 +300,7 @@ static int grow_up(cf_BranchTable *t)
         if (st != CF_OK)
             return st;
         t->u_edges[t->n_panels + 1] = u1;
+        t->u2_min[t->n_panels + 1] = sqrt_threshold(u1);
         t->a_edges[t->n_panels + 1] = a1;
         ++t->n_panels;
         a0 = a1;
@@ -348,47 +366,107 @@ int cf_branch_covers(cf_BranchTable *t, double u, int *covered)
     return CF_OK;
 }
 
+/* How many of e[1 ... CF_BRANCH_CHUNK] (increasing) are <= x: all of e[1 ... 8] if e[8] is
+ * (then those of e[9 ... 16]), else those of e[1 ... 8]; the same again on that half's
+ * e[h + 4]; then the four left, compared at once.  A conditional move, not a branch, at each
+ * halving (written out for CF_BRANCH_CHUNK = 16). */
+static int count_chunk(const double *e, double x)
+{
+    int h = e[8] <= x ? 8 : 0;
+    h += e[h + 4] <= x ? 4 : 0;
+    e += h;
+    return h + (((e[1] <= x) + (e[2] <= x)) + ((e[3] <= x) + (e[4] <= x)));
+}
+
 int cf_branch_index(const cf_BranchTable *t, double u)
 {
-    /* bisect_right(u_edges, u) - 1: the last edge <= u (the top panel for u at the top) */
-    int lo = 0, hi = t->n_panels + 1;
-    while (lo < hi) {
-        int m = lo + (hi - lo) / 2;
-        if (u < t->u_edges[m])
-            hi = m;
-        else
-            lo = m + 1;
-    }
-    lo -= 1;
-    if (lo >= t->n_panels)
-        lo = t->n_panels - 1;
-    return lo < 0 ? 0 : lo;   /* (u below the table: never asked, it is not covered) */
+    /* bisect_right(u_edges, u) - 1: the last edge <= u, capped at the top panel (u on the
+     * top edge).  For u_edges[0] <= u that is the number of edges u_edges[1 ... n_panels]
+     * <= u, capped at n_panels - 1.  The table is built in whole chunks of CF_BRANCH_CHUNK
+     * panels, so it is CF_BRANCH_CHUNK c + the edges <= u among the CF_BRANCH_CHUNK above
+     * the first of chunk c, c the number of chunks' first edges above u_edges[0] that are
+     * <= u.  Compares that do not depend on each other (count_chunk): no chain of loads as
+     * in a bisection, no branch on u.  The edges increase strictly, so this is the
+     * index bisect_right gives. */
+    const double *e = t->u_edges;
+    int c = 0, i, k;
+    for (k = 1; k < t->chunks; ++k)
+        c += e[k * CF_BRANCH_CHUNK] <= u;
+    i = c * CF_BRANCH_CHUNK + count_chunk(e + c * CF_BRANCH_CHUNK, u);
+    if (i > t->n_panels - 1)
+        i = t->n_panels - 1;
+    return t->u_edges[0] <= u ? i : 0;   /* (u below the table: never asked, not covered) */
+}
+
+int cf_branch_index_u2(const cf_BranchTable *t, double u2)
+{
+    /* cf_branch_index(t, u) for u = (u2 > 0 ? sqrt(u2) : 0): the same count, of the edges'
+     * thresholds u2_min <= u2 (u_edges[j] <= u exactly when u2_min[j] <= u2), so that it
+     * needs no square root */
+    const double *e = t->u2_min;
+    int c = 0, i, k;
+    for (k = 1; k < t->chunks; ++k)
+        c += e[k * CF_BRANCH_CHUNK] <= u2;
+    i = c * CF_BRANCH_CHUNK + count_chunk(e + c * CF_BRANCH_CHUNK, u2);
+    if (i > t->n_panels - 1)
+        i = t->n_panels - 1;
+    return t->u2_min[0] <= u2 ? i : 0;
+}
+
+/* (count_chunk is written out for chunks of 16 panels) */
+typedef char cf_chunk_is_16[CF_BRANCH_CHUNK == 16 ? 1 : -1];
+
+/* (horner is written out for NODES = 8) */
+typedef char cf_horner_nodes_is_8[NODES == 8 ? 1 : -1];
+
+/* the degree NODES - 1 interpolant of coefficients c at x, by Horner's rule from the top
+ * coefficient (v = v x + c_k, k = NODES - 2 ... 0: branch.py's nested form, same order) */
+static double horner(const double c[NODES], double x)
+{
+    double v = c[7];
+    v = v * x + c[6];
+    v = v * x + c[5];
+    v = v * x + c[4];
+    v = v * x + c[3];
+    v = v * x + c[2];
+    v = v * x + c[1];
+    return v * x + c[0];
+}
+
+/* the potential column, one degree more */
+static double horner_column(const double c[NODES + 1], double x)
+{
+    return horner(c + 1, x) * x + c[0];
+}
+
+void cf_branch_panel_values(const cf_BranchTable *t, int i, double u, double out[4])
+{
+    const double *row = t->rows[i];
+    const double x = u * row[0] - row[1];   /* t = u g - o on the panel */
+    out[0] = horner(row + 2, x);
+    out[1] = horner(row + 2 + NODES, x);
+    out[2] = horner(row + 2 + 2 * NODES, x);
+    out[3] = horner_column(row + 2 + 3 * NODES, x);
+}
+
+void cf_branch_panel_ay(const cf_BranchTable *t, int i, double u, double *a, double *y)
+{
+    const double *row = t->rows[i];
+    const double x = u * row[0] - row[1];
+    *a = horner(row + 2, x);
+    *y = horner(row + 2 + NODES, x);
 }
 
 void cf_branch_values(const cf_BranchTable *t, double u, double out[4])
 {
-    const double *row = t->rows[cf_branch_index(t, u)];
-    double x = u * row[0] - row[1], v;
-    int c, k, base;
-    for (c = 0; c < 3; ++c) {
-        base = 2 + c * NODES;
-        v = row[base + NODES - 1];
-        for (k = base + NODES - 2; k >= base; --k)
-            v = v * x + row[k];
-        out[c] = v;
-    }
-    base = 2 + 3 * NODES;
-    v = row[base + NODES];
-    for (k = base + NODES - 1; k >= base; --k)
-        v = v * x + row[k];
-    out[3] = v;
+    cf_branch_panel_values(t, cf_branch_index(t, u), u, out);
 }
 
 double cf_branch_potential(const cf_BranchTable *t, double u)
 {
     int i = cf_branch_index(t, u);
     double val[4], y, C, X;
-    cf_branch_values(t, u, val);
+    cf_branch_panel_values(t, i, u, val);
     y = val[1];
     C = val[3];
     X = t->X_end + u * u;
