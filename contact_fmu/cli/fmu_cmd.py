@@ -32,6 +32,12 @@ def register(subparsers) -> None:
                    help="with --native: the FMI version, 2 (default, FMI 2.0 CS + ME) or 3 "
                    "(FMI 3.0 CS + ME, default name ContactFMUNative3, with --control "
                    "ContactFMUNative3_MODE)")
+    p.add_argument("--platforms", default=None, metavar="all|LIST",
+                   help="with --native: cross-compile with zig (pip install "
+                   "'contact_fmu[native]') for 'all' platforms (linux64, win64, darwin64, "
+                   "aarch64-linux; with --fmi 3 FMI 3.0's x86_64-linux, x86_64-windows, "
+                   "x86_64-darwin, aarch64-darwin, aarch64-linux) or a comma-separated list "
+                   "of them, instead of this platform with the system C compiler")
     p.set_defaults(func=_run)
 
 
@@ -48,13 +54,20 @@ def _run(args: argparse.Namespace) -> int:
 
         from ..native.build import NoCompilerError
         from ..native.fmu_build import build_native_fmu
+        platforms = args.platforms
+        if platforms is not None and platforms != "all":
+            platforms = [p.strip() for p in platforms.split(",") if p.strip()]
         try:
-            path = build_native_fmu(args.output, name=args.name, control=args.control)
+            path = build_native_fmu(args.output, name=args.name, control=args.control,
+                                    platforms=platforms)
         except NoCompilerError as exc:
             print(f"contact-fmu build --native: {exc}", file=sys.stderr)
             return 2
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB, native)")
         return 0
+    if args.platforms is not None:
+        raise ValueError("--platforms needs --native (the pythonfmu FMU is built for this "
+                         "platform only)")
     from ..fmu.build import build_fmu
 
     path = build_fmu(args.output, name="ContactFMU" if args.name is None else args.name)
@@ -67,9 +80,12 @@ def _run_fmi3(args: argparse.Namespace) -> int:
 
     from ..native.build import NoCompilerError
     from ..native.fmu_build3 import build_native_fmu3
-    control = getattr(args, "control", None)
+    platforms = getattr(args, "platforms", None)
+    if platforms is not None and platforms != "all":
+        platforms = [p.strip() for p in platforms.split(",") if p.strip()]
     try:
-        path = build_native_fmu3(args.output, name=args.name, control=control)
+        path = build_native_fmu3(args.output, name=args.name,
+                                 control=getattr(args, "control", None), platforms=platforms)
     except NoCompilerError as exc:
         print(f"contact-fmu build --native: {exc}", file=sys.stderr)
         return 2

@@ -45,8 +45,11 @@
 #include "fmi2Functions.h"
 #include "fmu_common.h"
 
+/* The GUID / instantiation token: -DCF_GUID="{...}" in the project's builds, else the
+ * generated header of the zig builds and of the source FMU (fmu_build.write_sources), so
+ * that an importer compiles sources/ as listed. */
 #ifndef CF_GUID
-#error "CF_GUID must be defined by the build (contact_fmu/native/fmu_build.py)"
+#include "cf_guid.h"
 #endif
 
 typedef struct Instance {

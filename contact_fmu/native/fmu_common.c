@@ -20,8 +20,11 @@
 #include <stdio.h>
 #include <string.h>
 
+/* The GUID / instantiation token: -DCF_GUID="{...}" in the project's builds, else the
+ * generated header of the zig builds and of the source FMU (fmu_build.write_sources), so
+ * that an importer compiles sources/ as listed. */
 #ifndef CF_GUID
-#error "CF_GUID must be defined by the build (contact_fmu/native/fmu_build.py, fmu_build3.py)"
+#include "cf_guid.h"
 #endif
 
 #define NAN_D ((double)NAN)
@@ -224,9 +227,10 @@ static int respond_to(cf_FmuCore *c, double x)
     if (c->me)
         return cf_law_respond_within(&c->law, x, &c->resp, &c->resp_st, &c->resp_held,
                                      c->msg, sizeof c->msg);
-    status = cf_law_respond(&c->law, x, &c->resp, events, &n_events, c->msg, sizeof c->msg);
+    status = cf_law_respond_deferred(&c->law, x, &c->resp, events, &n_events, c->msg,
+                                     sizeof c->msg);
     if (status == CF_OK) {
-        c->resp_st = c->law.peek_st;
+        c->resp_st = c->law.peek_st;   /* (stiffness and work possibly deferred in it) */
         c->resp_held = 0;
     }
     return status;
@@ -258,6 +262,15 @@ int cf_fmu_response(cf_FmuCore *c, const cf_Output **out)
     }
     *out = c->resp_ok ? &c->resp : NULL;
     return CF_FMU_OK;
+}
+
+/* The response's stiffness and external work, deferred by the law's table step, evaluated
+ * (cf_law_complete_output: the same bits as a step that evaluated them at once). */
+static void complete_response(cf_FmuCore *c)
+{
+    if (cf_law_complete_output(&c->law, &c->resp) != CF_OK)
+        cf_fmu_log(c, CF_FMU_WARNING, "logStatusWarning", "the stiffness and external work "
+                   "of this input could not be evaluated (NaN)");
 }
 
 /* the committed step at input x: the response is the committed output */
@@ -334,9 +347,11 @@ int cf_fmu_exit_initialization(cf_FmuCore *c)
         return s;
     c->phase = CF_PHASE_STEP;
     c->event_mode = 1;      /* ME: Event Mode follows initialization (CS: always 1) */
-    snprintf(c->log, sizeof c->log, "native contact FMU initialized: control = %s, omega = %.6g",
-             CONTROL_NAME[c->mode], c->law.s.omega);
-    cf_fmu_log(c, CF_FMU_OK, "logEvents", c->log);
+    if (c->logging) {   /* (formatted only to be logged: a first printf costs ~10 us) */
+        snprintf(c->log, sizeof c->log, "native contact FMU initialized: control = %s, "
+                 "omega = %.6g", CONTROL_NAME[c->mode], c->law.s.omega);
+        cf_fmu_log(c, CF_FMU_OK, "logEvents", c->log);
+    }
     return CF_FMU_OK;
 }
 
@@ -388,8 +403,8 @@ int cf_fmu_do_step(cf_FmuCore *c, double t, double h)
         c->committed = c->resp;
         c->has_committed = 1;
     } else {
-        status = cf_law_step(&c->law, x, &c->committed, events, &n_events, c->msg,
-                             sizeof c->msg);
+        status = cf_law_step_deferred(&c->law, x, &c->committed, events, &n_events, c->msg,
+                                      sizeof c->msg);
         if (status != CF_OK) {
             snprintf(why, sizeof why, "input %s: %s", INPUT_NAME[c->mode], c->msg);
             return discard_step(c, t, why);
@@ -408,7 +423,7 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
 {
     const cf_Output *o = NULL;
     size_t i;
-    int need = 0, law = 0, s, extra = c->host->fmi3_variables;
+    int need = 0, law = 0, deferred = 0, s, extra = c->host->fmi3_variables;
     double z = NAN_D;
     char what[32];
     if (nvr == 0)
@@ -424,11 +439,14 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
         need |= (is_real_output(vr[i]) && vr[i] != CF_VR_OMEGA)
                 || vr[i] == CF_VR_STRAIN_INDICATOR;
         law |= vr[i] == CF_VR_OMEGA || vr[i] == CF_VR_INDICATOR;
+        deferred |= vr[i] == CF_VR_K_CONTACT || vr[i] == CF_VR_W_EXT;
     }
     if (need) {
         s = cf_fmu_response(c, &o);
         if (s != CF_FMU_OK)
             return s;
+        if (deferred && o != NULL && o->pending)
+            complete_response(c);   /* read: evaluate the deferred pair */
     } else if (law) {
         s = cf_fmu_make_law(c);   /* omega and the indicator need the law, not a response */
         if (s != CF_FMU_OK)
@@ -732,6 +750,8 @@ int cf_fmu_derivative_setup(cf_FmuCore *c, const char *call, const cf_VR unknown
     s = cf_fmu_response(c, o);
     if (s != CF_FMU_OK)
         return s;
+    if (*o != NULL && (*o)->pending)
+        complete_response(c);
     if (*o != NULL)
         partials(c, *o, part);
     return CF_FMU_OK;
@@ -1291,7 +1311,8 @@ static int restore_into(cf_FmuCore *c, const unsigned char *b, size_t size, Stat
         != CF_OK)
         REFUSE_STATE("the law refuses its state: %.400s; nothing was changed", in->msg);
     cf_law_get_state(&in->law, again, sizeof again);
-    if (memcmp(again, b + SER_LAW, CF_STATE_SIZE) != 0)   /* e.g. an absent x_prev not 0 */
+    if (memcmp(again, b + SER_LAW, CF_STATE_SIZE) != 0)   /* (the core refuses what it
+                                                              would not write; kept as a guard) */
         REFUSE_STATE("its law state does not read back as written (a field the law ignores "
                      "is not 0); nothing was changed");
     if (!f.flag[F_COMMITTED] && memcmp(initial, b + SER_LAW, CF_STATE_SIZE) != 0)
