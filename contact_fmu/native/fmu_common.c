@@ -507,10 +507,11 @@ int cf_fmu_get_integers(cf_FmuCore *c, const char *call, const char *type, const
         return CF_FMU_OK;
     if (vr == NULL || value == NULL)
         return cf_fmu_null_argument(c, call);
-    snprintf(what, sizeof what, "an %s variable", type);
     for (i = 0; i < nvr; i++)
-        if (vr[i] != CF_VR_EVENTS)
+        if (vr[i] != CF_VR_EVENTS) {
+            snprintf(what, sizeof what, "an %s variable", type);   /* (only to refuse) */
             return cf_fmu_bad_reference(c, call, vr[i], what);
+        }
     s = discrete(c, CF_VR_EVENTS, &v);
     if (s != CF_FMU_OK)
         return s;
@@ -743,10 +744,11 @@ int cf_fmu_derivative_setup(cf_FmuCore *c, const char *call, const cf_VR unknown
     for (i = 0; i < nk; i++)
         if (!is_input(knowns[i]))
             return cf_fmu_bad_reference(c, call, knowns[i], "an input");
-    snprintf(what, sizeof what, "a %s output", c->host->real_type);
     for (i = 0; i < nu; i++)
-        if (!is_real_output(unknowns[i]))
+        if (!is_real_output(unknowns[i])) {
+            snprintf(what, sizeof what, "a %s output", c->host->real_type);
             return cf_fmu_bad_reference(c, call, unknowns[i], what);
+        }
     s = cf_fmu_response(c, o);
     if (s != CF_FMU_OK)
         return s;
@@ -801,10 +803,27 @@ int cf_fmu_directional(cf_FmuCore *c, const char *call, const cf_VR unknowns[], 
  * branch end; in_contact, events and E_released change only at the event.  The indicator
  * depends on the committed state alone, so it keeps its sign past the event, continuous:
  * -X < 0 past the touch, X - X_end < 0 past the pull-off. */
+/* the instance is Model Exchange, initialized, and in the mode asked for (-1: either) */
+static int me_ready(const cf_FmuCore *c, int event_mode)
+{
+    return c->me && c->phase == CF_PHASE_STEP
+           && (event_mode < 0 || c->event_mode == event_mode);
+}
+
+/* me_only for a call named from the layer's prefix and suffix: the name is made only to
+ * refuse (these calls come every integrator step) */
+static int me_only_named(cf_FmuCore *c, const char *suffix, int event_mode)
+{
+    char call[48];
+    if (me_ready(c, event_mode))
+        return CF_FMU_OK;
+    snprintf(call, sizeof call, "%s%s", c->host->fmi, suffix);
+    return cf_fmu_me_only(c, call, event_mode);
+}
+
 int cf_fmu_me_only(cf_FmuCore *c, const char *call, int event_mode)
 {
-    if (!c->me || c->phase != CF_PHASE_STEP
-        || (event_mode >= 0 && c->event_mode != event_mode)) {
+    if (!me_ready(c, event_mode)) {
         snprintf(c->log, sizeof c->log, "%s refused: %s", call,
                  !c->me ? "the instance is Co-Simulation"
                  : c->phase != CF_PHASE_STEP ? "the instance is not initialized (or terminated)"
@@ -816,10 +835,7 @@ int cf_fmu_me_only(cf_FmuCore *c, const char *call, int event_mode)
 
 int cf_fmu_enter_event_mode(cf_FmuCore *c)
 {
-    char call[40];
-    int s;
-    snprintf(call, sizeof call, "%sEnterEventMode", c->host->fmi);
-    s = cf_fmu_me_only(c, call, -1);
+    int s = me_only_named(c, "EnterEventMode", -1);
     if (s == CF_FMU_OK)
         c->event_mode = 1;
     return s;
@@ -827,10 +843,7 @@ int cf_fmu_enter_event_mode(cf_FmuCore *c)
 
 int cf_fmu_enter_continuous_time_mode(cf_FmuCore *c)
 {
-    char call[40];
-    int s;
-    snprintf(call, sizeof call, "%sEnterContinuousTimeMode", c->host->fmi);
-    s = cf_fmu_me_only(c, call, 1);
+    int s = me_only_named(c, "EnterContinuousTimeMode", 1);
     if (s == CF_FMU_OK)
         c->event_mode = 0;
     return s;
@@ -840,13 +853,14 @@ int cf_fmu_completed_integrator_step(cf_FmuCore *c, int no_set_state_prior,
                                      void *enter_event_mode, void *terminate,
                                      cf_StoreBoolean store)
 {
-    char call[40];
+    char call[48];
     int s;
     (void)no_set_state_prior;       /* no FMU state is kept for the importer's sake */
-    snprintf(call, sizeof call, "%sCompletedIntegratorStep", c->host->fmi);
-    if (enter_event_mode == NULL || terminate == NULL)
+    if (enter_event_mode == NULL || terminate == NULL) {
+        snprintf(call, sizeof call, "%sCompletedIntegratorStep", c->host->fmi);
         return cf_fmu_null_argument(c, call);
-    s = cf_fmu_me_only(c, call, 0);
+    }
+    s = me_only_named(c, "CompletedIntegratorStep", 0);
     if (s == CF_FMU_OK) {
         store(enter_event_mode, 0, 0);
         store(terminate, 0, 0);
@@ -901,6 +915,8 @@ int cf_fmu_no_states(cf_FmuCore *c, const char *call, size_t nx)
 static int no_states_named(cf_FmuCore *c, const char *suffix, size_t nx)
 {
     char call[48];
+    if (c->me && nx == 0)
+        return CF_FMU_OK;              /* (the name is made only to refuse) */
     snprintf(call, sizeof call, "%s%s", c->host->fmi, suffix);
     return cf_fmu_no_states(c, call, nx);
 }
