@@ -30,6 +30,9 @@ from .. import tables, theory
 __all__ = ["Kernel", "BranchEnd", "branch_end", "root_between", "slope", "jkr_depth_root", "jkr_load_root",
            "DISPLACEMENT", "LOAD", "COMPLIANT", "MODES"]
 
+#: 2^-511: below it ã² is subnormal (< DBL_MIN = 2^-1022; :meth:`Kernel.eval`)
+SQRT_DBL_MIN = 2.0 ** -511
+
 #: control modes, as indices into :data:`MODES`
 DISPLACEMENT, LOAD, COMPLIANT = 0, 1, 2
 MODES = ("displacement", "load", "compliant")
@@ -82,6 +85,16 @@ class Kernel:
         else:   # the β·d/dβ products vanish at β = 0 (the derivatives alone diverge)
             bP = bD = bphi = gL = 0.0
         iL = 1.0 / math.sqrt(Lam)
+        if a < SQRT_DBL_MIN:
+            # ã² would be subnormal (ã < 2^-511; W = 0 at tiny inputs, where P̄_H ~ β = w/ã
+            # is huge): a² rounded first kept as few as none of its 53 bits (4e-5 relative
+            # at ã ≈ 4e-160), and P̃, dP̃/dã, δ̃ and the stiffness, normal numbers, with them.
+            # Multiplying the factor in first leaves one rounding, of the result.  (Only
+            # below 2^-511, so that every other radius keeps its bits.)
+            return (a * (a * (a * Pb)) - cA * a * sa * iL,
+                    a * (a * (3.0 * Pb - bP)) - 0.5 * cA * sa * iL * (3.0 + gL),
+                    cD * a * (a * Db) - cB * phi * sa * iL,
+                    cD * a * (2.0 * Db - bD) - 0.5 * cB * iL / sa * (phi - 2.0 * bphi + phi * gL))
         return (a * a * (a * Pb) - cA * a * sa * iL,
                 a * a * (3.0 * Pb - bP) - 0.5 * cA * sa * iL * (3.0 + gL),
                 cD * a * a * Db - cB * phi * sa * iL,

@@ -6,6 +6,9 @@
 
 #include <math.h>
 
+/* 2^-511: below it a~^2 is subnormal (< DBL_MIN = 2^-1022); kernel.py's SQRT_DBL_MIN */
+#define CF_SQRT_DBL_MIN 0x1p-511
+
 void cf_kernel_init(cf_Kernel *k, double w, int adhesive, int jkr)
 {
     k->w = w;
@@ -75,6 +78,19 @@ int cf_kernel_eval(const cf_Kernel *k, double a, cf_KernelValues *out)
         bP = bD = bphi = gL = 0.0;
     }
     iL = 1.0 / sqrt(hv.Lambda);
+    if (a < CF_SQRT_DBL_MIN) {
+        /* a~^2 would be subnormal (a~ < 2^-511; W = 0 at tiny inputs, where Pbar_H ~ beta
+         * = w/a~ is huge): rounded first it kept as few as none of its 53 bits, and P~,
+         * dP~/da~, delta~ and the stiffness (normal numbers) with it.  The factor
+         * multiplied in first leaves one rounding, of the result.  Only below 2^-511, so
+         * every other radius keeps its bits (as kernel.py). */
+        out->P = a * (a * (a * hv.P_H)) - cA * a * sa * iL;
+        out->dP = a * (a * (3.0 * hv.P_H - bP)) - 0.5 * cA * sa * iL * (3.0 + gL);
+        out->d = cD * a * (a * hv.delta_H) - cB * hv.phi * sa * iL;
+        out->dd = cD * a * (2.0 * hv.delta_H - bD)
+            - 0.5 * cB * iL / sa * (hv.phi - 2.0 * bphi + hv.phi * gL);
+        return CF_OK;
+    }
     out->P = a * a * (a * hv.P_H) - cA * a * sa * iL;
     out->dP = a * a * (3.0 * hv.P_H - bP) - 0.5 * cA * sa * iL * (3.0 + gL);
     out->d = cD * a * a * hv.delta_H - cB * hv.phi * sa * iL;
