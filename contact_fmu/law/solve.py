@@ -19,11 +19,14 @@ accumulates along a walk of any length.
 from __future__ import annotations
 
 import math
+import sys
 
-from .kernel import DISPLACEMENT, Kernel, jkr_depth_root, jkr_load_root, slope
+from .kernel import DISPLACEMENT, LOAD, Kernel, jkr_depth_root, jkr_load_root, slope
 from .kernel import control as _control
 
 __all__ = ["solve", "NEWTON_TOL"]
+
+_DBL_MIN = sys.float_info.min       # the smallest normal double
 
 #: Newton is converged to first order when its correction is below this fraction of ã; one
 #: evaluation at the corrected root and a last step follow (error ~ (1e-7)⁴ relative).
@@ -82,6 +85,18 @@ def solve(kern: Kernel, mode: int, ik: float, X: float, a0: float, Fp0: float,
                 P, dP, d, dd = ev(an)
                 F, Fp = _control(mode, ik, P, dP, d, dd)
                 s2 = (X - F) / Fp if Fp > 0.0 else 0.0
+                if not kern.adhesive and ((mode != LOAD and abs(d) < _DBL_MIN) or
+                                          (mode != DISPLACEMENT and abs(P) < _DBL_MIN)):
+                    # W = 0, X(ã) built from a subnormal δ̃ or P̃ (tiny inputs; a soft
+                    # support's P̃/k̃): X is computed on the 2^-1074 grid (times 1/k̃), so s2
+                    # is that grid's noise, not a correction below 1e-14 ã, and the
+                    # derivatives at an were not those at an + s2 (the stiffness off its
+                    # radius's by 2e-10 of its budget).  The root is known no better: report
+                    # the branch at the radius reported.  (Only there: elsewhere every bit
+                    # stays.  W > 0: δ̃ and P̃ are differences of normal terms, s2 is real.)
+                    a2 = an + s2
+                    P, dP, d, dd = ev(a2)
+                    return a2, P, dP, d, dd, slope(dP, dd, a2)
                 return an + s2, P + dP * s2, dP, d + dd * s2, dd, slope(dP, dd, an)
             if lo < an < hi:
                 a = an

@@ -2,6 +2,7 @@
  * (33)).  See solve.h. */
 #include "solve.h"
 
+#include <float.h>
 #include <math.h>
 
 static int done(const cf_Kernel *k, double a, cf_Solution *out)
@@ -81,6 +82,13 @@ int cf_solve(const cf_Kernel *k, int mode, double ik, double X, double a0, doubl
                     return st;
                 cf_control(mode, ik, &v, &F, &Fp);
                 s2 = Fp > 0.0 ? (X - F) / Fp : 0.0;
+                if (!k->adhesive && ((mode != CF_LOAD && fabs(v.d) < DBL_MIN)
+                                     || (mode != CF_DISPLACEMENT && fabs(v.P) < DBL_MIN)))
+                    /* W = 0, X(a~) built from a subnormal delta~ or P~: X is computed on
+                     * the 2^-1074 grid (times 1/k~), s2 is that grid's noise, and the
+                     * derivatives at an are not those at an + s2.  Report the branch at the
+                     * radius reported (as solve.py; only there, every other bit stays). */
+                    return done(k, an + s2, out);
                 out->a = an + s2;
                 out->P = v.P + v.dP * s2;
                 out->dP = v.dP;
