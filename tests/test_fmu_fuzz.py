@@ -233,8 +233,11 @@ def check_row(p, x, row):
     if p["control"] == "compliant":
         k = p["k_support"]
         expect = k * (x - depth)
-        assert abs(F - expect) <= 1e-9 * abs(F) + 8 * EPS * k * max(abs(x), abs(depth)), \
-            (x, F, expect)
+        # (the rounding of z - depth: 8 EPS relative, and, where depth = z - F/k is
+        # subnormal, its grid 2^-1074 -- the standard model's underflow term, without which
+        # a depth correctly rounded to 5e-324 m failed F = 1.5e-323 N vs k (z - depth) = 0)
+        assert abs(F - expect) <= 1e-9 * abs(F) + 8 * EPS * k * max(abs(x), abs(depth)) \
+            + k * 5e-324, (x, F, expect)
 
 
 def check_history_free(p, x, row, fresh_row):
