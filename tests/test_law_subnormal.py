@@ -70,7 +70,8 @@ def make(p, control, k_hat, **kw):
 def test_tiny_inputs_stay_on_the_branch(p, control, k_hat):
     """Each input from a fresh law (as the fuzz walk met it) and along one walk upwards
     (warm-started); W > 0 also mirrored below the touch, in contact.  Force and depth to
-    1e-12, the stiffness to 1e-10 of their budgets (branch_check)."""
+    1e-12, the stiffness to 1e-10 of their budgets (branch_check); the work within 1e-12
+    energy scales of what the branch allows."""
     probe = make(p, control, k_hat)
     x_off = probe.critical_inputs()["pull_off"]
     scale = 1.0 / probe._in_scale
@@ -80,14 +81,22 @@ def test_tiny_inputs_stay_on_the_branch(p, control, k_hat):
     for x in xs:
         fresh = make(p, control, k_hat)
         for law in (fresh, walk):
+            w0 = 0.0
             if p[3] > 0.0 and law is fresh:
-                law.step(0.0)                  # in contact: then ±x stay on the branch
+                w0 = law.step(0.0).external_work   # in contact: then ±x stay on the branch
             for xi in ((x, -x) if p[3] > 0.0 and law is fresh else (x,)):
                 o = law.step(xi)
                 if not o.in_contact:
                     continue
                 assert_on_branch(law, xi, o, x_off=x_off)
                 checked += 1
+                # the work: W = 0, ∫P dδ from 0 (P ≥ 0 growing with δ) is within [0, Pδ];
+                # W > 0, an input ~1e-250 scales from the touch moves it by P·Δx, nothing
+                W, E = o.external_work, law._E
+                if p[3] == 0.0:
+                    assert 0.0 <= W <= o.force * o.depth * (1 + 1e-12) + 1e-12 * E, (xi, o)
+                elif law is fresh:
+                    assert abs(W - w0) <= 1e-12 * E, (xi, o, w0)
     assert checked >= len(xs)        # (every input in contact: W = 0 has contact for x > 0)
 
 
