@@ -18,15 +18,20 @@ The same system is run twice on the native FMU (``contact-fmu build --native``):
 
 * **Model Exchange** (the reference): the host integrates (x, x') with scipy's DOP853 at
   rtol 1e-10 and reads F through ``fmi2SetReal``/``fmi2GetReal`` in Continuous-Time Mode.
-  After each accepted step it reads the FMU's contact event indicator (the first of
-  ``fmi2GetEventIndicators``' two: −X out of contact, X − X_end in contact, X = δ/δ_s).  The
-  second, small_strain_ok's (the radius crossing R/5), is not located: that flag does not
-  enter the force, so it stays the committed state's value until the next contact event.
-  When the contact indicator turns negative the event
-  is located by bisection on the step, each trial state integrated afresh from the step's
-  start, to a bracket of 1e-13 T_n in time; at the first state past the crossing the host
-  calls ``fmi2EnterEventMode`` and ``fmi2NewDiscreteStates``, which takes the jump, and
-  restarts the integrator from there.
+  After each accepted step it reads both of the FMU's event indicators
+  (``fmi2GetEventIndicators``): z[0] the contact state's (−X out of contact, X − X_end in
+  contact, X = δ/δ_s) and z[1] small_strain_ok's (the radius crossing R/5: (R/5 − a)/L while
+  a/R ≤ 0.2 holds, (a − R/5)/L while it does not, R/(5 L) out of contact).  When any
+  indicator turns negative the first crossing in the step is located by bisection, each
+  trial state integrated afresh from the step's start, to a bracket of 1e-13 T_n in time; at
+  the first state past it the host calls ``fmi2EnterEventMode`` and
+  ``fmi2NewDiscreteStates``, which takes the jump (a contact event) or commits the flipped
+  small_strain_ok (a small-strain event: the force has no jump there), records which
+  indicator fired, and restarts the integrator from there.  (small_strain_ok is a discrete
+  variable: in Model Exchange the FMU holds it at the committed value until the update, so
+  a host that located only the contact events would leave it stale.)  With the default
+  material the radius stays below R/5 (a/R ≤ 0.12), so this run has no small-strain event;
+  a smaller sphere (``material=Material(R=1e-5)``, a/R up to 0.26) has two.
 * **Co-Simulation** at communication steps h (explicit coupling, zero-order hold): at
   t_n = n h the host sets δ = x_n and calls ``fmi2DoStep``, reads F_n and integrates the
   mechanics exactly (matrix exponential, F_n held) to t_n + h.  Two errors follow, both of
@@ -73,6 +78,12 @@ DEFAULT_STEPS_PER_PERIOD = (20, 40, 80, 160, 320, 640, 1280)
 ME_RTOL = 1e-10
 #: Width of the event bracket, in free periods T_n.
 ROOT_TOL = 1e-13
+#: The FMU's event indicators, in the order ``fmi2GetEventIndicators`` gives them.
+INDICATORS = ("contact", "small_strain")
+#: Plot and table names of the event kinds: the contact events, and the radius crossing R/5
+#: upward (small_strain_ok turns false) and back.
+KIND_LABELS = {"jump_in": "jump-in", "pull_off": "pull-off", "strain_exceeded": "a > R/5",
+               "strain_restored": "a ≤ R/5"}
 
 
 # ----------------------------------------------------------------------------------------
@@ -200,8 +211,8 @@ class MEInstance:
         vr = {v.name: v.valueReference for v in md.modelVariables}
         self._vd, self._vf = [vr["delta"]], [vr["F"]]
         self._vout = [vr[n] for n in ("F", "a", "k_contact")]
-        self._vint, self._vbool = [vr["events"]], [vr["in_contact"]]
-        self._z = (ctypes.c_double * 2)()   # the contact and the small-strain indicator
+        self._vint, self._vbool = [vr["events"]], [vr["in_contact"], vr["small_strain_ok"]]
+        self._z = (ctypes.c_double * len(INDICATORS))()
         self.fmu = FMU2Model(guid=md.guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=md.modelExchange.modelIdentifier,
                              instanceName=name)
@@ -230,18 +241,21 @@ class MEInstance:
         self.fmu.setReal(self._vd, [x])
         return self.fmu.getReal(self._vf)[0]
 
-    def indicator(self, x: float) -> float:
-        """The contact event indicator at δ = x [m]: > 0 keeps the contact state, < 0
-        changes it (the FMU's first; the second, small_strain_ok's, is not used here)."""
+    def indicators(self, x: float) -> tuple[float, ...]:
+        """The FMU's event indicators at δ = x [m] (:data:`INDICATORS`): > 0 keeps the
+        discrete state, < 0 changes it (each from the committed state and the input)."""
         self.fmu.setReal(self._vd, [x])
-        self.fmu.getEventIndicators(self._z, 2)
-        return self._z[0]
+        self.fmu.getEventIndicators(self._z, len(INDICATORS))
+        return tuple(self._z)
 
     def outputs(self, x: float) -> dict[str, Any]:
+        """The outputs at δ = x [m]; the discrete ones (in_contact, small_strain_ok, events)
+        are the committed state's in Continuous-Time Mode."""
         self.fmu.setReal(self._vd, [x])
         F, a, k = self.fmu.getReal(self._vout)
+        contact, ok = (bool(b) for b in self.fmu.getBoolean(self._vbool))
         return {"F": F, "a": a, "k_contact": k, "events": self.fmu.getInteger(self._vint)[0],
-                "in_contact": bool(self.fmu.getBoolean(self._vbool)[0])}
+                "in_contact": contact, "small_strain_ok": ok}
 
     def event(self, t: float, x: float) -> dict[str, Any]:
         """Take the event at (t, x): Event Mode, fmi2NewDiscreteStates, back to
@@ -266,7 +280,8 @@ class MEInstance:
 @dataclass
 class MESolution:
     """The ME run: the accepted steps' dense outputs (``pieces``: (t0, t1, interpolant)),
-    samples (t, x, v, F, in_contact, events) and the located events."""
+    samples (t, x, v, F, a, in_contact, small_strain_ok, events; the discrete ones as the
+    FMU shows them, the committed state's) and the located events."""
 
     pieces: list = field(default_factory=list)
     samples: list = field(default_factory=list)
@@ -306,28 +321,31 @@ def integrate_me(fmu_path, mat: Material, cant: Cantilever, rtol: float = ME_RTO
         ts = np.linspace(t0, t1, samples_per_step + 1)[1:]
         ys = interp(ts)
         for t, (x, v) in zip(ts, ys.T):
-            o = me.outputs(x)
-            sol.samples.append((t, x, v, o["F"], o["in_contact"], o["events"]))
+            sol.samples.append(_sample(t, x, v, me.outputs(x)))
 
     def integrate_to(t0, y0, tau):
         r = solve_ivp(rhs, (t0, t0 + tau), y0, method="DOP853", rtol=rtol, atol=atol,
                       dense_output=True)
         return r.y[:, -1], r.sol
 
-    committed = [0]                        # the FMU's event count at the last event
-
-    def crossed(x):
-        """Is x past an event?  The indicator's sign; at z = 0 exactly, the law's own tie
-        rule: out of contact z = −X = 0 is the touch, where the law jumps in; in contact
-        z = X − X_end = 0 is still on the branch.  (In Continuous-Time Mode the FMU's
-        discrete outputs are the committed state's, so they cannot tell.)"""
-        z = me.indicator(x)
-        return z < 0.0 or (z == 0.0 and not me.outputs(x)["in_contact"])
+    def fired(x):
+        """The indicators that put x past an event (their indices in :data:`INDICATORS`).
+        Each fires where it is < 0; at 0 exactly, by the FMU's tie rules: the contact
+        indicator out of contact (z = −X = 0 is the touch, where the law jumps in) but not
+        in contact (z = X − X_end = 0 is still on the branch); the small-strain one only
+        while small_strain_ok is false (z = 0 is a = R/5, and the output's rule is
+        a ≤ R/5).  (In Continuous-Time Mode the FMU's discrete outputs are the committed
+        state's, so they cannot tell by themselves.)"""
+        z = me.indicators(x)
+        if not all(math.isfinite(v) for v in z):
+            raise RuntimeError(f"the FMU gave event indicators {z} at x = {x!r} m")
+        tie = me.outputs(x) if 0.0 in z else None
+        return tuple(i for i, v in enumerate(z) if v < 0.0 or (v == 0.0 and not tie[
+            ("in_contact", "small_strain_ok")[i]]))
 
     try:
         t, y = 0.0, np.array([x0, 0.0])
-        o = me.outputs(x0)
-        sol.samples.append((t, x0, 0.0, o["F"], o["in_contact"], o["events"]))
+        sol.samples.append(_sample(t, x0, 0.0, me.outputs(x0)))
         while t < cant.t_end:
             solver = DOP853(rhs, t, y, cant.t_end, rtol=rtol, atol=atol)
             restart = False
@@ -335,45 +353,38 @@ def integrate_me(fmu_path, mat: Material, cant: Cantilever, rtol: float = ME_RTO
                 t_old, y_old = solver.t, solver.y.copy()
                 solver.step()
                 sol.steps += 1
-                if not crossed(solver.y[0]):
+                if not fired(solver.y[0]):
                     piece = solver.dense_output()
                     sol.pieces.append((t_old, solver.t, piece))
                     sample(t_old, solver.t, piece)
                     me.fmu.completedIntegratorStep()
                     continue
-                # the indicator changed sign in this step: bisect on the time inside it;
-                # every trial state is integrated afresh from the step's start, so no
-                # force from beyond the event enters the states before it (past the event
-                # the FMU gives the continuous extension of its discrete state, not the
-                # jump, but past the pull-off that extension, the force held at the branch
-                # end, has a kink that the step's dense output would smear)
+                # an indicator changed sign in this step: bisect on the time inside it for
+                # the first crossing of any; every trial state is integrated afresh from the
+                # step's start, so no force from beyond the event enters the states before
+                # it (past the event the FMU gives the continuous extension of its discrete
+                # state, not the jump, but past the pull-off that extension, the force held
+                # at the branch end, has a kink that the step's dense output would smear)
                 lo, hi = 0.0, solver.t - t_old
                 y_lo, y_hi, piece_lo = y_old, solver.y.copy(), None
                 while hi - lo > ROOT_TOL * T_n:
                     mid = 0.5 * (lo + hi)
                     y_mid, piece = integrate_to(t_old, y_old, mid)
-                    if crossed(y_mid[0]):
+                    if fired(y_mid[0]):
                         hi, y_hi = mid, y_mid
                     else:
                         lo, y_lo, piece_lo = mid, y_mid, piece
                 if piece_lo is not None:
                     sol.pieces.append((t_old, t_old + lo, piece_lo))
                     sample(t_old, t_old + lo, piece_lo)
+                which = fired(y_hi[0])
+                z_before, z_at = me.indicators(y_lo[0]), me.indicators(y_hi[0])
                 before = me.outputs(y_lo[0])      # still the committed state: no jump yet
                 t_ev = t_old + hi
                 after = me.event(t_ev, y_hi[0])
-                if after["events"] <= committed[0]:
-                    raise RuntimeError(f"fmi2NewDiscreteStates took no event at t = {t_ev!r} s, "
-                                       f"x = {y_hi[0]!r} m past the indicator's sign change")
-                committed[0] = after["events"]
-                sol.events.append({
-                    "kind": "jump_in" if after["in_contact"] else "pull_off",
-                    "t": float(t_ev), "x": float(y_hi[0]), "v": float(y_hi[1]),
-                    "x_before": float(y_lo[0]), "t_bracket": float(hi - lo),
-                    "F_before": before["F"], "F_after": after["F"],
-                    "a_after": after["a"], "events": after["events"]})
-                sol.samples.append((t_ev, y_hi[0], y_hi[1], after["F"], after["in_contact"],
-                                    after["events"]))
+                sol.events.append(_check_event(t_ev, y_hi, y_lo, hi - lo, which, z_before,
+                                               z_at, before, after))
+                sol.samples.append(_sample(t_ev, y_hi[0], y_hi[1], after))
                 t, y = t_ev, y_hi.copy()
                 restart = True
                 break
@@ -383,6 +394,41 @@ def integrate_me(fmu_path, mat: Material, cant: Cantilever, rtol: float = ME_RTO
     finally:
         me.close()
     return sol
+
+
+def _sample(t: float, x: float, v: float, o: dict[str, Any]) -> tuple:
+    return (t, x, v, o["F"], o["a"], o["in_contact"], o["small_strain_ok"], o["events"])
+
+
+def _check_event(t, y, y_before, t_bracket, which, z_before, z_at, before, after):
+    """The record of an event taken at (t, y) after the indicators ``which`` fired: its
+    kind, where it is, both sides of it.  Raises if the update did not do what the
+    indicators announced (a contact event counts one more event, a small-strain event flips
+    small_strain_ok, and nothing else changes the discrete state)."""
+    where = f"at t = {t!r} s, x = {y[0]!r} m"
+    if 0 in which:
+        if after["events"] <= before["events"]:
+            raise RuntimeError(f"fmi2NewDiscreteStates took no contact event {where} past "
+                               "the contact indicator's sign change")
+        kind = "jump_in" if after["in_contact"] else "pull_off"
+    else:
+        if after["events"] != before["events"] or after["in_contact"] != before["in_contact"]:
+            raise RuntimeError(f"fmi2NewDiscreteStates took a contact event {where} that the "
+                               "contact indicator did not announce")
+        kind = "strain_restored" if after["small_strain_ok"] else "strain_exceeded"
+    flipped = after["small_strain_ok"] != before["small_strain_ok"]
+    if (1 in which) != flipped and not (0 in which and flipped):
+        raise RuntimeError(f"small_strain_ok went {before['small_strain_ok']} -> "
+                           f"{after['small_strain_ok']} {where}, but the small-strain "
+                           f"indicator {'fired' if 1 in which else 'did not fire'}")
+    return {"kind": kind, "indicators": [INDICATORS[i] for i in which],
+            "t": float(t), "x": float(y[0]), "v": float(y[1]),
+            "x_before": float(y_before[0]), "t_bracket": float(t_bracket),
+            "z_before": list(z_before), "z_at": list(z_at),
+            "F_before": before["F"], "F_after": after["F"],
+            "a_before": before["a"], "a_after": after["a"],
+            "small_strain_ok_before": before["small_strain_ok"],
+            "small_strain_ok": after["small_strain_ok"], "events": after["events"]}
 
 
 # ----------------------------------------------------------------------------------------
@@ -429,11 +475,46 @@ def observed_order(hs: Sequence[float], errors: Sequence[float]) -> float:
 # ----------------------------------------------------------------------------------------
 # The demo
 # ----------------------------------------------------------------------------------------
-def law_critical_inputs(mat: Material) -> dict[str, float]:
-    """The in-process law's touch and pull-off inputs δ [m] (displacement control)."""
+def _law(mat: Material) -> ContactLaw:
     p = ContactParameters(radius=mat.R, shear_modulus=mat.mu, surface_tension=mat.sigma,
                           work_of_adhesion=mat.W, poisson_ratio=mat.nu)
-    return ContactLaw(p, control="displacement").critical_inputs()
+    return ContactLaw(p, control="displacement")
+
+
+def law_strain_limit(mat: Material) -> float:
+    """The in-process law's input δ [m] on its contact branch where the radius crosses R/5:
+    the largest double with a ≤ R/5 (small_strain_ok true), found by bisection on the law's
+    own response to adjacent doubles; NaN if the law's input range ends before."""
+    law = _law(mat)
+    law.step(0.0)                                  # the touch: on the contact branch
+    R5 = 0.2 * mat.R
+
+    def ok(d):
+        return law.peek(d).radius <= R5
+
+    lo, hi = 0.0, mat.delta_s
+    if not ok(lo):
+        return 0.0                                 # the jump-in already exceeds R/5
+    while ok(hi):
+        lo, hi = hi, 2.0 * hi
+        try:
+            law.peek(hi)
+        except ValueError:                          # beyond the law's input range
+            return math.nan
+    while True:
+        mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:
+            return lo
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+
+
+def law_critical_inputs(mat: Material) -> dict[str, float]:
+    """The in-process law's touch and pull-off inputs δ [m] (displacement control), and
+    ``strain_limit``, where its radius crosses R/5 (:func:`law_strain_limit`)."""
+    return {**_law(mat).critical_inputs(), "strain_limit": law_strain_limit(mat)}
 
 
 def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
@@ -466,8 +547,11 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
     Returns
     -------
     dict
-        The system (m, k, c, T_n, drive), ``me_events`` (kind, t [s], x [m], v [m/s], F
-        before/after [N], bracket [s]), the law's critical inputs [m], per CS run
+        The system (m, k, c, T_n, drive), ``me_events`` (kind — jump_in, pull_off, or
+        strain_exceeded/strain_restored where the radius crosses R/5 —, the indicators that
+        fired, t [s], x [m], v [m/s], F, a and small_strain_ok before/after, bracket [s]),
+        ``a_max_over_R`` and ``x_max`` [m] of the ME run, the law's critical inputs [m]
+        (with ``strain_limit``, where its radius is R/5), per CS run
         (``cs_runs``) h [s], errors [m] and event times [s], ``order_max``/``order_rms``,
         ``me_self_error`` [m], ``files``, ``seconds``.
     """
@@ -501,6 +585,8 @@ def run(out_dir: str | os.PathLike = "out", show: bool = False, *,
         "drive_period": cant.T_drive, "t_end": cant.t_end, "z_min": cant.z_lo,
         "z_max": cant.z_lo + 2.0 * cant.amplitude,
         "me_events": me.events, "me_steps": me.steps, "me_rhs_calls": me.rhs_calls,
+        "a_max_over_R": max(smp[4] for smp in me.samples) / mat.R,
+        "x_max": max(smp[1] for smp in me.samples),
         "me_rtol": me_rtol, "me_self_error": self_error,
         "law_critical_inputs": law_critical_inputs(mat),
         "cs_runs": runs, "fit_steps": [r["h"] for r in fine],
@@ -524,21 +610,34 @@ def _compare(cs: dict[str, Any], me: MESolution, k: int) -> dict[str, Any]:
     return row
 
 
+#: The key in :func:`law_critical_inputs` of each event kind's critical input.
+_CRITICAL_INPUT = {"jump_in": "touch", "pull_off": "pull_off", "strain_exceeded": "strain_limit",
+                   "strain_restored": "strain_limit"}
+
+
 def print_summary(s: dict[str, Any]) -> None:
     print(f"Model Exchange vs co-simulation (native FMU): m = {s['mass']:.4g} kg, "
           f"k_c = {format_si(s['k_cantilever'], 'N/m')}, c = {s['damping']:.3g} N·s/m, "
           f"T_n = {format_si(s['natural_period'], 's')}, ω = {s['omega']:g}")
     crit = s["law_critical_inputs"]
-    rows = [[e["kind"], format_si(e["t"], "s"), f"{e['x']:.17g}",
-             f"{crit['touch' if e['kind'] == 'jump_in' else 'pull_off']:.17g}",
+    rows = [[KIND_LABELS[e["kind"]], "+".join(e["indicators"]), format_si(e["t"], "s"),
+             f"{e['x']:.17g}", f"{crit[_CRITICAL_INPUT[e['kind']]]:.17g}",
              format_si(e["F_before"], "N"), format_si(e["F_after"], "N"),
+             f"{e['a_before'] / s['R']:.6f} → {e['a_after'] / s['R']:.6f}",
+             f"{e['small_strain_ok_before']!s:.1} → {e['small_strain_ok']!s:.1}",
              f"{e['t_bracket']:.1e}"]
             for e in s["me_events"]]
     print_table(f"  ME events ({s['me_steps']} DOP853 steps at rtol {s['me_rtol']:g}, "
                 f"{s['me_rhs_calls']} force calls; its error vs rtol/100: "
                 f"{format_si(s['me_self_error'], 'm')}):",
-                ["event", "t", "x = δ at event [m]", "law's critical δ [m]", "F before",
-                 "F after", "bracket [s]"], rows)
+                ["event", "indicator", "t", "x = δ at event [m]", "law's critical δ [m]",
+                 "F before", "F after", "a/R before → after", "small_strain_ok",
+                 "bracket [s]"], rows)
+    if not any(e["kind"].startswith("strain") for e in s["me_events"]):
+        print(f"  no small-strain event: the radius stays below R/5 (max a/R = "
+              f"{s['a_max_over_R']:.4f} < 0.2; max x = {format_si(s['x_max'], 'm')}, the "
+              f"law's a = R/5 is at δ = {format_si(crit['strain_limit'], 'm')}), so "
+              "small_strain_ok stays true")
     rows = [[f"T_n/{r['steps_per_period']}", format_si(r["h"], "s"), str(r["steps"]),
              format_si(r["error_max"], "m"), format_si(r["error_rms"], "m"),
              f"{r['dt_jump_in'] / r['h']:.3f}", f"{r['dt_pull_off'] / r['h']:.3f}"]
@@ -558,7 +657,7 @@ def print_summary(s: dict[str, Any]) -> None:
 # ----------------------------------------------------------------------------------------
 def _write(out: Path, s: dict[str, Any], me: MESolution, shown: list, cant: Cantilever,
            mat: Material, show: bool) -> list[Path]:
-    t, x, v, F, inc, ev = (np.array(c) for c in zip(*me.samples))
+    t, x, v, F, a, inc, ok, ev = (np.array(c) for c in zip(*me.samples))
     z = cant.z(t)
     comments = [
         "sphere on a cantilever (host: m x'' = k_c (z - x) - c x' - F) + ContactFMUNative.fmu",
@@ -566,8 +665,8 @@ def _write(out: Path, s: dict[str, Any], me: MESolution, shown: list, cant: Cant
         f" R = {mat.R} m, mu = {mat.mu} Pa, sigma = {mat.sigma} N/m, W = {mat.W} J/m^2"]
     files = [write_csv(out / f"{NAME}.csv", {
         "t [s]": t, "z [m]": z, "x [m]": x, "v [m/s]": v, "F [N]": F,
-        "spring_force [N]": cant.k * (z - x), "in_contact [1]": inc.astype(bool),
-        "events [1]": ev.astype(int)},
+        "spring_force [N]": cant.k * (z - x), "a [m]": a, "in_contact [1]": inc.astype(bool),
+        "small_strain_ok [1]": ok.astype(bool), "events [1]": ev.astype(int)},
         comments=comments + ["Model Exchange (DOP853, events located in the step)"])]
     cs_cols: dict[str, list] = {}
     for cs in shown:
@@ -587,10 +686,13 @@ def _write(out: Path, s: dict[str, Any], me: MESolution, shown: list, cant: Cant
     summ = {f"{k} [{u}]": [s[k]] for k, u in (
         ("mass", "kg"), ("k_cantilever", "N/m"), ("damping", "N s/m"),
         ("natural_period", "s"), ("order_max", "1"), ("order_rms", "1"),
-        ("me_self_error", "m"))}
+        ("me_self_error", "m"), ("a_max_over_R", "1"))}
+    seen: dict[str, int] = {}
     for e in s["me_events"]:
-        summ[f"{e['kind']}_t [s]"] = [e["t"]]
-        summ[f"{e['kind']}_x [m]"] = [e["x"]]
+        seen[e["kind"]] = n = seen.get(e["kind"], 0) + 1
+        name = e["kind"] if n == 1 else f"{e['kind']}_{n}"
+        summ[f"{name}_t [s]"] = [e["t"]]
+        summ[f"{name}_x [m]"] = [e["x"]]
     files.append(write_csv(out / f"{NAME}_summary.csv", summ))
     files.append(_plot_time(out, s, me, shown, cant, show))
     files.append(_plot_convergence(out, s, show))
@@ -600,7 +702,9 @@ def _write(out: Path, s: dict[str, Any], me: MESolution, shown: list, cant: Cant
 def _plot_time(out, s, me, shown, cant, show) -> Path:
     T = np.linspace(0.0, cant.t_end, 6001)
     xm = me.state(T)[0]
-    t_s, F_s = (np.array(c) for c in list(zip(*me.samples))[0:4:3])
+    t_s, F_s = (np.array([smp[j] for smp in me.samples]) for j in (0, 3))
+    contact = [e for e in me.events if e["kind"] in ("jump_in", "pull_off")]
+    strain = [e for e in me.events if e not in contact]
     st, ut = si_unit(T, "s")
     sx, ux = si_unit(np.r_[xm, cant.z(T)], "m")
     sF, uF = si_unit(F_s, "N")
@@ -620,18 +724,34 @@ def _plot_time(out, s, me, shown, cant, show) -> Path:
         bx.step(cs["t"] / st, cs["F"] / sF, where="post", color=col, lw=0.9, label=lab)
     for a in (ax, bx):
         a.axhline(0.0, color="k", lw=0.5)
-        for e in me.events:
+        for e in contact:
             a.axvline(e["t"] / st, color="k", ls=":", lw=0.8)
-    for e in me.events:
-        ax.annotate(e["kind"].replace("_", "-"), (e["t"] / st, e["x"] / sx),
+        for e in strain:
+            a.axvline(e["t"] / st, color="C3", ls="--", lw=0.8)
+    for e in contact:
+        ax.annotate(KIND_LABELS[e["kind"]], (e["t"] / st, e["x"] / sx),
                     xytext=(-52, 8) if e["kind"] == "jump_in" else (6, 8),
                     textcoords="offset points", fontsize=9)
+    if strain:
+        x5 = s["law_critical_inputs"]["strain_limit"]
+        ax.axhline(x5 / sx, color="C3", lw=0.6, ls="--",
+                   label=f"δ where the law's a = R/5 ({format_si(x5, 'm', 3)})")
+        for e in strain:
+            ax.annotate(KIND_LABELS[e["kind"]], (e["t"] / st, e["x"] / sx), color="C3",
+                        xytext=(-44, 8) if e["kind"] == "strain_exceeded" else (4, 8),
+                        textcoords="offset points", fontsize=9)
+        note = (f"dashed red: small-strain events (indicator z[1]): a crosses R/5, "
+                f"small_strain_ok flips (max a/R = {s['a_max_over_R']:.3f})")
+    else:
+        note = (f"no small-strain event: max a/R = {s['a_max_over_R']:.3f} < 0.2, so "
+                "small_strain_ok stays true")
+    bx.set_title(note, fontsize=9)
     label_axes(ax, None, f"position [{ux}] (> 0 into the substrate)",
                f"Sphere on a cantilever, native FMU: Model Exchange vs co-simulation "
                f"(ω = {s['omega']:g}, T_n = {format_si(s['natural_period'], 's', 3)})",
                legend=True)
     label_axes(bx, f"time t [{ut}]", f"force [{uF}]", legend=True)
-    for zx, e in zip(zooms, me.events):
+    for zx, e in zip(zooms, contact):
         w = 0.6 * s["natural_period"]
         sel = (T > e["t"] - 0.5 * w) & (T < e["t"] + w)
         zx.plot(T[sel] / st, xm[sel] / sx, color="k", lw=1.3, zorder=3, label="Model Exchange")
@@ -646,7 +766,7 @@ def _plot_time(out, s, me, shown, cant, show) -> Path:
         zx.axhline(e["x"] / sx, color="k", lw=0.5,
                    label="δ = 0 (touch)" if e["kind"] == "jump_in" else "δ = δ_c (branch end)")
         label_axes(zx, f"time t [{ut}]", f"x [{ux}]",
-                   f"{e['kind'].replace('_', '-')}: ME event at {format_si(e['t'], 's', 5)}; "
+                   f"{KIND_LABELS[e['kind']]}: ME event at {format_si(e['t'], 's', 5)}; "
                    "circles: CS takes it", legend=True)
     return finish_figure(fig, out / f"{NAME}_time.png", show)
 
