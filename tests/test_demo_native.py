@@ -29,7 +29,7 @@ pytest.importorskip("matplotlib")
 import contact_fmu  # noqa: E402
 from contact_fmu.demos import (afm_cantilever, approach_retract, dynamic_cosim,  # noqa: E402
                                load_control, model_exchange)
-from contact_fmu.demos.common import FMUSession, material_for_omega  # noqa: E402
+from contact_fmu.demos.common import FMUSession, Material, material_for_omega  # noqa: E402
 from contact_fmu.law import ContactLaw, ContactParameters  # noqa: E402
 from contact_fmu.native import build as core_build  # noqa: E402
 
@@ -295,3 +295,83 @@ def test_me_demo_files(me_demo):
     with open(conv, encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
     assert [float(r["h [s]"]) for r in rows] == [r["h"] for r in me_demo["cs_runs"]]
+
+
+# --- the small-strain indicator in the ME demo -----------------------------------------------
+def test_me_demo_default_run_has_no_small_strain_event(me_demo, capsys):
+    """The default sphere's radius stays below R/5, so the host locates the contact events
+    only, small_strain_ok is true throughout, and the summary says why."""
+    assert me_demo["a_max_over_R"] < 0.2
+    assert me_demo["x_max"] < me_demo["law_critical_inputs"]["strain_limit"]
+    assert all(e["indicators"] == ["contact"] for e in me_demo["me_events"])
+    model_exchange.print_summary(me_demo)
+    out = capsys.readouterr().out
+    assert "no small-strain event" in out and f"{me_demo['a_max_over_R']:.4f} < 0.2" in out
+
+
+@pytest.fixture(scope="module")
+def me_strain(native_fmu, tmp_path_factory):
+    """A sphere of R = 10 µm (ω = 1): a/R reaches 0.26, past R/5 and back before the
+    pull-off.  Two CS steps only: this run is about the ME host."""
+    out = tmp_path_factory.mktemp("model_exchange_strain")
+    return model_exchange.run(out, fmu=native_fmu, material=Material(R=1e-5),
+                              steps_per_period=(40, 80), fit_points=2, drive_periods=12.0,
+                              hold_periods=6.0, verbose=False)
+
+
+def test_me_small_strain_events_are_where_the_laws_radius_is_R5(me_strain):
+    """The second indicator fires where the in-process law's radius crosses R/5: each
+    small-strain event's root bracket has a ≤ R/5 on one side and a > R/5 on the other
+    (the law's own response, by its own rule), holds the law's a = R/5 input, and is as
+    narrow as the root tolerance makes it; the update flips small_strain_ok there, takes
+    no contact event, and gives the law's outputs at the event's state by bits."""
+    events = me_strain["me_events"]
+    assert [e["kind"] for e in events] == ["jump_in", "strain_exceeded", "strain_restored",
+                                           "pull_off"]
+    assert [e["indicators"] for e in events] == [["contact"], ["small_strain"],
+                                                 ["small_strain"], ["contact"]]
+    mat = material_for_omega(me_strain["omega"], Material(R=1e-5))
+    R5 = 0.2 * mat.R
+    law = _law(mat)
+    law.step(me_strain["z_min"])
+    law.step(events[0]["x"])                          # the jump-in, as the FMU took it
+    x5 = me_strain["law_critical_inputs"]["strain_limit"]
+    T_n = me_strain["natural_period"]
+    for e, rising in zip(events[1:3], (True, False)):
+        assert 0.0 < e["t_bracket"] <= model_exchange.ROOT_TOL * T_n
+        before, at = law.peek(e["x_before"]), law.peek(e["x"])
+        assert (before.radius <= R5 < at.radius) if rising else (at.radius <= R5 < before.radius)
+        assert before.small_strain_ok is rising and at.small_strain_ok is not rising
+        lo, hi = sorted((e["x_before"], e["x"]))
+        assert lo <= x5 < hi, (e, x5)
+        # within the root tolerance: the bracket in x is no wider than the motion over
+        # ROOT_TOL T_n (its two ends are separate integrations from the step's start, so
+        # their difference is the motion over t_bracket only up to the integrator's noise)
+        assert hi - lo <= abs(e["v"]) * model_exchange.ROOT_TOL * T_n
+        assert (e["v"] > 0.0) is rising
+        # the FMU: the indicator > 0 before, <= 0 past; the flag flips in the update only
+        assert e["z_before"][1] > 0.0 >= e["z_at"][1] and e["z_before"][0] > 0.0
+        assert (e["small_strain_ok_before"], e["small_strain_ok"]) == (rising, not rising)
+        assert (e["F_after"], e["a_after"]) == (at.force, at.radius)
+        assert e["events"] == 1                         # no contact event was taken
+    assert events[3]["events"] == 2 and events[3]["small_strain_ok"]
+
+
+def test_me_small_strain_ok_is_never_stale(me_strain):
+    """At every ME sample the flag the FMU shows (the committed one, in Continuous-Time
+    Mode) is a ≤ R/5 of the radius it shows: it changes exactly at the located events."""
+    R5 = 0.2 * me_strain["R"]
+    path = Path(next(f for f in me_strain["files"] if f.endswith("model_exchange.csv")))
+    with open(path, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(ln for ln in fh if not ln.startswith("#")))
+    a = np.array([float(r["a [m]"]) for r in rows])
+    ok = np.array([float(r["small_strain_ok [1]"]) for r in rows]) == 1.0
+    assert len(rows) > 500 and (a > R5).sum() > 50 and (a <= R5).sum() > 50
+    assert np.array_equal(ok, a <= R5)
+    t = np.array([float(r["t [s]"]) for r in rows])
+    flips = t[1:][ok[1:] != ok[:-1]]
+    assert flips.tolist() == [e["t"] for e in me_strain["me_events"]
+                              if e["kind"].startswith("strain")]
+    summary = Path(next(f for f in me_strain["files"] if f.endswith("_summary.csv")))
+    header = summary.read_text(encoding="utf-8").splitlines()[0]
+    assert "strain_exceeded_t [s]" in header and "strain_restored_x [m]" in header
