@@ -43,11 +43,12 @@ output: the error in m (maximum and RMS over the communication points) against h
 with the observed order fitted over the finest steps, and each event's time in the CS run
 minus its time in ME (0 ≤ Δt ≲ h: the event waits for the next communication point).
 
-Written to ``out_dir``: ``model_exchange.csv`` (the ME solution: t, z, x, v, F, samples of
-every accepted step and both sides of each event), ``model_exchange_cs.csv`` (the CS runs at
+Written to ``out_dir``: ``model_exchange.csv`` (the ME solution: t, z, x, v, F, a,
+in_contact, small_strain_ok, events, samples of every accepted step and both sides of each
+event), ``model_exchange_cs.csv`` (the CS runs at
 the coarsest two steps), ``model_exchange_convergence.csv`` (per h: errors, event times and
 their differences), ``model_exchange_summary.csv``, ``model_exchange_time.png`` (x(t) and F(t),
-ME and two CS runs, with zooms on both events) and ``model_exchange_convergence.png`` (error
+ME and two CS runs, the small-strain events marked, zooms on both contact events) and ``model_exchange_convergence.png`` (error
 vs h and event-time difference vs h).
 """
 
