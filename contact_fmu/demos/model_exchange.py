@@ -45,11 +45,11 @@ minus its time in ME (0 ≤ Δt ≲ h: the event waits for the next communicatio
 
 Written to ``out_dir``: ``model_exchange.csv`` (the ME solution: t, z, x, v, F, a,
 in_contact, small_strain_ok, events, samples of every accepted step and both sides of each
-event), ``model_exchange_cs.csv`` (the CS runs at
-the coarsest two steps), ``model_exchange_convergence.csv`` (per h: errors, event times and
-their differences), ``model_exchange_summary.csv``, ``model_exchange_time.png`` (x(t) and F(t),
-ME and two CS runs, the small-strain events marked, zooms on both contact events) and ``model_exchange_convergence.png`` (error
-vs h and event-time difference vs h).
+event), ``model_exchange_cs.csv`` (the CS runs at the coarsest two steps),
+``model_exchange_convergence.csv`` (per h: errors, event times and their differences),
+``model_exchange_summary.csv``, ``model_exchange_time.png`` (x(t) and F(t), ME and two CS
+runs, the small-strain events marked, zooms on both contact events) and
+``model_exchange_convergence.png`` (error vs h and event-time difference vs h).
 """
 
 from __future__ import annotations
