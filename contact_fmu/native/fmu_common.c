@@ -85,6 +85,17 @@ int cf_fmu_bad_reference(cf_FmuCore *c, const char *call, cf_VR vr, const char *
     return cf_fmu_refuse(c, CF_FMU_ERROR, c->log);
 }
 
+/* cf_fmu_bad_reference for what = "<article> <type> <kind>" (the layer's type word: made only
+ * to refuse, in a function of its own, so that no get or set call keeps a text buffer or the
+ * frame it needs) */
+static int bad_typed_reference(cf_FmuCore *c, const char *call, cf_VR vr, const char *article,
+                               const char *type, const char *kind)
+{
+    snprintf(c->log, sizeof c->log, "%s: value reference %u is not %s %s %s; nothing was %s",
+             call, (unsigned)vr, article, type, kind, call[4] == 'S' ? "set" : "returned");
+    return cf_fmu_refuse(c, CF_FMU_ERROR, c->log);
+}
+
 /* --- the instance -------------------------------------------------------------------------------- */
 /* The control text: a build with CF_FIXED_CONTROL (0, 1, 2: contact-fmu build --native
  * [--fmi 3] --control MODE) has the mode fixed, and control is a constant of its model
@@ -236,8 +247,16 @@ static int respond_to(cf_FmuCore *c, double x)
     return status;
 }
 
-/* The response to the present input (ContactFMUSlave._state/_response), cached per input. */
-int cf_fmu_response(cf_FmuCore *c, const cf_Output **out)
+/* the cache holds the response to the present input (of the law made from the present
+ * parameters): cf_fmu_response would return it unchanged */
+static int response_held(const cf_FmuCore *c)
+{
+    return c->law_ok && c->resp_valid && c->resp_x == c->real[CF_VR_DELTA + c->mode];
+}
+
+/* The law made and the cache filled with the response to the present input: CF_FMU_OK, or
+ * cf_fmu_make_law's refusal. */
+static int refresh_response(cf_FmuCore *c)
 {
     int status;
     double x;
@@ -260,6 +279,15 @@ int cf_fmu_response(cf_FmuCore *c, const cf_Output **out)
             }
         }
     }
+    return CF_FMU_OK;
+}
+
+/* The response to the present input (ContactFMUSlave._state/_response), cached per input. */
+int cf_fmu_response(cf_FmuCore *c, const cf_Output **out)
+{
+    int s = response_held(c) ? CF_FMU_OK : refresh_response(c);
+    if (s != CF_FMU_OK)
+        return s;
     *out = c->resp_ok ? &c->resp : NULL;
     return CF_FMU_OK;
 }
@@ -372,21 +400,27 @@ static int discard_step(cf_FmuCore *c, double t, const char *why)
     return CF_FMU_DISCARD;
 }
 
-int cf_fmu_do_step(cf_FmuCore *c, double t, double h)
+/* doStep in Model Exchange or outside stepping: refused (the call names made only here) */
+static int refuse_step(cf_FmuCore *c)
 {
     const char *f = c->host->fmi;
-    int events[CF_MAX_STEP_EVENTS], n_events, status;
-    double x;
-    char why[CF_FMU_LOG_SIZE - 96];
     if (c->me)
         return refusef(c, CF_FMU_ERROR, "%sDoStep refused: the instance is Model Exchange%s%s",
                        f, "", "");
-    if (c->phase != CF_PHASE_STEP)
-        return c->phase == CF_PHASE_TERMINATED
-            ? refusef(c, CF_FMU_ERROR, "%sDoStep refused: the instance is terminated (only "
-                      "%sReset or %sFreeInstance may follow)", f, f, f)
-            : refusef(c, CF_FMU_ERROR, "%sDoStep refused: initialization is not complete "
-                      "(call %sExitInitializationMode first)%s", f, f, "");
+    return c->phase == CF_PHASE_TERMINATED
+        ? refusef(c, CF_FMU_ERROR, "%sDoStep refused: the instance is terminated (only "
+                  "%sReset or %sFreeInstance may follow)", f, f, f)
+        : refusef(c, CF_FMU_ERROR, "%sDoStep refused: initialization is not complete "
+                  "(call %sExitInitializationMode first)%s", f, f, "");
+}
+
+int cf_fmu_do_step(cf_FmuCore *c, double t, double h)
+{
+    int events[CF_MAX_STEP_EVENTS], n_events, status;
+    double x;
+    char why[CF_FMU_LOG_SIZE - 96];
+    if (c->me || c->phase != CF_PHASE_STEP)
+        return refuse_step(c);
     if (!(h > 0.0) || !isfinite(h))
         return discard_step(c, t, "communication step size must be finite and > 0");
     if (!isfinite(t) || !isfinite(t + h))
@@ -417,24 +451,24 @@ int cf_fmu_do_step(cf_FmuCore *c, double t, double h)
     return CF_FMU_OK;
 }
 
+static double indicator_value(cf_FmuCore *c, cf_VR vr);
+
 /* --- get ------------------------------------------------------------------------------------------ */
 int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
                      double value[])
 {
     const cf_Output *o = NULL;
     size_t i;
-    int need = 0, law = 0, deferred = 0, s, extra = c->host->fmi3_variables;
-    double z = NAN_D;
-    char what[32];
+    int need = 0, law = 0, deferred = 0, s;
     if (nvr == 0)
         return CF_FMU_OK;
     if (vr == NULL || value == NULL)
         return cf_fmu_null_argument(c, call);
     for (i = 0; i < nvr; i++) {
         if (!(is_real_parameter(vr[i]) || is_input(vr[i]) || is_real_output(vr[i])
-              || (extra && vr[i] >= CF_VR_TIME && vr[i] <= CF_VR_STRAIN_INDICATOR))) {
-            snprintf(what, sizeof what, "a %s variable", c->host->real_type);
-            return cf_fmu_bad_reference(c, call, vr[i], what);
+              || (vr[i] >= CF_VR_TIME && vr[i] <= CF_VR_STRAIN_INDICATOR
+                  && c->host->fmi3_variables))) {
+            return bad_typed_reference(c, call, vr[i], "a", c->host->real_type, "variable");
         }
         need |= (is_real_output(vr[i]) && vr[i] != CF_VR_OMEGA)
                 || vr[i] == CF_VR_STRAIN_INDICATOR;
@@ -442,9 +476,11 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
         deferred |= vr[i] == CF_VR_K_CONTACT || vr[i] == CF_VR_W_EXT;
     }
     if (need) {
-        s = cf_fmu_response(c, &o);
+        /* cf_fmu_response, written out: a get after a set or a step finds the response held */
+        s = response_held(c) ? CF_FMU_OK : refresh_response(c);
         if (s != CF_FMU_OK)
             return s;
+        o = c->resp_ok ? &c->resp : NULL;
         if (deferred && o != NULL && o->pending)
             complete_response(c);   /* read: evaluate the deferred pair */
     } else if (law) {
@@ -463,13 +499,7 @@ int cf_fmu_get_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
         case CF_VR_OMEGA: value[i] = c->law.s.omega; break;
         case CF_VR_TIME: value[i] = c->time; break;
         case CF_VR_INDICATOR:
-            cf_fmu_indicator(c, &z);
-            value[i] = z;
-            break;
-        case CF_VR_STRAIN_INDICATOR:
-            cf_fmu_strain_indicator(c, &z);
-            value[i] = z;
-            break;
+        case CF_VR_STRAIN_INDICATOR: value[i] = indicator_value(c, vr[i]); break;
         default: value[i] = c->real[vr[i]]; break;
         }
     }
@@ -502,15 +532,13 @@ int cf_fmu_get_integers(cf_FmuCore *c, const char *call, const char *type, const
 {
     size_t i;
     int v, s;
-    char what[32];
     if (nvr == 0)
         return CF_FMU_OK;
     if (vr == NULL || value == NULL)
         return cf_fmu_null_argument(c, call);
     for (i = 0; i < nvr; i++)
         if (vr[i] != CF_VR_EVENTS) {
-            snprintf(what, sizeof what, "an %s variable", type);   /* (only to refuse) */
-            return cf_fmu_bad_reference(c, call, vr[i], what);
+            return bad_typed_reference(c, call, vr[i], "an", type, "variable");
         }
     s = discrete(c, CF_VR_EVENTS, &v);
     if (s != CF_FMU_OK)
@@ -567,7 +595,6 @@ int cf_fmu_set_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
 {
     size_t i;
     int params = 0, s;
-    char what[48];
     if (nvr == 0)
         return CF_FMU_OK;
     if (vr == NULL || value == NULL)
@@ -576,8 +603,8 @@ int cf_fmu_set_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
         if (is_input(vr[i]))
             continue;
         if (!is_real_parameter(vr[i])) {
-            snprintf(what, sizeof what, "a %s variable that can be set", c->host->real_type);
-            return cf_fmu_bad_reference(c, call, vr[i], what);
+            return bad_typed_reference(c, call, vr[i], "a", c->host->real_type,
+                                       "variable that can be set");
         }
         s = check_parameter(c, REAL_NAME[vr[i]], value[i] == c->real[vr[i]]);
         if (s != CF_FMU_OK)
@@ -595,13 +622,11 @@ int cf_fmu_set_reals(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t n
 int cf_fmu_set_integers(cf_FmuCore *c, const char *call, const char *type, const cf_VR vr[],
                         size_t nvr, const void *value)
 {
-    char what[48];
     if (nvr == 0)
         return CF_FMU_OK;
     if (vr == NULL || value == NULL)
         return cf_fmu_null_argument(c, call);
-    snprintf(what, sizeof what, "an %s variable that can be set", type);
-    return cf_fmu_bad_reference(c, call, vr[0], what);
+    return bad_typed_reference(c, call, vr[0], "an", type, "variable that can be set");
 }
 
 int cf_fmu_set_booleans(cf_FmuCore *c, const char *call, const cf_VR vr[], size_t nvr,
@@ -740,14 +765,12 @@ int cf_fmu_derivative_setup(cf_FmuCore *c, const char *call, const cf_VR unknown
 {
     size_t i;
     int s;
-    char what[32];
     for (i = 0; i < nk; i++)
         if (!is_input(knowns[i]))
             return cf_fmu_bad_reference(c, call, knowns[i], "an input");
     for (i = 0; i < nu; i++)
         if (!is_real_output(unknowns[i])) {
-            snprintf(what, sizeof what, "a %s output", c->host->real_type);
-            return cf_fmu_bad_reference(c, call, unknowns[i], what);
+            return bad_typed_reference(c, call, unknowns[i], "a", c->host->real_type, "output");
         }
     s = cf_fmu_response(c, o);
     if (s != CF_FMU_OK)
@@ -988,6 +1011,17 @@ int cf_fmu_strain_indicator(cf_FmuCore *c, double *z)
     else
         *z = (sc->R5 - o->radius) / sc->L;
     return CF_FMU_OK;
+}
+
+/* variable 22 or 23 (FMI 3.0) read by a get: the law is made (and for 23 the response) */
+static double indicator_value(cf_FmuCore *c, cf_VR vr)
+{
+    double z = NAN_D;
+    if (vr == CF_VR_INDICATOR)
+        cf_fmu_indicator(c, &z);
+    else
+        cf_fmu_strain_indicator(c, &z);
+    return z;
 }
 
 int cf_fmu_event_indicators(cf_FmuCore *c, const char *call, double z[], size_t ni)
