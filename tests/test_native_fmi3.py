@@ -50,6 +50,7 @@ from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  
 from test_native_fmu import (CT_CASES, ME_ATTR, ME_OUT, N_REAL, OUT_NAMES, SPECIAL,  # noqa: E402
                              STATUS, bits, law_row, same, settings_for)
 from test_native_machine import py_within  # noqa: E402
+from native_common import HostBase, fuzz_inputs  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 INPUTS = ("delta", "F_applied", "z")
@@ -62,7 +63,7 @@ def fmu3(tmp_path_factory):
     return fmu_build3.build_native_fmu3(tmp_path_factory.mktemp("fmi3") / "ContactFMUNative3.fmu")
 
 
-class Host:
+class Host(HostBase):
     """One FMU3Slave (or FMU3Model) instance whose logger keeps the messages."""
 
     def __init__(self, fmu, token=None, kind=FMU3Slave, **instantiate):
@@ -79,51 +80,20 @@ class Host:
         self.fmu.instantiate(logMessage=log, **instantiate)
         self.t = 0.0
 
-    def start(self, p, reset=True):
-        f = self.fmu
-        if reset:
-            f.reset()
-        self.messages.clear()
-        f.enterInitializationMode(startTime=0.0)
-        self.set_parameters(p)
-        f.exitInitializationMode()
-        self.x_vr = [self.vr[INPUT[p.get("control", "displacement")]]]
-        self.t = 0.0
+    def enter_initialization(self):
+        self.fmu.enterInitializationMode(startTime=0.0)
 
-    def set_parameters(self, p):
-        for name, value in p.items():
-            if name == "control":
-                self.fmu.setString([self.vr[name]], [value])
-            elif name == "jkr_fast_path":
-                self.fmu.setBoolean([self.vr[name]], [value])
-            else:
-                self.fmu.setFloat64([self.vr[name]], [float(value)])
+    def set_reals(self, vrs, values):
+        self.fmu.setFloat64(vrs, values)
 
-    def outputs(self):
-        f, vr = self.fmu, self.vr
-        reals = f.getFloat64([vr[n] for n in OUT_NAMES[:N_REAL]] + [vr["omega"]])
-        return (tuple(reals[:N_REAL]) + (bool(f.getBoolean([vr["in_contact"]])[0]),
-                                         f.getInt32([vr["events"]])[0],
-                                         bool(f.getBoolean([vr["small_strain_ok"]])[0]),
-                                         reals[N_REAL]))
+    def get_reals(self, vrs):
+        return self.fmu.getFloat64(vrs)
 
-    def step(self, x):
-        """(status, response before the step, outputs after it)."""
-        self.fmu.setFloat64(self.x_vr, [x])
-        before = self.outputs()
-        try:
-            self.fmu.doStep(self.t, 1e-3)
-        except FMICallException as exc:
-            return exc.status, before, self.outputs()
-        self.t += 1e-3
-        return 0, before, self.outputs()
+    def get_integers(self, vrs):
+        return self.fmu.getInt32(vrs)
 
     def lib(self):
         return ctypes.CDLL(str(next(Path(self.dir, "binaries").glob("*/*"))))
-
-    def close(self):
-        self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
@@ -316,13 +286,9 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
     contact_indicator) is > 0 where the law's next step keeps its contact state and < 0 where
     it changes it; the update then commits exactly ContactLaw.step."""
     h = me_host
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
+    law, xs = fuzz_inputs(p, walk, specials)
     h.start(p)
     f = h.fmu
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
     z = (ctypes.c_double * 2)()
     before, small = False, True
     for x in xs:
@@ -824,11 +790,7 @@ def test_sanitized_fmi3_layer_on_the_fuzz_walks(san_driver, p, walk, specials):
     """fmi3.c and the core under ASan+UBSan (fmi3_driver.c: a CS and an ME instance side by
     side, all in C) on the fuzz walks: no report, every output as the law gives it, and the
     indicator rule."""
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    law, xs = fuzz_inputs(p, walk, specials)
     head = " ".join(repr(float(p.get(v.name, v.start))) for v in slave.PARAMETERS
                     if v.name not in ("control", "jkr_fast_path"))
     text = f"{head} {int(p['jkr_fast_path'])} {p['control']}\n" + \

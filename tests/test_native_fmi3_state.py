@@ -16,7 +16,6 @@ fmpy's FMU3Slave / FMU3Model; test_native_fmu_state.py's tests, mirrored:
 from __future__ import annotations
 
 import ctypes
-import math
 
 import pytest
 
@@ -28,7 +27,8 @@ from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from conftest import reference_law  # noqa: E402
-from test_fmu_fuzz import input_scale, inputs_of, parameter_sets, walks  # noqa: E402
+from test_fmu_fuzz import parameter_sets, walks  # noqa: E402
+from native_common import fuzz_inputs, rows_after  # noqa: E402
 from test_native_fmi3 import Host, fmu3  # noqa: E402,F401
 from test_native_fmu import native_fmu  # noqa: E402,F401
 from test_native_fmu import SPECIAL, STATUS, bits, law_row, same, settings_for  # noqa: E402
@@ -66,10 +66,6 @@ def restore(h: Host, blob: bytes) -> None:
         h.fmu.setFMUState(s)
     finally:
         h.fmu.freeFMUState(s)
-
-
-def rows_after(h: Host, xs):
-    return [(s, [bits(v) for v in after]) for s, _, after in (h.step(x) for x in xs)]
 
 
 @pytest.fixture(scope="module")
@@ -118,11 +114,7 @@ def test_restored_in_another_copy_goes_on_bit_for_bit(pair, p, walk, specials, w
     response read; or set and not read), restore into a fresh instance of another extracted
     copy, and both go on alike, and as the law does (NaN/inf/far inputs refused alike)."""
     a, b = pair
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    law, xs = fuzz_inputs(p, walk, specials)
     k = where % (len(xs) + 1)
     a.start(p)
     head = rows_after(a, xs[:k])

@@ -20,7 +20,6 @@ import math
 import os
 import platform
 import shutil
-import struct
 import subprocess
 import zipfile
 import sys
@@ -47,12 +46,10 @@ from contact_fmu.native import build as core_build  # noqa: E402
 from contact_fmu.native import fmu_build  # noqa: E402
 from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
 from test_native_machine import py_within  # noqa: E402
+from native_common import N_REAL, OUT_NAMES, HostBase, bits, fuzz_inputs  # noqa: E402,F401
 
-OUT_NAMES = ("F", "a", "depth", "k_contact", "W_ext", "E_released", "in_contact", "events",
-             "small_strain_ok")
 OUT_ATTRS = ("force", "radius", "depth", "stiffness", "external_work", "energy_released",
              "in_contact", "events", "small_strain_ok")
-N_REAL = 6
 #: the logger as the FMU calls it with "%s" and one argument
 LOGGER6 = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int,
                            ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p)
@@ -70,7 +67,7 @@ def native_fmu(native_fmus):
     return native_fmus()       # (conftest: built once per session)
 
 
-class Host:
+class Host(HostBase):
     """One FMU2Slave instance with a logger that keeps the formatted messages."""
 
     def __init__(self, fmu, guid=None, kind=FMU2Slave):
@@ -99,49 +96,18 @@ class Host:
         self.fmu.instantiate(callbacks=cb)
         self.t = 0.0
 
-    def start(self, p, reset=True):
-        f = self.fmu
-        if reset:
-            f.reset()
-        self.messages.clear()
-        f.setupExperiment(startTime=0.0)
-        f.enterInitializationMode()
-        self.set_parameters(p)
-        f.exitInitializationMode()
-        self.x_vr = [self.vr[INPUT[p.get("control", "displacement")]]]
-        self.t = 0.0
+    def enter_initialization(self):
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
 
-    def set_parameters(self, p):
-        for name, value in p.items():
-            if name == "control":
-                self.fmu.setString([self.vr[name]], [value])
-            elif name == "jkr_fast_path":
-                self.fmu.setBoolean([self.vr[name]], [value])
-            else:
-                self.fmu.setReal([self.vr[name]], [float(value)])
+    def set_reals(self, vrs, values):
+        self.fmu.setReal(vrs, values)
 
-    def outputs(self):
-        f, vr = self.fmu, self.vr
-        reals = f.getReal([vr[n] for n in OUT_NAMES[:N_REAL]] + [vr["omega"]])
-        return (tuple(reals[:N_REAL]) + (bool(f.getBoolean([vr["in_contact"]])[0]),
-                                         f.getInteger([vr["events"]])[0],
-                                         bool(f.getBoolean([vr["small_strain_ok"]])[0]),
-                                         reals[N_REAL]))
+    def get_reals(self, vrs):
+        return self.fmu.getReal(vrs)
 
-    def step(self, x):
-        """(status, response before the step, outputs after it)."""
-        self.fmu.setReal(self.x_vr, [x])
-        before = self.outputs()
-        try:
-            self.fmu.doStep(self.t, 1e-3)
-        except FMICallException as exc:
-            return exc.status, before, self.outputs()
-        self.t += 1e-3
-        return 0, before, self.outputs()
-
-    def close(self):
-        self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+    def get_integers(self, vrs):
+        return self.fmu.getInteger(vrs)
 
 
 @pytest.fixture(scope="module")
@@ -149,10 +115,6 @@ def host(native_fmu):
     h = Host(native_fmu)
     yield h
     h.close()
-
-
-def bits(v):
-    return struct.pack("<d", v) if isinstance(v, float) else v
 
 
 def law_row(law, o):
@@ -647,13 +609,9 @@ def test_me_event_indicator_predicts_the_laws_events(me_host, p, walk, specials)
     is > 0 where the law's next step keeps its contact state and < 0 where it changes it
     (jump-in, pull-off, W = 0 touch); the step then commits exactly ContactLaw.step."""
     h = me_host
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
+    law, xs = fuzz_inputs(p, walk, specials)
     h.start(p)
     f = h.fmu
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
     z = (ctypes.c_double * 2)()
     before, small = False, True
     for x in xs:
@@ -1059,11 +1017,7 @@ def test_sanitized_fmi_layer_on_the_fuzz_walks(san_driver, p, walk, specials):
     side, all in C), on the fuzz walks: no report (any ends the run), and every output as
     the law gives it, the ME indicator rule and the ME response before the event (in Event
     Mode, before fmi2NewDiscreteStates: py_within) included."""
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    law, xs = fuzz_inputs(p, walk, specials)
     head = " ".join(repr(float(p.get(k, v.start))) for k, v in
                     ((v.name, v) for v in slave.PARAMETERS) if k not in ("control",
                                                                          "jkr_fast_path"))

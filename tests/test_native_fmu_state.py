@@ -31,7 +31,8 @@ from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from conftest import reference_law  # noqa: E402
-from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
+from test_fmu_fuzz import INPUT, input_scale, parameter_sets, walks  # noqa: E402
+from native_common import fuzz_inputs, rows_after  # noqa: E402
 from test_native_fmu import (SPECIAL, STATUS, Host, bits, law_row, native_fmu,  # noqa: E402,F401
                              same, settings_for)
 
@@ -124,9 +125,6 @@ def pair(native_fmu):
     b.close()
 
 
-def rows_after(h: Host, xs):
-    return [(s, [bits(v) for v in after]) for s, _, after in (h.step(x) for x in xs)]
-
 
 # --- the blob ---------------------------------------------------------------------------------
 def test_both_interfaces_say_they_serialize(native_fmu):
@@ -176,11 +174,7 @@ def test_restored_in_another_copy_goes_on_bit_for_bit(pair, p, walk, specials, w
     response read; or set and not read), restore into a fresh instance of another extracted
     copy, and both go on alike, and as the law does (NaN/inf/far inputs refused alike)."""
     a, b = pair
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    law, xs = fuzz_inputs(p, walk, specials)
     k = where % (len(xs) + 1)
     a.start(p)
     head = rows_after(a, xs[:k])
