@@ -118,24 +118,31 @@ def all_fmu(tmp_path_factory):
     return fmu
 
 
-@pytest.fixture(scope="module")
-def unzipped(all_fmu, tmp_path_factory):
-    d = tmp_path_factory.mktemp("all_x")
-    with zipfile.ZipFile(all_fmu) as z:
+def unzip_for_walks(fmu: Path, d: Path):
+    """``fmu`` extracted into ``d``: (d, its model description, the value references of
+    WALK_VARS as the walk hosts take them, comma-separated)."""
+    with zipfile.ZipFile(fmu) as z:
         z.extractall(d)
     md = read_model_description(str(d))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     return d, md, ",".join(str(vr[n]) for n in WALK_VARS)
 
 
-def compile_c_host(source: str, dest: Path, target: str | None) -> Path:
-    """A C program of tests/c_host: the system cc for this machine, or zig cc -target."""
+@pytest.fixture(scope="module")
+def unzipped(all_fmu, tmp_path_factory):
+    return unzip_for_walks(all_fmu, tmp_path_factory.mktemp("all_x"))
+
+
+def compile_c_host(source: str, dest: Path, target: str | None, includes=()) -> Path:
+    """A C program of tests/c_host (with the header folders ``includes``): the system cc for
+    this machine, or zig cc -target."""
     windows = target is not None and "windows" in target
     exe = dest / (Path(source).stem + (".exe" if windows else f"-{target}" if target else ""))
     cmd = [core_build.require_compiler()] if target is None else \
         [*zig_or_skip(), "cc", "-target", target]
     libs = [] if windows else ["-ldl", "-lm"]
-    r = subprocess.run([*cmd, "-std=c99", "-O2", "-fno-builtin", "-Wall", "-Wextra", "-o",
+    inc = [a for d in includes for a in ("-I", str(d))]
+    r = subprocess.run([*cmd, "-std=c99", "-O2", "-fno-builtin", "-Wall", "-Wextra", *inc, "-o",
                         str(exe), str(HOST_DIR / source), *libs], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return exe

@@ -33,13 +33,14 @@ from pathlib import Path
 import pytest
 
 # the helpers of the FMI 2.0 platform tests (that module skips off x86-64 Linux, and so this)
-from test_native_platforms import (CPU_ARM64, CPU_X86_64, ELF_MACHINE, HOST_DIR,  # noqa: E402
-                                   LINKER_DEFINED, N_WALKS, WALK_VARS, WIN64_REL_BOUND,
+from test_native_platforms import (CPU_ARM64, CPU_X86_64, ELF_MACHINE,  # noqa: E402
+                                   LINKER_DEFINED, N_WALKS, WIN64_REL_BOUND,
                                    check_against_the_law, collect_walks,
-                                   compare_within_bound, compile_from_the_description,
+                                   compare_within_bound, compile_c_host,
+                                   compile_from_the_description,
                                    macho_slices, macho_symbols, qemu_or_skip, run_walks,
-                                   sources_only, walk_text, wine_env, wine_or_skip,
-                                   zig_or_skip)
+                                   sources_only, unzip_for_walks, walk_text, wine_env,
+                                   wine_or_skip, zig_or_skip)
 
 from contact_fmu.native import build as core_build  # noqa: E402
 from contact_fmu.native import fmu_build, fmu_build3  # noqa: E402
@@ -66,29 +67,13 @@ def all_fmu3(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def unzipped3(all_fmu3, tmp_path_factory):
-    from fmpy import read_model_description
-
-    d = tmp_path_factory.mktemp("all3_x")
-    with zipfile.ZipFile(all_fmu3) as z:
-        z.extractall(d)
-    md = read_model_description(str(d))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    return d, md, ",".join(str(vr[n]) for n in WALK_VARS)
+    return unzip_for_walks(all_fmu3, tmp_path_factory.mktemp("all3_x"))
 
 
 def compile_host3(dest: Path, target: str | None) -> Path:
     """tests/c_host/fmu3_walk.c against fmpy's FMI 3.0 headers: the system cc for this
     machine, or zig cc -target."""
-    windows = target is not None and "windows" in target
-    exe = dest / ("fmu3_walk" + (".exe" if windows else f"-{target}" if target else ""))
-    cmd = [core_build.require_compiler()] if target is None else \
-        [*zig_or_skip(), "cc", "-target", target]
-    libs = [] if windows else ["-ldl", "-lm"]
-    r = subprocess.run([*cmd, "-std=c99", "-O2", "-fno-builtin", "-Wall", "-Wextra",
-                        "-I", str(fmu_build3.fmi3_headers()), "-o", str(exe),
-                        str(HOST_DIR / "fmu3_walk.c"), *libs], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    return exe
+    return compile_c_host("fmu3_walk.c", dest, target, includes=[fmu_build3.fmi3_headers()])
 
 
 @pytest.fixture(scope="module")
