@@ -381,9 +381,27 @@ def test_fixed_build_refuses_the_default_builds_states(hosts, fmi):
 
 
 # --- the command line ----------------------------------------------------------------------------
+def cli_build_arguments(capsys, tmp_path, monkeypatch, module, function, made, args):
+    """``contact-fmu build ARGS -o tmp_path`` with ``module.function`` (the build) replaced by
+    a fake that writes ``made``: the command exits 0 and prints that path; returns the
+    arguments the command passed to the build."""
+    from contact_fmu.cli import main
+
+    seen = {}
+
+    def fake(output, name=None, control=None, platforms=None):
+        seen.update(output=output, name=name, control=control, platforms=platforms)
+        path = tmp_path / made
+        path.write_bytes(b"x")
+        return path
+    monkeypatch.setattr(module, function, fake)
+    assert main(["build", *args, "-o", str(tmp_path)]) == 0
+    assert made in capsys.readouterr().out
+    return seen
+
+
 def test_cli_control_needs_native_and_a_known_mode(capsys, tmp_path, monkeypatch):
     from test_cli_edges import one_line_error
-    from contact_fmu.cli import main
 
     err = one_line_error(capsys, "build", "--control", "load", "-o", str(tmp_path / "x.fmu"))
     assert "--control needs --native" in err
@@ -391,18 +409,10 @@ def test_cli_control_needs_native_and_a_known_mode(capsys, tmp_path, monkeypatch
                          str(tmp_path / "x.fmu"))
     assert "--control" in err and "displacement" in err
     assert not list(tmp_path.iterdir())
-    seen = {}
-
-    def fake(output, name=None, control=None, platforms=None):
-        seen.update(output=output, name=name, control=control, platforms=platforms)
-        path = tmp_path / "made.fmu"
-        path.write_bytes(b"x")
-        return path
-    monkeypatch.setattr(fmu_build, "build_native_fmu", fake)
-    assert main(["build", "--native", "--control", "compliant", "-o", str(tmp_path)]) == 0
+    seen = cli_build_arguments(capsys, tmp_path, monkeypatch, fmu_build, "build_native_fmu",
+                               "made.fmu", ["--native", "--control", "compliant"])
     assert seen == {"output": str(tmp_path), "name": None, "control": "compliant",
                     "platforms": None}
-    assert "made.fmu" in capsys.readouterr().out
 
 
 def test_default_names_and_bad_modes_in_the_api(tmp_path):
@@ -419,7 +429,6 @@ def test_cli_fmi3_control_reaches_the_fmi3_build(capsys, tmp_path, monkeypatch):
     """``--native --fmi 3 --control MODE`` builds the FMI 3.0 FMU with the mode fixed (it was
     refused before); a bad mode is one line, and the API refuses it too."""
     from test_cli_edges import one_line_error
-    from contact_fmu.cli import main
 
     err = one_line_error(capsys, "build", "--native", "--fmi", "3", "--control", "stiff",
                          "-o", str(tmp_path / "x.fmu"))
@@ -429,15 +438,6 @@ def test_cli_fmi3_control_reaches_the_fmi3_build(capsys, tmp_path, monkeypatch):
     with pytest.raises(fmu_build.NativeBuildError, match="control must be one of"):
         fmu_build3.model_description("X", "", "0", control="")
     assert not list(tmp_path.iterdir())
-    seen = {}
-
-    def fake(output, name=None, control=None, platforms=None):
-        seen.update(output=output, name=name, control=control, platforms=platforms)
-        path = tmp_path / "made3.fmu"
-        path.write_bytes(b"x")
-        return path
-    monkeypatch.setattr(fmu_build3, "build_native_fmu3", fake)
-    assert main(["build", "--native", "--fmi", "3", "--control", "load", "-o",
-                 str(tmp_path)]) == 0
+    seen = cli_build_arguments(capsys, tmp_path, monkeypatch, fmu_build3, "build_native_fmu3",
+                               "made3.fmu", ["--native", "--fmi", "3", "--control", "load"])
     assert seen == {"output": str(tmp_path), "name": None, "control": "load", "platforms": None}
-    assert "made3.fmu" in capsys.readouterr().out
