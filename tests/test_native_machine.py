@@ -160,6 +160,17 @@ def test_walks_are_python_bit_for_bit(core, p, walk):
     run_both(core, p, inputs_of(p, walk, law))
 
 
+def cycle_scale(p, law):
+    """(the input scale of ``p``'s control, the lower end of a cycle's span: the law's
+    pull-off input if below 0, else 0; 0 too where the law has no critical inputs)."""
+    from test_fmu_fuzz import input_scale
+    try:
+        crit = law.critical_inputs()
+    except (ValueError, ArithmeticError):
+        crit = {"touch": 0.0, "pull_off": 0.0}
+    return input_scale(p, p["control"]), min(crit["pull_off"], 0.0)
+
+
 @settings(max_examples=150, deadline=None)
 @given(p=parameter_sets(), amps=st.lists(st.tuples(st.floats(-12.0, 2.0), st.floats(-12.0, 2.0)),
                                          min_size=1, max_size=6),
@@ -169,13 +180,7 @@ def test_touch_pull_off_cycles_are_python_bit_for_bit(core, p, amps, n):
     jump-in and a pull-off where W > 0), by amplitudes from rounding size to 100 scales
     beyond the critical inputs, n steps a way: outputs, events and energies by bits."""
     law = make_law(p)
-    try:
-        crit = law.critical_inputs()
-    except (ValueError, ArithmeticError):
-        crit = {"touch": 0.0, "pull_off": 0.0}
-    from test_fmu_fuzz import input_scale
-    s = input_scale(p, p["control"])
-    lo = min(crit["pull_off"], 0.0)
+    s, lo = cycle_scale(p, law)
     xs = []
     for up, down in amps:
         top, bottom = 10.0 ** up * s, lo - 10.0 ** down * s
@@ -329,15 +334,9 @@ def test_respond_within_is_the_continuous_extension_bit_for_bit(core, p, walk, a
     (py_within) by bits, with the same kind of response (held); where it holds, the discrete
     outputs and E_released are the committed state's; the step after it is
     ContactLaw.step's, by bits (so the held response left no pending one behind)."""
-    from test_fmu_fuzz import input_scale
     law, claw = make_law(p), CLaw(core, p)
     xs = inputs_of(p, walk, law)
-    try:
-        crit = law.critical_inputs()
-    except (ValueError, ArithmeticError):
-        crit = {"touch": 0.0, "pull_off": 0.0}
-    s = input_scale(p, p["control"])
-    lo = min(crit["pull_off"], 0.0)
+    s, lo = cycle_scale(p, law)
     for i, e in enumerate(amps):
         xs.append(10.0 ** e * s if i % 2 == 0 else lo - 10.0 ** e * s)
     committed = None
