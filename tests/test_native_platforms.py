@@ -645,6 +645,12 @@ def test_all_platforms_fmu_in_fmpy_simulates_as_the_default_build(all_fmu, host_
     """fmpy loads the all-platforms FMU's linux64 binary (zig, glibc 2.17) in CS and ME: the
     results of the default build (system cc), which test_native_fmu.py replays through the
     law, byte for byte."""
+    simulates_alike(all_fmu, host_fmu)
+
+
+def simulates_alike(fmu, reference):
+    """fmpy's simulate_fmu of ``fmu`` and of ``reference``, in CS and in ME, on a displacement
+    walk through two jump-ins and pull-offs: more than 50 rows, the same bytes, >= 2 events."""
     import numpy as np
     from fmpy import simulate_fmu
 
@@ -654,6 +660,6 @@ def test_all_platforms_fmu_in_fmpy_simulates_as_the_default_build(all_fmu, host_
     names = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "events"]
     for kind in ("CoSimulation", "ModelExchange"):
         got, want = (simulate_fmu(str(f), stop_time=1.0, step_size=1e-2, input=signal,
-                                  output=names, fmi_type=kind) for f in (all_fmu, host_fmu))
+                                  output=names, fmi_type=kind) for f in (fmu, reference))
         assert len(got) > 50 and got.tobytes() == want.tobytes(), kind
         assert want["events"][-1] >= 2

@@ -39,8 +39,8 @@ from test_native_platforms import (CPU_ARM64, CPU_X86_64, ELF_MACHINE,  # noqa: 
                                    compare_within_bound, compile_c_host,
                                    compile_from_the_description,
                                    macho_slices, macho_symbols, qemu_or_skip, run_walks,
-                                   sources_only, unzip_for_walks, walk_text, wine_env,
-                                   wine_or_skip, zig_or_skip)
+                                   simulates_alike, sources_only, unzip_for_walks, walk_text,
+                                   wine_env, wine_or_skip, zig_or_skip)
 
 from contact_fmu.native import build as core_build  # noqa: E402
 from contact_fmu.native import fmu_build, fmu_build3  # noqa: E402
@@ -229,18 +229,7 @@ def test_fmi3_all_platforms_fmu_in_fmpy_simulates_as_the_default_build(all_fmu3,
     """fmpy loads the x86_64-linux binary (zig, glibc 2.17) in CS and ME: the results of the
     default FMI 3.0 build (system cc), which test_native_fmi3.py replays through the law,
     byte for byte."""
-    import numpy as np
-    from fmpy import simulate_fmu
-
     if core_build.find_compiler() is None:
         pytest.skip(core_build.install_hint())
     default = fmu_build3.build_native_fmu3(tmp_path / f"{NAME}.fmu")
-    t = np.linspace(0.0, 1.0, 11)
-    delta = np.array([-2.0, 0.5, 1.0, 3.0, 1.5, 0.0, -0.5, -1.0, -2.0, 1.0, -4.0]) * 1e-6
-    signal = np.array(list(zip(t, delta)), dtype=[("time", float), ("delta", float)])
-    names = ["F", "a", "depth", "k_contact", "W_ext", "E_released", "events"]
-    for kind in ("CoSimulation", "ModelExchange"):
-        got, want = (simulate_fmu(str(f), stop_time=1.0, step_size=1e-2, input=signal,
-                                  output=names, fmi_type=kind) for f in (all_fmu3, default))
-        assert len(got) > 50 and got.tobytes() == want.tobytes(), kind
-        assert want["events"][-1] >= 2
+    simulates_alike(all_fmu3, default)
