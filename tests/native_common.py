@@ -103,3 +103,13 @@ def bits(v):
 def rows_after(h, xs):
     """Host ``h`` stepped through ``xs``: (status, the outputs after the step as bits) each."""
     return [(s, [bits(v) for v in after]) for s, _, after in (h.step(x) for x in xs)]
+
+
+def host_pair(host_class, fmu):
+    """A fixture's body: two ``host_class`` hosts of ``fmu``, each on its own extracted copy,
+    yielded as (a, b), closed afterwards."""
+    a, b = host_class(fmu), host_class(fmu)
+    assert a.dir != b.dir
+    yield a, b
+    a.close()
+    b.close()

@@ -28,7 +28,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 from conftest import reference_law  # noqa: E402
 from test_fmu_fuzz import parameter_sets, walks  # noqa: E402
-from native_common import fuzz_inputs, rows_after  # noqa: E402
+from native_common import fuzz_inputs, host_pair, rows_after  # noqa: E402
 from test_native_fmi3 import Host, fmu3  # noqa: E402,F401
 from test_native_fmu import native_fmu  # noqa: E402,F401
 from test_native_fmu import SPECIAL, STATUS, bits, law_row, same, settings_for  # noqa: E402
@@ -71,11 +71,7 @@ def restore(h: Host, blob: bytes) -> None:
 @pytest.fixture(scope="module")
 def pair(fmu3):
     """Two hosts, each on its own extracted copy of the FMI 3.0 FMU."""
-    a, b = Host(fmu3), Host(fmu3)
-    assert a.dir != b.dir
-    yield a, b
-    a.close()
-    b.close()
+    yield from host_pair(Host, fmu3)
 
 
 # --- the blob ---------------------------------------------------------------------------------

@@ -32,7 +32,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 from conftest import reference_law  # noqa: E402
 from test_fmu_fuzz import INPUT, input_scale, parameter_sets, walks  # noqa: E402
-from native_common import fuzz_inputs, rows_after  # noqa: E402
+from native_common import fuzz_inputs, host_pair, rows_after  # noqa: E402
 from test_native_fmu import (SPECIAL, STATUS, Host, bits, law_row, native_fmu,  # noqa: E402,F401
                              same, settings_for)
 
@@ -118,11 +118,7 @@ def restore(h: Host, blob: bytes) -> None:
 @pytest.fixture(scope="module")
 def pair(native_fmu):
     """Two hosts, each on its own extracted copy of the FMU."""
-    a, b = Host(native_fmu), Host(native_fmu)
-    assert a.dir != b.dir
-    yield a, b
-    a.close()
-    b.close()
+    yield from host_pair(Host, native_fmu)
 
 
 
