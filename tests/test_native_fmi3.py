@@ -48,7 +48,7 @@ from contact_fmu.native import build as core_build  # noqa: E402
 from contact_fmu.native import fmu_build3  # noqa: E402
 from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
 from test_native_fmu import (CT_CASES, ME_ATTR, ME_OUT, N_REAL, OUT_NAMES, SPECIAL,  # noqa: E402
-                             STATUS, bits, law_row, same, settings_for)
+                             STATUS, bits, errors, law_row, same, settings_for)
 from test_native_machine import py_within  # noqa: E402
 from native_common import HostBase, fuzz_inputs  # noqa: E402
 
@@ -108,10 +108,6 @@ def me_host(fmu3):
     h = Host(fmu3, kind=FMU3Model)
     yield h
     h.close()
-
-
-def errors(h):
-    return [m for s, c, m in h.messages if s == STATUS["error"] and c == "logStatusError"]
 
 
 # --- the build ----------------------------------------------------------------------------------
