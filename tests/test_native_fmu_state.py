@@ -31,7 +31,8 @@ from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from conftest import reference_law  # noqa: E402
-from test_fmu_fuzz import INPUT, input_scale, inputs_of, parameter_sets, walks  # noqa: E402
+from test_fmu_fuzz import INPUT, input_scale, parameter_sets, walks  # noqa: E402
+from native_common import fuzz_inputs, host_pair, rows_after  # noqa: E402
 from test_native_fmu import (SPECIAL, STATUS, Host, bits, law_row, native_fmu,  # noqa: E402,F401
                              same, settings_for)
 
@@ -117,15 +118,8 @@ def restore(h: Host, blob: bytes) -> None:
 @pytest.fixture(scope="module")
 def pair(native_fmu):
     """Two hosts, each on its own extracted copy of the FMU."""
-    a, b = Host(native_fmu), Host(native_fmu)
-    assert a.dir != b.dir
-    yield a, b
-    a.close()
-    b.close()
+    yield from host_pair(Host, native_fmu)
 
-
-def rows_after(h: Host, xs):
-    return [(s, [bits(v) for v in after]) for s, _, after in (h.step(x) for x in xs)]
 
 
 # --- the blob ---------------------------------------------------------------------------------
@@ -176,11 +170,7 @@ def test_restored_in_another_copy_goes_on_bit_for_bit(pair, p, walk, specials, w
     response read; or set and not read), restore into a fresh instance of another extracted
     copy, and both go on alike, and as the law does (NaN/inf/far inputs refused alike)."""
     a, b = pair
-    law = reference_law(p["control"], **{k: v for k, v in p.items() if k != "control"})
-    xs = inputs_of(p, walk, law)
-    scale = input_scale(p, p["control"])
-    for i, s in sorted(specials, reverse=True):
-        xs.insert(min(i, len(xs)), s * scale if math.isfinite(s) else s)
+    law, xs = fuzz_inputs(p, walk, specials)
     k = where % (len(xs) + 1)
     a.start(p)
     head = rows_after(a, xs[:k])
