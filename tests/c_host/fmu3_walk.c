@@ -33,6 +33,7 @@
 #include <string.h>
 
 #include "dynlib.h"
+#include "hexbits.h" /* read_bits, put_bits: doubles as their bits in hex */
 #include "fmi3FunctionTypes.h"
 
 typedef struct {
@@ -62,34 +63,6 @@ static void log_message(fmi3InstanceEnvironment env, fmi3Status status, fmi3Stri
     (void)env;
     fprintf(stderr, "[%d] %s: %s\n", (int)status, category ? category : "",
             message ? message : "");
-}
-
-/* ---- doubles as the hex digits of their bits --------------------------------------------- */
-static int read_bits(const char *text, double *x)
-{
-    uint64_t u = 0;
-    int i;
-    for (i = 0; i < 16; i++) {
-        const char c = text[i];
-        const int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
-        if (d < 0) return 0;
-        u = u << 4 | (uint64_t)d;
-    }
-    memcpy(x, &u, sizeof *x);
-    return 1;
-}
-
-static void put_bits(double x)
-{
-    static const char digits[] = "0123456789abcdef";
-    char text[18];
-    uint64_t u;
-    int i;
-    memcpy(&u, &x, sizeof u);
-    text[0] = ' ';
-    for (i = 16; i >= 1; i--, u >>= 4) text[i] = digits[u & 15];
-    text[17] = '\0';
-    fputs(text, stdout);
 }
 
 /* ---- the FMU ----------------------------------------------------------------------------- */

@@ -12,38 +12,14 @@
 #include <stdio.h>
 #include <string.h>
 
-static int read_bits(const char *text, double *x)
-{
-    uint64_t u = 0;
-    int i;
-    for (i = 0; i < 16; i++) {
-        const char c = text[i];
-        const int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
-        if (d < 0) return 0;
-        u = u << 4 | (uint64_t)d;
-    }
-    memcpy(x, &u, sizeof *x);
-    return 1;
-}
-
-static void put_bits(double x)
-{
-    static const char digits[] = "0123456789abcdef";
-    char text[18];
-    uint64_t u;
-    int i;
-    memcpy(&u, &x, sizeof u);
-    for (i = 15; i >= 0; i--, u >>= 4) text[i] = digits[u & 15];
-    text[16] = '\n';
-    text[17] = '\0';
-    fputs(text, stdout);
-}
+#include "hexbits.h" /* read_bits, bits_to_hex */
 
 int main(void)
 {
     char name[16], a[32], b[32];
     while (scanf("%15s %31s %31s", name, a, b) == 3) {
         double x, y, r;
+        char text[17];
         if (!read_bits(a, &x) || !read_bits(b, &y)) return 2;
         if (strcmp(name, "log") == 0) r = log(x);
         else if (strcmp(name, "exp") == 0) r = exp(x);
@@ -52,7 +28,8 @@ int main(void)
         else if (strcmp(name, "pow") == 0) r = pow(x, y);
         else if (strcmp(name, "sqrt") == 0) r = sqrt(x);
         else return 2;
-        put_bits(r);
+        bits_to_hex(r, text);
+        puts(text);
     }
     return 0;
 }
