@@ -92,6 +92,65 @@ def _start_text(v) -> str | None:
     return str(v.start)
 
 
+# The pieces of the model description that the FMI 2.0 and the FMI 3.0 builds
+# (fmu_build3.py) write alike.
+def _add_units_to_experiment(root: ET.Element, units: dict) -> None:
+    """UnitDefinitions (``units``: name -> base-unit exponents, with ``fmu.build``'s display
+    units), LogCategories and DefaultExperiment (the pythonfmu FMU's), in that order under
+    ``root`` -- the order both schemas want them in, between the interfaces and ModelVariables."""
+    from contact_fmu.fmu import build as py_build
+    from contact_fmu.fmu import slave
+
+    defs = ET.SubElement(root, "UnitDefinitions")
+    for unit, exponents in units.items():
+        u = ET.SubElement(defs, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
+        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
+            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
+    cats = ET.SubElement(root, "LogCategories")
+    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
+                      ("logStatusWarning", "inputs the law cannot respond to"),
+                      ("logEvents", "initialization (with logging on)")):
+        ET.SubElement(cats, "Category", name=cat, description=what)
+    exp = slave.ContactFMUSlave.default_experiment
+    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
+                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+
+
+def _variable_attrs(v, vr: int, control: str | None) -> tuple[dict[str, str], bool]:
+    """A model variable's name, valueReference, description, causality and variability (in
+    that order), and whether it is the parameter ``control`` that a build fixing ``control``
+    turns into a constant (then its description says so)."""
+    attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
+             "causality": v.causality}
+    fixed = control is not None and v.name == "control"
+    if fixed:      # the mode this build has: the one value the parameter accepts
+        attrs["description"] = f"{v.description} {_fixed_note(control)}"
+    if v.causality == "parameter":
+        attrs["variability"] = "fixed"
+    elif v.type in ("Integer", "Boolean"):
+        attrs["variability"] = "discrete"
+    else:
+        attrs["variability"] = "continuous"
+    return attrs, fixed
+
+
+def _value_attrs(v) -> dict[str, str]:
+    """A model variable's unit, displayUnit, min and max (those it has, in that order)."""
+    from contact_fmu.fmu import build as py_build
+
+    typed = {}
+    if v.unit is not None:
+        typed["unit"] = v.unit
+        if v.name in py_build.DISPLAY_UNIT_OF:
+            typed["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
+    if v.min is not None:
+        typed["min"] = repr(float(v.min))
+    if v.max is not None:
+        typed["max"] = repr(float(v.max))
+    return typed
+
+
 def model_description(name: str, guid: str, version: str, control: str | None = None) -> bytes:
     """``modelDescription.xml`` (FMI 2.0, Model Exchange and Co-Simulation) of the native FMU, UTF-8.
 
@@ -134,44 +193,13 @@ def model_description(name: str, guid: str, version: str, control: str | None = 
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
         "providesDirectionalDerivative": "true"})
     _add_source_listing(cs)
-    units = ET.SubElement(root, "UnitDefinitions")
-    for unit, exponents in py_build.UNITS.items():
-        u = ET.SubElement(units, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
-        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
-            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
-    cats = ET.SubElement(root, "LogCategories")
-    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
-                      ("logStatusWarning", "inputs the law cannot respond to"),
-                      ("logEvents", "initialization (with logging on)")):
-        ET.SubElement(cats, "Category", name=cat, description=what)
-    exp = slave.ContactFMUSlave.default_experiment
-    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
-                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+    _add_units_to_experiment(root, py_build.UNITS)
     mv = ET.SubElement(root, "ModelVariables")
     index = {}
     for vr, v in enumerate(variables):
-        attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
-                 "causality": v.causality}
-        fixed = control is not None and v.name == "control"
-        if fixed:      # the mode this build has: the one value the parameter accepts
-            attrs["description"] = f"{v.description} {_fixed_note(control)}"
-        if v.causality == "parameter":
-            attrs["variability"] = "fixed"
-        elif v.type in ("Integer", "Boolean"):
-            attrs["variability"] = "discrete"
-        else:
-            attrs["variability"] = "continuous"
+        attrs, fixed = _variable_attrs(v, vr, control)
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
-        typed = {}
-        if v.unit is not None:
-            typed["unit"] = v.unit
-            if v.name in py_build.DISPLAY_UNIT_OF:
-                typed["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
-        if v.min is not None:
-            typed["min"] = repr(float(v.min))
-        if v.max is not None:
-            typed["max"] = repr(float(v.max))
+        typed = _value_attrs(v)
         start = control if fixed else _start_text(v)
         if start is not None:
             typed["start"] = start

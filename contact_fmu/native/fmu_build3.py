@@ -115,44 +115,14 @@ def model_description(name: str, token: str, version: str,
         "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
         "mightReturnEarlyFromDoStep": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
         "hasEventMode": "false"})
-    units = ET.SubElement(root, "UnitDefinitions")
     all_units = dict(py_build.UNITS)
     all_units.setdefault("s", {"s": 1})
-    for unit, exponents in all_units.items():
-        u = ET.SubElement(units, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
-        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
-            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
-    cats = ET.SubElement(root, "LogCategories")
-    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
-                      ("logStatusWarning", "inputs the law cannot respond to"),
-                      ("logEvents", "initialization (with logging on)")):
-        ET.SubElement(cats, "Category", name=cat, description=what)
-    exp = slave.ContactFMUSlave.default_experiment
-    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
-                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+    fmu2._add_units_to_experiment(root, all_units)
     mv = ET.SubElement(root, "ModelVariables")
     vr_of = {}
     for vr, v in enumerate(variables):
-        attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
-                 "causality": v.causality}
-        fixed = control is not None and v.name == "control"
-        if fixed:      # the mode this build has: the one value the parameter accepts
-            attrs["description"] = f"{v.description} {fmu2._fixed_note(control)}"
-        if v.causality == "parameter":
-            attrs["variability"] = "fixed"
-        elif v.type in ("Integer", "Boolean"):
-            attrs["variability"] = "discrete"
-        else:
-            attrs["variability"] = "continuous"
-        if v.unit is not None:
-            attrs["unit"] = v.unit
-            if v.name in py_build.DISPLAY_UNIT_OF:
-                attrs["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
-        if v.min is not None:
-            attrs["min"] = repr(float(v.min))
-        if v.max is not None:
-            attrs["max"] = repr(float(v.max))
+        attrs, fixed = fmu2._variable_attrs(v, vr, control)
+        attrs.update(fmu2._value_attrs(v))
         start = control if fixed else fmu2._start_text(v)
         if start is not None and v.type != "String":
             attrs["start"] = start
