@@ -386,8 +386,6 @@ PLATFORM_NOTES = {
 def platform_table_html(platforms: Sequence[str], cross: bool = True) -> str:
     """The documentation page's table of this FMU's binaries and its sources: platform,
     FMI version, interfaces, and where the project's tests run it."""
-    from html import escape
-
     rows = []
     for p in platforms:
         what, where = PLATFORM_NOTES.get(p, (p, "not run"))
@@ -400,17 +398,27 @@ def platform_table_html(platforms: Sequence[str], cross: bool = True) -> str:
                  "compilerOptions, against the FMI 2.0 headers, linking libm",
                  "compiled with cc from the description alone, and with fmpy's "
                  "build_platform_binary; run: fmpy, the same outputs as the binary"))
-    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td><td>2.0</td>"
+    return _platform_table(rows, "2.0", (
+        "<p>On the project's fuzz walks, linux64 gives the Python law's outputs bit "
+        "for bit, and aarch64-linux gives linux64's.  win64 gives the same statuses, "
+        "events and contact states, and reals within 1e-12 relative (2.8e-13 measured): "
+        "the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's for "
+        "some arguments.</p>\n"))
+
+
+def _platform_table(rows: Sequence[tuple[str, str, str]], fmi_version: str, note: str) -> str:
+    """The documentation page's Platforms section (for the FMI 2.0 and the FMI 3.0 build):
+    a table row per (folder, platform, tested) of ``rows``, the FMI version and the two
+    interfaces in each, then the paragraph ``note``."""
+    from html import escape
+
+    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td>"
+                   f"<td>{fmi_version}</td>"
                    f"<td>Co-Simulation, Model Exchange</td><td>{escape(c)}</td></tr>\n"
                    for a, b, c in rows)
     return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
             "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
-            "<th>tested</th></tr>\n" + body + "</table>\n"
-            "<p>On the project's fuzz walks, linux64 gives the Python law's outputs bit "
-            "for bit, and aarch64-linux gives linux64's.  win64 gives the same statuses, "
-            "events and contact states, and reals within 1e-12 relative (2.8e-13 measured): "
-            "the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's for "
-            "some arguments.</p>\n")
+            "<th>tested</th></tr>\n" + body + "</table>\n" + note)
 
 
 def documentation(model_desc: bytes, icon: bytes, tag: str,

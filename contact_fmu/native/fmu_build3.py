@@ -134,18 +134,18 @@ def model_description(name: str, token: str, version: str,
                                   "description": "simulation time (the quasi-static law does "
                                   "not depend on it)", "causality": "independent",
                                   "variability": "continuous", "unit": "s"})
-    ET.SubElement(mv, "Float64", {
-        "name": "contact_indicator", "valueReference": str(VR_INDICATOR),
-        "description": "event indicator in the control's normalized input X: -X out of "
-        "contact (touch at X = 0), X - X_end in contact (pull-off at the branch end; X "
-        "without adhesion); > 0 keeps the contact state, < 0 changes it",
-        "causality": "local", "variability": "continuous"})
-    ET.SubElement(mv, "Float64", {
-        "name": "small_strain_indicator", "valueReference": str(VR_STRAIN_INDICATOR),
-        "description": "event indicator of small_strain_ok (a/R <= 0.2): in contact (R/5 - a)/L "
-        "while small_strain_ok holds, (a - R/5)/L while it does not; out of contact R/(5 L); "
-        "> 0 keeps small_strain_ok, < 0 changes it",
-        "causality": "local", "variability": "continuous"})
+    for indicator, vr, what in (
+            ("contact_indicator", VR_INDICATOR,
+             "event indicator in the control's normalized input X: -X out of contact (touch "
+             "at X = 0), X - X_end in contact (pull-off at the branch end; X without "
+             "adhesion); > 0 keeps the contact state, < 0 changes it"),
+            ("small_strain_indicator", VR_STRAIN_INDICATOR,
+             "event indicator of small_strain_ok (a/R <= 0.2): in contact (R/5 - a)/L while "
+             "small_strain_ok holds, (a - R/5)/L while it does not; out of contact R/(5 L); "
+             "> 0 keeps small_strain_ok, < 0 changes it")):
+        ET.SubElement(mv, "Float64", {"name": indicator, "valueReference": str(vr),
+                                      "description": what, "causality": "local",
+                                      "variability": "continuous"})
 
     def refs(names):
         return " ".join(str(k) for k in sorted(vr_of[n] for n in names))
@@ -442,25 +442,18 @@ def platform_list(platforms) -> list[str]:
 def platform_table_html(platforms) -> str:
     """The documentation page's table of this FMU's binaries and its sources: folder,
     platform, FMI version, interfaces, and where the project's tests run it."""
-    from html import escape
-
     rows = [(f"binaries/{p}", *PLATFORM_NOTES[p]) for p in platforms]
     rows.append(("sources/", "any platform with a C99 compiler: the files that "
                  "sources/buildDescription.xml lists, with its compilerOptions, against the "
                  "FMI 3.0 headers, linking libm",
                  "compiled with cc from the description alone; run: the project's FMI 3.0 "
                  "C host, the same outputs as the binary"))
-    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td><td>3.0</td>"
-                   f"<td>Co-Simulation, Model Exchange</td><td>{escape(c)}</td></tr>\n"
-                   for a, b, c in rows)
-    return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
-            "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
-            "<th>tested</th></tr>\n" + body + "</table>\n"
-            "<p>On the project's fuzz walks, x86_64-linux gives the Python law's outputs bit "
-            "for bit, and aarch64-linux gives x86_64-linux's.  x86_64-windows gives the same "
-            "statuses, events, contact states and event indicators, and reals within 1e-12 "
-            "relative: the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's "
-            "for some arguments.</p>\n")
+    return fmu2._platform_table(rows, "3.0", (
+        "<p>On the project's fuzz walks, x86_64-linux gives the Python law's outputs bit "
+        "for bit, and aarch64-linux gives x86_64-linux's.  x86_64-windows gives the same "
+        "statuses, events, contact states and event indicators, and reals within 1e-12 "
+        "relative: the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's "
+        "for some arguments.</p>\n"))
 
 
 def with_platform_table(page: bytes, platforms) -> bytes:
