@@ -33,7 +33,8 @@
 #include <string.h>
 
 #include "dynlib.h"
-#include "hexbits.h" /* read_bits, put_bits: doubles as their bits in hex */
+#include "hexbits.h"     /* put_bits: doubles as their bits in hex */
+#include "walk_input.h" /* the VRS order, parse_vrs, parse_parameters, input_index */
 #include "fmi3FunctionTypes.h"
 
 typedef struct {
@@ -52,9 +53,6 @@ typedef struct {
     fmi3GetEventIndicatorsTYPE *getEventIndicators;
     fmi3UpdateDiscreteStatesTYPE *updateDiscreteStates;
 } Api;
-
-enum { R_R, R_MU, R_NU, R_SIGMA, R_W, R_K, R_JKR, R_CONTROL, R_DELTA, R_FAPP, R_Z, R_F,
-       N_VRS = R_F + 8 };
 
 /* FMI 3.0's logMessage takes the message as plain text */
 static void log_message(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
@@ -96,20 +94,15 @@ static int load(DynLib lib, Api *api)
     return 1;
 }
 
-typedef struct {
-    double p[6];
-    fmi3Boolean jkr;
-    char control[32];
-} Parameters;
-
 /* initialization with the parameters; the status of fmi3ExitInitializationMode */
 static int start(const Api *api, fmi3Instance c, const fmi3ValueReference *vr,
                  const Parameters *p)
 {
+    const fmi3Boolean jkr = p->jkr ? fmi3True : fmi3False;
     const fmi3String control = p->control;
     api->enterInitializationMode(c, fmi3False, 0.0, 0.0, fmi3False, 0.0);
     api->setFloat64(c, vr + R_R, 6, p->p, 6);   /* R mu nu sigma W k_support: consecutive */
-    api->setBoolean(c, vr + R_JKR, 1, &p->jkr, 1);
+    api->setBoolean(c, vr + R_JKR, 1, &jkr, 1);
     api->setString(c, vr + R_CONTROL, 1, &control, 1);
     return (int)api->exitInitializationMode(c);
 }
@@ -129,23 +122,10 @@ static void put_outputs(const Api *api, fmi3Instance c, const fmi3ValueReference
     printf(" %d %d", in_contact ? 1 : 0, (int)events);
 }
 
-static int parse_parameters(char *line, Parameters *p)
-{
-    char *tok = strtok(line + 1, " \t\r\n");
-    int i, jkr;
-    for (i = 0; i < 6; i++, tok = strtok(NULL, " \t\r\n"))
-        if (!tok || !read_bits(tok, &p->p[i])) return 0;
-    if (!tok || sscanf(tok, "%d", &jkr) != 1) return 0;
-    p->jkr = jkr ? fmi3True : fmi3False;
-    tok = strtok(NULL, " \t\r\n");
-    if (!tok || strlen(tok) >= sizeof p->control) return 0;
-    strcpy(p->control, tok);
-    return 1;
-}
-
 int main(int argc, char **argv)
 {
     fmi3ValueReference vr[N_VRS];
+    unsigned long vrs[N_VRS];
     char line[512], why[512];
     fmi3Instance cs = NULL, me = NULL;
     fmi3ValueReference input = 0;
@@ -153,21 +133,16 @@ int main(int argc, char **argv)
     Api api;
     DynLib lib;
     int i, ready = 0;
-    const char *s;
 
     if (argc != 4) {
         fprintf(stderr, "usage: fmu3_walk LIBRARY TOKEN VRS < walks\n");
         return 2;
     }
-    for (i = 0, s = argv[3]; i < N_VRS; i++) {
-        char *end;
-        vr[i] = (fmi3ValueReference)strtoul(s, &end, 10);
-        if (end == s || (i < N_VRS - 1 ? *end != ',' : *end != '\0')) {
-            fprintf(stderr, "fmu3_walk: VRS must be %d comma-separated numbers\n", N_VRS);
-            return 2;
-        }
-        s = end + 1;
+    if (!parse_vrs(argv[3], vrs)) {
+        fprintf(stderr, "fmu3_walk: VRS must be %d comma-separated numbers\n", N_VRS);
+        return 2;
     }
+    for (i = 0; i < N_VRS; i++) vr[i] = (fmi3ValueReference)vrs[i];
     if (!(lib = dyn_open(argv[1]))) {
         fprintf(stderr, "fmu3_walk: %s: %s\n", argv[1], dyn_error(why, sizeof why));
         return 3;
@@ -191,8 +166,7 @@ int main(int argc, char **argv)
                 fprintf(stderr, "fmu3_walk: an fmi3Instantiate function failed\n");
                 return 4;
             }
-            input = vr[strcmp(p.control, "load") == 0 ? R_FAPP
-                       : strcmp(p.control, "compliant") == 0 ? R_Z : R_DELTA];
+            input = vr[input_index(p.control)];
             {
                 const int scs = start(&api, cs, vr, &p), sme = start(&api, me, vr, &p);
                 printf("P %d %d\n", scs, sme);

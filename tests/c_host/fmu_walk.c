@@ -31,7 +31,8 @@
 #include <string.h>
 
 #include "dynlib.h"
-#include "hexbits.h" /* read_bits, put_bits: doubles as their bits in hex */
+#include "hexbits.h"     /* put_bits: doubles as their bits in hex */
+#include "walk_input.h" /* the VRS order, parse_vrs, parse_parameters, input_index */
 
 /* ---- the FMI 2.0 declarations used here (FMI 2.0 standard, section 2.1) ---------------- */
 typedef void *fmi2Component;
@@ -78,9 +79,6 @@ typedef struct {
     fmi2Status (*newDiscreteStates)(fmi2Component, fmi2EventInfo *);
 } Api;
 
-enum { R_R, R_MU, R_NU, R_SIGMA, R_W, R_K, R_JKR, R_CONTROL, R_DELTA, R_FAPP, R_Z, R_F,
-       N_VRS = R_F + 8 };
-
 /* The FMU logs as logger(env, name, status, category, "%s", text). */
 static void log_message(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                         fmi2String category, fmi2String message, ...)
@@ -125,21 +123,16 @@ static int load(DynLib lib, Api *api)
     return 1;
 }
 
-typedef struct {
-    double p[6];
-    fmi2Boolean jkr;
-    char control[32];
-} Parameters;
-
 /* setup, initialization with the parameters; the status of exitInitializationMode */
 static int start(const Api *api, fmi2Component c, const fmi2ValueReference *vr,
                  const Parameters *p)
 {
+    const fmi2Boolean jkr = p->jkr ? 1 : 0;
     const fmi2String control = p->control;
     api->setupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
     api->enterInitializationMode(c);
     api->setReal(c, vr + R_R, 6, p->p);    /* R mu nu sigma W k_support: consecutive */
-    api->setBoolean(c, vr + R_JKR, 1, &p->jkr);
+    api->setBoolean(c, vr + R_JKR, 1, &jkr);
     api->setString(c, vr + R_CONTROL, 1, &control);
     return (int)api->exitInitializationMode(c);
 }
@@ -159,24 +152,11 @@ static void put_outputs(const Api *api, fmi2Component c, const fmi2ValueReferenc
     printf(" %d %d", in_contact ? 1 : 0, (int)events);
 }
 
-static int parse_parameters(char *line, Parameters *p)
-{
-    char *tok = strtok(line + 1, " \t\r\n");
-    int i, jkr;
-    for (i = 0; i < 6; i++, tok = strtok(NULL, " \t\r\n"))
-        if (!tok || !read_bits(tok, &p->p[i])) return 0;
-    if (!tok || sscanf(tok, "%d", &jkr) != 1) return 0;
-    p->jkr = jkr ? 1 : 0;
-    tok = strtok(NULL, " \t\r\n");
-    if (!tok || strlen(tok) >= sizeof p->control) return 0;
-    strcpy(p->control, tok);
-    return 1;
-}
-
 int main(int argc, char **argv)
 {
     static const fmi2CallbackFunctions callbacks = {log_message, calloc, free, NULL, NULL};
     fmi2ValueReference vr[N_VRS];
+    unsigned long vrs[N_VRS];
     char line[512], why[512];
     fmi2Component cs = NULL, me = NULL;
     fmi2ValueReference input = 0;
@@ -184,21 +164,16 @@ int main(int argc, char **argv)
     Api api;
     DynLib lib;
     int i, ready = 0;
-    const char *s;
 
     if (argc != 4) {
         fprintf(stderr, "usage: fmu_walk LIBRARY GUID VRS < walks\n");
         return 2;
     }
-    for (i = 0, s = argv[3]; i < N_VRS; i++) {
-        char *end;
-        vr[i] = (fmi2ValueReference)strtoul(s, &end, 10);
-        if (end == s || (i < N_VRS - 1 ? *end != ',' : *end != '\0')) {
-            fprintf(stderr, "fmu_walk: VRS must be %d comma-separated numbers\n", N_VRS);
-            return 2;
-        }
-        s = end + 1;
+    if (!parse_vrs(argv[3], vrs)) {
+        fprintf(stderr, "fmu_walk: VRS must be %d comma-separated numbers\n", N_VRS);
+        return 2;
     }
+    for (i = 0; i < N_VRS; i++) vr[i] = (fmi2ValueReference)vrs[i];
     if (!(lib = dyn_open(argv[1]))) {
         fprintf(stderr, "fmu_walk: %s: %s\n", argv[1], dyn_error(why, sizeof why));
         return 3;
@@ -220,8 +195,7 @@ int main(int argc, char **argv)
                 fprintf(stderr, "fmu_walk: fmi2Instantiate failed\n");
                 return 4;
             }
-            input = vr[strcmp(p.control, "load") == 0 ? R_FAPP
-                       : strcmp(p.control, "compliant") == 0 ? R_Z : R_DELTA];
+            input = vr[input_index(p.control)];
             {
                 const int scs = start(&api, cs, vr, &p), sme = start(&api, me, vr, &p);
                 printf("P %d %d\n", scs, sme);
