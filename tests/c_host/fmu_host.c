@@ -90,27 +90,7 @@
 #endif
 
 /* ---- the FMI 2.0 declarations this host needs (FMI 2.0 standard, section 2.1) ---------- */
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef const char *fmi2String;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef unsigned int fmi2ValueReference;
-#define fmi2True 1
-#define fmi2False 0
-
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-
-typedef struct {
-    void (*logger)(fmi2ComponentEnvironment, fmi2String instanceName, fmi2Status,
-                   fmi2String category, fmi2String message, ...);
-    void *(*allocateMemory)(size_t nobj, size_t size);
-    void (*freeMemory)(void *obj);
-    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
+#include "fmi2_decls.h" /* the types, statuses and callback functions */
 
 typedef fmi2Component (*fmi2InstantiateTYPE)(fmi2String instanceName, fmi2Type,
                                              fmi2String guid, fmi2String resourceLocation,

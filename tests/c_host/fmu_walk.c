@@ -35,23 +35,7 @@
 #include "walk_input.h" /* the VRS order, parse_vrs, parse_parameters, input_index */
 
 /* ---- the FMI 2.0 declarations used here (FMI 2.0 standard, section 2.1) ---------------- */
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef const char *fmi2String;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef unsigned int fmi2ValueReference;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef struct {
-    void (*logger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String,
-                   ...);
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
+#include "fmi2_decls.h" /* the types, statuses and callback functions */
 typedef struct {
     fmi2Boolean newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged,
         valuesOfContinuousStatesChanged, nextEventTimeDefined;
