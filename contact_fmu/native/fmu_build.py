@@ -260,11 +260,6 @@ def dependencies(control: str | None) -> dict[str, tuple[list[str], list[str], s
 def _structure(root, index: dict[str, int], control: str | None) -> None:
     """``<ModelStructure>`` from :func:`dependencies` (``index``: variable name -> its
     1-based index in ``<ModelVariables>``)."""
-    from contact_fmu.fmu import slave
-
-    def refs(names):
-        return " ".join(str(k) for k in sorted(index[n] for n in names))
-
     structure = ET.SubElement(root, "ModelStructure")
     if control is None:
         structure.append(ET.Comment(
@@ -272,18 +267,35 @@ def _structure(root, index: dict[str, int], control: str | None) -> None:
             "which one drives the law, and the output depends on that one only.  An FMU built "
             "with the mode fixed (contact-fmu build, options native and control MODE) lists "
             "just that mode's input. "))   # (no double hyphen: XML comments forbid it)
-    deps = dependencies(control)
     outs = ET.SubElement(structure, "Outputs")
     init = ET.SubElement(structure, "InitialUnknowns")
+    unknowns = _output_unknowns(control, index)
+    for name, attrs, _ in unknowns:
+        ET.SubElement(outs, "Unknown", {"index": str(index[name]), **attrs})
+    for name, _, initial in unknowns:
+        ET.SubElement(init, "Unknown", index=str(index[name]), dependencies=initial)
+
+
+def _output_unknowns(control: str | None,
+                     ref_of: dict[str, int]) -> list[tuple[str, dict[str, str], str]]:
+    """Per output (``slave.OUTPUTS``' order), for the FMI 2.0 and the FMI 3.0 ModelStructure:
+    its name, its Output's ``dependencies`` (and ``dependenciesKind``, where it has one) and
+    its InitialUnknown's ``dependencies``, from :func:`dependencies`, the variables written
+    as ``ref_of`` gives them (FMI 2.0 indices, FMI 3.0 value references), in rising order."""
+    from contact_fmu.fmu import slave
+
+    def refs(names):
+        return " ".join(str(k) for k in sorted(ref_of[n] for n in names))
+
+    deps = dependencies(control)
+    unknowns = []
     for v, _ in slave.OUTPUTS:
-        on, _, kind = deps[v.name]
-        attrs = {"index": str(index[v.name]), "dependencies": refs(on)}
+        on, initial, kind = deps[v.name]
+        attrs = {"dependencies": refs(on)}
         if kind is not None:
             attrs["dependenciesKind"] = kind
-        ET.SubElement(outs, "Unknown", attrs)
-    for v, _ in slave.OUTPUTS:
-        ET.SubElement(init, "Unknown", index=str(index[v.name]),
-                      dependencies=refs(deps[v.name][1]))
+        unknowns.append((v.name, attrs, refs(initial)))
+    return unknowns
 
 
 # --- the documentation page -----------------------------------------------------------------------

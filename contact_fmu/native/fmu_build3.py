@@ -151,17 +151,13 @@ def model_description(name: str, token: str, version: str,
         return " ".join(str(k) for k in sorted(vr_of[n] for n in names))
 
     inputs = [v.name for v in slave.INPUTS]
-    deps = fmu2.dependencies(control)
     structure = ET.SubElement(root, "ModelStructure")
-    for v, _ in slave.OUTPUTS:
-        on, _, kind = deps[v.name]
-        attrs = {"valueReference": str(vr_of[v.name]), "dependencies": refs(on)}
-        if kind is not None:
-            attrs["dependenciesKind"] = kind
-        ET.SubElement(structure, "Output", attrs)
-    for v, _ in slave.OUTPUTS:
-        ET.SubElement(structure, "InitialUnknown", valueReference=str(vr_of[v.name]),
-                      dependencies=refs(deps[v.name][1]))
+    unknowns = fmu2._output_unknowns(control, vr_of)
+    for name, attrs, _ in unknowns:
+        ET.SubElement(structure, "Output", {"valueReference": str(vr_of[name]), **attrs})
+    for name, _, initial in unknowns:
+        ET.SubElement(structure, "InitialUnknown", valueReference=str(vr_of[name]),
+                      dependencies=initial)
     # the indicator reads the committed state and the mode's input (fmi3.c)
     driving = inputs if control is None else [inputs[fmu2.CONTROLS.index(control)]]
     for vr in (VR_INDICATOR, VR_STRAIN_INDICATOR):
