@@ -495,19 +495,29 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
     """Link ``fmi2_driver.c`` (a test host reading inputs from stdin) with ``fmi2.c`` and the
     core into ``dest/fmi2_driver[-san]``; with ``sanitize`` under AddressSanitizer and
     UndefinedBehaviorSanitizer (``build.SANITIZE_FLAGS``: any report ends the run)."""
+    return _link_driver(dest, "fmi2_driver", (*core_build.CORE_SOURCES, *FMI_SOURCES,
+                                               "fmi2_driver.c"),
+                        fmi_headers(), sanitize=sanitize, cc=cc, what="the FMI driver")
+
+
+def _link_driver(dest: Path, stem: str, sources, headers: Path, *, sanitize: bool,
+                 cc: str | None, what: str) -> Path:
+    """Compile and link a test driver (:func:`build_driver`, ``fmu_build3.build_driver``):
+    ``sources`` (names in the native folder, each once) and the generated data file into
+    ``dest/<stem>[-san]``, against the FMI ``headers``, with ``CF_GUID`` "{driver}"; a
+    CompileError naming ``what`` if it fails."""
     cc = cc or core_build.require_compiler()
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     data = core_build.generate_data(dest)
-    exe = dest / ("fmi2_driver" + ("-san" if sanitize else ""))
-    srcs = [str(core_build.NATIVE_DIR / f) for f in
-            (*core_build.CORE_SOURCES, *FMI_SOURCES, "fmi2_driver.c")] + [str(data)]
+    exe = dest / (stem + ("-san" if sanitize else ""))
+    srcs = [str(core_build.NATIVE_DIR / f) for f in sources] + [str(data)]
     flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
     proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
-                           "-I", str(fmi_headers()), "-o", str(exe), *srcs, "-lm"],
+                           "-I", str(headers), "-o", str(exe), *srcs, "-lm"],
                           capture_output=True, text=True)
     if proc.returncode != 0:
-        raise core_build.CompileError(f"compiling the FMI driver failed ({cc}):\n{proc.stderr}")
+        raise core_build.CompileError(f"compiling {what} failed ({cc}):\n{proc.stderr}")
     return exe
 
 

@@ -314,21 +314,10 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
     with ``fmi3.c``, ``fmi2.c`` (for the same-run FMI 2.0 timing) and the core into
     ``dest/fmi3_driver[-san]``; with ``sanitize`` under ASan and UBSan
     (``build.SANITIZE_FLAGS``: any report ends the run)."""
-    cc = cc or core_build.require_compiler()
-    dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    data = core_build.generate_data(dest)
-    exe = dest / ("fmi3_driver" + ("-san" if sanitize else ""))
-    srcs = [str(core_build.NATIVE_DIR / f) for f in dict.fromkeys(    # (fmu_common.c once)
-            (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c"))]
-    flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
-    proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
-                           "-I", str(fmi3_headers()), "-o", str(exe), *srcs, str(data), "-lm"],
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise core_build.CompileError(f"compiling the FMI 3.0 driver failed ({cc}):\n"
-                                      f"{proc.stderr}")
-    return exe
+    sources = dict.fromkeys(    # (fmu_common.c once)
+        (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c"))
+    return fmu2._link_driver(dest, "fmi3_driver", sources, fmi3_headers(), sanitize=sanitize,
+                             cc=cc, what="the FMI 3.0 driver")
 
 
 def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str | None = None,
