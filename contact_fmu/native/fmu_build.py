@@ -92,6 +92,65 @@ def _start_text(v) -> str | None:
     return str(v.start)
 
 
+# The pieces of the model description that the FMI 2.0 and the FMI 3.0 builds
+# (fmu_build3.py) write alike.
+def _add_units_to_experiment(root: ET.Element, units: dict) -> None:
+    """UnitDefinitions (``units``: name -> base-unit exponents, with ``fmu.build``'s display
+    units), LogCategories and DefaultExperiment (the pythonfmu FMU's), in that order under
+    ``root`` -- the order both schemas want them in, between the interfaces and ModelVariables."""
+    from contact_fmu.fmu import build as py_build
+    from contact_fmu.fmu import slave
+
+    defs = ET.SubElement(root, "UnitDefinitions")
+    for unit, exponents in units.items():
+        u = ET.SubElement(defs, "Unit", name=unit)
+        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
+        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
+            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
+    cats = ET.SubElement(root, "LogCategories")
+    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
+                      ("logStatusWarning", "inputs the law cannot respond to"),
+                      ("logEvents", "initialization (with logging on)")):
+        ET.SubElement(cats, "Category", name=cat, description=what)
+    exp = slave.ContactFMUSlave.default_experiment
+    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
+                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+
+
+def _variable_attrs(v, vr: int, control: str | None) -> tuple[dict[str, str], bool]:
+    """A model variable's name, valueReference, description, causality and variability (in
+    that order), and whether it is the parameter ``control`` that a build fixing ``control``
+    turns into a constant (then its description says so)."""
+    attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
+             "causality": v.causality}
+    fixed = control is not None and v.name == "control"
+    if fixed:      # the mode this build has: the one value the parameter accepts
+        attrs["description"] = f"{v.description} {_fixed_note(control)}"
+    if v.causality == "parameter":
+        attrs["variability"] = "fixed"
+    elif v.type in ("Integer", "Boolean"):
+        attrs["variability"] = "discrete"
+    else:
+        attrs["variability"] = "continuous"
+    return attrs, fixed
+
+
+def _value_attrs(v) -> dict[str, str]:
+    """A model variable's unit, displayUnit, min and max (those it has, in that order)."""
+    from contact_fmu.fmu import build as py_build
+
+    typed = {}
+    if v.unit is not None:
+        typed["unit"] = v.unit
+        if v.name in py_build.DISPLAY_UNIT_OF:
+            typed["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
+    if v.min is not None:
+        typed["min"] = repr(float(v.min))
+    if v.max is not None:
+        typed["max"] = repr(float(v.max))
+    return typed
+
+
 def model_description(name: str, guid: str, version: str, control: str | None = None) -> bytes:
     """``modelDescription.xml`` (FMI 2.0, Model Exchange and Co-Simulation) of the native FMU, UTF-8.
 
@@ -134,44 +193,13 @@ def model_description(name: str, guid: str, version: str, control: str | None = 
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
         "providesDirectionalDerivative": "true"})
     _add_source_listing(cs)
-    units = ET.SubElement(root, "UnitDefinitions")
-    for unit, exponents in py_build.UNITS.items():
-        u = ET.SubElement(units, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
-        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
-            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
-    cats = ET.SubElement(root, "LogCategories")
-    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
-                      ("logStatusWarning", "inputs the law cannot respond to"),
-                      ("logEvents", "initialization (with logging on)")):
-        ET.SubElement(cats, "Category", name=cat, description=what)
-    exp = slave.ContactFMUSlave.default_experiment
-    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
-                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+    _add_units_to_experiment(root, py_build.UNITS)
     mv = ET.SubElement(root, "ModelVariables")
     index = {}
     for vr, v in enumerate(variables):
-        attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
-                 "causality": v.causality}
-        fixed = control is not None and v.name == "control"
-        if fixed:      # the mode this build has: the one value the parameter accepts
-            attrs["description"] = f"{v.description} {_fixed_note(control)}"
-        if v.causality == "parameter":
-            attrs["variability"] = "fixed"
-        elif v.type in ("Integer", "Boolean"):
-            attrs["variability"] = "discrete"
-        else:
-            attrs["variability"] = "continuous"
+        attrs, fixed = _variable_attrs(v, vr, control)
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
-        typed = {}
-        if v.unit is not None:
-            typed["unit"] = v.unit
-            if v.name in py_build.DISPLAY_UNIT_OF:
-                typed["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
-        if v.min is not None:
-            typed["min"] = repr(float(v.min))
-        if v.max is not None:
-            typed["max"] = repr(float(v.max))
+        typed = _value_attrs(v)
         start = control if fixed else _start_text(v)
         if start is not None:
             typed["start"] = start
@@ -232,11 +260,6 @@ def dependencies(control: str | None) -> dict[str, tuple[list[str], list[str], s
 def _structure(root, index: dict[str, int], control: str | None) -> None:
     """``<ModelStructure>`` from :func:`dependencies` (``index``: variable name -> its
     1-based index in ``<ModelVariables>``)."""
-    from contact_fmu.fmu import slave
-
-    def refs(names):
-        return " ".join(str(k) for k in sorted(index[n] for n in names))
-
     structure = ET.SubElement(root, "ModelStructure")
     if control is None:
         structure.append(ET.Comment(
@@ -244,18 +267,35 @@ def _structure(root, index: dict[str, int], control: str | None) -> None:
             "which one drives the law, and the output depends on that one only.  An FMU built "
             "with the mode fixed (contact-fmu build, options native and control MODE) lists "
             "just that mode's input. "))   # (no double hyphen: XML comments forbid it)
-    deps = dependencies(control)
     outs = ET.SubElement(structure, "Outputs")
     init = ET.SubElement(structure, "InitialUnknowns")
+    unknowns = _output_unknowns(control, index)
+    for name, attrs, _ in unknowns:
+        ET.SubElement(outs, "Unknown", {"index": str(index[name]), **attrs})
+    for name, _, initial in unknowns:
+        ET.SubElement(init, "Unknown", index=str(index[name]), dependencies=initial)
+
+
+def _output_unknowns(control: str | None,
+                     ref_of: dict[str, int]) -> list[tuple[str, dict[str, str], str]]:
+    """Per output (``slave.OUTPUTS``' order), for the FMI 2.0 and the FMI 3.0 ModelStructure:
+    its name, its Output's ``dependencies`` (and ``dependenciesKind``, where it has one) and
+    its InitialUnknown's ``dependencies``, from :func:`dependencies`, the variables written
+    as ``ref_of`` gives them (FMI 2.0 indices, FMI 3.0 value references), in rising order."""
+    from contact_fmu.fmu import slave
+
+    def refs(names):
+        return " ".join(str(k) for k in sorted(ref_of[n] for n in names))
+
+    deps = dependencies(control)
+    unknowns = []
     for v, _ in slave.OUTPUTS:
-        on, _, kind = deps[v.name]
-        attrs = {"index": str(index[v.name]), "dependencies": refs(on)}
+        on, initial, kind = deps[v.name]
+        attrs = {"dependencies": refs(on)}
         if kind is not None:
             attrs["dependenciesKind"] = kind
-        ET.SubElement(outs, "Unknown", attrs)
-    for v, _ in slave.OUTPUTS:
-        ET.SubElement(init, "Unknown", index=str(index[v.name]),
-                      dependencies=refs(deps[v.name][1]))
+        unknowns.append((v.name, attrs, refs(initial)))
+    return unknowns
 
 
 # --- the documentation page -----------------------------------------------------------------------
@@ -358,8 +398,6 @@ PLATFORM_NOTES = {
 def platform_table_html(platforms: Sequence[str], cross: bool = True) -> str:
     """The documentation page's table of this FMU's binaries and its sources: platform,
     FMI version, interfaces, and where the project's tests run it."""
-    from html import escape
-
     rows = []
     for p in platforms:
         what, where = PLATFORM_NOTES.get(p, (p, "not run"))
@@ -372,17 +410,27 @@ def platform_table_html(platforms: Sequence[str], cross: bool = True) -> str:
                  "compilerOptions, against the FMI 2.0 headers, linking libm",
                  "compiled with cc from the description alone, and with fmpy's "
                  "build_platform_binary; run: fmpy, the same outputs as the binary"))
-    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td><td>2.0</td>"
+    return _platform_table(rows, "2.0", (
+        "<p>On the project's fuzz walks, linux64 gives the Python law's outputs bit "
+        "for bit, and aarch64-linux gives linux64's.  win64 gives the same statuses, "
+        "events and contact states, and reals within 1e-12 relative (2.8e-13 measured): "
+        "the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's for "
+        "some arguments.</p>\n"))
+
+
+def _platform_table(rows: Sequence[tuple[str, str, str]], fmi_version: str, note: str) -> str:
+    """The documentation page's Platforms section (for the FMI 2.0 and the FMI 3.0 build):
+    a table row per (folder, platform, tested) of ``rows``, the FMI version and the two
+    interfaces in each, then the paragraph ``note``."""
+    from html import escape
+
+    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td>"
+                   f"<td>{fmi_version}</td>"
                    f"<td>Co-Simulation, Model Exchange</td><td>{escape(c)}</td></tr>\n"
                    for a, b, c in rows)
     return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
             "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
-            "<th>tested</th></tr>\n" + body + "</table>\n"
-            "<p>On the project's fuzz walks, linux64 gives the Python law's outputs bit "
-            "for bit, and aarch64-linux gives linux64's.  win64 gives the same statuses, "
-            "events and contact states, and reals within 1e-12 relative (2.8e-13 measured): "
-            "the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's for "
-            "some arguments.</p>\n")
+            "<th>tested</th></tr>\n" + body + "</table>\n" + note)
 
 
 def documentation(model_desc: bytes, icon: bytes, tag: str,
@@ -447,19 +495,29 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
     """Link ``fmi2_driver.c`` (a test host reading inputs from stdin) with ``fmi2.c`` and the
     core into ``dest/fmi2_driver[-san]``; with ``sanitize`` under AddressSanitizer and
     UndefinedBehaviorSanitizer (``build.SANITIZE_FLAGS``: any report ends the run)."""
+    return _link_driver(dest, "fmi2_driver", (*core_build.CORE_SOURCES, *FMI_SOURCES,
+                                               "fmi2_driver.c"),
+                        fmi_headers(), sanitize=sanitize, cc=cc, what="the FMI driver")
+
+
+def _link_driver(dest: Path, stem: str, sources, headers: Path, *, sanitize: bool,
+                 cc: str | None, what: str) -> Path:
+    """Compile and link a test driver (:func:`build_driver`, ``fmu_build3.build_driver``):
+    ``sources`` (names in the native folder, each once) and the generated data file into
+    ``dest/<stem>[-san]``, against the FMI ``headers``, with ``CF_GUID`` "{driver}"; a
+    CompileError naming ``what`` if it fails."""
     cc = cc or core_build.require_compiler()
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     data = core_build.generate_data(dest)
-    exe = dest / ("fmi2_driver" + ("-san" if sanitize else ""))
-    srcs = [str(core_build.NATIVE_DIR / f) for f in
-            (*core_build.CORE_SOURCES, *FMI_SOURCES, "fmi2_driver.c")] + [str(data)]
+    exe = dest / (stem + ("-san" if sanitize else ""))
+    srcs = [str(core_build.NATIVE_DIR / f) for f in sources] + [str(data)]
     flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
     proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
-                           "-I", str(fmi_headers()), "-o", str(exe), *srcs, "-lm"],
+                           "-I", str(headers), "-o", str(exe), *srcs, "-lm"],
                           capture_output=True, text=True)
     if proc.returncode != 0:
-        raise core_build.CompileError(f"compiling the FMI driver failed ({cc}):\n{proc.stderr}")
+        raise core_build.CompileError(f"compiling {what} failed ({cc}):\n{proc.stderr}")
     return exe
 
 

@@ -115,44 +115,14 @@ def model_description(name: str, token: str, version: str,
         "maxOutputDerivativeOrder": "0", "providesIntermediateUpdate": "false",
         "mightReturnEarlyFromDoStep": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
         "hasEventMode": "false"})
-    units = ET.SubElement(root, "UnitDefinitions")
     all_units = dict(py_build.UNITS)
     all_units.setdefault("s", {"s": 1})
-    for unit, exponents in all_units.items():
-        u = ET.SubElement(units, "Unit", name=unit)
-        ET.SubElement(u, "BaseUnit", {k: str(e) for k, e in exponents.items()})
-        for shown, factor in py_build.DISPLAY_UNITS.get(unit, {}).items():
-            ET.SubElement(u, "DisplayUnit", name=shown, factor=repr(factor))
-    cats = ET.SubElement(root, "LogCategories")
-    for cat, what in (("logStatusError", "refused calls (status Error or Discard)"),
-                      ("logStatusWarning", "inputs the law cannot respond to"),
-                      ("logEvents", "initialization (with logging on)")):
-        ET.SubElement(cats, "Category", name=cat, description=what)
-    exp = slave.ContactFMUSlave.default_experiment
-    ET.SubElement(root, "DefaultExperiment", startTime=repr(exp.start_time),
-                  stopTime=repr(exp.stop_time), stepSize=repr(exp.step_size))
+    fmu2._add_units_to_experiment(root, all_units)
     mv = ET.SubElement(root, "ModelVariables")
     vr_of = {}
     for vr, v in enumerate(variables):
-        attrs = {"name": v.name, "valueReference": str(vr), "description": v.description,
-                 "causality": v.causality}
-        fixed = control is not None and v.name == "control"
-        if fixed:      # the mode this build has: the one value the parameter accepts
-            attrs["description"] = f"{v.description} {fmu2._fixed_note(control)}"
-        if v.causality == "parameter":
-            attrs["variability"] = "fixed"
-        elif v.type in ("Integer", "Boolean"):
-            attrs["variability"] = "discrete"
-        else:
-            attrs["variability"] = "continuous"
-        if v.unit is not None:
-            attrs["unit"] = v.unit
-            if v.name in py_build.DISPLAY_UNIT_OF:
-                attrs["displayUnit"] = py_build.DISPLAY_UNIT_OF[v.name]
-        if v.min is not None:
-            attrs["min"] = repr(float(v.min))
-        if v.max is not None:
-            attrs["max"] = repr(float(v.max))
+        attrs, fixed = fmu2._variable_attrs(v, vr, control)
+        attrs.update(fmu2._value_attrs(v))
         start = control if fixed else fmu2._start_text(v)
         if start is not None and v.type != "String":
             attrs["start"] = start
@@ -164,34 +134,30 @@ def model_description(name: str, token: str, version: str,
                                   "description": "simulation time (the quasi-static law does "
                                   "not depend on it)", "causality": "independent",
                                   "variability": "continuous", "unit": "s"})
-    ET.SubElement(mv, "Float64", {
-        "name": "contact_indicator", "valueReference": str(VR_INDICATOR),
-        "description": "event indicator in the control's normalized input X: -X out of "
-        "contact (touch at X = 0), X - X_end in contact (pull-off at the branch end; X "
-        "without adhesion); > 0 keeps the contact state, < 0 changes it",
-        "causality": "local", "variability": "continuous"})
-    ET.SubElement(mv, "Float64", {
-        "name": "small_strain_indicator", "valueReference": str(VR_STRAIN_INDICATOR),
-        "description": "event indicator of small_strain_ok (a/R <= 0.2): in contact (R/5 - a)/L "
-        "while small_strain_ok holds, (a - R/5)/L while it does not; out of contact R/(5 L); "
-        "> 0 keeps small_strain_ok, < 0 changes it",
-        "causality": "local", "variability": "continuous"})
+    for indicator, vr, what in (
+            ("contact_indicator", VR_INDICATOR,
+             "event indicator in the control's normalized input X: -X out of contact (touch "
+             "at X = 0), X - X_end in contact (pull-off at the branch end; X without "
+             "adhesion); > 0 keeps the contact state, < 0 changes it"),
+            ("small_strain_indicator", VR_STRAIN_INDICATOR,
+             "event indicator of small_strain_ok (a/R <= 0.2): in contact (R/5 - a)/L while "
+             "small_strain_ok holds, (a - R/5)/L while it does not; out of contact R/(5 L); "
+             "> 0 keeps small_strain_ok, < 0 changes it")):
+        ET.SubElement(mv, "Float64", {"name": indicator, "valueReference": str(vr),
+                                      "description": what, "causality": "local",
+                                      "variability": "continuous"})
 
     def refs(names):
         return " ".join(str(k) for k in sorted(vr_of[n] for n in names))
 
     inputs = [v.name for v in slave.INPUTS]
-    deps = fmu2.dependencies(control)
     structure = ET.SubElement(root, "ModelStructure")
-    for v, _ in slave.OUTPUTS:
-        on, _, kind = deps[v.name]
-        attrs = {"valueReference": str(vr_of[v.name]), "dependencies": refs(on)}
-        if kind is not None:
-            attrs["dependenciesKind"] = kind
-        ET.SubElement(structure, "Output", attrs)
-    for v, _ in slave.OUTPUTS:
-        ET.SubElement(structure, "InitialUnknown", valueReference=str(vr_of[v.name]),
-                      dependencies=refs(deps[v.name][1]))
+    unknowns = fmu2._output_unknowns(control, vr_of)
+    for name, attrs, _ in unknowns:
+        ET.SubElement(structure, "Output", {"valueReference": str(vr_of[name]), **attrs})
+    for name, _, initial in unknowns:
+        ET.SubElement(structure, "InitialUnknown", valueReference=str(vr_of[name]),
+                      dependencies=initial)
     # the indicator reads the committed state and the mode's input (fmi3.c)
     driving = inputs if control is None else [inputs[fmu2.CONTROLS.index(control)]]
     for vr in (VR_INDICATOR, VR_STRAIN_INDICATOR):
@@ -348,21 +314,10 @@ def build_driver(dest: Path, *, sanitize: bool = True, cc: str | None = None) ->
     with ``fmi3.c``, ``fmi2.c`` (for the same-run FMI 2.0 timing) and the core into
     ``dest/fmi3_driver[-san]``; with ``sanitize`` under ASan and UBSan
     (``build.SANITIZE_FLAGS``: any report ends the run)."""
-    cc = cc or core_build.require_compiler()
-    dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    data = core_build.generate_data(dest)
-    exe = dest / ("fmi3_driver" + ("-san" if sanitize else ""))
-    srcs = [str(core_build.NATIVE_DIR / f) for f in dict.fromkeys(    # (fmu_common.c once)
-            (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c"))]
-    flags = [*core_build.CFLAGS, *(core_build.SANITIZE_FLAGS if sanitize else ())]
-    proc = subprocess.run([cc, *flags, '-DCF_GUID="{driver}"', "-I", str(core_build.NATIVE_DIR),
-                           "-I", str(fmi3_headers()), "-o", str(exe), *srcs, str(data), "-lm"],
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise core_build.CompileError(f"compiling the FMI 3.0 driver failed ({cc}):\n"
-                                      f"{proc.stderr}")
-    return exe
+    sources = dict.fromkeys(    # (fmu_common.c once)
+        (*core_build.CORE_SOURCES, *FMI3_SOURCES, *fmu2.FMI_SOURCES, "fmi3_driver.c"))
+    return fmu2._link_driver(dest, "fmi3_driver", sources, fmi3_headers(), sanitize=sanitize,
+                             cc=cc, what="the FMI 3.0 driver")
 
 
 def build_native_fmu3(output: str | os.PathLike | None = None, *, name: str | None = None,
@@ -472,25 +427,18 @@ def platform_list(platforms) -> list[str]:
 def platform_table_html(platforms) -> str:
     """The documentation page's table of this FMU's binaries and its sources: folder,
     platform, FMI version, interfaces, and where the project's tests run it."""
-    from html import escape
-
     rows = [(f"binaries/{p}", *PLATFORM_NOTES[p]) for p in platforms]
     rows.append(("sources/", "any platform with a C99 compiler: the files that "
                  "sources/buildDescription.xml lists, with its compilerOptions, against the "
                  "FMI 3.0 headers, linking libm",
                  "compiled with cc from the description alone; run: the project's FMI 3.0 "
                  "C host, the same outputs as the binary"))
-    body = "".join(f"<tr><td><code>{escape(a)}</code></td><td>{escape(b)}</td><td>3.0</td>"
-                   f"<td>Co-Simulation, Model Exchange</td><td>{escape(c)}</td></tr>\n"
-                   for a, b, c in rows)
-    return ('<h2 id="platforms">Platforms</h2>\n<table id="platform-table">\n'
-            "<tr><th>folder</th><th>platform</th><th>FMI</th><th>interfaces</th>"
-            "<th>tested</th></tr>\n" + body + "</table>\n"
-            "<p>On the project's fuzz walks, x86_64-linux gives the Python law's outputs bit "
-            "for bit, and aarch64-linux gives x86_64-linux's.  x86_64-windows gives the same "
-            "statuses, events, contact states and event indicators, and reals within 1e-12 "
-            "relative: the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's "
-            "for some arguments.</p>\n")
+    return fmu2._platform_table(rows, "3.0", (
+        "<p>On the project's fuzz walks, x86_64-linux gives the Python law's outputs bit "
+        "for bit, and aarch64-linux gives x86_64-linux's.  x86_64-windows gives the same "
+        "statuses, events, contact states and event indicators, and reals within 1e-12 "
+        "relative: the Windows C runtime's exp, cos, acos and pow are 1 ulp from glibc's "
+        "for some arguments.</p>\n"))
 
 
 def with_platform_table(page: bytes, platforms) -> bytes:

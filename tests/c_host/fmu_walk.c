@@ -31,25 +31,11 @@
 #include <string.h>
 
 #include "dynlib.h"
+#include "hexbits.h"     /* put_bits: doubles as their bits in hex */
+#include "walk_input.h" /* the VRS order, parse_vrs, parse_parameters, input_index */
 
 /* ---- the FMI 2.0 declarations used here (FMI 2.0 standard, section 2.1) ---------------- */
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef const char *fmi2String;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef unsigned int fmi2ValueReference;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef struct {
-    void (*logger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String,
-                   ...);
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
+#include "fmi2_decls.h" /* the types, statuses and callback functions */
 typedef struct {
     fmi2Boolean newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged,
         valuesOfContinuousStatesChanged, nextEventTimeDefined;
@@ -77,9 +63,6 @@ typedef struct {
     fmi2Status (*newDiscreteStates)(fmi2Component, fmi2EventInfo *);
 } Api;
 
-enum { R_R, R_MU, R_NU, R_SIGMA, R_W, R_K, R_JKR, R_CONTROL, R_DELTA, R_FAPP, R_Z, R_F,
-       N_VRS = R_F + 8 };
-
 /* The FMU logs as logger(env, name, status, category, "%s", text). */
 static void log_message(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                         fmi2String category, fmi2String message, ...)
@@ -91,34 +74,6 @@ static void log_message(fmi2ComponentEnvironment env, fmi2String name, fmi2Statu
     vfprintf(stderr, message, ap);
     va_end(ap);
     fputc('\n', stderr);
-}
-
-/* ---- doubles as the hex digits of their bits --------------------------------------------- */
-static int read_bits(const char *text, double *x)
-{
-    uint64_t u = 0;
-    int i;
-    for (i = 0; i < 16; i++) {
-        const char c = text[i];
-        const int d = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
-        if (d < 0) return 0;
-        u = u << 4 | (uint64_t)d;
-    }
-    memcpy(x, &u, sizeof *x);
-    return 1;
-}
-
-static void put_bits(double x)
-{
-    static const char digits[] = "0123456789abcdef";
-    char text[18];
-    uint64_t u;
-    int i;
-    memcpy(&u, &x, sizeof u);
-    text[0] = ' ';
-    for (i = 16; i >= 1; i--, u >>= 4) text[i] = digits[u & 15];
-    text[17] = '\0';
-    fputs(text, stdout);
 }
 
 /* ---- the FMU ----------------------------------------------------------------------------- */
@@ -152,21 +107,16 @@ static int load(DynLib lib, Api *api)
     return 1;
 }
 
-typedef struct {
-    double p[6];
-    fmi2Boolean jkr;
-    char control[32];
-} Parameters;
-
 /* setup, initialization with the parameters; the status of exitInitializationMode */
 static int start(const Api *api, fmi2Component c, const fmi2ValueReference *vr,
                  const Parameters *p)
 {
+    const fmi2Boolean jkr = p->jkr ? 1 : 0;
     const fmi2String control = p->control;
     api->setupExperiment(c, 0, 0.0, 0.0, 0, 0.0);
     api->enterInitializationMode(c);
     api->setReal(c, vr + R_R, 6, p->p);    /* R mu nu sigma W k_support: consecutive */
-    api->setBoolean(c, vr + R_JKR, 1, &p->jkr);
+    api->setBoolean(c, vr + R_JKR, 1, &jkr);
     api->setString(c, vr + R_CONTROL, 1, &control);
     return (int)api->exitInitializationMode(c);
 }
@@ -186,24 +136,11 @@ static void put_outputs(const Api *api, fmi2Component c, const fmi2ValueReferenc
     printf(" %d %d", in_contact ? 1 : 0, (int)events);
 }
 
-static int parse_parameters(char *line, Parameters *p)
-{
-    char *tok = strtok(line + 1, " \t\r\n");
-    int i, jkr;
-    for (i = 0; i < 6; i++, tok = strtok(NULL, " \t\r\n"))
-        if (!tok || !read_bits(tok, &p->p[i])) return 0;
-    if (!tok || sscanf(tok, "%d", &jkr) != 1) return 0;
-    p->jkr = jkr ? 1 : 0;
-    tok = strtok(NULL, " \t\r\n");
-    if (!tok || strlen(tok) >= sizeof p->control) return 0;
-    strcpy(p->control, tok);
-    return 1;
-}
-
 int main(int argc, char **argv)
 {
     static const fmi2CallbackFunctions callbacks = {log_message, calloc, free, NULL, NULL};
     fmi2ValueReference vr[N_VRS];
+    unsigned long vrs[N_VRS];
     char line[512], why[512];
     fmi2Component cs = NULL, me = NULL;
     fmi2ValueReference input = 0;
@@ -211,21 +148,16 @@ int main(int argc, char **argv)
     Api api;
     DynLib lib;
     int i, ready = 0;
-    const char *s;
 
     if (argc != 4) {
         fprintf(stderr, "usage: fmu_walk LIBRARY GUID VRS < walks\n");
         return 2;
     }
-    for (i = 0, s = argv[3]; i < N_VRS; i++) {
-        char *end;
-        vr[i] = (fmi2ValueReference)strtoul(s, &end, 10);
-        if (end == s || (i < N_VRS - 1 ? *end != ',' : *end != '\0')) {
-            fprintf(stderr, "fmu_walk: VRS must be %d comma-separated numbers\n", N_VRS);
-            return 2;
-        }
-        s = end + 1;
+    if (!parse_vrs(argv[3], vrs)) {
+        fprintf(stderr, "fmu_walk: VRS must be %d comma-separated numbers\n", N_VRS);
+        return 2;
     }
+    for (i = 0; i < N_VRS; i++) vr[i] = (fmi2ValueReference)vrs[i];
     if (!(lib = dyn_open(argv[1]))) {
         fprintf(stderr, "fmu_walk: %s: %s\n", argv[1], dyn_error(why, sizeof why));
         return 3;
@@ -247,8 +179,7 @@ int main(int argc, char **argv)
                 fprintf(stderr, "fmu_walk: fmi2Instantiate failed\n");
                 return 4;
             }
-            input = vr[strcmp(p.control, "load") == 0 ? R_FAPP
-                       : strcmp(p.control, "compliant") == 0 ? R_Z : R_DELTA];
+            input = vr[input_index(p.control)];
             {
                 const int scs = start(&api, cs, vr, &p), sme = start(&api, me, vr, &p);
                 printf("P %d %d\n", scs, sme);
