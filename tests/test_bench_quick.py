@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -41,14 +42,21 @@ def _numbers(obj, path=""):
             yield from _numbers(v, f"{path}[{i}]")
 
 
+#: the source tree under test: the bench's C host (tests/c_host/fmu_host.c) exists only here
+ROOT = Path(__file__).resolve().parent.parent
+
+
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
+    # the command line of this tree's copy (python -m contact_fmu bench), not whichever
+    # `contact-fmu` is installed: an installed package has no tests/c_host/, so its bench
+    # skips the C host (and says so), and this test is about the tree's bench
     out = tmp_path_factory.mktemp("bench") / "out"
-    exe = shutil.which("contact-fmu")
-    cmd = [exe] if exe else [sys.executable, "-m", "contact_fmu.bench"]
-    res = subprocess.run([*cmd, "bench", "--quick", "--out", str(out)] if exe else
-                         [*cmd, "--quick", "--out", str(out)],
-                         capture_output=True, text=True, timeout=300)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(ROOT)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])))
+    res = subprocess.run([sys.executable, "-m", "contact_fmu", "bench", "--quick", "--out",
+                          str(out)], capture_output=True, text=True, timeout=300, env=env,
+                         cwd=str(ROOT))
     return res, out
 
 
